@@ -1,0 +1,11 @@
+# SPDX-License-Identifier: MIT
+# cuberelief::reference: Embree 3 on the original mesh, behind the RayBackend interface.
+file(GLOB REF_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_library(cuberelief_reference ${REF_SOURCES})
+add_library(cuberelief::reference ALIAS cuberelief_reference)
+target_include_directories(cuberelief_reference PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+  $<INSTALL_INTERFACE:include/cuberelief>)
+target_link_libraries(cuberelief_reference
+  PUBLIC cuberelief::core
+  PRIVATE cuberelief_warnings embree TBB::tbb)

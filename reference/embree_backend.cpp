@@ -1,0 +1,193 @@
+// SPDX-License-Identifier: MIT
+#include "embree_backend.h"
+
+#include <algorithm>
+#include <vector>
+
+#include <tbb/blocked_range.h>
+#include <tbb/blocked_range2d.h>
+#include <tbb/parallel_for.h>
+
+namespace cr {
+
+namespace {
+
+// Rays per TBB task for single rays and streams: large enough to amortize scheduling, small
+// enough to balance two to a hundred cores.
+constexpr size_t kRaysPerTask = 1024;
+constexpr unsigned kStreamChunk = 256;
+
+bool active(const Ray& r) { return r.tmax > r.tmin; }
+
+void setRay(const Ray& r, RTCRayHit& rh) {
+  rh.ray.org_x = r.o.x;
+  rh.ray.org_y = r.o.y;
+  rh.ray.org_z = r.o.z;
+  rh.ray.dir_x = r.d.x;
+  rh.ray.dir_y = r.d.y;
+  rh.ray.dir_z = r.d.z;
+  rh.ray.tnear = r.tmin;
+  rh.ray.tfar = r.tmax;
+  rh.ray.time = 0.0f;
+  rh.ray.mask = 0xffffffffu;
+  rh.ray.id = 0;
+  rh.ray.flags = 0;
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+}
+
+}  // namespace
+
+const char* embreeCallName(EmbreeCall c) {
+  switch (c) {
+    case EmbreeCall::Auto: return "auto";
+    case EmbreeCall::Single: return "rtcIntersect1";
+    case EmbreeCall::Packet16: return "rtcIntersect16";
+    case EmbreeCall::Stream: return "rtcIntersect1M";
+  }
+  return "?";
+}
+
+EmbreeBackend::EmbreeBackend(EmbreeDevice& device, const Mesh& mesh, EmbreeCall call)
+    : device_(device), scene_(device, mesh), call_(call) {}
+
+std::string EmbreeBackend::name() const { return "embree"; }
+
+void EmbreeBackend::fillHit(const Ray& ray, float t, unsigned prim, float u, float v, Hit& hit) const {
+  const Mesh& m = scene_.mesh();
+  const glm::uvec3 tri = m.triangles[prim];
+  const glm::vec3 p0 = m.positions[tri.x], p1 = m.positions[tri.y], p2 = m.positions[tri.z];
+  hit.hit = true;
+  hit.t = t;
+  hit.prim = prim;
+  // The point from the barycentrics lies on the triangle to float precision, which the
+  // origin offset of secondary rays relies on; o + t d can be off by the error in t.
+  const float w = 1.0f - u - v;
+  hit.p = w * p0 + u * p1 + v * p2;
+  const glm::vec3 ng = glm::cross(p1 - p0, p2 - p0);
+  hit.ng = glm::normalize(ng);
+  float attr[3];
+  rtcInterpolate0(rtcGetGeometry(scene_.get(), 0), prim, u, v, RTC_BUFFER_TYPE_VERTEX_ATTRIBUTE, 0,
+                  attr, 3);
+  glm::vec3 n(attr[0], attr[1], attr[2]);
+  const float len = glm::length(n);
+  hit.n = len > 0.0f ? n / len : hit.ng;
+  rtcInterpolate0(rtcGetGeometry(scene_.get(), 0), prim, u, v, RTC_BUFFER_TYPE_VERTEX_ATTRIBUTE, 1,
+                  attr, 3);
+  hit.color = glm::vec3(attr[0], attr[1], attr[2]);
+  hit.samples = 0.0f;
+  (void)ray;
+}
+
+void EmbreeBackend::trace(std::span<const Ray> rays, std::span<Hit> hits, const BatchHints& hints) {
+  EmbreeCall call = call_;
+  if (call == EmbreeCall::Auto) call = hints.coherent ? EmbreeCall::Packet16 : kIncoherentDefault;
+  switch (call) {
+    case EmbreeCall::Packet16:
+      tracePackets(rays, hits, hints.coherent ? hints.image_width : 0);
+      break;
+    case EmbreeCall::Stream:
+      traceStream(rays, hits);
+      break;
+    default:
+      traceSingle(rays, hits);
+      break;
+  }
+  device_.throwIfError("Embree failed while tracing " + std::to_string(rays.size()) + " rays");
+}
+
+void EmbreeBackend::traceSingle(std::span<const Ray> rays, std::span<Hit> hits) const {
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, rays.size(), kRaysPerTask), [&](const auto& r) {
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    for (size_t i = r.begin(); i != r.end(); ++i) {
+      hits[i] = Hit{};
+      if (!active(rays[i])) continue;
+      RTCRayHit rh;
+      setRay(rays[i], rh);
+      rtcIntersect1(scene_.get(), &ctx, &rh);
+      if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID)
+        fillHit(rays[i], rh.ray.tfar, rh.hit.primID, rh.hit.u, rh.hit.v, hits[i]);
+    }
+  });
+}
+
+void EmbreeBackend::traceStream(std::span<const Ray> rays, std::span<Hit> hits) const {
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, rays.size(), kRaysPerTask), [&](const auto& r) {
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+    std::vector<RTCRayHit> buf(kStreamChunk);
+    std::vector<uint32_t> slot(kStreamChunk);
+    size_t i = r.begin();
+    while (i < r.end()) {
+      unsigned m = 0;
+      for (; i < r.end() && m < kStreamChunk; ++i) {
+        hits[i] = Hit{};
+        if (!active(rays[i])) continue;
+        setRay(rays[i], buf[m]);
+        slot[m++] = uint32_t(i);
+      }
+      if (m == 0) continue;
+      rtcIntersect1M(scene_.get(), &ctx, buf.data(), m, sizeof(RTCRayHit));
+      for (unsigned k = 0; k < m; ++k)
+        if (buf[k].hit.geomID != RTC_INVALID_GEOMETRY_ID)
+          fillHit(rays[slot[k]], buf[k].ray.tfar, buf[k].hit.primID, buf[k].hit.u, buf[k].hit.v,
+                  hits[slot[k]]);
+    }
+  });
+}
+
+void EmbreeBackend::tracePackets(std::span<const Ray> rays, std::span<Hit> hits, int image_width) const {
+  // Packets of 16: 4x4 pixel tiles for an image, so the rays of a packet are neighbours and
+  // traverse the same BVH nodes; consecutive runs of 16 otherwise.
+  const size_t n = rays.size();
+  const bool image = image_width > 0 && n % size_t(image_width) == 0;
+  const size_t w = image ? size_t(image_width) : 16;
+  const size_t h = image ? n / w : (n + 15) / 16;
+  const size_t tile_w = image ? 4 : 16, tile_h = image ? 4 : 1;
+  const size_t tiles_x = (w + tile_w - 1) / tile_w, tiles_y = (h + tile_h - 1) / tile_h;
+  tbb::parallel_for(tbb::blocked_range2d<size_t>(0, tiles_y, 0, tiles_x), [&](const auto& r) {
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    alignas(64) RTCRayHit16 rh;
+    alignas(64) int valid[16];
+    size_t slot[16];
+    for (size_t ty = r.rows().begin(); ty != r.rows().end(); ++ty)
+      for (size_t tx = r.cols().begin(); tx != r.cols().end(); ++tx) {
+        for (int k = 0; k < 16; ++k) {
+          const size_t x = tx * tile_w + size_t(k) % tile_w, y = ty * tile_h + size_t(k) / tile_w;
+          const size_t i = y * w + x;
+          valid[k] = 0;
+          slot[k] = i;
+          if (x >= w || y >= h || i >= n) continue;
+          hits[i] = Hit{};
+          const Ray& ray = rays[i];
+          if (!active(ray)) continue;
+          valid[k] = -1;
+          rh.ray.org_x[k] = ray.o.x;
+          rh.ray.org_y[k] = ray.o.y;
+          rh.ray.org_z[k] = ray.o.z;
+          rh.ray.dir_x[k] = ray.d.x;
+          rh.ray.dir_y[k] = ray.d.y;
+          rh.ray.dir_z[k] = ray.d.z;
+          rh.ray.tnear[k] = ray.tmin;
+          rh.ray.tfar[k] = ray.tmax;
+          rh.ray.time[k] = 0.0f;
+          rh.ray.mask[k] = 0xffffffffu;
+          rh.ray.id[k] = 0;
+          rh.ray.flags[k] = 0;
+          rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+        }
+        rtcIntersect16(valid, scene_.get(), &ctx, &rh);
+        for (int k = 0; k < 16; ++k)
+          if (valid[k] && rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID)
+            fillHit(rays[slot[k]], rh.ray.tfar[k], rh.hit.primID[k], rh.hit.u[k], rh.hit.v[k],
+                    hits[slot[k]]);
+      }
+  });
+}
+
+}  // namespace cr

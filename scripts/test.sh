@@ -1,0 +1,9 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
+# Installs what the tests need, builds with warnings as errors, fetches the data, runs ctest.
+source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
+install_packages "${BUILD_PACKAGES[@]}"
+"$ROOT/scripts/fetch-data.sh"
+configure_and_build -DCUBERELIEF_WERROR=ON
+cd "$BUILD"
+ctest --output-on-failure -j"$(nproc)" --timeout 600

@@ -1,0 +1,21 @@
+# SPDX-License-Identifier: MIT
+# cuberelief::core: mesh input, cells and projections, the representation and its file format,
+# camera and integrator, image outputs. No GL, no Embree in its interface.
+file(GLOB CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_library(cuberelief_core ${CORE_SOURCES})
+add_library(cuberelief::core ALIAS cuberelief_core)
+target_include_directories(cuberelief_core PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/shaders>   # GLSL shared with C++ (projection math)
+  $<INSTALL_INTERFACE:include/cuberelief>)
+target_link_libraries(cuberelief_core
+  PUBLIC glm::glm nlohmann_json::nlohmann_json
+  PRIVATE cuberelief_warnings OpenMeshCore OpenMeshTools OpenImageIO::OpenImageIO TBB::tbb)
+# Construction traces projection lines with Embree (embree_scene.h exposes its types); the
+# reference backend adds the RayBackend on top of the same scene.
+target_link_libraries(cuberelief_core PUBLIC embree)
+
+file(GLOB CMD_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd/*.cpp)
+add_executable(cuberelief ${CMD_SOURCES})
+target_link_libraries(cuberelief PRIVATE cuberelief_warnings cuberelief::core cuberelief::reference
+  CLI11::CLI11 TBB::tbb)

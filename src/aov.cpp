@@ -1,0 +1,170 @@
+// SPDX-License-Identifier: MIT
+#include "aov.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <OpenImageIO/imagebuf.h>
+#include <OpenImageIO/imageio.h>
+#include <nlohmann/json.hpp>
+
+#include "error.h"
+#include "fileutil.h"
+
+namespace cr {
+
+namespace {
+
+const std::vector<std::string> kChannels = {"hit",  "t",    "O.X",  "O.Y",  "O.Z",  "D.X",
+                                            "D.Y",  "D.Z",  "P.X",  "P.Y",  "P.Z",  "N.X",
+                                            "N.Y",  "N.Z",  "Ng.X", "Ng.Y", "Ng.Z", "prim"};
+
+void writeImage(const std::string& path, const OIIO::ImageSpec& spec, OIIO::TypeDesc type,
+                const void* pixels) {
+  writeFileAtomicWith(path, [&](const std::string& tmp) {
+    auto out = OIIO::ImageOutput::create(tmp);
+    if (!out) throw Error(ExitCode::OutputError, path + ": no image writer (" + OIIO::geterror() + ")");
+    if (!out->open(tmp, spec) || !out->write_image(type, pixels) || !out->close())
+      throw Error(ExitCode::OutputError, path + ": cannot write image (" + out->geterror() + ")");
+  });
+}
+
+}  // namespace
+
+void writeRayPassExr(const RayPass& pass, int width, int height, const std::string& path,
+                     bool with_samples, const std::string& software_note) {
+  std::vector<std::string> names = kChannels;
+  if (with_samples) names.push_back("samples");
+  const size_t nc = names.size(), n = size_t(width) * size_t(height);
+  std::vector<float> px(n * nc, 0.0f);
+  for (size_t i = 0; i < n; ++i) {
+    const Ray& r = pass.rays[i];
+    const Hit& h = pass.hits[i];
+    float* c = &px[i * nc];
+    const bool exists = r.tmax > r.tmin;
+    c[0] = h.hit ? 1.0f : 0.0f;
+    c[1] = h.hit ? h.t : 0.0f;
+    for (int k = 0; k < 3; ++k) {
+      c[2 + k] = exists ? r.o[k] : 0.0f;
+      c[5 + k] = exists ? r.d[k] : 0.0f;
+      c[8 + k] = h.hit ? h.p[k] : 0.0f;
+      c[11 + k] = h.hit ? h.n[k] : 0.0f;
+      c[14 + k] = h.hit ? h.ng[k] : 0.0f;
+    }
+    c[17] = (h.hit && h.prim != kNoPrim) ? float(h.prim) : -1.0f;
+    if (with_samples) c[18] = h.samples;
+  }
+  OIIO::ImageSpec spec(width, height, int(nc), OIIO::TypeDesc::FLOAT);
+  spec.channelnames = names;
+  spec.attribute("compression", "zip");
+  spec.attribute("Software", software_note);
+  writeImage(path, spec, OIIO::TypeDesc::FLOAT, px.data());
+}
+
+RayPass readRayPassExr(const std::string& path, int& width, int& height) {
+  auto in = OIIO::ImageInput::open(path);
+  if (!in) throw Error(ExitCode::BadInput, path + ": cannot open EXR (" + OIIO::geterror() + ")");
+  const OIIO::ImageSpec& spec = in->spec();
+  width = spec.width;
+  height = spec.height;
+  std::vector<int> index(kChannels.size() + 1, -1);
+  for (size_t k = 0; k < kChannels.size(); ++k) {
+    index[k] = spec.channelindex(kChannels[k]);
+    if (index[k] < 0) throw Error(ExitCode::BadInput, path + ": missing channel '" + kChannels[k] + "'");
+  }
+  index.back() = spec.channelindex("samples");
+  const size_t nc = size_t(spec.nchannels), n = size_t(width) * size_t(height);
+  std::vector<float> px(n * nc);
+  if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, px.data()))
+    throw Error(ExitCode::BadInput, path + ": cannot read EXR (" + in->geterror() + ")");
+  RayPass pass;
+  pass.rays.resize(n);
+  pass.hits.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    const float* c = &px[i * nc];
+    auto at = [&](int k) { return c[index[size_t(k)]]; };
+    Ray& r = pass.rays[i];
+    Hit& h = pass.hits[i];
+    r.o = {at(2), at(3), at(4)};
+    r.d = {at(5), at(6), at(7)};
+    const bool exists = r.d != glm::vec3(0.0f);
+    r.tmin = 0.0f;
+    r.tmax = exists ? std::numeric_limits<float>::infinity() : 0.0f;
+    pass.active += exists ? 1 : 0;
+    h.hit = at(0) > 0.5f;
+    h.t = at(1);
+    h.p = {at(8), at(9), at(10)};
+    h.n = {at(11), at(12), at(13)};
+    h.ng = {at(14), at(15), at(16)};
+    h.prim = (h.hit && at(17) >= 0.0f) ? uint32_t(at(17)) : kNoPrim;
+    h.samples = index.back() >= 0 ? c[index.back()] : 0.0f;
+    pass.hit_count += h.hit ? 1 : 0;
+  }
+  return pass;
+}
+
+namespace {
+
+// What a ray that leaves the scene sees: a soft vertical gradient, so reflections read as such.
+glm::vec3 background(const glm::vec3& d) {
+  const float t = 0.5f * (d.y + 1.0f);
+  return glm::mix(glm::vec3(0.18f, 0.17f, 0.16f), glm::vec3(0.55f, 0.65f, 0.80f), t);
+}
+
+glm::vec3 headlightDiffuse(const Ray& r, const Hit& h) {
+  const float lambert = std::abs(glm::dot(h.n, r.d));
+  return h.color * (0.1f + 0.9f * lambert);
+}
+
+glm::vec3 seen(const RayPass& pass, size_t i) {
+  const Ray& r = pass.rays[i];
+  if (!(r.tmax > r.tmin)) return glm::vec3(0.0f);
+  return pass.hits[i].hit ? headlightDiffuse(r, pass.hits[i]) : background(r.d);
+}
+
+uint8_t toSrgb8(float linear) {
+  const float c = std::clamp(linear, 0.0f, 1.0f);
+  const float s = c <= 0.0031308f ? 12.92f * c : 1.055f * std::pow(c, 1.0f / 2.4f) - 0.055f;
+  return uint8_t(std::lround(s * 255.0f));
+}
+
+}  // namespace
+
+void writeShadedPng(const RenderResult& result, float ior, const std::string& path) {
+  const RayPass& primary = result.pass(RayKind::Primary);
+  const RayPass& reflected = result.pass(RayKind::Reflected);
+  const RayPass& refracted = result.pass(RayKind::Refracted);
+  const int w = result.camera.width, h = result.camera.height;
+  const float r0 = std::pow((ior - 1.0f) / (ior + 1.0f), 2.0f);
+  std::vector<uint8_t> px(size_t(w) * size_t(h) * 3);
+  for (size_t i = 0; i < size_t(w) * size_t(h); ++i) {
+    const Ray& r = primary.rays[i];
+    const Hit& hit = primary.hits[i];
+    glm::vec3 c = background(r.d);
+    if (hit.hit) {
+      // Schlick's approximation, boosted so the reflection is visible on a diffuse object.
+      const float cos_i = std::abs(glm::dot(hit.n, r.d));
+      const float fresnel = std::clamp(r0 + (1.0f - r0) * std::pow(1.0f - cos_i, 5.0f), 0.0f, 1.0f);
+      const float kr = 0.15f + 0.5f * fresnel, kt = 0.35f;
+      c = (1.0f - kr - kt) * headlightDiffuse(r, hit) + kr * seen(reflected, i) +
+          kt * seen(refracted, i);
+    }
+    for (int k = 0; k < 3; ++k) px[i * 3 + size_t(k)] = toSrgb8(c[k]);
+  }
+  OIIO::ImageSpec spec(w, h, 3, OIIO::TypeDesc::UINT8);
+  writeImage(path, spec, OIIO::TypeDesc::UINT8, px.data());
+}
+
+nlohmann::json passStatsJson(const RenderResult& result) {
+  nlohmann::json j = nlohmann::json::object();
+  for (int k = 0; k < kRayKindCount; ++k) {
+    const RayPass& p = result.passes[k];
+    j[rayKindName(RayKind(k))] = {{"rays", p.active},
+                                  {"hits", p.hit_count},
+                                  {"seconds", p.seconds},
+                                  {"rays_per_second", p.raysPerSecond()}};
+  }
+  return j;
+}
+
+}  // namespace cr

@@ -1,0 +1,31 @@
+// SPDX-License-Identifier: MIT
+// Per-ray outputs as images. The ray-kind EXR layout (README "Output channels") is shared by
+// every backend, so two renders of the same camera compare channel by channel:
+//   hit, t, O.X O.Y O.Z, D.X D.Y D.Z, P.X P.Y P.Z, N.X N.Y N.Z, Ng.X Ng.Y Ng.Z, prim
+//   (+ samples for the relief backend), float32, one pixel per camera pixel.
+// A pixel whose ray does not exist has hit = 0 and D = 0; prim is -1 on a miss (exact as a
+// float up to 2^24 triangles).
+#pragma once
+#include <string>
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "integrator.h"
+
+namespace cr {
+
+void writeRayPassExr(const RayPass& pass, int width, int height, const std::string& path,
+                     bool with_samples, const std::string& software_note);
+// Reads back a ray-kind EXR (for comparisons and tests); throws cr::Error(BadInput) naming the
+// file and the missing channel.
+RayPass readRayPassExr(const std::string& path, int& width, int& height);
+
+// Headlight shading a person can look at: diffuse primary hits, with what the reflected and
+// refracted rays see mixed in by a Schlick Fresnel weight. 8-bit sRGB PNG.
+void writeShadedPng(const RenderResult& result, float ior, const std::string& path);
+
+// {"rays", "hits", "seconds", "rays_per_second"} per ray kind.
+nlohmann::json passStatsJson(const RenderResult& result);
+
+}  // namespace cr

@@ -1,0 +1,99 @@
+// SPDX-License-Identifier: MIT
+// cuberelief trace-ref: the Embree reference render of a mesh.
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+
+#include <nlohmann/json.hpp>
+
+#include "aov.h"
+#include "camera.h"
+#include "commands.h"
+#include "embree_backend.h"
+#include "error.h"
+#include "fileutil.h"
+#include "mesh.h"
+#include "render_options.h"
+
+namespace cr::cmd {
+
+namespace {
+
+struct TraceRefArgs {
+  std::string mesh;
+  std::string out;
+  RenderOptions render;
+  std::string embree_config;
+  std::string embree_call = "auto";
+};
+
+EmbreeCall parseEmbreeCall(const std::string& s) {
+  if (s == "auto") return EmbreeCall::Auto;
+  if (s == "single") return EmbreeCall::Single;
+  if (s == "packet16") return EmbreeCall::Packet16;
+  if (s == "stream") return EmbreeCall::Stream;
+  throw Error(ExitCode::Usage, "--embree-call '" + s + "' must be auto, single, packet16 or stream");
+}
+
+void runTraceRef(const TraceRefArgs& a) {
+  Mesh mesh = loadMesh(a.mesh);
+  std::printf("%s\n", formatLoadReport(mesh.report).c_str());
+  const Camera camera = resolveCamera(a.render, mesh.bounds);
+  ensureDirectory(a.out);
+
+  EmbreeDevice device(a.embree_config);
+  EmbreeBackend backend(device, mesh, parseEmbreeCall(a.embree_call));
+  std::printf("Embree scene: %zu triangles, built in %.3f s, %.1f MB (%s)\n", mesh.faceCount(),
+              backend.scene().buildSeconds(), double(backend.scene().bytes()) / 1e6,
+              device.describe().c_str());
+
+  IntegratorOptions integ;
+  integ.ior = a.render.ior;
+  const RenderResult result = renderAll(backend, camera, integ);
+
+  namespace fs = std::filesystem;
+  const std::string note = "cuberelief trace-ref (" + device.describe() + ")";
+  writeCameraJson(camera, (fs::path(a.out) / "camera.json").string());
+  for (RayKind k : {RayKind::Primary, RayKind::Reflected, RayKind::Refracted})
+    writeRayPassExr(result.pass(k), camera.width, camera.height,
+                    (fs::path(a.out) / (std::string(rayKindName(k)) + ".exr")).string(), false, note);
+  writeShadedPng(result, a.render.ior, (fs::path(a.out) / "shaded.png").string());
+  nlohmann::json stats = {{"backend", "embree"},
+                          {"embree", device.describe()},
+                          {"embree_call", a.embree_call},
+                          {"mesh", a.mesh},
+                          {"faces", mesh.faceCount()},
+                          {"ior", a.render.ior},
+                          {"camera", cameraToJson(camera)},
+                          {"kinds", passStatsJson(result)}};
+  writeFileAtomic((fs::path(a.out) / "stats.json").string(), stats.dump(2) + "\n");
+
+  std::printf("%-18s %10s %10s %12s\n", "ray kind", "rays", "hits", "Mrays/s");
+  for (int k = 0; k < kRayKindCount; ++k) {
+    const RayPass& p = result.passes[k];
+    std::printf("%-18s %10zu %10zu %12.2f\n", rayKindName(RayKind(k)), p.active, p.hit_count,
+                p.raysPerSecond() / 1e6);
+  }
+  std::printf("wrote %s/{camera.json, primary.exr, reflected.exr, refracted.exr, shaded.png, stats.json}\n",
+              a.out.c_str());
+}
+
+}  // namespace
+
+void registerTraceRef(CLI::App& app) {
+  auto args = std::make_shared<TraceRefArgs>();
+  CLI::App* sub = app.add_subcommand(
+      "trace-ref", "Render a mesh with the Embree reference: primary, reflected and refracted rays");
+  sub->add_option("mesh", args->mesh, "Mesh file (PLY, OFF, OBJ, STL)")->required();
+  sub->add_option("-o,--output", args->out, "Output folder")->required();
+  addRenderOptions(*sub, args->render);
+  sub->add_option("--embree-config", args->embree_config,
+                  "Embree device configuration, e.g. isa=avx2 to pin the ISA for reproducible images");
+  sub->add_option("--embree-call", args->embree_call,
+                  "Embree call: auto (packets for primary rays, the measured fastest otherwise), "
+                  "single, packet16, stream")
+      ->default_val("auto");
+  sub->callback([args] { runTraceRef(*args); });
+}
+
+}  // namespace cr::cmd

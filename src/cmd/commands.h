@@ -1,0 +1,11 @@
+// SPDX-License-Identifier: MIT
+// Each subcommand of `cuberelief` lives in its own cmd_*.cpp and registers itself here.
+#pragma once
+#include <CLI/CLI.hpp>
+
+namespace cr::cmd {
+
+void registerTraceRef(CLI::App& app);
+void registerSubdivide(CLI::App& app);
+
+}  // namespace cr::cmd

@@ -1,0 +1,32 @@
+// SPDX-License-Identifier: MIT
+#include <cstdio>
+#include <exception>
+
+#include "commands.h"
+#include "error.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "cuberelief: relief mapping on cubic cell complexes (Apaza and Andujar, GRAPP 2010),\n"
+      "checked ray by ray against Embree on the original mesh."};
+  app.require_subcommand(1);
+  cr::cmd::registerTraceRef(app);
+  cr::cmd::registerSubdivide(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return static_cast<int>(cr::ExitCode::Usage);
+  } catch (const cr::Error& e) {
+    std::fprintf(stderr, "cuberelief: error: %s\n", e.what());
+    return static_cast<int>(e.code());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "cuberelief: internal error: %s\n", e.what());
+    return static_cast<int>(cr::ExitCode::Failure);
+  }
+  return 0;
+}

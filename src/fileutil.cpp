@@ -1,0 +1,84 @@
+// SPDX-License-Identifier: MIT
+#include "fileutil.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include <unistd.h>
+
+#include "error.h"
+
+namespace cr {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string temporaryNameFor(const std::string& path) {
+  static std::atomic<unsigned> counter{0};
+  const fs::path p(path);
+  // Same folder (rename is atomic only within a file system), same extension (writers that pick
+  // the format from the extension still pick the right one).
+  const std::string stem = "." + p.stem().string() + ".tmp" + std::to_string(::getpid()) + "-" +
+                           std::to_string(counter++);
+  return (p.parent_path() / (stem + p.extension().string())).string();
+}
+
+void renameInto(const std::string& tmp, const std::string& path) {
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    throw Error(ExitCode::OutputError, path + ": cannot write (" + ec.message() + ")");
+  }
+}
+
+}  // namespace
+
+void writeFileAtomic(const std::string& path, const std::string& bytes) {
+  writeFileAtomicWith(path, [&](const std::string& tmp) {
+    std::FILE* f = std::fopen(tmp.c_str(), "wb");
+    if (!f) throw Error(ExitCode::OutputError, path + ": cannot write (" + std::strerror(errno) + ")");
+    const bool ok = std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size();
+    const int err = errno;
+    if (std::fclose(f) != 0 || !ok)
+      throw Error(ExitCode::OutputError, path + ": write failed (" + std::strerror(err) + ")");
+  });
+}
+
+void writeFileAtomicWith(const std::string& path, const std::function<void(const std::string&)>& write) {
+  const std::string tmp = temporaryNameFor(path);
+  try {
+    write(tmp);
+  } catch (...) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw;
+  }
+  std::error_code ec;
+  if (!fs::exists(tmp, ec))
+    throw Error(ExitCode::OutputError, path + ": the writer produced no file");
+  renameInto(tmp, path);
+}
+
+void ensureDirectory(const std::string& path) {
+  std::error_code ec;
+  fs::create_directories(path, ec);
+  if (ec || !fs::is_directory(path))
+    throw Error(ExitCode::OutputError,
+                path + ": cannot create output folder (" + (ec ? ec.message() : "not a folder") + ")");
+}
+
+std::string lowerExtension(const std::string& path) {
+  std::string e = fs::path(path).extension().string();
+  if (!e.empty() && e[0] == '.') e.erase(0, 1);
+  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  return e;
+}
+
+}  // namespace cr
