@@ -24,8 +24,13 @@ std::string temporaryNameFor(const std::string& path) {
   const fs::path p(path);
   // Same folder (rename is atomic only within a file system), same extension (writers that pick
   // the format from the extension still pick the right one).
-  const std::string stem = "." + p.stem().string() + ".tmp" + std::to_string(::getpid()) + "-" +
-                           std::to_string(counter++);
+  // Appended piecewise: GCC 12 warns falsely (-Wrestrict, GCC bug 105329) on "literal" + string.
+  std::string stem(".");
+  stem += p.stem().string();
+  stem += ".tmp";
+  stem += std::to_string(::getpid());
+  stem += '-';
+  stem += std::to_string(counter++);
   return (p.parent_path() / (stem + p.extension().string())).string();
 }
 
