@@ -7,5 +7,8 @@ namespace cr::cmd {
 
 void registerTraceRef(CLI::App& app);
 void registerSubdivide(CLI::App& app);
+void registerInfo(CLI::App& app);
+void registerExportMaps(CLI::App& app);
+void registerBuild(CLI::App& app);
 
 }  // namespace cr::cmd

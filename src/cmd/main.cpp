@@ -12,6 +12,9 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   cr::cmd::registerTraceRef(app);
   cr::cmd::registerSubdivide(app);
+  cr::cmd::registerInfo(app);
+  cr::cmd::registerExportMaps(app);
+  cr::cmd::registerBuild(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -1,0 +1,240 @@
+// SPDX-License-Identifier: MIT
+// cuberelief info: what a .ccr file holds, in the shape of the paper's Table 1 (faces, N, G cells,
+// domain faces, texture size, total size), plus the overlap ratio, the cases histogram, the source
+// mesh and the build options; --json for scripts, --cells for the G-cell table.
+#include <array>
+#include <bit>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "cases.h"
+#include "ccr_format.h"
+#include "cells.h"
+#include "checksum.h"
+#include "commands.h"
+#include "error.h"
+
+namespace cr::cmd {
+
+namespace {
+
+struct InfoArgs {
+  std::string model;
+  bool json = false;
+  bool cells = false;
+};
+
+constexpr double kKilo = 1000.0;  // face counts, as the paper writes them ("16.5K", "1M")
+constexpr double kKibi = 1024.0;  // byte sizes: the paper's 336KB is 42 * 64 * 64 * 2 / 1024
+constexpr int kFaceCount = 6;
+
+const char* projectionKindName(int kind) {
+  switch (kind) {
+    case glsl::kProjectionPerspective: return "perspective";
+    case glsl::kProjectionAxial: return "axial";
+    case glsl::kProjectionPlanar: return "planar";
+    case glsl::kProjectionParallel: return "parallel";
+    default: return "unknown";  // unreachable: loading rejects other kinds
+  }
+}
+
+std::string formatCount(uint64_t n) {
+  char text[32];
+  if (double(n) < kKilo)
+    std::snprintf(text, sizeof text, "%llu", static_cast<unsigned long long>(n));
+  else if (double(n) < kKilo * kKilo)
+    std::snprintf(text, sizeof text, "%.1fK", double(n) / kKilo);
+  else
+    std::snprintf(text, sizeof text, "%.1fM", double(n) / (kKilo * kKilo));
+  return text;
+}
+
+std::string formatBytes(uint64_t n) {
+  char text[32];
+  if (double(n) < kKibi)
+    std::snprintf(text, sizeof text, "%lluB", static_cast<unsigned long long>(n));
+  else if (double(n) < kKibi * kKibi)
+    std::snprintf(text, sizeof text, "%.0fKB", double(n) / kKibi);
+  else
+    std::snprintf(text, sizeof text, "%.1fMB", double(n) / (kKibi * kKibi));
+  return text;
+}
+
+std::array<bool, kFaceCount> faceFlags(uint32_t mask) {
+  std::array<bool, kFaceCount> flags{};
+  for (int f = 0; f < kFaceCount; ++f) flags[size_t(f)] = ((mask >> f) & 1u) != 0;
+  return flags;
+}
+
+nlohmann::json vecJson(const glm::vec3& v) { return nlohmann::json::array({v.x, v.y, v.z}); }
+
+struct Summary {
+  uint64_t file_bytes = 0;
+  uint64_t distance_bytes = 0;    // the paper's "Total size": 2 bytes per distance texel
+  uint64_t map_bytes = 0;         // distance, normal and color maps
+  uint64_t cell_table_bytes = 0;  // the G-cell table as stored
+  uint64_t white_cells = 0;       // neither G nor B: outside the solid
+  glm::vec3 bbox_min{0.0f}, bbox_max{0.0f};
+  std::array<uint64_t, kBaseCaseCount> cases{};
+};
+
+Summary summarize(const Representation& rep, const std::string& path) {
+  Summary s;
+  std::error_code ec;
+  s.file_bytes = std::filesystem::file_size(path, ec);
+  if (ec) throw Error(ExitCode::BadInput, path + ": cannot read its size (" + ec.message() + ")");
+  s.distance_bytes = rep.distanceBytes();
+  s.map_bytes = rep.mapBytes();
+  s.cell_table_bytes = uint64_t(rep.cells.size()) * kCcrCellRecordBytes;
+  const uint64_t n = uint64_t(rep.grid_n);
+  s.white_cells = n * n * n - rep.cells.size() - rep.black_cells.size();
+  s.bbox_min = rep.grid_lo;
+  s.bbox_max = rep.grid_lo + rep.cell_size * float(rep.grid_n);
+  for (const GreyCellRecord& c : rep.cells) ++s.cases[c.base_case];
+  return s;
+}
+
+nlohmann::json infoJson(const Representation& rep, const Summary& s, const std::string& path,
+                        bool with_cells) {
+  nlohmann::json cases = nlohmann::json::object();
+  for (int c = 0; c < kBaseCaseCount; ++c) cases[baseCaseName(BaseCase(c))] = s.cases[size_t(c)];
+  nlohmann::json j = {
+      {"file", path},
+      {"format_version", kCcrVersion},
+      {"faces", rep.stats.source_faces},
+      {"grid_n", rep.grid_n},
+      {"texture_size", rep.texture_size},
+      {"g_cells", rep.cells.size()},
+      {"b_cells", rep.black_cells.size()},
+      {"w_cells", s.white_cells},
+      {"domain_faces", rep.layer_count},
+      {"bytes", s.file_bytes},
+      {"distance_bytes", s.distance_bytes},
+      {"map_bytes", s.map_bytes},
+      {"cell_table_bytes", s.cell_table_bytes},
+      {"overlap_ratio", rep.stats.overlapRatio()},
+      {"crossings", rep.stats.crossings},
+      {"hidden_crossings", rep.stats.hidden_crossings},
+      {"bbox_min", vecJson(s.bbox_min)},
+      {"bbox_max", vecJson(s.bbox_max)},
+      {"cell_size", rep.cell_size},
+      {"cases", cases},
+      {"source", {{"name", rep.source_name}, {"fnv1a64", hex64(rep.source_hash)}}},
+      {"options",
+       {{"grid", rep.options.grid},
+        {"texture_size", rep.options.texture_size},
+        {"max_grid", rep.options.max_grid},
+        {"overlap_threshold", rep.options.overlap_threshold},
+        {"cop", rep.options.cop}}},
+  };
+  if (with_cells) {
+    Grid grid;
+    grid.n = rep.grid_n;
+    nlohmann::json cells = nlohmann::json::array();
+    for (const GreyCellRecord& c : rep.cells) {
+      const glm::ivec3 ijk = grid.coords(c.cell);
+      cells.push_back({{"index", c.cell},
+                       {"ijk", {ijk.x, ijk.y, ijk.z}},
+                       {"case", baseCaseName(BaseCase(c.base_case))},
+                       {"rotation", c.rotation},
+                       {"external_faces", faceFlags(c.external_faces)},
+                       {"domain_faces", faceFlags(c.projection.domainMask)},
+                       {"projection",
+                        {{"kind", projectionKindName(c.projection.kind)},
+                         {"origin", vecJson(c.projection.origin)},
+                         {"axis", vecJson(c.projection.axis)}}},
+                       {"first_layer", c.first_layer},
+                       {"crossings", c.crossings},
+                       {"hidden_crossings", c.hidden_crossings},
+                       {"overlap_ratio", c.overlapRatio()}});
+    }
+    j["cells"] = std::move(cells);
+  }
+  return j;
+}
+
+std::string faceList(uint32_t mask) {
+  static const char* const kFaceNames[kFaceCount] = {"-x", "+x", "-y", "+y", "-z", "+z"};
+  std::string out;
+  for (int f = 0; f < kFaceCount; ++f)
+    if ((mask >> f) & 1u) out += std::string(out.empty() ? "" : ",") + kFaceNames[f];
+  return out.empty() ? "none" : out;
+}
+
+void printText(const Representation& rep, const Summary& s, const std::string& path, bool with_cells) {
+  std::printf("%s: cuberelief representation, format %u, %llu bytes\n", path.c_str(), kCcrVersion,
+              static_cast<unsigned long long>(s.file_bytes));
+  const std::string texture = std::to_string(rep.texture_size) + "x" + std::to_string(rep.texture_size);
+  std::printf("  %-8s %-5s %-9s %-8s %-9s %-6s\n", "# faces", "N", "# G", "# domain", "texture", "total");
+  std::printf("  %-8s %-5s %-9s %-8s %-9s %-6s\n", "", "", "cells", "faces", "size", "size");
+  std::printf("  %-8s %-5d %-9zu %-8u %-9s %-6s\n", formatCount(rep.stats.source_faces).c_str(), rep.grid_n,
+              rep.cells.size(), rep.layer_count, texture.c_str(), formatBytes(s.distance_bytes).c_str());
+  std::printf("  (total size as in the paper's Table 1: the distance maps at 2 bytes per texel)\n");
+  std::printf("source mesh    %s (FNV-1a 64 %s, %llu faces)\n", rep.source_name.c_str(),
+              hex64(rep.source_hash).c_str(), static_cast<unsigned long long>(rep.stats.source_faces));
+  std::printf("grid           N = %d, cube (%g, %g, %g) to (%g, %g, %g), cell size %g\n", rep.grid_n,
+              s.bbox_min.x, s.bbox_min.y, s.bbox_min.z, s.bbox_max.x, s.bbox_max.y, s.bbox_max.z,
+              rep.cell_size);
+  std::printf("cells          G %zu, B %zu, W %llu (of N^3 = %llu)\n", rep.cells.size(),
+              rep.black_cells.size(), static_cast<unsigned long long>(s.white_cells),
+              static_cast<unsigned long long>(uint64_t(rep.grid_n) * rep.grid_n * rep.grid_n));
+  std::printf("overlap ratio  %.2f%% (%llu of %llu surface crossings hidden behind the closest)\n",
+              100.0 * rep.stats.overlapRatio(), static_cast<unsigned long long>(rep.stats.hidden_crossings),
+              static_cast<unsigned long long>(rep.stats.crossings));
+  std::printf("cases         ");
+  for (int c = 0; c < kBaseCaseCount; ++c)
+    std::printf(" %s:%llu", baseCaseName(BaseCase(c)), static_cast<unsigned long long>(s.cases[size_t(c)]));
+  std::printf("\n");
+  std::printf("stored bytes   maps %s (distance %s, normal and color %s each), G-cell table %s\n",
+              formatBytes(s.map_bytes).c_str(), formatBytes(s.distance_bytes).c_str(),
+              formatBytes(s.distance_bytes * 2).c_str(), formatBytes(s.cell_table_bytes).c_str());
+  const std::string grid = rep.options.grid == 0 ? "auto" : std::to_string(rep.options.grid);
+  std::printf("options        --grid %s --texture-size %d --max-grid %d --overlap-threshold %g --cop %s\n",
+              grid.c_str(), rep.options.texture_size, rep.options.max_grid, rep.options.overlap_threshold,
+              rep.options.cop.c_str());
+  std::printf(
+      "build timings  not stored (they vary between runs; the file is byte-identical for the same input)\n");
+  if (!with_cells) return;
+  Grid g;
+  g.n = rep.grid_n;
+  std::printf("\n%8s %-14s %-4s %-3s %-11s %-18s %-18s %-6s %s\n", "cell", "ijk", "case", "rot", "projection",
+              "external faces", "domain faces", "layer", "overlap (hidden / crossings)");
+  for (const GreyCellRecord& c : rep.cells) {
+    const glm::ivec3 ijk = g.coords(c.cell);
+    const std::string at =
+        "(" + std::to_string(ijk.x) + "," + std::to_string(ijk.y) + "," + std::to_string(ijk.z) + ")";
+    std::printf("%8u %-14s %-4s %-3u %-11s %-18s %-18s %-6u %.2f%% (%u / %u)\n", c.cell, at.c_str(),
+                baseCaseName(BaseCase(c.base_case)), unsigned(c.rotation),
+                projectionKindName(c.projection.kind), faceList(c.external_faces).c_str(),
+                faceList(c.projection.domainMask).c_str(), c.first_layer, 100.0 * c.overlapRatio(),
+                c.hidden_crossings, c.crossings);
+  }
+}
+
+void runInfo(const InfoArgs& a) {
+  const Representation rep = loadRepresentation(a.model);
+  const Summary s = summarize(rep, a.model);
+  if (a.json)
+    std::printf("%s\n", infoJson(rep, s, a.model, a.cells).dump(2).c_str());
+  else
+    printText(rep, s, a.model, a.cells);
+}
+
+}  // namespace
+
+void registerInfo(CLI::App& app) {
+  auto args = std::make_shared<InfoArgs>();
+  CLI::App* sub = app.add_subcommand(
+      "info", "Summarize a .ccr representation (the paper's Table 1, overlap, cases, source, options)");
+  sub->add_option("model", args->model, "Representation file (.ccr)")->required();
+  sub->add_flag("--json", args->json, "Print one JSON object instead of text");
+  sub->add_flag("--cells", args->cells,
+                "Add the G-cell table: ijk, case, external faces, projection, per-cell overlap");
+  sub->callback([args] { runInfo(*args); });
+}
+
+}  // namespace cr::cmd

@@ -1,0 +1,131 @@
+// SPDX-License-Identifier: MIT
+// Construction of the representation (paper section 3.3): mesh -> N^3 cells (W/G/B) -> base cases
+// and projections -> domain faces -> sampled distance, normal and color maps -> Representation,
+// with the grid size fixed or chosen as in section 3.3.3 (start at N = 1, double while the overlap
+// ratio is above a threshold).
+#pragma once
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "cases.h"
+#include "cells.h"
+#include "mesh.h"
+#include "representation.h"
+#include "sampling.h"
+
+namespace cr {
+
+class EmbreeDevice;
+class EmbreeScene;
+
+// Map sizes T the command line accepts. 8 keeps the 4 x 4 packet tiles whole and is the coarsest
+// map still worth a texture fetch; 1024 already makes one domain face 10 MiB.
+inline constexpr int kMinTextureSize = 8;
+inline constexpr int kMaxTextureSize = 1024;
+
+// Refusal limits, checked before the memory is allocated. The maps: the GPU uploads them whole,
+// and 4 GiB is what one GL buffer can address with 32-bit offsets. The cell tables: classification
+// holds about kCellTableBytesPerCell bytes per cell of the N^3 grid (class, G index, triangle
+// count, flood-fill mark), before anything is known about the G cells; 2 GiB allows N = 812.
+inline constexpr uint64_t kMaxMapBytes = uint64_t(4) << 30;
+inline constexpr uint64_t kMaxCellTableBytes = uint64_t(2) << 30;
+inline constexpr uint64_t kCellTableBytesPerCell = 10;
+// Bytes per texel of the three maps (representation.h: 2 distance, 4 normal, 4 color).
+inline constexpr uint64_t kMapBytesPerTexel = 10;
+
+// The overlap threshold's default (BuildOptions::overlap_threshold), from the ratio against N on
+// the five real meshes (default T = 64, --cop center):
+//
+//   N                    1       2       4       8      16      32
+//   bunny00           10.6%   10.6%    7.6%    3.7%    0.5%    0.1%
+//   bunny00_sub2      10.5%   10.5%    7.5%    6.1%    0.5%       -   (bunny00 Loop-subdivided twice)
+//   armadillo         19.8%   19.7%   16.9%    5.6%    3.7%    1.4%
+//   refined_elephant  54.4%   54.4%   25.2%   11.6%    2.8%    0.4%
+//   knot1             57.0%   57.0%   40.4%    1.4%    0.1%    0.1%
+//   fandisk           10.7%   11.0%    1.7%    1.2%    0.6%    0.2%
+//
+// Each mesh has one doubling where the ratio collapses (the grid starts to separate the sheets of
+// its thin parts); past it, another doubling buys a point or two for four times the G cells. 7%
+// stops every mesh just past its collapse: bunny00 8, armadillo 8, refined_elephant 16, knot1 8,
+// fandisk 4; and a mesh and its subdivision, the same shape, get the same N (8 for both bunnies,
+// whose ratios at N = 8 are 3.7% and 6.1%). 5% would send armadillo and bunny00_sub2 to N = 16 for
+// about 2 points; 10% would stop bunny00 at N = 4, before its collapse. A lower ratio does not
+// remove the single-layer maps' ghost surfaces anyway (FINDINGS.md section 1: they stay at every
+// N); storing several crossings does.
+inline constexpr float kDefaultOverlapThreshold = 0.07f;
+
+uint64_t estimateMapBytes(uint64_t domainFaces, int textureSize);
+uint64_t estimateCellTableBytes(int gridSize);
+std::string formatBytes(uint64_t bytes);  // "336 KiB", "1.5 GiB"
+
+// Throws cr::Error(Usage) for options outside their ranges: texture size outside
+// [kMinTextureSize, kMaxTextureSize], grid or max grid outside [1, kMaxGridSize] (grid 0 = auto),
+// a threshold outside [0, 1], a cop other than "center" or "centroid".
+void checkBuildOptions(const BuildOptions& options);
+ProjectionFit projectionFitFromName(const std::string& cop);
+
+// One grid size tried (all of them for --grid auto, one for a fixed N).
+struct GridTrial {
+  int n = 0;
+  size_t grey_cells = 0;
+  size_t interior_grey_cells = 0;  // case 6
+  size_t domain_faces = 0;
+  uint64_t map_bytes = 0;
+  double overlap_ratio = 0.0;
+  double cells_seconds = 0.0;     // classification and projections
+  double sampling_seconds = 0.0;  // tracing and encoding the maps
+  uint64_t truncated_lines = 0;   // texel lines cut at kMaxCrossingsPerLine
+};
+
+// What a build did beyond the Representation it returns.
+struct BuildReport {
+  std::vector<GridTrial> trials;  // in the order tried; the last one is the representation's
+  std::string stop_reason;        // why auto selection stopped where it did
+  double scene_seconds = 0.0;     // Embree BVH of the mesh (once, shared by all trials)
+  double total_seconds = 0.0;     // wall time of the whole build
+};
+
+// Hooks for progress display; all optional. onSampling is called from worker threads.
+struct BuildHooks {
+  std::function<void(int n)> onGridStart;
+  ProgressCallback onSampling;
+  std::function<void(const GridTrial&)> onGridDone;
+  TraceCall call = kDefaultTraceCall;
+};
+
+// The whole pipeline. Builds the mesh's Embree scene on `device`, then one grid (options.grid > 0)
+// or the auto selection. The Representation's source_name and source_hash are left empty: they
+// describe a file, which the caller knows (see buildRepresentationFromFile). Throws cr::Error
+// (Usage) for bad options and for a grid or texture size whose memory would exceed kMaxMapBytes or
+// kMaxCellTableBytes, before allocating it (in auto mode the selection then stops at the previous
+// N and says so in BuildReport::stop_reason, unless there is none).
+Representation buildRepresentation(const Mesh& mesh, const BuildOptions& options,
+                                   EmbreeDevice& device, const BuildHooks& hooks = {},
+                                   BuildReport* report = nullptr);
+
+// Records the source file's name (without folder) and FNV-1a 64 hash of its bytes in `rep`.
+// Throws cr::Error(BadInput) naming the file when it cannot be read.
+void recordSourceFile(Representation& rep, const std::string& meshPath);
+
+// The same from a mesh file: loads it, builds, and records the file (recordSourceFile).
+Representation buildRepresentationFromFile(const std::string& meshPath, const BuildOptions& options,
+                                           EmbreeDevice& device, const BuildHooks& hooks = {},
+                                           BuildReport* report = nullptr);
+
+// The pieces, for tests and benchmarks.
+// Classification and projections for grid size n, after the cell-table check.
+struct ClassifiedGrid {
+  CellComplex cells;
+  std::vector<glsl::CellProjection> projections;  // per G cell
+  std::vector<DomainFace> faces;                  // in layer order
+};
+ClassifiedGrid classifyGrid(const Mesh& mesh, int n, ProjectionFit fit);
+// Throws cr::Error(Usage) naming `what` when the grid's maps at texture size T exceed kMaxMapBytes.
+void checkMapMemory(const ClassifiedGrid& grid, int textureSize, const std::string& what);
+// The representation of a classified grid from its sampled maps (moved in).
+Representation assembleRepresentation(const ClassifiedGrid& grid, SingleLayerMaps&& maps,
+                                      int textureSize);
+
+}  // namespace cr

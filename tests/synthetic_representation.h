@@ -1,0 +1,74 @@
+// SPDX-License-Identifier: MIT
+// A small, valid Representation made without a mesh or the sampler, for the file-format and CLI
+// tests: G cells cycling through all ten base cases (rotated), the paper's projections, and maps of
+// random codes with some empty texels. The same seed gives the same Representation.
+#pragma once
+#include <bit>
+#include <random>
+
+#include "cases.h"
+#include "octahedral.h"
+#include "representation.h"
+
+namespace cr::testing {
+
+// One texel in this many is empty: enough of both kinds in a 2 x 2 map.
+inline constexpr uint32_t kSyntheticEmptyOneIn = 5;
+
+inline Representation makeSyntheticRepresentation(uint32_t seed, int grid_n, int texture_size,
+                                                  int cell_count) {
+  std::mt19937 rng(seed);
+  Representation rep;
+  rep.grid_n = grid_n;
+  rep.texture_size = texture_size;
+  rep.grid_lo = {-1.25f, 0.5f, -3.0f};
+  rep.cell_size = 0.375f;
+  // Spread the cells over the grid in ascending order; cell_count must not exceed N^3.
+  const uint32_t total = uint32_t(grid_n * grid_n * grid_n);
+  const uint32_t stride = total / uint32_t(cell_count);
+  for (int g = 0; g < cell_count; ++g) {
+    GreyCellRecord c;
+    c.cell = uint32_t(g) * stride + (stride > 1 ? uint32_t(g) % 2 : 0);
+    const BaseCase base = BaseCase(g % kBaseCaseCount);
+    c.external_faces = rotateFaceMask(cubeRotations()[size_t(g * 7) % 24], canonicalExternalMask(base));
+    const FaceConfiguration& fc = classifyFaces(c.external_faces);
+    c.base_case = uint8_t(fc.baseCase);
+    c.rotation = fc.rotation;
+    c.projection = paperProjection(c.external_faces);
+    c.first_layer = rep.layer_count;
+    rep.layer_count += uint32_t(std::popcount(c.projection.domainMask));
+    c.crossings = rng() % 1000;
+    c.hidden_crossings = c.crossings / 3;
+    rep.cells.push_back(c);
+  }
+  // B cells: every third cell between G cells (which sit at g * stride and g * stride + 1).
+  for (uint32_t cell = 0; cell < total; ++cell) {
+    const uint32_t offset = stride > 0 ? cell % stride : 0;
+    if (offset >= 2 && cell % 3 == 0 && cell < uint32_t(cell_count) * stride) rep.black_cells.push_back(cell);
+  }
+  const size_t texels = size_t(rep.layer_count) * rep.texelsPerLayer();
+  std::normal_distribution<float> gauss;
+  for (size_t t = 0; t < texels; ++t) {
+    const bool empty = rng() % kSyntheticEmptyOneIn == 0;
+    rep.distance.push_back(empty ? kDistanceEmpty : uint16_t(rng() % (uint32_t(kDistanceMaxCode) + 1)));
+    glm::vec3 n{gauss(rng), gauss(rng), gauss(rng)};
+    if (glm::length(n) < 1e-3f) n = {0.0f, 0.0f, 1.0f};
+    rep.normal.push_back(glsl::octPackPrecise(n));
+    rep.color.push_back(uint32_t(rng()));
+  }
+  rep.options.grid = 0;
+  rep.options.texture_size = texture_size;
+  rep.options.max_grid = 32;
+  rep.options.overlap_threshold = 0.0625f;
+  rep.options.cop = "centroid";
+  rep.stats.source_faces = 16500;
+  rep.stats.crossings = 1000 + seed;
+  rep.stats.hidden_crossings = 37;
+  rep.stats.cells_seconds = 0.25;
+  rep.stats.sampling_seconds = 1.5;
+  rep.source_name = "synthetic mesh.ply";
+  rep.source_hash = 0x0123456789abcdefull ^ seed;
+  return rep;
+}
+
+}  // namespace cr::testing
