@@ -24,6 +24,7 @@ include(cmake/Dependencies.cmake)
 
 add_subdirectory(src)
 add_subdirectory(reference)
+add_subdirectory(gpu)
 if(CUBERELIEF_BUILD_BENCH)
   add_subdirectory(bench)
 endif()

@@ -17,5 +17,7 @@ target_link_libraries(cuberelief_core PUBLIC embree)
 
 file(GLOB CMD_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd/*.cpp)
 add_executable(cuberelief ${CMD_SOURCES})
+# cuberelief::gpu (the relief backend, for `render`) is defined later, in gpu/; CMake resolves
+# target names when it generates, so linking it by name here works.
 target_link_libraries(cuberelief PRIVATE cuberelief_warnings cuberelief::core cuberelief::reference
-  CLI11::CLI11 TBB::tbb)
+  cuberelief::gpu CLI11::CLI11 TBB::tbb)

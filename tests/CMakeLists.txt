@@ -14,3 +14,4 @@ target_compile_definitions(cuberelief_tests PRIVATE
 add_dependencies(cuberelief_tests cuberelief)
 gtest_discover_tests(cuberelief_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
+add_subdirectory(gl)
