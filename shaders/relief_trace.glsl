@@ -1,0 +1,264 @@
+// SPDX-License-Identifier: MIT
+// The relief search through the cell complex (paper section 3.5.2), written once for the CPU oracle
+// (src/relief_cpu.cpp) and the GPU (compute and fragment shaders). Needs projection.glsl and
+// octahedral.glsl before it, and these functions, defined by the includer over its own storage
+// (GL textures and buffers, or C++ arrays):
+//   int reliefCellEntry(ivec3 cell)             G index >= 0, or kReliefWhite, kReliefBlack
+//   CellProjection reliefCellProjection(int g)  the G cell's projection (cell-local)
+//   int reliefFirstLayer(int g)                 its first map layer
+//   uint reliefDistanceCode(int layer, ivec2 texel)  unorm16 code (representation.h)
+//   uint reliefNormalCode(int layer, ivec2 texel)    octahedral code
+//   uint reliefColorCode(int layer, ivec2 texel)     RGBA8, sRGB-encoded
+//
+// The search: samples along the ray, h = cellSize / linearSteps apart inside G cells; a W or B cell
+// is crossed in one step (its state is known without a lookup: the flood fill classified it). A
+// sample in a G cell is inside when it lies farther along its projection line than the stored
+// surface (the paper's test, with the line's first crossing as the only one). The first sample
+// whose state differs from the ray's starting state is refined by binary search against the one
+// before it, as in relief mapping. Rays may start anywhere: outside the grid (outside the solid),
+// in a W cell, in a B cell (inside), or in a G cell, where the test at the origin decides, except
+// within kReliefStartBand of the stored surface: there the origin is on the surface (a secondary
+// ray), and which way the ray leaves it is read from the stored normal (FINDINGS.md section 8).
+
+const int kReliefWhite = -1;
+const int kReliefBlack = -2;
+
+// Half-width of the band around the stored surface where a ray origin counts as on it, in texels of
+// the cell's maps: the reconstruction is off by up to about one texel's footprint on slopes (nearest
+// codes) plus the secondary ray's few-ULP offset, so two texels covers it with margin.
+const float kReliefStartBandTexels = 2.0f;
+// Push past a W or B cell's exit so the next sample lands in the next cell despite rounding.
+const float kReliefCellNudge = 1.0e-4f;
+
+struct ReliefParams {
+  vec3 gridLo;
+  float cellSize;
+  int gridN;
+  int mapSize;
+  int linearSteps;  // samples per cell length inside G cells
+  int binarySteps;  // bisections of the interval holding the first crossing
+};
+
+struct ReliefSample {
+  bool inside;
+  int grey;     // G index, or kReliefWhite / kReliefBlack
+  int layer;    // map layer of the sample's domain face (G cells)
+  vec2 uv;      // on that face
+  float gap;    // world distance from the sample to the stored surface along its line:
+                // > 0 before it, <= 0 beyond it; kNoExit where the line holds no surface
+};
+
+struct ReliefHit {
+  bool hit;
+  float t;
+  vec3 p;
+  vec3 n;
+  vec3 color;
+  float samples;  // state evaluations (map lookups) the search made
+};
+
+// The stored distance at (layer, uv) as a fraction of the line length, bilinear between the four
+// nearest texel centers; nearest texel where one of the four is empty (a jump to "no surface" must
+// not be averaged); -1 where the nearest texel is empty. In the half texel along the face's border
+// there is no texel center beyond, and the value is extrapolated linearly from the last two rather
+// than held constant: a constant puts the surface up to half a texel's slope off at the face edges
+// (measured 6e-3 of the cell on a sphere at N = 1, T = 64, against 2e-4 extrapolated).
+CR_CPU_GPU float reliefStoredFraction(int layer, vec2 uv, int mapSize) {
+  vec2 st = uv * float(mapSize) - vec2(0.5f);
+  ivec2 a = clamp(ivec2(floor(st)), ivec2(0), ivec2(mapSize - 2));
+  ivec2 b = a + ivec2(1);
+  vec2 f = st - vec2(a);
+  uint c00 = reliefDistanceCode(layer, ivec2(a.x, a.y));
+  uint c10 = reliefDistanceCode(layer, ivec2(b.x, a.y));
+  uint c01 = reliefDistanceCode(layer, ivec2(a.x, b.y));
+  uint c11 = reliefDistanceCode(layer, ivec2(b.x, b.y));
+  const uint kEmpty = 65535u;
+  if (c00 == kEmpty || c10 == kEmpty || c01 == kEmpty || c11 == kEmpty) {
+    ivec2 n = clamp(ivec2(floor(uv * float(mapSize))), ivec2(0), ivec2(mapSize - 1));
+    uint c = reliefDistanceCode(layer, n);
+    return c == kEmpty ? -1.0f : float(c) / 65534.0f;
+  }
+  float top = mix(float(c00), float(c10), f.x);
+  float bottom = mix(float(c01), float(c11), f.x);
+  return mix(top, bottom, f.y) / 65534.0f;
+}
+
+// The stored normal at (layer, uv): the four nearest texels' normals blended bilinearly, empty
+// texels left out (their code is 0, which decodes to a valid but meaningless direction).
+CR_CPU_GPU vec3 reliefStoredNormal(int layer, vec2 uv, int mapSize) {
+  vec2 st = uv * float(mapSize) - vec2(0.5f);
+  ivec2 i0 = ivec2(floor(st));
+  vec2 f = st - vec2(i0);
+  vec3 sum = vec3(0.0f);
+  for (int k = 0; k < 4; ++k) {
+    ivec2 o = ivec2(k % 2, k / 2);
+    ivec2 tx = clamp(i0 + o, ivec2(0), ivec2(mapSize - 1));
+    float w = (o.x == 1 ? f.x : 1.0f - f.x) * (o.y == 1 ? f.y : 1.0f - f.y);
+    if (reliefDistanceCode(layer, tx) != 65535u) {
+      sum = sum + w * octUnpack(reliefNormalCode(layer, tx));
+    }
+  }
+  if (dot(sum, sum) == 0.0f) {
+    ivec2 n = clamp(ivec2(floor(uv * float(mapSize))), ivec2(0), ivec2(mapSize - 1));
+    return octUnpack(reliefNormalCode(layer, n));
+  }
+  return normalize(sum);
+}
+
+CR_CPU_GPU float reliefSrgbDecode(float c) {
+  return c <= 0.04045f ? c / 12.92f : pow((c + 0.055f) / 1.055f, 2.4f);
+}
+
+CR_CPU_GPU vec3 reliefStoredColor(int layer, vec2 uv, int mapSize) {
+  ivec2 n = clamp(ivec2(floor(uv * float(mapSize))), ivec2(0), ivec2(mapSize - 1));
+  uint c = reliefColorCode(layer, n);
+  vec3 srgb = vec3(float(c & 255u), float((c >> 8u) & 255u), float((c >> 16u) & 255u)) / 255.0f;
+  return vec3(reliefSrgbDecode(srgb.x), reliefSrgbDecode(srgb.y), reliefSrgbDecode(srgb.z));
+}
+
+CR_CPU_GPU ReliefSample reliefSampleAt(ReliefParams P, vec3 p) {
+  ivec3 cell = cellContaining(P.gridLo, P.cellSize, P.gridN, p);
+  ReliefSample s;
+  s.grey = reliefCellEntry(cell);
+  s.inside = s.grey == kReliefBlack;
+  s.layer = 0;
+  s.uv = vec2(0.0f);
+  s.gap = 0.0f;
+  if (s.grey < 0) {
+    return s;
+  }
+  CellProjection proj = reliefCellProjection(s.grey);
+  CellPoint pt = projectInCell(proj, worldToCellLocal(P.gridLo, P.cellSize, cell, p));
+  uint below = proj.domainMask & ((1u << uint(pt.face)) - 1u);
+  s.layer = reliefFirstLayer(s.grey) + bitCount(below);
+  s.uv = pt.uv;
+  float stored = reliefStoredFraction(s.layer, pt.uv, P.mapSize);
+  if (stored < 0.0f) {
+    s.gap = kNoExit;
+    s.inside = false;
+  } else {
+    s.gap = (stored * pt.lineLength - pt.dist) * P.cellSize;
+    s.inside = s.gap <= 0.0f;
+  }
+  return s;
+}
+
+// The ray's parameter interval inside the grid's cube, (t0, t1); empty when t0 >= t1.
+CR_CPU_GPU vec2 reliefBoxInterval(vec3 lo, vec3 hi, vec3 o, vec3 d) {
+  float t0 = -kNoExit;
+  float t1 = kNoExit;
+  for (int a = 0; a < 3; ++a) {
+    if (d[a] != 0.0f) {
+      float ta = (lo[a] - o[a]) / d[a];
+      float tb = (hi[a] - o[a]) / d[a];
+      t0 = max(t0, min(ta, tb));
+      t1 = min(t1, max(ta, tb));
+    } else if (o[a] < lo[a] || o[a] > hi[a]) {
+      t1 = -kNoExit;
+    }
+  }
+  return vec2(t0, t1);
+}
+
+CR_CPU_GPU ReliefHit reliefMiss() {
+  ReliefHit h;
+  h.hit = false;
+  h.t = 0.0f;
+  h.p = vec3(0.0f);
+  h.n = vec3(0.0f);
+  h.color = vec3(0.0f);
+  h.samples = 0.0f;
+  return h;
+}
+
+// Samples a linear search may take: the ray crosses at most sqrt(3) N cell lengths of G cells
+// (linearSteps each) and at most 3 N cells in all (one step each), plus the start.
+CR_CPU_GPU int reliefMaxLinearSamples(ReliefParams P) {
+  return 2 * P.gridN * (P.linearSteps + 3) + 4;
+}
+
+CR_CPU_GPU ReliefHit traceRelief(ReliefParams P, vec3 o, vec3 d, float tmin, float tmax) {
+  ReliefHit h = reliefMiss();
+  vec3 hi = P.gridLo + vec3(P.cellSize * float(P.gridN));
+  vec2 span = reliefBoxInterval(P.gridLo, hi, o, d);
+  float t0 = max(span.x, tmin);
+  float t1 = min(span.y, tmax);
+  if (!(t0 < t1)) {
+    return h;
+  }
+  float step = P.cellSize / float(P.linearSteps);
+  float band = kReliefStartBandTexels * P.cellSize / float(P.mapSize);
+  float nudge = kReliefCellNudge * P.cellSize;
+
+  ReliefSample s = reliefSampleAt(P, o + t0 * d);
+  h.samples = s.grey >= 0 ? 1.0f : 0.0f;
+  bool state = s.inside;
+  bool inStartBand = false;
+  if (span.x > tmin) {
+    state = false;  // the ray comes from outside the grid, so from outside the solid
+  } else if (s.grey >= 0 && s.gap < kNoExit && abs(s.gap) < band) {
+    state = dot(d, reliefStoredNormal(s.layer, s.uv, P.mapSize)) < 0.0f;
+    inStartBand = true;
+  }
+
+  float tPrev = t0;
+  int maxSamples = reliefMaxLinearSamples(P);
+  for (int it = 0; it < maxSamples; ++it) {
+    if (!(tPrev < t1)) {
+      break;
+    }
+    float tNext = tPrev + step;
+    if (s.grey < 0) {
+      // Cross the whole W or B cell: its exit along the ray.
+      ivec3 cell = cellContaining(P.gridLo, P.cellSize, P.gridN, o + tPrev * d);
+      vec3 clo = P.gridLo + P.cellSize * vec3(cell);
+      tNext = reliefBoxInterval(clo, clo + vec3(P.cellSize), o, d).y + nudge;
+    }
+    tNext = min(max(tNext, tPrev + nudge), t1);
+    ReliefSample sn = reliefSampleAt(P, o + tNext * d);
+    h.samples += sn.grey >= 0 ? 1.0f : 0.0f;
+    if (inStartBand) {
+      if (sn.grey >= 0 && sn.gap < kNoExit && abs(sn.gap) < band) {
+        tPrev = tNext;
+        s = sn;
+        continue;
+      }
+      inStartBand = false;
+    }
+    if (sn.inside != state) {
+      // Bisect [tPrev, tNext]: tPrev keeps the starting state, tNext the other one.
+      float a = tPrev;
+      float b = tNext;
+      ReliefSample sb = sn;
+      ReliefSample sa = s;
+      for (int k = 0; k < P.binarySteps; ++k) {
+        float m = 0.5f * (a + b);
+        ReliefSample sm = reliefSampleAt(P, o + m * d);
+        h.samples += sm.grey >= 0 ? 1.0f : 0.0f;
+        if (sm.inside == state) {
+          a = m;
+          sa = sm;
+        } else {
+          b = m;
+          sb = sm;
+        }
+      }
+      h.hit = true;
+      h.t = 0.5f * (a + b);
+      h.p = o + h.t * d;
+      // Attributes from the G-cell side of the crossing (one side may be a W or B cell).
+      ReliefSample at = sb.grey >= 0 ? sb : sa;
+      if (at.grey >= 0) {
+        h.n = reliefStoredNormal(at.layer, at.uv, P.mapSize);
+        h.color = reliefStoredColor(at.layer, at.uv, P.mapSize);
+      } else {
+        h.n = -d;
+        h.color = vec3(1.0f);
+      }
+      return h;
+    }
+    tPrev = tNext;
+    s = sn;
+  }
+  return h;
+}

@@ -1,0 +1,162 @@
+// SPDX-License-Identifier: MIT
+// The relief search (shaders/relief_trace.glsl) on the CPU, against analytic spheres and Embree.
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "construction.h"
+#include "embree_backend.h"
+#include "integrator.h"
+#include "procedural.h"
+#include "relief_cpu.h"
+
+namespace cr {
+namespace {
+
+constexpr float kRadius = 1.0f;
+
+struct SphereModel {
+  Mesh mesh;
+  Representation rep;
+};
+
+SphereModel buildSphere(int grid, int tex) {
+  static EmbreeDevice device;
+  SphereModel m{makeIcosphere(6, kRadius), {}};
+  BuildOptions o;
+  o.grid = grid;
+  o.texture_size = tex;
+  m.rep = buildRepresentation(m.mesh, o, device);
+  return m;
+}
+
+// Error bound of a relief hit on the sphere: the tessellation (icosphere level 6 lies within
+// 1.2e-4 of the sphere), plus the distance quantum (L / 65534 with L <= sqrt(3)/2 cell), plus
+// bilinear interpolation of the distance across a texel on a curved surface (the sagitta of a
+// texel-sized chord, ~ texel^2 / (8 r)), plus the bisection's final interval (step / 2^binary).
+float hitTolerance(const Representation& rep, const ReliefSearchOptions& s) {
+  const float cell = rep.cell_size;
+  const float texel = cell / float(rep.texture_size);
+  const float tess = 1.2e-4f * kRadius;
+  const float quantum = 0.87f * cell / 65534.0f;
+  const float bilinear = texel * texel / (8.0f * kRadius) + 0.5f * texel * 0.05f;
+  const float bisection = cell / float(s.linear_steps) / float(1 << s.binary_steps);
+  return tess + quantum + bilinear + bisection + 1e-5f;
+}
+
+TEST(ReliefCpu, SphereInOneCellHitsTheSphere) {
+  const SphereModel m = buildSphere(1, 64);
+  ASSERT_EQ(m.rep.cells.size(), 1u);
+  ReliefCpuBackend relief(m.rep);
+  const float tol = hitTolerance(m.rep, relief.options());
+  for (int view : {0, 3, 6, 11}) {
+    const Camera cam = standardView(view, m.mesh.bounds, 48, 48);
+    const std::vector<Ray> rays = cam.generateRays();
+    std::vector<Hit> hits(rays.size());
+    relief.trace(rays, hits, BatchHints{true, cam.width});
+    size_t n_hits = 0;
+    for (size_t i = 0; i < rays.size(); ++i) {
+      const float b = glm::dot(rays[i].o, rays[i].d);
+      const float disc = b * b - (glm::dot(rays[i].o, rays[i].o) - kRadius * kRadius);
+      // Rays within a few texels of the silhouette may go either way; all others must agree.
+      const float impact = std::sqrt(std::max(0.0f, glm::dot(rays[i].o, rays[i].o) - b * b));
+      if (std::abs(impact - kRadius) < 4.0f * m.rep.cell_size / 64.0f) continue;
+      ASSERT_EQ(hits[i].hit, disc > 0.0f) << "view " << view << " pixel " << i;
+      if (!hits[i].hit) continue;
+      ++n_hits;
+      EXPECT_NEAR(glm::length(hits[i].p), kRadius, tol) << "view " << view << " pixel " << i;
+      // Normals from the normal map: the sphere's normal is the position.
+      EXPECT_GT(glm::dot(hits[i].n, glm::normalize(hits[i].p)), std::cos(glm::radians(2.0f)))
+          << "view " << view << " pixel " << i;
+    }
+    EXPECT_GT(n_hits, 300u) << "view " << view;
+  }
+}
+
+TEST(ReliefCpu, RaysThatMissTheGridMiss) {
+  const SphereModel m = buildSphere(2, 32);
+  ReliefCpuBackend relief(m.rep);
+  std::vector<Ray> rays;
+  const glm::vec3 far = m.rep.grid_lo + glm::vec3(3.0f * m.rep.cell_size * float(m.rep.grid_n));
+  for (int i = 0; i < 100; ++i) {
+    Ray r;
+    r.o = far + glm::vec3(float(i), 0.0f, 0.0f);
+    r.d = glm::normalize(glm::vec3(1.0f, 0.2f, 0.1f));  // away from the grid
+    r.tmax = INFINITY;
+    rays.push_back(r);
+    r.d = glm::vec3(0, 0, 1);  // parallel to the grid's face planes, outside them
+    rays.push_back(r);
+  }
+  std::vector<Hit> hits(rays.size());
+  relief.trace(rays, hits, BatchHints{});
+  for (size_t i = 0; i < hits.size(); ++i) {
+    EXPECT_FALSE(hits[i].hit) << "ray " << i;
+    EXPECT_EQ(hits[i].samples, 0.0f) << "no lookup outside the grid, ray " << i;
+  }
+}
+
+TEST(ReliefCpu, RaysStartingInsideTheSphereExitWhereTheAnalyticAnswerSays) {
+  const SphereModel m = buildSphere(4, 64);
+  ReliefCpuBackend relief(m.rep);
+  const float tol = hitTolerance(m.rep, relief.options());
+  std::vector<Ray> rays(2000);
+  for (size_t i = 0; i < rays.size(); ++i) {
+    std::mt19937 rng{uint32_t(i)};
+    std::normal_distribution<float> g;
+    const glm::vec3 o = 0.6f * kRadius * glm::normalize(glm::vec3(g(rng), g(rng), g(rng))) *
+                        std::uniform_real_distribution<float>(0.0f, 1.0f)(rng);
+    rays[i].o = o;
+    rays[i].d = glm::normalize(glm::vec3(g(rng), g(rng), g(rng)));
+    rays[i].tmax = INFINITY;
+  }
+  std::vector<Hit> hits(rays.size());
+  relief.trace(rays, hits, BatchHints{});
+  for (size_t i = 0; i < rays.size(); ++i) {
+    const float b = glm::dot(rays[i].o, rays[i].d);
+    const float t_exit = -b + std::sqrt(b * b - (glm::dot(rays[i].o, rays[i].o) - kRadius * kRadius));
+    ASSERT_TRUE(hits[i].hit) << "ray " << i;
+    EXPECT_NEAR(hits[i].t, t_exit, 2.0f * tol) << "ray " << i;  // oblique exits: / cos, up to 2x
+    EXPECT_GT(glm::dot(hits[i].n, rays[i].d), 0.0f) << "the exit sees the outward normal, ray " << i;
+  }
+}
+
+TEST(ReliefCpu, AgreesWithEmbreeOnABumpySphereWhereTheSurfaceIsInBorderCells) {
+  static EmbreeDevice device;
+  const Mesh mesh = makeBumpySphere(6, 1.0f, 0.08f, 7.0f);
+  BuildOptions o;
+  o.grid = 4;
+  const Representation rep = buildRepresentation(mesh, o, device);
+  ReliefCpuBackend relief(rep);
+  EmbreeBackend embree(device, mesh);
+  const std::vector<int32_t> entries = buildCellEntryTable(rep);
+  const Camera cam = standardView(6, mesh.bounds, 64, 64);
+  const std::vector<Ray> rays = cam.generateRays();
+  std::vector<Hit> a(rays.size()), b(rays.size());
+  relief.trace(rays, a, BatchHints{true, cam.width});
+  embree.trace(rays, b, BatchHints{true, cam.width});
+  // The paper's method has no answer inside interior G cells (case 6, no external face): an
+  // empty texel there reads as outside even where the cell is inside the solid (FINDINGS.md
+  // section 3). Rays whose true hit lies in such a cell are left out here; the face-point status
+  // of the multi-layer representation is what fixes them.
+  size_t border = 0, close = 0, agree = 0, counted = 0;
+  for (size_t i = 0; i < rays.size(); ++i) {
+    if (b[i].hit) {
+      const glm::ivec3 c = glsl::cellContaining(rep.grid_lo, rep.cell_size, rep.grid_n, b[i].p);
+      const int32_t g = entries[size_t(c.x + rep.grid_n * (c.y + rep.grid_n * c.z))];
+      if (g >= 0 && rep.cells[size_t(g)].external_faces == 0) continue;
+    }
+    ++counted;
+    agree += a[i].hit == b[i].hit;
+    if (a[i].hit && b[i].hit) {
+      ++border;
+      close += glm::length(a[i].p - b[i].p) < 0.005f * mesh.bounds.diagonal();
+    }
+  }
+  EXPECT_GE(double(agree) / double(counted), 0.99);
+  EXPECT_GE(double(close) / double(border), 0.98);
+  EXPECT_GT(border, rays.size() / 8);
+}
+
+}  // namespace
+}  // namespace cr
