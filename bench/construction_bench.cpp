@@ -20,8 +20,8 @@ using namespace cr;
 
 struct Prepared {
   std::unique_ptr<EmbreeScene> scene;
-  int n = 0;                // what auto chose at the defaults
-  ClassifiedGrid grid;      // at n
+  int n = 0;            // what auto chose at the defaults
+  ClassifiedGrid grid;  // at n
 };
 
 Prepared& prepared(const std::string& name) {
@@ -94,18 +94,22 @@ void autoBuildBench(benchmark::State& state, const std::string& name) {
     const std::string prefix = "construction/";
     benchmark::RegisterBenchmark((prefix + "cells/" + name).c_str(),
                                  [name](benchmark::State& s) { cellsBench(s, name); })
-        ->Unit(benchmark::kMillisecond)->UseRealTime();
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
     for (TraceCall call : {TraceCall::Single, TraceCall::Packet16})
       benchmark::RegisterBenchmark(
           (prefix + "sampling/" + name + "/" + traceCallName(call)).c_str(),
           [name, call](benchmark::State& s) { samplingBench(s, name, call); })
-          ->Unit(benchmark::kMillisecond)->UseRealTime();
+          ->Unit(benchmark::kMillisecond)
+          ->UseRealTime();
     benchmark::RegisterBenchmark((prefix + "embree_scene/" + name).c_str(),
                                  [name](benchmark::State& s) { sceneBench(s, name); })
-        ->Unit(benchmark::kMillisecond)->UseRealTime();
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
     benchmark::RegisterBenchmark((prefix + "auto_build/" + name).c_str(),
                                  [name](benchmark::State& s) { autoBuildBench(s, name); })
-        ->Unit(benchmark::kMillisecond)->UseRealTime();
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
   }
   return true;
 }();

@@ -49,8 +49,8 @@ struct GridResult {
   GridTrial trial;
 };
 
-// One grid size, start to end. `previousOk` makes the memory checks soft: they return nullopt
-// (with the reason) instead of throwing, so auto selection can keep the previous grid.
+// One grid size, start to end. `soft` makes the memory checks return nullopt (with the reason in
+// *refusal) instead of throwing, so auto selection can keep the previous grid.
 std::optional<GridResult> buildOneGrid(const Mesh& mesh, const EmbreeScene& scene, int n,
                                        const BuildOptions& options, const BuildHooks& hooks,
                                        bool soft, std::string* refusal) {
@@ -224,8 +224,8 @@ Representation buildRepresentation(const Mesh& mesh, const BuildOptions& options
   } else {
     for (int n = 1;; n *= 2) {
       std::string refusal;
-      std::optional<GridResult> r = buildOneGrid(mesh, scene, n, options, hooks, best.has_value(),
-                                                 &refusal);
+      std::optional<GridResult> r =
+          buildOneGrid(mesh, scene, n, options, hooks, best.has_value(), &refusal);
       if (!r) {
         rp.stop_reason = "stopped at N = " + std::to_string(best->trial.n) + ": " + refusal;
         break;
@@ -234,8 +234,8 @@ Representation buildRepresentation(const Mesh& mesh, const BuildOptions& options
       best = std::move(r);
       const double ratio = best->trial.overlap_ratio;
       if (ratio <= double(options.overlap_threshold)) {
-        rp.stop_reason = "overlap " + percent(ratio) + " <= threshold " +
-                         percent(options.overlap_threshold);
+        rp.stop_reason =
+            "overlap " + percent(ratio) + " <= threshold " + percent(options.overlap_threshold);
         break;
       }
       if (2 * n > options.max_grid) {

@@ -25,8 +25,10 @@ class EmbreeScene;
 inline constexpr int kMinTextureSize = 8;
 inline constexpr int kMaxTextureSize = 1024;
 
-// Refusal limits, checked before the memory is allocated. The maps: the GPU uploads them whole,
-// and 4 GiB is what one GL buffer can address with 32-bit offsets. The cell tables: classification
+// Refusal limits, checked before the memory is allocated. The maps: 4 GiB is far past any
+// sensible model (the paper's largest has 384 KB of distances; bunny00 at N = 16 has 99 MiB of
+// maps) and keeps every map's texel index, layer * T^2 + texel, within the 32-bit integers the
+// shaders index with. The cell tables: classification
 // holds about kCellTableBytesPerCell bytes per cell of the N^3 grid (class, G index, triangle
 // count, flood-fill mark), before anything is known about the G cells; 2 GiB allows N = 812.
 inline constexpr uint64_t kMaxMapBytes = uint64_t(4) << 30;
@@ -40,11 +42,10 @@ inline constexpr uint64_t kMapBytesPerTexel = 10;
 //
 //   N                    1       2       4       8      16      32
 //   bunny00           10.6%   10.6%    7.6%    3.7%    0.5%    0.1%
-//   bunny00_sub2      10.5%   10.5%    7.5%    6.1%    0.5%       -   (bunny00 Loop-subdivided twice)
-//   armadillo         19.8%   19.7%   16.9%    5.6%    3.7%    1.4%
-//   refined_elephant  54.4%   54.4%   25.2%   11.6%    2.8%    0.4%
-//   knot1             57.0%   57.0%   40.4%    1.4%    0.1%    0.1%
-//   fandisk           10.7%   11.0%    1.7%    1.2%    0.6%    0.2%
+//   bunny00_sub2      10.5%   10.5%    7.5%    6.1%    0.5%       -   (bunny00 Loop-subdivided
+//   twice) armadillo         19.8%   19.7%   16.9%    5.6%    3.7%    1.4% refined_elephant  54.4%
+//   54.4%   25.2%   11.6%    2.8%    0.4% knot1             57.0%   57.0%   40.4%    1.4%    0.1%
+//   0.1% fandisk           10.7%   11.0%    1.7%    1.2%    0.6%    0.2%
 //
 // Each mesh has one doubling where the ratio collapses (the grid starts to separate the sheets of
 // its thin parts); past it, another doubling buys a point or two for four times the G cells. 7%

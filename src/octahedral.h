@@ -22,8 +22,8 @@ inline constexpr const char* kOctahedralGlslPath = "shaders/octahedral.glsl";
 // (the largest singular value of [[1,0],[0,1],[1,1]]), and the normalization of a point of the
 // octahedron, at least 1/sqrt(3) from the origin, by at most sqrt(3). A few float ulps of the
 // decode's arithmetic are covered by the factor 1.1. The bound is tight for the nearest encoder:
-// at the centers of the octahedron's faces the stretch is 3 along the code cell's diagonal, which is
-// where rounding errs most (measured 6.4e-5 against 7.1e-5 here); the precise encoder measured
+// at the centers of the octahedron's faces the stretch is 3 along the code cell's diagonal, which
+// is where rounding errs most (measured 6.4e-5 against 7.1e-5 here); the precise encoder measured
 // 4.3e-5 (Octahedral tests in sampling_test.cpp).
 inline constexpr double kOctahedralMaxAngle = 1.1 * 3.0 * 1.4142135623730951 * 0.5 / 32767.0;
 

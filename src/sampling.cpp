@@ -46,9 +46,9 @@ constexpr int kTile = 4;  // packets of 16 cover 4 x 4 texels
 constexpr int kMinPacketLanes = 4;
 
 struct LineRay {
-  glm::vec3 org;   // world
-  glm::vec3 dir;   // unit (the grid's scale is uniform, so a unit cell-local direction is unit)
-  float tfar;      // world length of the segment
+  glm::vec3 org;  // world
+  glm::vec3 dir;  // unit (the grid's scale is uniform, so a unit cell-local direction is unit)
+  float tfar;     // world length of the segment
 };
 
 LineRay worldRay(const Grid& grid, glm::ivec3 cell, const glsl::ProjectionLine& line) {
@@ -98,13 +98,14 @@ LineTracer::LineTracer(const EmbreeScene& scene, const Grid& grid, TraceCall cal
     : scene_(scene), grid_(grid), call_(call) {
   const Bounds3 cube = grid.cubeBounds();
   const float magnitude = std::max(glm::length(glm::abs(cube.lo)), glm::length(glm::abs(cube.hi)));
-  merge_world_ = std::max(kCrossingMergeCells * grid.cellSize,
-                          kCrossingMergeUlps * FLT_EPSILON * magnitude);
+  merge_world_ =
+      std::max(kCrossingMergeCells * grid.cellSize, kCrossingMergeUlps * FLT_EPSILON * magnitude);
   // Most meshes have no colors (all white): then one color serves every crossing, and the
   // interpolation per texel is skipped.
   const std::vector<glm::vec3>& colors = scene.mesh().colors;
-  uniform_color_ = !colors.empty() &&
-                   std::all_of(colors.begin(), colors.end(), [&](const glm::vec3& c) { return c == colors[0]; });
+  uniform_color_ =
+      !colors.empty() &&
+      std::all_of(colors.begin(), colors.end(), [&](const glm::vec3& c) { return c == colors[0]; });
   if (uniform_color_) color_ = glm::clamp(colors[0], glm::vec3(0.0f), glm::vec3(1.0f));
 }
 
@@ -127,8 +128,8 @@ int LineTracer::addHit(Crossing* list, int count, float t, uint32_t prim, float 
   return count + 1;
 }
 
-int LineTracer::continueLine(glm::vec3 org, glm::vec3 dir, float tnear, float tfar,
-                             Crossing* list, int count, int calls, bool* cut) const {
+int LineTracer::continueLine(glm::vec3 org, glm::vec3 dir, float tnear, float tfar, Crossing* list,
+                             int count, int calls, bool* cut) const {
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   RTCRayHit rh;
@@ -295,8 +296,8 @@ void LineTracer::traceFacePackets(const DomainFace& face, int mapSize, FaceCross
       for (int k = 0; k < 16 && active > 0; ++k)
         if (valid[k]) {
           const glm::vec3 org(rh.ray.org_x[k], rh.ray.org_y[k], rh.ray.org_z[k]);
-          count[k] = continueLine(org, dir[k], rh.ray.tnear[k], end[k], lane[k], count[k], call,
-                                  &cut[k]);
+          count[k] =
+              continueLine(org, dir[k], rh.ray.tnear[k], end[k], lane[k], count[k], call, &cut[k]);
         }
       for (int k = 0; k < 16; ++k) {
         const int i = i0 + (k & 3), j = j0 + (k >> 2);

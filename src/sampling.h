@@ -44,7 +44,7 @@ struct DomainFace {
   uint32_t grey = 0;   // G index (CellComplex order)
   uint32_t layer = 0;  // map layer (representation.h: a cell's faces in ascending face order)
   glm::ivec3 cell{0};
-  int face = 0;        // projection.glsl numbering
+  int face = 0;  // projection.glsl numbering
   glsl::CellProjection projection{};
 };
 
@@ -58,8 +58,8 @@ struct FaceCrossings {
   int map_size = 0;
   std::vector<uint32_t> offsets;  // T * T + 1
   std::vector<Crossing> crossings;
-  std::vector<float> line_length; // per texel: its line's length L (cell-local)
-  uint32_t truncated_lines = 0;   // lines that reached kMaxCrossingsPerLine
+  std::vector<float> line_length;  // per texel: its line's length L (cell-local)
+  uint32_t truncated_lines = 0;    // lines that reached kMaxCrossingsPerLine
 
   std::span<const Crossing> texel(size_t index) const {
     return {crossings.data() + offsets[index], crossings.data() + offsets[index + 1]};
@@ -109,12 +109,11 @@ class LineTracer {
   // Traces the rest of a line from world parameter tnear, appending to list[0, count), `calls`
   // Embree calls already spent on it. Returns the new count (at most kMaxCrossingsPerLine; list has
   // room for one more) and sets *cut when the line had more crossings or calls than allowed.
-  int continueLine(glm::vec3 org, glm::vec3 dir, float tnear, float tfar, Crossing* list,
-                   int count, int calls, bool* cut) const;
+  int continueLine(glm::vec3 org, glm::vec3 dir, float tnear, float tfar, Crossing* list, int count,
+                   int calls, bool* cut) const;
   // Adds the hit at world parameter t on triangle prim to the ordered list, merging it with the
   // previous crossing when they are the same crossing (see sampling.cpp). Returns the new count.
-  int addHit(Crossing* list, int count, float t, uint32_t prim, float u, float v,
-             bool front) const;
+  int addHit(Crossing* list, int count, float t, uint32_t prim, float u, float v, bool front) const;
 
   const EmbreeScene& scene_;
   Grid grid_;

@@ -97,7 +97,8 @@ TEST(GridSelection, StopsAtMaxGrid) {
 TEST(Refusal, BadOptions) {
   const Mesh mesh = makeIcosphere(1);
   expectUsageError([&] { buildRepresentation(mesh, smallOptions(1, 4), device()); }, "--tex 4");
-  expectUsageError([&] { buildRepresentation(mesh, smallOptions(1, 2048), device()); }, "--tex 2048");
+  expectUsageError([&] { buildRepresentation(mesh, smallOptions(1, 2048), device()); },
+                   "--tex 2048");
   expectUsageError([&] { buildRepresentation(mesh, smallOptions(-1), device()); }, "--grid -1");
   BuildOptions o = smallOptions(1);
   o.overlap_threshold = 1.5f;
@@ -192,7 +193,8 @@ TEST(Construction, CentroidProjectionsKeepEveryPointOnADomainFace) {
     for (int k = 0; k < 2000; ++k) {
       const glm::vec3 q(u(rng), u(rng), u(rng));
       const glsl::CellPoint cp = glsl::projectInCell(p, q);
-      ASSERT_TRUE(glsl::isDomainFace(p, cp.face)) << "G cell " << g << " point " << q.x << "," << q.y << "," << q.z;
+      ASSERT_TRUE(glsl::isDomainFace(p, cp.face))
+          << "G cell " << g << " point " << q.x << "," << q.y << "," << q.z;
       const glm::vec3 back = glsl::unprojectInCell(p, cp.face, cp.uv, cp.dist);
       ASSERT_LT(glm::length(back - q), 1e-4f) << "G cell " << g;
     }
@@ -204,7 +206,8 @@ TEST(Construction, CentroidProjectionsKeepEveryPointOnADomainFace) {
 }
 
 TEST(Construction, RecordsSourceFileNameAndHash) {
-  const fs::path dir = fs::temp_directory_path() / ("cr_construction_" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("cr_construction_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const std::string path = (dir / "small sphere.ply").string();
   saveMesh(makeIcosphere(2), path);

@@ -45,8 +45,9 @@ double halfCode(double lineLength) { return 0.5 * lineLength / double(kDistanceM
 
 TEST(Octahedral, RoundTripWithinBound) {
   double worstPrecise = 0.0, worstNearest = 0.0;
-  std::vector<glm::vec3> dirs = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1},
-                                 {0, 0, -1}, {1, 1, 1},  {-1, 1, -1}, {1, -1e-7f, -1}, {0.f, 1.f, -1e-9f}};
+  std::vector<glm::vec3> dirs = {{1, 0, 0},       {-1, 0, 0},        {0, 1, 0}, {0, -1, 0},
+                                 {0, 0, 1},       {0, 0, -1},        {1, 1, 1}, {-1, 1, -1},
+                                 {1, -1e-7f, -1}, {0.f, 1.f, -1e-9f}};
   for (uint32_t seed = 0; seed < 100000; ++seed) {
     std::minstd_rand rng(seed + 1);  // reseeded per sample (cheaply), so a failure names its input
     std::normal_distribution<float> g;
@@ -54,8 +55,10 @@ TEST(Octahedral, RoundTripWithinBound) {
   }
   for (const glm::vec3& d : dirs) {
     const glm::dvec3 n = glm::normalize(glm::dvec3(d));
-    const double ep = angleBetween(glm::dvec3(glsl::octUnpack(glsl::octPackPrecise(glm::vec3(n)))), n);
-    const double en = angleBetween(glm::dvec3(glsl::octUnpack(glsl::octPackNearest(glm::vec3(n)))), n);
+    const double ep =
+        angleBetween(glm::dvec3(glsl::octUnpack(glsl::octPackPrecise(glm::vec3(n)))), n);
+    const double en =
+        angleBetween(glm::dvec3(glsl::octUnpack(glsl::octPackNearest(glm::vec3(n)))), n);
     ASSERT_LE(ep, kOctahedralMaxAngle) << "direction " << show(d);
     ASSERT_LE(en, kOctahedralMaxAngle) << "direction " << show(d);
     worstPrecise = std::max(worstPrecise, ep);
@@ -152,8 +155,7 @@ struct SampledGrid {
   SingleLayerMaps maps;
 };
 
-SampledGrid sample(const Mesh& mesh, int n, TraceCall call = kDefaultTraceCall,
-                   int mapSize = 32) {
+SampledGrid sample(const Mesh& mesh, int n, TraceCall call = kDefaultTraceCall, int mapSize = 32) {
   static EmbreeDevice device;
   EmbreeScene scene(device, mesh);
   SampledGrid s;
@@ -177,7 +179,8 @@ TEST(SampleSphere, SingleCellPerspectiveMatchesClosedForm) {
     const glm::dvec3 b = glm::dvec3(mesh.positions[t.y]) - glm::dvec3(center);
     const glm::dvec3 c = glm::dvec3(mesh.positions[t.z]) - glm::dvec3(center);
     minPlane = std::min(minPlane, std::abs(glm::dot(glm::normalize(glm::cross(b - a, c - a)), a)));
-    maxEdgeAngle = std::max({maxEdgeAngle, angleBetween(a, b), angleBetween(b, c), angleBetween(c, a)});
+    maxEdgeAngle =
+        std::max({maxEdgeAngle, angleBetween(a, b), angleBetween(b, c), angleBetween(c, a)});
   }
   const double tessellationWorld = radius - minPlane;
 
@@ -191,7 +194,8 @@ TEST(SampleSphere, SingleCellPerspectiveMatchesClosedForm) {
   EXPECT_EQ(s.maps.crossings, uint64_t(6 * T * T));
   EXPECT_EQ(s.maps.hidden_crossings, 0u);
 
-  const glm::dvec3 c = glm::dvec3(glsl::worldToCellLocal(grid.lo, grid.cellSize, glm::ivec3(0), center));
+  const glm::dvec3 c =
+      glm::dvec3(glsl::worldToCellLocal(grid.lo, grid.cellSize, glm::ivec3(0), center));
   const double r = radius / grid.cellSize;
   const double tessellation = tessellationWorld / grid.cellSize;
   double worstDist = 0.0, worstAngle = 0.0;
@@ -203,15 +207,18 @@ TEST(SampleSphere, SingleCellPerspectiveMatchesClosedForm) {
             glsl::projectionLine(f.projection, f.face, glsl::texelCenterUV({i, j}, T));
         const double expected = lineSphere(line.start, line.dir, c, r);
         ASSERT_GT(expected, 0.0);
-        ASSERT_NE(s.maps.distance[texel], kDistanceEmpty) << "face " << f.face << " texel " << i << "," << j;
+        ASSERT_NE(s.maps.distance[texel], kDistanceEmpty)
+            << "face " << f.face << " texel " << i << "," << j;
         const double got = decodeDistance(s.maps.distance[texel], line.length);
         const double tol = halfCode(line.length) + tessellation + kFloatSlackCells;
         EXPECT_NEAR(got, expected, tol) << "face " << f.face << " texel " << i << "," << j;
         worstDist = std::max(worstDist, std::abs(got - expected));
         // The analytic normal where the line meets the sphere, against the stored one.
         const glm::dvec3 hit = glm::dvec3(line.start) + expected * glm::dvec3(line.dir);
-        const double angle = angleBetween(glm::dvec3(glsl::octUnpack(s.maps.normal[texel])), hit - c);
-        EXPECT_LE(angle, maxEdgeAngle + kOctahedralMaxAngle) << "face " << f.face << " texel " << i << "," << j;
+        const double angle =
+            angleBetween(glm::dvec3(glsl::octUnpack(s.maps.normal[texel])), hit - c);
+        EXPECT_LE(angle, maxEdgeAngle + kOctahedralMaxAngle)
+            << "face " << f.face << " texel " << i << "," << j;
         worstAngle = std::max(worstAngle, angle);
         EXPECT_EQ(s.maps.color[texel], 0xffffffffu);  // white mesh, opaque
       }
@@ -271,7 +278,8 @@ Mesh makeCylinderZ(float radius, float halfLength, int sides) {
     capLo.push_back(add({radius * n.x, radius * n.y, -halfLength}, {0, 0, -1}));
     capHi.push_back(add({radius * n.x, radius * n.y, halfLength}, {0, 0, 1}));
   }
-  const uint32_t cLo = add({0, 0, -halfLength}, {0, 0, -1}), cHi = add({0, 0, halfLength}, {0, 0, 1});
+  const uint32_t cLo = add({0, 0, -halfLength}, {0, 0, -1}),
+                 cHi = add({0, 0, halfLength}, {0, 0, 1});
   for (int k = 0; k < sides; ++k) {
     const int l = (k + 1) % sides;
     m.triangles.push_back({lo[k], lo[l], hi[l]});
@@ -325,7 +333,8 @@ TEST(SampleCylinder, AxialCaseMatchesClosedForm) {
             << "face " << f.face << " texel " << i << "," << j;
         glm::dvec3 radial = s0 + expected * d - axisPoint;
         radial.z = 0.0;
-        EXPECT_LE(angleBetween(glm::dvec3(glsl::octUnpack(s.maps.normal[texel])), radial), normalBound);
+        EXPECT_LE(angleBetween(glm::dvec3(glsl::octUnpack(s.maps.normal[texel])), radial),
+                  normalBound);
       }
     EXPECT_EQ(s.maps.cell_hidden[f.grey], 0u);
   }

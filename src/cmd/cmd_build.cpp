@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: MIT
-// cuberelief build: mesh -> .ccr representation, with a summary in the shape of the paper's Table 1.
+// cuberelief build: mesh -> .ccr representation, with a summary in the shape of the paper's
+// Table 1.
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -107,10 +108,11 @@ void runBuild(BuildArgs& a) {
   hooks.onGridDone = [&](const GridTrial& t) {
     bar.finish();
     if (!autoGrid) return;
-    std::printf("  N = %-4d %7zu G cells %8zu domain faces  overlap %6.2f%%  (cells %.3f s, "
-                "sampling %.3f s)\n",
-                t.n, t.grey_cells, t.domain_faces, 100.0 * t.overlap_ratio, t.cells_seconds,
-                t.sampling_seconds);
+    std::printf(
+        "  N = %-4d %7zu G cells %8zu domain faces  overlap %6.2f%%  (cells %.3f s, "
+        "sampling %.3f s)\n",
+        t.n, t.grey_cells, t.domain_faces, 100.0 * t.overlap_ratio, t.cells_seconds,
+        t.sampling_seconds);
     std::fflush(stdout);
   };
 
@@ -118,9 +120,10 @@ void runBuild(BuildArgs& a) {
   std::printf("%s\n", formatLoadReport(mesh.report).c_str());
   BuildReport report;
   if (autoGrid)
-    std::printf("choosing the grid size: doubling N while the overlap ratio is above %.2f%% "
-                "(up to N = %d)\n",
-                100.0 * a.options.overlap_threshold, a.options.max_grid);
+    std::printf(
+        "choosing the grid size: doubling N while the overlap ratio is above %.2f%% "
+        "(up to N = %d)\n",
+        100.0 * a.options.overlap_threshold, a.options.max_grid);
   std::fflush(stdout);
   Representation rep = buildRepresentation(mesh, a.options, device, hooks, &report);
   bar.finish();
@@ -139,17 +142,20 @@ void runBuild(BuildArgs& a) {
               t.cells_seconds, t.sampling_seconds, 100.0 * rep.stats.overlapRatio());
   std::printf("\ngrid: %s (%zu of the G cells interior, case 6); projections: --cop %s\n",
               report.stop_reason.c_str(), t.interior_grey_cells, rep.options.cop.c_str());
-  std::printf("Embree scene %.3f s (%s, %s); whole build %.3f s\n", report.scene_seconds,
-              device.describe().c_str(), traceCallName(hooks.call), report.total_seconds);
+  std::printf("Embree scene %.3f s (%s, %s); build total %.3f s (scene and every N tried)\n",
+              report.scene_seconds, device.describe().c_str(), traceCallName(hooks.call),
+              report.total_seconds);
   if (t.truncated_lines > 0)
-    std::printf("warning: %llu texel lines cross the surface more than %d times; only the "
-                "first %d crossings were counted\n",
-                static_cast<unsigned long long>(t.truncated_lines), kMaxCrossingsPerLine,
-                kMaxCrossingsPerLine);
+    std::printf(
+        "warning: %llu texel lines cross the surface more than %d times; only the "
+        "first %d crossings were counted\n",
+        static_cast<unsigned long long>(t.truncated_lines), kMaxCrossingsPerLine,
+        kMaxCrossingsPerLine);
   if (mesh.report.boundary_edges > 0)
-    std::printf("warning: the mesh is open (%lld boundary edges); the representation models "
-                "solids, so surfaces seen from their back side will be wrong\n",
-                static_cast<long long>(mesh.report.boundary_edges));
+    std::printf(
+        "warning: the mesh is open (%lld boundary edges); the representation models "
+        "solids, so surfaces seen from their back side will be wrong\n",
+        static_cast<long long>(mesh.report.boundary_edges));
   std::error_code ec;
   const auto size = std::filesystem::file_size(a.out, ec);
   std::printf("wrote %s (%s)\n", a.out.c_str(), ec ? "?" : formatBytes(size).c_str());
@@ -159,8 +165,8 @@ void runBuild(BuildArgs& a) {
 
 void registerBuild(CLI::App& app) {
   auto args = std::make_shared<BuildArgs>();
-  CLI::App* sub = app.add_subcommand(
-      "build", "Build the cubic-cell relief representation of a mesh (.ccr)");
+  CLI::App* sub =
+      app.add_subcommand("build", "Build the cubic-cell relief representation of a mesh (.ccr)");
   sub->add_option("mesh", args->mesh, "Mesh file (PLY, OFF, OBJ, STL)")->required();
   sub->add_option("-o,--output", args->out, "Output representation (.ccr)")->required();
   sub->add_option("--grid", args->grid,
@@ -170,7 +176,8 @@ void registerBuild(CLI::App& app) {
   sub->add_option("--tex", args->options.texture_size, "Texels per map side T")
       ->default_val(64)
       ->check(CLI::Range(kMinTextureSize, kMaxTextureSize));
-  sub->add_option("--max-grid", args->options.max_grid, "Largest N --grid auto may choose")
+  sub->add_option("--max-grid", args->options.max_grid,
+                  "Largest N --grid auto may choose (it tries the powers of two up to it)")
       ->default_val(64)
       ->check(CLI::Range(1, kMaxGridSize));
   sub->add_option("--overlap-threshold", args->options.overlap_threshold,

@@ -41,8 +41,8 @@ TEST_F(OctahedralGLTest, GpuAgreesWithCpu) {
   std::vector<CheckInput> inputs;
   std::mt19937 rng{11};
   std::normal_distribution<float> g;
-  const glm::vec3 fixed[] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1},
-                             {1, 1, 1}, {-1, 2, -3}, {0.5f, -0.5f, 0.0f}};
+  const glm::vec3 fixed[] = {{1, 0, 0},  {-1, 0, 0}, {0, 1, 0},   {0, -1, 0},         {0, 0, 1},
+                             {0, 0, -1}, {1, 1, 1},  {-1, 2, -3}, {0.5f, -0.5f, 0.0f}};
   for (const glm::vec3& n : fixed) inputs.push_back({glm::vec4(n, 0.0f), glm::uvec4(rng())});
   for (int k = 0; k < 4096; ++k)
     inputs.push_back({glm::vec4(g(rng), g(rng), g(rng), 0.0f), glm::uvec4(rng())});
@@ -73,8 +73,8 @@ TEST_F(OctahedralGLTest, GpuAgreesWithCpu) {
                     << ") code 0x" << std::hex << inputs[i].code.x << std::dec << ": CPU decode ("
                     << cpuDecoded.x << ", " << cpuDecoded.y << ", " << cpuDecoded.z
                     << ") GPU decode (" << gpuDecoded.x << ", " << gpuDecoded.y << ", "
-                    << gpuDecoded.z << "); GPU precise code error " << precise
-                    << " rad, nearest " << nearest << " rad";
+                    << gpuDecoded.z << "); GPU precise code error " << precise << " rad, nearest "
+                    << nearest << " rad";
   }
 }
 
