@@ -28,7 +28,7 @@ class EmbreeBackend final : public RayBackend {
   const EmbreeScene& scene() const { return scene_; }
 
   // The call Auto uses for incoherent batches, chosen by measurement (results/bench/README.md).
-  static constexpr EmbreeCall kIncoherentDefault = EmbreeCall::Single;
+  static constexpr EmbreeCall kIncoherentDefault = EmbreeCall::Stream;
 
  private:
   void traceSingle(std::span<const Ray> rays, std::span<Hit> hits) const;
