@@ -16,24 +16,12 @@
 #include "error.h"
 #include "procedural.h"
 
+#include "test_util.h"
+
 namespace cr {
 namespace {
 
-// A random bit generator that costs nothing to seed, so every iteration can be reseeded from its
-// own index (a failure then names an input that reruns alone). SplitMix64 (Steele et al. 2014).
-struct SplitMix64 {
-  using result_type = uint64_t;
-  uint64_t state;
-  explicit SplitMix64(uint64_t seed) : state(seed) {}
-  static constexpr result_type min() { return 0; }
-  static constexpr result_type max() { return ~result_type(0); }
-  result_type operator()() {
-    uint64_t z = (state += 0x9e3779b97f4a7c15ull);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-    return z ^ (z >> 31);
-  }
-};
+using test::SplitMix64;
 
 using glm::dvec3;
 
