@@ -10,5 +10,6 @@ void registerSubdivide(CLI::App& app);
 void registerInfo(CLI::App& app);
 void registerExportMaps(CLI::App& app);
 void registerBuild(CLI::App& app);
+void registerRender(CLI::App& app);
 
 }  // namespace cr::cmd

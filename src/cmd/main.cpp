@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   cr::cmd::registerInfo(app);
   cr::cmd::registerExportMaps(app);
   cr::cmd::registerBuild(app);
+  cr::cmd::registerRender(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

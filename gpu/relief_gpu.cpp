@@ -1,0 +1,571 @@
+// SPDX-License-Identifier: MIT
+#include "relief_gpu.h"
+
+#include <algorithm>
+#include <bit>
+#include <chrono>
+#include <cstring>
+#include <vector>
+
+#include <glm/gtc/matrix_transform.hpp>
+
+#include "error.h"
+#include "relief_gpu_layout.h"
+
+namespace cr {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// Search settings the backend accepts: 256 linear steps per cell is 16 times the default, far
+// past where more stop paying (FINDINGS.md section 6); 24 bisections take a 1/256-cell step below
+// float resolution at any grid size.
+constexpr int kMaxLinearSteps = 256;
+constexpr int kMaxBinarySteps = 24;
+
+// Rays uploaded, traced and read back at once by the compute path (split into dispatches of
+// kMaxRaysPerDispatch): 1Mi rays are 32 MiB of rays and 48 MiB of hits, within what every GL 4.5
+// driver allows a storage block (GL_MAX_SHADER_STORAGE_BLOCK_SIZE, 128 MiB on llvmpipe, at least
+// 16 MiB by the spec, hence the query), and large enough that a 1024^2 image is one round trip.
+constexpr size_t kMaxRaysPerSegment = size_t(1) << 20;
+
+// The fragment path's depth range: the far plane sits this far past the grid's farthest corner
+// (float rounding of the corner distances must not clip a cell), the near plane at this fraction
+// of the far one: with a 32-bit float depth buffer the depth is written from t (gl_FragDepth), so
+// the near plane only bounds what is clipped before the eye, not the depth precision.
+constexpr float kFarPlaneMargin = 1.01f;
+constexpr float kNearPlaneFraction = 1e-6f;
+
+// The warm-up's image: a few work groups and a few fragments per cell are enough to make the
+// driver compile everything; 16 x 16 is 4 work groups.
+constexpr int kWarmUpImageSide = 16;
+
+// The compute shader's local size (relief_batch.comp), checked against the program.
+constexpr GLuint kLocalSize = 64;
+
+const std::vector<std::string> kSearchFiles = {"projection.glsl", "octahedral.glsl",
+                                               "relief_layout.glsl", "relief_storage.glsl",
+                                               "relief_trace.glsl"};
+
+double secondsSince(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+GLint glInteger(GLenum name) {
+  GLint v = 0;
+  glGetIntegerv(name, &v);
+  return v;
+}
+
+int log2Ceil(size_t v) {
+  int k = 0;
+  while ((size_t(1) << k) < v) ++k;
+  return k;
+}
+
+void checkRepresentation(const Representation& rep) {
+  const size_t texels = size_t(rep.layer_count) * rep.texelsPerLayer();
+  std::string problem;
+  if (rep.grid_n < 1)
+    problem = "a grid size below 1";
+  else if (rep.texture_size < 1)
+    problem = "a map size below 1";
+  else if (!(rep.cell_size > 0.0f))
+    problem = "a cell size that is not positive";
+  else if (rep.distance.size() != texels || rep.normal.size() != texels ||
+           rep.color.size() != texels)
+    problem = "maps whose sizes do not match its layer count";
+  for (const GreyCellRecord& c : rep.cells)
+    if (problem.empty() &&
+        (c.cell >= uint32_t(rep.grid_n) * uint32_t(rep.grid_n) * uint32_t(rep.grid_n) ||
+         c.first_layer + uint32_t(std::popcount(c.projection.domainMask)) > rep.layer_count))
+      problem = "a G cell outside its grid or its maps";
+  if (!problem.empty())
+    throw Error(
+        ExitCode::Failure,
+        "The relief GPU backend was given an inconsistent representation: " + problem + ".");
+}
+
+void checkSearchOptions(const ReliefSearchOptions& o) {
+  if (o.linear_steps < 1 || o.linear_steps > kMaxLinearSteps)
+    throw Error(ExitCode::Usage, "Linear steps must be in 1.." + std::to_string(kMaxLinearSteps) +
+                                     ", not " + std::to_string(o.linear_steps) + ".");
+  if (o.binary_steps < 0 || o.binary_steps > kMaxBinarySteps)
+    throw Error(ExitCode::Usage, "Binary steps must be in 0.." + std::to_string(kMaxBinarySteps) +
+                                     ", not " + std::to_string(o.binary_steps) + ".");
+}
+
+Hit decodeHit(const glm::vec4& positionT, const glm::vec4& normal, const glm::vec4& colorHit,
+              float samples) {
+  Hit h;
+  h.samples = samples;
+  if (!(colorHit.w > 0.5f)) return h;
+  h.hit = true;
+  h.t = positionT.w;
+  h.p = glm::vec3(positionT);
+  h.n = glm::vec3(normal);
+  h.ng = h.n;  // the maps store one normal; it serves as both (as in relief_cpu.cpp)
+  h.color = glm::vec3(colorHit);
+  h.prim = kNoPrim;
+  return h;
+}
+
+}  // namespace
+
+const char* primaryPathName(PrimaryPath p) {
+  return p == PrimaryPath::Fragment ? "fragment" : "compute";
+}
+
+const char* mapStorageName(MapStorage m) {
+  return m == MapStorage::Textures ? "textures" : "buffers";
+}
+
+void ReliefGpuTiming::add(const ReliefGpuTiming& t) {
+  gpu_seconds += t.gpu_seconds;
+  device_seconds += t.device_seconds;
+  wall_seconds += t.wall_seconds;
+  rays += t.rays;
+  batches += t.batches;
+  dispatches += t.dispatches;
+}
+
+ReliefGpuBackend::ReliefGpuBackend(GlContext& context, const Representation& rep,
+                                   ReliefSearchOptions options, ReliefGpuOptions gpu_options)
+    : context_(context), options_(options) {
+  checkRepresentation(rep);
+  checkSearchOptions(options);
+  // Bound each dispatch by its worst case, the samples the search's loop bounds allow per ray
+  // (reliefMaxLinearSamples in relief_trace.glsl, plus the bisection), not by typical rays.
+  const size_t maxSamplesPerRay =
+      size_t(2 * rep.grid_n * (options.linear_steps + 3) + 4 + options.binary_steps);
+  rays_per_dispatch_ = std::clamp<size_t>(kMaxSamplesPerDispatch / maxSamplesPerRay, kLocalSize,
+                                          kMaxRaysPerDispatch);
+  grid_lo_ = rep.grid_lo;
+  cell_size_ = rep.cell_size;
+  grid_n_ = rep.grid_n;
+  map_size_ = rep.texture_size;
+  cell_count_ = rep.cells.size();
+
+  const int n = rep.grid_n;
+  const std::vector<int32_t> entries = buildCellEntryTable(rep);
+  cell_entries_ = GlTexture::create3D(GL_R32I, n, n, n, GL_NEAREST, "relief cell entries");
+  cell_entries_.upload(GL_RED_INTEGER, GL_INT, entries.data());
+  representation_bytes_ += entries.size() * sizeof(int32_t);
+
+  std::vector<glsl::ReliefGpuCell> records(rep.cells.size());
+  for (size_t g = 0; g < rep.cells.size(); ++g) {
+    const GreyCellRecord& c = rep.cells[g];
+    records[g].origin = glm::vec4(c.projection.origin, 0.0f);
+    records[g].axis = glm::vec4(c.projection.axis, 0.0f);
+    records[g].meta =
+        glm::uvec4(uint32_t(c.projection.kind), c.projection.domainMask, c.first_layer, c.cell);
+  }
+  cells_ = GlBuffer::fromSpan(std::span<const glsl::ReliefGpuCell>(records), GL_DYNAMIC_STORAGE_BIT,
+                              "relief G cells");
+  representation_bytes_ += cells_.size();
+
+  map_storage_ = gpu_options.map_storage;
+  const size_t maxBlock = size_t(glInteger(GL_MAX_SHADER_STORAGE_BLOCK_SIZE));
+  if (map_storage_ == MapStorage::Buffers &&
+      size_t(rep.layer_count) * rep.texelsPerLayer() * sizeof(uint32_t) > maxBlock)
+    map_storage_ = MapStorage::Textures;
+  if (map_storage_ == MapStorage::Buffers)
+    uploadMapBuffers(rep);
+  else
+    uploadMapTextures(rep);
+
+  if (context_.maxComputeWorkGroupSize(0) < int(kLocalSize) ||
+      context_.maxComputeWorkGroupInvocations() < int(kLocalSize))
+    throw Error(ExitCode::Failure,
+                "The GPU's compute work groups are smaller than the relief "
+                "search's " +
+                    std::to_string(kLocalSize) + " invocations.");
+  std::vector<std::string> computeFiles = kSearchFiles;
+  computeFiles.push_back("relief_batch.comp");
+  compute_ = buildComputeProgram(computeFiles, shaderDefines());
+  if (compute_.computeLocalSize() != glm::uvec3(kLocalSize, 1, 1))
+    throw Error(ExitCode::Failure, "relief_batch.comp's local size is not the backend's.");
+  setSearchUniforms(compute_);
+  glCreateVertexArrays(1, &vertex_array_);
+  checkGlError("uploading the relief representation");
+}
+
+void ReliefGpuBackend::uploadMapTextures(const Representation& rep) {
+  // Tiling (relief_storage.glsl): as few tiles per slice as make the layers fit.
+  const size_t layers = std::max<size_t>(rep.layer_count, 1);
+  const size_t maxSlices = size_t(glInteger(GL_MAX_ARRAY_TEXTURE_LAYERS));
+  const int tileShift = layers <= maxSlices ? 0 : log2Ceil((layers + maxSlices - 1) / maxSlices);
+  tile_shift_x_ = (tileShift + 1) / 2;
+  tile_shift_slice_ = tileShift;
+  const int T = rep.texture_size;
+  const size_t tilesPerSlice = size_t(1) << tile_shift_slice_;
+  const int width = T << tile_shift_x_;
+  const int height = T << (tile_shift_slice_ - tile_shift_x_);
+  const int slices = int((layers + tilesPerSlice - 1) / tilesPerSlice);
+  if (width > glInteger(GL_MAX_TEXTURE_SIZE) || height > glInteger(GL_MAX_TEXTURE_SIZE))
+    throw Error(ExitCode::Failure,
+                "The representation's " + std::to_string(rep.layer_count) + " map layers of " +
+                    std::to_string(T) + "^2 texels do not fit this GPU's array textures (" +
+                    std::to_string(maxSlices) + " slices of at most " +
+                    std::to_string(glInteger(GL_MAX_TEXTURE_SIZE)) + "^2 texels).");
+  distance_ =
+      GlTexture::create2DArray(GL_R16, width, height, slices, GL_NEAREST, "relief distance map");
+  normal_ =
+      GlTexture::create2DArray(GL_R32UI, width, height, slices, GL_NEAREST, "relief normal map");
+  color_ =
+      GlTexture::create2DArray(GL_R32UI, width, height, slices, GL_NEAREST, "relief color map");
+  const size_t slotTexels = size_t(width) * size_t(height) * size_t(slices);
+  representation_bytes_ += slotTexels * (2 + 4 + 4);
+  if (rep.layer_count > 0) {
+    if (tile_shift_slice_ == 0) {
+      const glm::ivec3 extent(T, T, int(rep.layer_count));
+      distance_.upload(GL_RED, GL_UNSIGNED_SHORT, rep.distance.data(), glm::ivec3(0), extent);
+      normal_.upload(GL_RED_INTEGER, GL_UNSIGNED_INT, rep.normal.data(), glm::ivec3(0), extent);
+      color_.upload(GL_RED_INTEGER, GL_UNSIGNED_INT, rep.color.data(), glm::ivec3(0), extent);
+    } else {
+      const size_t per = rep.texelsPerLayer();
+      for (uint32_t l = 0; l < rep.layer_count; ++l) {
+        const uint32_t tile = l & uint32_t(tilesPerSlice - 1);
+        const glm::ivec3 at(int(tile & ((1u << tile_shift_x_) - 1)) * T,
+                            int(tile >> tile_shift_x_) * T, int(l >> tile_shift_slice_));
+        const glm::ivec3 extent(T, T, 1);
+        distance_.upload(GL_RED, GL_UNSIGNED_SHORT, rep.distance.data() + l * per, at, extent);
+        normal_.upload(GL_RED_INTEGER, GL_UNSIGNED_INT, rep.normal.data() + l * per, at, extent);
+        color_.upload(GL_RED_INTEGER, GL_UNSIGNED_INT, rep.color.data() + l * per, at, extent);
+      }
+    }
+  }
+}
+
+void ReliefGpuBackend::uploadMapBuffers(const Representation& rep) {
+  // Two distance codes per uint (relief_layout.glsl); an odd count gets a zero code of padding.
+  std::vector<uint16_t> distance = rep.distance;
+  if (distance.size() % 2 != 0) distance.push_back(0);
+  distance_buffer_ = GlBuffer::fromSpan(std::span<const uint16_t>(distance), GL_DYNAMIC_STORAGE_BIT,
+                                        "relief distance map");
+  normal_buffer_ = GlBuffer::fromSpan(std::span<const uint32_t>(rep.normal), GL_DYNAMIC_STORAGE_BIT,
+                                      "relief normal map");
+  color_buffer_ = GlBuffer::fromSpan(std::span<const uint32_t>(rep.color), GL_DYNAMIC_STORAGE_BIT,
+                                     "relief color map");
+  representation_bytes_ += distance_buffer_.size() + normal_buffer_.size() + color_buffer_.size();
+}
+
+std::vector<ShaderDefine> ReliefGpuBackend::shaderDefines() const {
+  if (map_storage_ == MapStorage::Buffers) return {{"RELIEF_MAPS_IN_BUFFERS", ""}};
+  return {};
+}
+
+ReliefGpuBackend::~ReliefGpuBackend() {
+  if (framebuffer_ != 0) glDeleteFramebuffers(1, &framebuffer_);
+  if (vertex_array_ != 0) glDeleteVertexArrays(1, &vertex_array_);
+}
+
+size_t ReliefGpuBackend::batchBytes() const {
+  const size_t pixels = size_t(framebuffer_size_.x) * size_t(framebuffer_size_.y);
+  // Three RGBA32F attachments, the 32F depth buffer, the R32UI samples image.
+  return rays_.size() + hits_.size() + pixels * (3 * 16 + 4 + 4);
+}
+
+void ReliefGpuBackend::setSearchUniforms(const GlProgram& p) const {
+  p.setUniform("uGridLo", grid_lo_);
+  p.setUniform("uCellSize", cell_size_);
+  p.setUniform("uGridN", grid_n_);
+  p.setUniform("uMapSize", map_size_);
+  p.setUniform("uLinearSteps", options_.linear_steps);
+  p.setUniform("uBinarySteps", options_.binary_steps);
+  p.setUniform("uMapTileShiftX", tile_shift_x_);
+  p.setUniform("uMapTileShiftSlice", tile_shift_slice_);
+}
+
+void ReliefGpuBackend::bindRepresentation() const {
+  cells_.bindBase(GL_SHADER_STORAGE_BUFFER, GLuint(glsl::kReliefCellBinding));
+  cell_entries_.bindUnit(GLuint(glsl::kReliefCellEntryUnit));
+  if (map_storage_ == MapStorage::Buffers) {
+    distance_buffer_.bindBase(GL_SHADER_STORAGE_BUFFER, GLuint(glsl::kReliefDistanceBinding));
+    normal_buffer_.bindBase(GL_SHADER_STORAGE_BUFFER, GLuint(glsl::kReliefNormalBinding));
+    color_buffer_.bindBase(GL_SHADER_STORAGE_BUFFER, GLuint(glsl::kReliefColorBinding));
+  } else {
+    distance_.bindUnit(GLuint(glsl::kReliefDistanceUnit));
+    normal_.bindUnit(GLuint(glsl::kReliefNormalUnit));
+    color_.bindUnit(GLuint(glsl::kReliefColorUnit));
+  }
+}
+
+void ReliefGpuBackend::ensureRayBuffer(size_t rays) {
+  if (rays <= ray_capacity_) return;
+  rays_ =
+      GlBuffer(rays * sizeof(glsl::ReliefGpuRay), nullptr, GL_DYNAMIC_STORAGE_BIT, "relief rays");
+  ray_capacity_ = rays;
+}
+
+void ReliefGpuBackend::ensureHitBuffer(size_t rays) {
+  if (rays <= hit_capacity_) return;
+  hits_ =
+      GlBuffer(rays * sizeof(glsl::ReliefGpuHit), nullptr, GL_DYNAMIC_STORAGE_BIT, "relief hits");
+  hit_capacity_ = rays;
+  read_back_.resize(rays);
+}
+
+void ReliefGpuBackend::trace(std::span<const Ray> rays, std::span<Hit> hits,
+                             const BatchHints& hints) {
+  if (primary_path_ == PrimaryPath::Fragment && camera_ && hints.coherent &&
+      hints.image_width == camera_->width && isCameraImage(*camera_, rays))
+    traceFragment(*camera_, rays, hits);
+  else
+    traceCompute(rays, hits);
+}
+
+void ReliefGpuBackend::traceCompute(std::span<const Ray> rays, std::span<Hit> hits) {
+  if (hits.size() != rays.size())
+    throw Error(ExitCode::Failure, "trace() needs one hit slot per ray.");
+  const Clock::time_point t0 = Clock::now();
+  ReliefGpuTiming timing;
+  timing.rays = rays.size();
+  timing.batches = 1;
+  const size_t maxBlock = size_t(glInteger(GL_MAX_SHADER_STORAGE_BLOCK_SIZE));
+  const size_t segment =
+      std::min({kMaxRaysPerSegment, rays.size(), maxBlock / sizeof(glsl::ReliefGpuHit)});
+  if (!rays.empty()) {
+    ensureRayBuffer(segment);
+    ensureHitBuffer(segment);
+  }
+  compute_.use();
+  bindRepresentation();
+  rays_.bindBase(GL_SHADER_STORAGE_BUFFER, GLuint(glsl::kReliefRayBinding));
+  hits_.bindBase(GL_SHADER_STORAGE_BUFFER, GLuint(glsl::kReliefHitBinding));
+  for (size_t base = 0; base < rays.size(); base += segment) {
+    const size_t count = std::min(segment, rays.size() - base);
+    rays_.upload(rays.data() + base, count * sizeof(Ray));
+    GlTimerQuery timer;
+    const Clock::time_point dispatched = Clock::now();
+    timer.begin();
+    for (size_t d = 0; d < count; d += rays_per_dispatch_) {
+      const size_t chunk = std::min(rays_per_dispatch_, count - d);
+      compute_.setUniform("uRayBase", unsigned(d));
+      compute_.setUniform("uRayCount", unsigned(chunk));
+      dispatchCompute(
+          workGroupsFor(glm::uvec3(unsigned(chunk), 1, 1), glm::uvec3(kLocalSize, 1, 1)));
+      ++timing.dispatches;
+    }
+    timer.end();
+    glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT);
+    GlFence().wait("the relief search of " + std::to_string(count) + " rays");
+    timing.device_seconds += secondsSince(dispatched);
+    hits_.download(read_back_.data(), count * sizeof(glsl::ReliefGpuHit));
+    timing.gpu_seconds += std::chrono::duration<double>(timer.result()).count();
+    for (size_t i = 0; i < count; ++i) {
+      const glsl::ReliefGpuHit& g = read_back_[i];
+      hits[base + i] = decodeHit(g.positionT, g.normalSamples, g.colorHit, g.normalSamples.w);
+    }
+  }
+  timing.wall_seconds = secondsSince(t0);
+  last_ = timing;
+  total_.add(timing);
+}
+
+double ReliefGpuBackend::warmUp(bool fragment) {
+  const Clock::time_point t0 = Clock::now();
+  const ReliefGpuTiming last = last_, total = total_;
+  // A small camera looking at the grid's center from outside it, along a diagonal so the rays
+  // cross G cells, W cells and the grid's boundary: every branch of the search gets compiled.
+  const glm::vec3 center = grid_lo_ + glm::vec3(0.5f * cell_size_ * float(grid_n_));
+  Camera camera;
+  camera.target = center;
+  camera.eye = center + glm::vec3(2.0f * cell_size_ * float(grid_n_));
+  camera.width = camera.height = kWarmUpImageSide;
+  const std::vector<Ray> rays = camera.generateRays();
+  std::vector<Hit> hits(rays.size());
+  traceCompute(rays, hits);
+  if (fragment) traceFragment(camera, rays, hits);
+  if (camera_) {
+    // The set camera's batch sizes the buffers now, and clearing them touches their pages: on
+    // llvmpipe buffer storage is fresh host memory whose first writes fault page by page, about
+    // 0.1 s for a 512^2 batch that would otherwise land in the first traced pass.
+    const size_t pixels = size_t(camera_->width) * size_t(camera_->height);
+    const size_t maxBlock = size_t(glInteger(GL_MAX_SHADER_STORAGE_BLOCK_SIZE));
+    const size_t segment =
+        std::min({kMaxRaysPerSegment, pixels, maxBlock / sizeof(glsl::ReliefGpuHit)});
+    ensureRayBuffer(fragment ? std::max(segment, pixels) : segment);
+    ensureHitBuffer(segment);
+    rays_.clearToZero();
+    hits_.clearToZero();
+    std::fill(read_back_.begin(), read_back_.end(), glsl::ReliefGpuHit{});
+    if (fragment) ensureFramebuffer(camera_->width, camera_->height);
+    finishGpuWork("the relief backend's warm-up");
+  }
+  last_ = last;
+  total_ = total;
+  return secondsSince(t0);
+}
+
+bool ReliefGpuBackend::isCameraImage(const Camera& camera, std::span<const Ray> rays) const {
+  if (rays.size() != size_t(camera.width) * size_t(camera.height) || rays.empty()) return false;
+  for (const Ray& r : rays)
+    if (r.o != camera.eye || !(r.tmax > r.tmin)) return false;
+  // Directions: the corners and the center, bit for bit (generateRays and generateRay share the
+  // arithmetic); a batch that passes is the camera's image.
+  const int w = camera.width, h = camera.height;
+  for (glm::ivec2 px : {glm::ivec2(0, 0), glm::ivec2(w - 1, 0), glm::ivec2(0, h - 1),
+                        glm::ivec2(w - 1, h - 1), glm::ivec2(w / 2, h / 2)}) {
+    const Ray expected = camera.generateRay(px.x, px.y);
+    if (std::memcmp(&expected.d, &rays[size_t(px.y) * size_t(w) + size_t(px.x)].d,
+                    sizeof(glm::vec3)) != 0)
+      return false;
+  }
+  return true;
+}
+
+void ReliefGpuBackend::ensureFramebuffer(int width, int height) {
+  if (framebuffer_ != 0 && framebuffer_size_ == glm::ivec2(width, height)) return;
+  if (framebuffer_ != 0) glDeleteFramebuffers(1, &framebuffer_);
+  framebuffer_ = 0;
+  framebuffer_size_ = glm::ivec2(0);
+  position_target_ = GlTexture::create2D(GL_RGBA32F, width, height, GL_NEAREST, "relief positions");
+  normal_target_ = GlTexture::create2D(GL_RGBA32F, width, height, GL_NEAREST, "relief normals");
+  color_target_ = GlTexture::create2D(GL_RGBA32F, width, height, GL_NEAREST, "relief colors");
+  depth_target_ =
+      GlTexture::create2D(GL_DEPTH_COMPONENT32F, width, height, GL_NEAREST, "relief depth");
+  samples_image_ = GlTexture::create2D(GL_R32UI, width, height, GL_NEAREST, "relief samples");
+  glCreateFramebuffers(1, &framebuffer_);
+  glNamedFramebufferTexture(framebuffer_, GL_COLOR_ATTACHMENT0 + glsl::kReliefPositionAttachment,
+                            position_target_.id(), 0);
+  glNamedFramebufferTexture(framebuffer_, GL_COLOR_ATTACHMENT0 + glsl::kReliefNormalAttachment,
+                            normal_target_.id(), 0);
+  glNamedFramebufferTexture(framebuffer_, GL_COLOR_ATTACHMENT0 + glsl::kReliefColorAttachment,
+                            color_target_.id(), 0);
+  glNamedFramebufferTexture(framebuffer_, GL_DEPTH_ATTACHMENT, depth_target_.id(), 0);
+  const GLenum buffers[3] = {GL_COLOR_ATTACHMENT0 + glsl::kReliefPositionAttachment,
+                             GL_COLOR_ATTACHMENT0 + glsl::kReliefNormalAttachment,
+                             GL_COLOR_ATTACHMENT0 + glsl::kReliefColorAttachment};
+  glNamedFramebufferDrawBuffers(framebuffer_, 3, buffers);
+  const GLenum status = glCheckNamedFramebufferStatus(framebuffer_, GL_FRAMEBUFFER);
+  if (status != GL_FRAMEBUFFER_COMPLETE)
+    throw Error(ExitCode::Failure, "The relief fragment path's framebuffer of " +
+                                       std::to_string(width) + "x" + std::to_string(height) +
+                                       " is incomplete (status " + std::to_string(status) + ").");
+  framebuffer_size_ = glm::ivec2(width, height);
+}
+
+void ReliefGpuBackend::traceFragment(const Camera& camera, std::span<const Ray> rays,
+                                     std::span<Hit> hits) {
+  if (hits.size() != rays.size())
+    throw Error(ExitCode::Failure, "trace() needs one hit slot per ray.");
+  if (!isCameraImage(camera, rays))
+    throw Error(ExitCode::Failure,
+                "The relief fragment path traces a camera's primary rays only; this batch of " +
+                    std::to_string(rays.size()) + " rays is not the camera's " +
+                    std::to_string(camera.width) + "x" + std::to_string(camera.height) + " image.");
+  const size_t maxBlock = size_t(glInteger(GL_MAX_SHADER_STORAGE_BLOCK_SIZE));
+  if (rays.size() * sizeof(glsl::ReliefGpuRay) > maxBlock)
+    throw Error(ExitCode::Failure,
+                "A " + std::to_string(camera.width) + "x" + std::to_string(camera.height) +
+                    " image is more rays than the fragment path can read in one storage block "
+                    "on this GPU (GL_MAX_SHADER_STORAGE_BLOCK_SIZE " +
+                    std::to_string(maxBlock) + " bytes); use the compute path.");
+  if (fragment_.id() == 0) {
+    // Built on first use: a compute-only run (secondary rays, tests) never pays for it.
+    std::vector<ShaderFile> vertex = {embeddedShaderFile("relief_layout.glsl"),
+                                      embeddedShaderFile("relief_cells.vert")};
+    std::vector<ShaderFile> fragment;
+    for (const std::string& f : kSearchFiles) fragment.push_back(embeddedShaderFile(f));
+    fragment.push_back(embeddedShaderFile("relief_cells.frag"));
+    fragment_ =
+        buildProgram("relief cells", {{GL_VERTEX_SHADER, vertex}, {GL_FRAGMENT_SHADER, fragment}},
+                     shaderDefines());
+    setSearchUniforms(fragment_);
+  }
+  const Clock::time_point t0 = Clock::now();
+  ReliefGpuTiming timing;
+  timing.rays = rays.size();
+  timing.batches = 1;
+  timing.path = PrimaryPath::Fragment;
+  const int w = camera.width, h = camera.height;
+  ensureRayBuffer(rays.size());
+  rays_.upload(rays.data(), rays.size() * sizeof(Ray));
+  ensureFramebuffer(w, h);
+
+  // Depth from t: the farthest grid corner bounds every t of a ray from the eye.
+  float farthest = 0.0f;
+  for (int c = 0; c < 8; ++c) {
+    const glm::vec3 corner =
+        grid_lo_ + cell_size_ * float(grid_n_) *
+                       glm::vec3(float(c & 1), float((c >> 1) & 1), float((c >> 2) & 1));
+    farthest = std::max(farthest, glm::length(corner - camera.eye));
+  }
+  const float far = kFarPlaneMargin * farthest + cell_size_;
+  const float near = kNearPlaneFraction * far;
+  glm::mat4 projection =
+      glm::perspective(glm::radians(camera.fov_y_deg), float(w) / float(h), near, far);
+  // Image rows run down (camera.h) and GL's window rows up: flipping clip-space y makes
+  // framebuffer row r image row r, so the read-back needs no reordering.
+  projection[1][1] = -projection[1][1];
+  const glm::mat4 viewProjection = projection * glm::lookAt(camera.eye, camera.target, camera.up);
+
+  const GLfloat zero[4] = {0.0f, 0.0f, 0.0f, 0.0f};
+  const GLfloat one = 1.0f;
+  for (int a : {glsl::kReliefPositionAttachment, glsl::kReliefNormalAttachment,
+                glsl::kReliefColorAttachment})
+    glClearNamedFramebufferfv(framebuffer_, GL_COLOR, a, zero);
+  glClearNamedFramebufferfv(framebuffer_, GL_DEPTH, 0, &one);
+  const GLuint noSamples = 0;
+  glClearTexImage(samples_image_.id(), 0, GL_RED_INTEGER, GL_UNSIGNED_INT, &noSamples);
+
+  glBindFramebuffer(GL_FRAMEBUFFER, framebuffer_);
+  glViewport(0, 0, w, h);
+  glEnable(GL_DEPTH_TEST);
+  glDepthFunc(GL_LESS);
+  glDepthMask(GL_TRUE);
+  glDisable(GL_BLEND);
+  // Each box's back faces: they cover the same pixels as its front faces when the eye is outside
+  // the box, and still cover them when it is inside. The flip above mirrors the winding, so GL's
+  // "front" (counter-clockwise on screen) is a clockwise triangle of relief_cells.vert.
+  glEnable(GL_CULL_FACE);
+  glFrontFace(GL_CW);
+  glCullFace(GL_FRONT);
+  fragment_.use();
+  fragment_.setUniform("uViewProjection", viewProjection);
+  fragment_.setUniform("uImageWidth", w);
+  fragment_.setUniform("uDepthScale", 1.0f / far);
+  bindRepresentation();
+  rays_.bindBase(GL_SHADER_STORAGE_BUFFER, GLuint(glsl::kReliefRayBinding));
+  samples_image_.bindImage(GLuint(glsl::kReliefSamplesImageUnit), GL_READ_WRITE);
+  glBindVertexArray(vertex_array_);
+  GlTimerQuery timer;
+  const Clock::time_point drawn = Clock::now();
+  timer.begin();
+  glDrawArraysInstanced(GL_TRIANGLES, 0, 36, GLsizei(cell_count_));
+  timer.end();
+  ++timing.dispatches;
+  glBindVertexArray(0);
+  glDisable(GL_CULL_FACE);
+  glFrontFace(GL_CCW);
+  glCullFace(GL_BACK);
+  glDisable(GL_DEPTH_TEST);
+  glBindFramebuffer(GL_FRAMEBUFFER, 0);
+  glMemoryBarrier(GL_SHADER_IMAGE_ACCESS_BARRIER_BIT | GL_TEXTURE_UPDATE_BARRIER_BIT |
+                  GL_FRAMEBUFFER_BARRIER_BIT);
+  GlFence().wait("the relief fragment path's " + std::to_string(w) + "x" + std::to_string(h) +
+                 " image");
+  timing.device_seconds = secondsSince(drawn);
+
+  const size_t pixels = rays.size();
+  FragmentReadBack& rb = fragment_read_back_;
+  rb.positions.resize(pixels);
+  rb.normals.resize(pixels);
+  rb.colors.resize(pixels);
+  rb.samples.resize(pixels);
+  position_target_.download(GL_RGBA, GL_FLOAT, rb.positions.data(), pixels * sizeof(glm::vec4));
+  normal_target_.download(GL_RGBA, GL_FLOAT, rb.normals.data(), pixels * sizeof(glm::vec4));
+  color_target_.download(GL_RGBA, GL_FLOAT, rb.colors.data(), pixels * sizeof(glm::vec4));
+  samples_image_.download(GL_RED_INTEGER, GL_UNSIGNED_INT, rb.samples.data(),
+                          pixels * sizeof(uint32_t));
+  timing.gpu_seconds = std::chrono::duration<double>(timer.result()).count();
+  for (size_t i = 0; i < pixels; ++i)
+    hits[i] = decodeHit(rb.positions[i], rb.normals[i], rb.colors[i], float(rb.samples[i]));
+  timing.wall_seconds = secondsSince(t0);
+  last_ = timing;
+  total_.add(timing);
+}
+
+}  // namespace cr

@@ -1,0 +1,291 @@
+// SPDX-License-Identifier: MIT
+// cuberelief render: the relief render of a .ccr model, the product. Writes what trace-ref writes
+// (camera.json, primary/reflected/refracted.exr, shaded.png, stats.json), with the `samples`
+// channel added, so `compare` diffs the two channel by channel.
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "aov.h"
+#include "camera.h"
+#include "ccr_format.h"
+#include "commands.h"
+#include "error.h"
+#include "fileutil.h"
+#include "gl_context.h"
+#include "mesh.h"
+#include "relief_cpu.h"
+#include "relief_gpu.h"
+#include "render_options.h"
+
+namespace cr::cmd {
+
+namespace {
+
+struct RenderArgs {
+  std::string model;
+  std::string out;
+  RenderOptions render;
+  std::string mesh;
+  ReliefSearchOptions search;
+  std::string gl_device = "auto";
+  bool gl_debug = false;
+  std::string backend = "gpu";
+  std::string primary = "auto";
+  std::string maps = "buffers";
+};
+
+// Which primary path `--primary auto` takes: the faster one on llvmpipe (two cores), bunny00 at
+// N = 8, 512x512, views 0 and 6, maps in buffers: compute 0.9-1.2 Mrays/s, fragment 0.55-0.75
+// (wall, every run of three). The compute path searches the grid once per pixel and stops at the
+// first hit; the fragment path searches every G-cell box on the pixel (15.6 against 8.1 samples
+// per ray on view 0) and then sorts them out with the depth test.
+constexpr PrimaryPath kDefaultPrimaryPath = PrimaryPath::Compute;
+
+int parseGlDevice(const std::string& s) {
+  if (s == "auto") return kGlDeviceAuto;
+  if (s == "surfaceless") return kGlDeviceSurfaceless;
+  try {
+    size_t used = 0;
+    const int k = std::stoi(s, &used);
+    if (used == s.size() && k >= 0) return k;
+  } catch (const std::exception&) {
+  }
+  throw Error(ExitCode::Usage, "--gl-device '" + s +
+                                   "' must be auto, surfaceless or an EGL device index (as "
+                                   "cuberelief_gl_probe --list prints them).");
+}
+
+// Frames standard views like trace-ref does: on the source mesh's bounds when the mesh is given,
+// else on the G cells' boxes (the .ccr file does not store the mesh's bounds; the G cells hold
+// the surface, so their union is within a cell of them). For pixel-exact comparisons pass
+// trace-ref's camera.json with --camera.
+Bounds3 viewBounds(const RenderArgs& a, const Representation& rep) {
+  if (!a.mesh.empty()) return loadMesh(a.mesh).bounds;
+  Bounds3 b;
+  const uint32_t n = uint32_t(rep.grid_n);
+  for (const GreyCellRecord& c : rep.cells) {
+    const glm::vec3 ijk(float(c.cell % n), float(c.cell / n % n), float(c.cell / (n * n)));
+    b.extend(rep.grid_lo + rep.cell_size * ijk);
+    b.extend(rep.grid_lo + rep.cell_size * (ijk + glm::vec3(1.0f)));
+  }
+  if (b.empty()) {
+    b.extend(rep.grid_lo);
+    b.extend(rep.grid_lo + glm::vec3(rep.cell_size * float(rep.grid_n)));
+  }
+  return b;
+}
+
+// Forwards to the backend and keeps each trace() call's GPU timing, so the report can give GPU
+// time per ray kind (renderAll makes one call per ray kind that has live rays, in kind order).
+class TimedGpuBackend final : public RayBackend {
+ public:
+  explicit TimedGpuBackend(ReliefGpuBackend& gpu) : gpu_(gpu) {}
+  std::string name() const override { return gpu_.name(); }
+  void trace(std::span<const Ray> rays, std::span<Hit> hits, const BatchHints& hints) override {
+    gpu_.trace(rays, hits, hints);
+    calls_.push_back(gpu_.lastTiming());
+  }
+  const std::vector<ReliefGpuTiming>& calls() const { return calls_; }
+
+ private:
+  ReliefGpuBackend& gpu_;
+  std::vector<ReliefGpuTiming> calls_;
+};
+
+double samplesPerRay(const RayPass& p) {
+  double sum = 0.0;
+  for (const Hit& h : p.hits) sum += double(h.samples);
+  return p.active ? sum / double(p.active) : 0.0;
+}
+
+void runRender(const RenderArgs& a) {
+  if (a.backend != "gpu" && a.backend != "cpu")
+    throw Error(ExitCode::Usage, "--backend '" + a.backend + "' must be gpu or cpu.");
+  PrimaryPath primary = kDefaultPrimaryPath;
+  if (a.primary == "fragment")
+    primary = PrimaryPath::Fragment;
+  else if (a.primary == "compute")
+    primary = PrimaryPath::Compute;
+  else if (a.primary != "auto")
+    throw Error(ExitCode::Usage,
+                "--primary '" + a.primary + "' must be auto, fragment or compute.");
+
+  ReliefGpuOptions gpuOptions;
+  if (a.maps == "textures")
+    gpuOptions.map_storage = MapStorage::Textures;
+  else if (a.maps != "buffers")
+    throw Error(ExitCode::Usage, "--gpu-maps '" + a.maps + "' must be buffers or textures.");
+
+  GlOptions gl;
+  gl.device = parseGlDevice(a.gl_device);
+  gl.debug = a.gl_debug;
+
+  const Representation rep = loadRepresentation(a.model);
+  const Camera camera = resolveCamera(a.render, viewBounds(a, rep));
+  std::printf("model %s: N = %d, T = %d, %zu G cells, %u map layers\n", a.model.c_str(), rep.grid_n,
+              rep.texture_size, rep.cells.size(), rep.layer_count);
+  ensureDirectory(a.out);
+
+  IntegratorOptions integ;
+  integ.ior = a.render.ior;
+  nlohmann::json stats = {{"model", a.model},
+                          {"grid_n", rep.grid_n},
+                          {"texture_size", rep.texture_size},
+                          {"grey_cells", rep.cells.size()},
+                          {"map_layers", rep.layer_count},
+                          {"linear_steps", a.search.linear_steps},
+                          {"binary_steps", a.search.binary_steps},
+                          {"ior", a.render.ior},
+                          {"camera", cameraToJson(camera)}};
+  std::string note;
+  RenderResult result;
+  std::vector<ReliefGpuTiming> gpuCalls;
+  if (a.backend == "cpu") {
+    ReliefCpuBackend backend(rep, a.search);
+    result = renderAll(backend, camera, integ);
+    note = "cuberelief render (relief-cpu oracle)";
+    stats["backend"] = "relief-cpu";
+  } else {
+    std::optional<GlContext> context;
+    try {
+      context.emplace(gl);
+    } catch (const Error& e) {
+      if (e.code() != ExitCode::NoGL) throw;
+      throw Error(ExitCode::NoGL,
+                  std::string(e.what()) + " (--backend cpu renders the same search without GL)");
+    }
+    std::printf("GL: %s, %s (%s)\n", context->renderer().c_str(), context->version().c_str(),
+                context->eglDescription().c_str());
+    ReliefGpuBackend gpu(*context, rep, a.search, gpuOptions);
+    gpu.setPrimaryPath(primary);
+    gpu.setCamera(camera);
+    // First-use shader compilation is not ray tracing; trace-ref likewise leaves out its BVH build.
+    const double warmUp = gpu.warmUp(primary == PrimaryPath::Fragment);
+    constexpr double kMiB = 1024.0 * 1024.0;
+    std::printf(
+        "relief GPU backend: maps in %s; %.1f MiB on the GPU (representation %.1f, batch %.1f); "
+        "warm-up %.3f s\n",
+        mapStorageName(gpu.mapStorage()), double(gpu.gpuBytes()) / kMiB,
+        double(gpu.representationBytes()) / kMiB, double(gpu.batchBytes()) / kMiB, warmUp);
+    stats["warm_up_seconds"] = warmUp;
+    TimedGpuBackend timed(gpu);
+    result = renderAll(timed, camera, integ);
+    gpuCalls = timed.calls();
+    if (context->debug() && context->hasSevereDebugMessages())
+      std::fprintf(stderr, "cuberelief: GL reported:\n%s\n",
+                   context->describeSevereDebugMessages().c_str());
+    note =
+        "cuberelief render (relief-gpu, " + context->renderer() + ", " + context->version() + ")";
+    stats["backend"] = "relief-gpu";
+    stats["primary_path"] = primaryPathName(primary);
+    stats["gpu_maps"] = mapStorageName(gpu.mapStorage());
+    stats["gl_renderer"] = context->renderer();
+    stats["gl_version"] = context->version();
+    stats["gl_vendor"] = context->vendor();
+    stats["egl"] = context->eglDescription();
+    stats["gpu_bytes"] = gpu.gpuBytes();
+    stats["gpu_batch_bytes"] = gpu.batchBytes();
+    stats["gpu_representation_bytes"] = gpu.representationBytes();
+  }
+
+  namespace fs = std::filesystem;
+  writeCameraJson(camera, (fs::path(a.out) / "camera.json").string());
+  for (RayKind k : {RayKind::Primary, RayKind::Reflected, RayKind::Refracted})
+    writeRayPassExr(result.pass(k), camera.width, camera.height,
+                    (fs::path(a.out) / (std::string(rayKindName(k)) + ".exr")).string(), true,
+                    note);
+  writeShadedPng(result, a.render.ior, (fs::path(a.out) / "shaded.png").string());
+
+  nlohmann::json kinds = passStatsJson(result);
+  // GPU timings per kind: the calls are in kind order, one per kind with live rays.
+  size_t call = 0;
+  std::vector<std::optional<ReliefGpuTiming>> perKind(kRayKindCount);
+  for (int k = 0; k < kRayKindCount; ++k)
+    if (result.passes[k].active > 0 && call < gpuCalls.size()) perKind[k] = gpuCalls[call++];
+  for (int k = 0; k < kRayKindCount; ++k) {
+    const RayPass& p = result.passes[k];
+    nlohmann::json& j = kinds[rayKindName(RayKind(k))];
+    j["samples_per_ray"] = samplesPerRay(p);
+    if (perKind[k]) {
+      // gpu_seconds: GL timer queries (which time only draws on llvmpipe: relief_gpu.h);
+      // device_seconds: dispatch or draw until its fence, without transfers.
+      j["gpu_seconds"] = perKind[k]->gpu_seconds;
+      j["device_seconds"] = perKind[k]->device_seconds;
+      j["wall_seconds_backend"] = perKind[k]->wall_seconds;
+      j["device_rays_per_second"] =
+          perKind[k]->device_seconds > 0.0 ? double(p.active) / perKind[k]->device_seconds : 0.0;
+      j["dispatches"] = perKind[k]->dispatches;
+      j["path"] = primaryPathName(perKind[k]->path);
+    }
+  }
+  stats["kinds"] = kinds;
+  writeFileAtomic((fs::path(a.out) / "stats.json").string(), stats.dump(2) + "\n");
+
+  // Mrays/s: the whole trace call (as trace-ref reports Embree's); device Mrays/s: the search
+  // alone (dispatch or draw until its fence); GPU ms: GL_TIME_ELAPSED, about 0 for compute on
+  // llvmpipe, whose timer queries time only the rasterizer (relief_gpu.h).
+  std::printf("%-18s %10s %10s %10s %10s %10s %12s %8s\n", "ray kind", "rays", "hits", "Mrays/s",
+              "device", "GPU ms", "samples/ray", "path");
+  for (int k = 0; k < kRayKindCount; ++k) {
+    const RayPass& p = result.passes[k];
+    auto rate = [&](double seconds) {
+      return seconds > 0.0 ? double(p.active) / seconds / 1e6 : 0.0;
+    };
+    const double device = perKind[k] ? rate(perKind[k]->device_seconds) : 0.0;
+    const double timerMs = perKind[k] ? 1e3 * perKind[k]->gpu_seconds : 0.0;
+    std::printf(
+        "%-18s %10zu %10zu %10.2f %10.2f %10.2f %12.2f %8s\n", rayKindName(RayKind(k)), p.active,
+        p.hit_count, p.raysPerSecond() / 1e6, device, timerMs, samplesPerRay(p),
+        perKind[k] ? primaryPathName(perKind[k]->path) : (a.backend == "cpu" ? "cpu" : "-"));
+  }
+  std::printf(
+      "wrote %s/{camera.json, primary.exr, reflected.exr, refracted.exr, shaded.png, stats.json}\n",
+      a.out.c_str());
+}
+
+}  // namespace
+
+void registerRender(CLI::App& app) {
+  auto args = std::make_shared<RenderArgs>();
+  CLI::App* sub = app.add_subcommand(
+      "render",
+      "Render a .ccr model with the relief backend: primary, reflected and refracted rays");
+  sub->add_option("model", args->model, "Representation file (.ccr, from `cuberelief build`)")
+      ->required();
+  sub->add_option("-o,--output", args->out, "Output folder")->required();
+  addRenderOptions(*sub, args->render);
+  sub->add_option("--mesh", args->mesh,
+                  "Source mesh: frame --view on its bounds exactly as trace-ref does (without it, "
+                  "on the G cells' boxes)");
+  sub->add_option("--linear-steps", args->search.linear_steps,
+                  "Linear-search samples per cell length in G cells")
+      ->default_val(ReliefSearchOptions{}.linear_steps)
+      ->check(CLI::Range(1, 256));
+  sub->add_option("--binary-steps", args->search.binary_steps,
+                  "Bisections of the interval holding the first crossing")
+      ->default_val(ReliefSearchOptions{}.binary_steps)
+      ->check(CLI::Range(0, 24));
+  sub->add_option("--gl-device", args->gl_device,
+                  "EGL device: auto, surfaceless, or an index (cuberelief_gl_probe --list)")
+      ->default_val("auto");
+  sub->add_flag("--gl-debug", args->gl_debug,
+                "Debug GL context; prints GL errors and high-severity messages");
+  sub->add_option("--backend", args->backend, "gpu (GL) or cpu (the CPU oracle, no GL needed)")
+      ->default_val("gpu");
+  sub->add_option("--primary", args->primary,
+                  "Primary rays: fragment (rasterize the G cells, the paper's), compute, or auto "
+                  "(the faster here)")
+      ->default_val("auto");
+  sub->add_option("--gpu-maps", args->maps,
+                  "Where the GPU keeps the maps: buffers (faster on llvmpipe) or textures")
+      ->default_val("buffers");
+  sub->callback([args] { runRender(*args); });
+}
+
+}  // namespace cr::cmd
