@@ -19,24 +19,6 @@ constexpr unsigned kStreamChunk = 256;
 
 bool active(const Ray& r) { return r.tmax > r.tmin; }
 
-void setRay(const Ray& r, RTCRayHit& rh) {
-  rh.ray.org_x = r.o.x;
-  rh.ray.org_y = r.o.y;
-  rh.ray.org_z = r.o.z;
-  rh.ray.dir_x = r.d.x;
-  rh.ray.dir_y = r.d.y;
-  rh.ray.dir_z = r.d.z;
-  rh.ray.tnear = r.tmin;
-  rh.ray.tfar = r.tmax;
-  rh.ray.time = 0.0f;
-  rh.ray.mask = 0xffffffffu;
-  rh.ray.id = 0;
-  rh.ray.flags = 0;
-  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-  rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
-  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-}
-
 }  // namespace
 
 const char* embreeCallName(EmbreeCall c) {
@@ -105,7 +87,7 @@ void EmbreeBackend::traceSingle(std::span<const Ray> rays, std::span<Hit> hits) 
       hits[i] = Hit{};
       if (!active(rays[i])) continue;
       RTCRayHit rh;
-      setRay(rays[i], rh);
+      setRtcRay(rh, rays[i].o, rays[i].d, rays[i].tmin, rays[i].tmax);
       rtcIntersect1(scene_.get(), &ctx, &rh);
       if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID)
         fillHit(rays[i], rh.ray.tfar, rh.hit.primID, rh.hit.u, rh.hit.v, hits[i]);
@@ -126,7 +108,7 @@ void EmbreeBackend::traceStream(std::span<const Ray> rays, std::span<Hit> hits) 
       for (; i < r.end() && m < kStreamChunk; ++i) {
         hits[i] = Hit{};
         if (!active(rays[i])) continue;
-        setRay(rays[i], buf[m]);
+        setRtcRay(buf[m], rays[i].o, rays[i].d, rays[i].tmin, rays[i].tmax);
         slot[m++] = uint32_t(i);
       }
       if (m == 0) continue;
@@ -167,19 +149,7 @@ void EmbreeBackend::tracePackets(std::span<const Ray> rays, std::span<Hit> hits,
           const Ray& ray = rays[i];
           if (!active(ray)) continue;
           valid[k] = -1;
-          rh.ray.org_x[k] = ray.o.x;
-          rh.ray.org_y[k] = ray.o.y;
-          rh.ray.org_z[k] = ray.o.z;
-          rh.ray.dir_x[k] = ray.d.x;
-          rh.ray.dir_y[k] = ray.d.y;
-          rh.ray.dir_z[k] = ray.d.z;
-          rh.ray.tnear[k] = ray.tmin;
-          rh.ray.tfar[k] = ray.tmax;
-          rh.ray.time[k] = 0.0f;
-          rh.ray.mask[k] = 0xffffffffu;
-          rh.ray.id[k] = 0;
-          rh.ray.flags[k] = 0;
-          rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+          setRtcRay16(rh, k, ray.o, ray.d, ray.tmin, ray.tmax);
         }
         rtcIntersect16(valid, scene_.get(), &ctx, &rh);
         for (int k = 0; k < 16; ++k)

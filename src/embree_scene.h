@@ -12,6 +12,44 @@
 
 namespace cr {
 
+// One ray of a single-ray query, its hit marked empty: every field Embree reads, in one place.
+inline void setRtcRay(RTCRayHit& rh, const glm::vec3& o, const glm::vec3& d, float tnear, float tfar) {
+  rh.ray.org_x = o.x;
+  rh.ray.org_y = o.y;
+  rh.ray.org_z = o.z;
+  rh.ray.dir_x = d.x;
+  rh.ray.dir_y = d.y;
+  rh.ray.dir_z = d.z;
+  rh.ray.tnear = tnear;
+  rh.ray.tfar = tfar;
+  rh.ray.time = 0.0f;
+  rh.ray.mask = 0xffffffffu;
+  rh.ray.id = 0;
+  rh.ray.flags = 0;
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+}
+
+// The same for lane k of a packet of 16; mask 0 gives a lane no geometry can hit.
+inline void setRtcRay16(RTCRayHit16& rh, int k, const glm::vec3& o, const glm::vec3& d, float tnear,
+                        float tfar, unsigned mask = 0xffffffffu) {
+  rh.ray.org_x[k] = o.x;
+  rh.ray.org_y[k] = o.y;
+  rh.ray.org_z[k] = o.z;
+  rh.ray.dir_x[k] = d.x;
+  rh.ray.dir_y[k] = d.y;
+  rh.ray.dir_z[k] = d.z;
+  rh.ray.tnear[k] = tnear;
+  rh.ray.tfar[k] = tfar;
+  rh.ray.time[k] = 0.0f;
+  rh.ray.mask[k] = mask;
+  rh.ray.id[k] = unsigned(k);
+  rh.ray.flags[k] = 0;
+  rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+}
+
 // One Embree device. Errors go through the device error callback (set once, as Embree's
 // tutorials do) and are re-thrown as cr::Error after the call that raised them.
 class EmbreeDevice {

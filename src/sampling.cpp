@@ -133,16 +133,7 @@ int LineTracer::continueLine(glm::vec3 org, glm::vec3 dir, float tnear, float tf
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   RTCRayHit rh;
-  rh.ray.org_x = org.x;
-  rh.ray.org_y = org.y;
-  rh.ray.org_z = org.z;
-  rh.ray.dir_x = dir.x;
-  rh.ray.dir_y = dir.y;
-  rh.ray.dir_z = dir.z;
-  rh.ray.time = 0.0f;
-  rh.ray.mask = 0xffffffffu;
-  rh.ray.id = 0;
-  rh.ray.flags = 0;
+  setRtcRay(rh, org, dir, tnear, tfar);
   for (; calls < kMaxCallsPerLine; ++calls) {
     rh.ray.tnear = tnear;
     rh.ray.tfar = tfar;
@@ -232,17 +223,7 @@ void LineTracer::traceFacePackets(const DomainFace& face, int mapSize, FaceCross
         if (i >= mapSize || j >= mapSize) {
           // Off the map (T not a multiple of 4): an inactive lane, with harmless values anyway.
           valid[k] = 0;
-          rh.ray.org_x[k] = rh.ray.org_y[k] = rh.ray.org_z[k] = 0.0f;
-          rh.ray.dir_x[k] = rh.ray.dir_y[k] = 0.0f;
-          rh.ray.dir_z[k] = 1.0f;
-          rh.ray.tnear[k] = 0.0f;
-          rh.ray.tfar[k] = -1.0f;
-          rh.ray.time[k] = 0.0f;
-          rh.ray.mask[k] = 0u;
-          rh.ray.id[k] = unsigned(k);
-          rh.ray.flags[k] = 0;
-          rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
-          rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+          setRtcRay16(rh, k, glm::vec3(0.0f), glm::vec3(0.0f, 0.0f, 1.0f), 0.0f, -1.0f, 0u);
           continue;
         }
         const glsl::ProjectionLine line = texelLine(face, mapSize, i, j);
@@ -250,20 +231,7 @@ void LineTracer::traceFacePackets(const DomainFace& face, int mapSize, FaceCross
         const LineRay lr = worldRay(grid_, face.cell, line);
         valid[k] = -1;
         ++active;
-        rh.ray.org_x[k] = lr.org.x;
-        rh.ray.org_y[k] = lr.org.y;
-        rh.ray.org_z[k] = lr.org.z;
-        rh.ray.dir_x[k] = lr.dir.x;
-        rh.ray.dir_y[k] = lr.dir.y;
-        rh.ray.dir_z[k] = lr.dir.z;
-        rh.ray.tnear[k] = 0.0f;
-        rh.ray.tfar[k] = lr.tfar;
-        rh.ray.time[k] = 0.0f;
-        rh.ray.mask[k] = 0xffffffffu;
-        rh.ray.id[k] = unsigned(k);
-        rh.ray.flags[k] = 0;
-        rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
-        rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+        setRtcRay16(rh, k, lr.org, lr.dir, 0.0f, lr.tfar);
         end[k] = lr.tfar;
         dir[k] = lr.dir;
       }
