@@ -21,3 +21,7 @@ add_executable(cuberelief ${CMD_SOURCES})
 # target names when it generates, so linking it by name here works.
 target_link_libraries(cuberelief PRIVATE cuberelief_warnings cuberelief::core cuberelief::reference
   cuberelief::gpu CLI11::CLI11 TBB::tbb)
+# The version goes into every report; the source dir lets an uninstalled binary find
+# scripts/make_report.py (an installed one finds it in share/cuberelief first).
+target_compile_definitions(cuberelief PRIVATE CUBERELIEF_VERSION="${PROJECT_VERSION}"
+  CUBERELIEF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

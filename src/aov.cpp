@@ -130,14 +130,17 @@ uint8_t toSrgb8(float linear) {
 
 }  // namespace
 
-void writeShadedPng(const RenderResult& result, float ior, const std::string& path) {
+Rgb8Image shadeImage(const RenderResult& result, float ior) {
   const RayPass& primary = result.pass(RayKind::Primary);
   const RayPass& reflected = result.pass(RayKind::Reflected);
   const RayPass& refracted = result.pass(RayKind::Refracted);
-  const int w = result.camera.width, h = result.camera.height;
+  Rgb8Image img;
+  img.width = result.camera.width;
+  img.height = result.camera.height;
+  const size_t n = size_t(img.width) * size_t(img.height);
   const float r0 = std::pow((ior - 1.0f) / (ior + 1.0f), 2.0f);
-  std::vector<uint8_t> px(size_t(w) * size_t(h) * 3);
-  for (size_t i = 0; i < size_t(w) * size_t(h); ++i) {
+  img.rgb.resize(n * 3);
+  for (size_t i = 0; i < n; ++i) {
     const Ray& r = primary.rays[i];
     const Hit& hit = primary.hits[i];
     glm::vec3 c = background(r.d);
@@ -149,10 +152,18 @@ void writeShadedPng(const RenderResult& result, float ior, const std::string& pa
       c = (1.0f - kr - kt) * headlightDiffuse(r, hit) + kr * seen(reflected, i) +
           kt * seen(refracted, i);
     }
-    for (int k = 0; k < 3; ++k) px[i * 3 + size_t(k)] = toSrgb8(c[k]);
+    for (int k = 0; k < 3; ++k) img.rgb[i * 3 + size_t(k)] = toSrgb8(c[k]);
   }
-  OIIO::ImageSpec spec(w, h, 3, OIIO::TypeDesc::UINT8);
-  writeImage(path, spec, OIIO::TypeDesc::UINT8, px.data());
+  return img;
+}
+
+void writeRgb8Image(const Rgb8Image& image, const std::string& path) {
+  OIIO::ImageSpec spec(image.width, image.height, 3, OIIO::TypeDesc::UINT8);
+  writeImage(path, spec, OIIO::TypeDesc::UINT8, image.rgb.data());
+}
+
+void writeShadedPng(const RenderResult& result, float ior, const std::string& path) {
+  writeRgb8Image(shadeImage(result, ior), path);
 }
 
 nlohmann::json passStatsJson(const RenderResult& result) {

@@ -6,6 +6,7 @@
 // A pixel whose ray does not exist has hit = 0 and D = 0; prim is -1 on a miss (exact as a
 // float up to 2^24 triangles).
 #pragma once
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -21,8 +22,19 @@ void writeRayPassExr(const RayPass& pass, int width, int height, const std::stri
 // file and the missing channel.
 RayPass readRayPassExr(const std::string& path, int& width, int& height);
 
+// An 8-bit sRGB RGB image, row-major from the top row (the camera's pixel order).
+struct Rgb8Image {
+  int width = 0;
+  int height = 0;
+  std::vector<uint8_t> rgb;  // width * height * 3
+};
+
 // Headlight shading a person can look at: diffuse primary hits, with what the reflected and
-// refracted rays see mixed in by a Schlick Fresnel weight. 8-bit sRGB PNG.
+// refracted rays see mixed in by a Schlick Fresnel weight.
+Rgb8Image shadeImage(const RenderResult& result, float ior);
+// PNG (or any format OpenImageIO knows from the extension), written atomically.
+void writeRgb8Image(const Rgb8Image& image, const std::string& path);
+// shadeImage written as a PNG.
 void writeShadedPng(const RenderResult& result, float ior, const std::string& path);
 
 // {"rays", "hits", "seconds", "rays_per_second"} per ray kind.

@@ -11,5 +11,8 @@ void registerInfo(CLI::App& app);
 void registerExportMaps(CLI::App& app);
 void registerBuild(CLI::App& app);
 void registerRender(CLI::App& app);
+void registerCompare(CLI::App& app);
+void registerSweep(CLI::App& app);
+void registerGate(CLI::App& app);
 
 }  // namespace cr::cmd

@@ -16,6 +16,9 @@ int main(int argc, char** argv) {
   cr::cmd::registerExportMaps(app);
   cr::cmd::registerBuild(app);
   cr::cmd::registerRender(app);
+  cr::cmd::registerCompare(app);
+  cr::cmd::registerSweep(app);
+  cr::cmd::registerGate(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

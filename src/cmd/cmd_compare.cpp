@@ -1,0 +1,139 @@
+// SPDX-License-Identifier: MIT
+// cuberelief compare: the relief representation against Embree on the original mesh, ray by ray,
+// per ray kind, with heatmaps, report.json and index.html.
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "build_options.h"
+#include "ccr_format.h"
+#include "commands.h"
+#include "comparison.h"
+#include "construction.h"
+#include "error.h"
+#include "fileutil.h"
+#include "render_options.h"
+
+namespace cr::cmd {
+
+namespace {
+
+struct CompareArgs {
+  std::string mesh;
+  std::string out;
+  std::string model;
+  BuildCliOptions build;
+  std::string views = "all";
+  std::string camera;
+  std::string size = "512x512";
+  float ior = 1.5f;
+  ReliefCliOptions relief;
+  bool no_html = false;
+};
+
+std::string pct(const nlohmann::json& v) {
+  if (v.is_null()) return "-";
+  char b[32];
+  std::snprintf(b, sizeof b, "%.3f%%", 100.0 * v.get<double>());
+  return b;
+}
+
+std::string num(const nlohmann::json& v, const char* fmt) {
+  if (v.is_null()) return "-";
+  char b[32];
+  std::snprintf(b, sizeof b, fmt, v.get<double>());
+  return b;
+}
+
+void runCompare(const CompareArgs& a) {
+  CompareSettings s;
+  GlOptions gl;
+  applyReliefCliOptions(a.relief, s, gl);
+  s.camera_file = a.camera;
+  if (a.camera.empty()) s.views = parseViewList(a.views);
+  parseImageSize(a.size, s.width, s.height);
+  s.ior = a.ior;
+  // Options are checked before anything slow happens.
+  const BuildOptions buildOptions = resolveBuildOptions(a.build);
+
+  Comparison cmp(a.mesh, gl, !s.relief_on_cpu);
+  std::printf("%s\n", formatLoadReport(cmp.mesh().report).c_str());
+  Representation rep;
+  if (!a.model.empty()) {
+    rep = loadRepresentation(a.model);
+    cmp.checkModelSource(rep, a.model);
+    std::printf("model %s: N = %d, T = %d, %zu G cells\n", a.model.c_str(), rep.grid_n,
+                rep.texture_size, rep.cells.size());
+  } else {
+    BuildReport report;
+    rep = buildRepresentation(cmp.mesh(), buildOptions, cmp.device(), {}, &report);
+    recordSourceFile(rep, a.mesh);
+    std::printf("built N = %d, T = %d, %zu G cells, %u domain faces in %.2f s (%s)\n", rep.grid_n,
+                rep.texture_size, rep.cells.size(), rep.layer_count, report.total_seconds,
+                report.stop_reason.c_str());
+  }
+  std::printf("relief backend: %s; GL: %s, %s\n", s.relief_on_cpu ? "relief-cpu" : "relief-gpu",
+              cmp.glRenderer().c_str(), cmp.glVersion().c_str());
+  std::fflush(stdout);
+
+  ensureDirectory(a.out);
+  const nlohmann::json report = cmp.run(rep, a.model, s, a.out, false);
+  namespace fs = std::filesystem;
+  writeFileAtomic((fs::path(a.out) / "report.json").string(), report.dump(2) + "\n");
+
+  std::printf("\n%-20s %9s %10s %9s %9s %9s %9s %8s %11s %11s %8s\n", "ray kind", "rays",
+              "agreement", "rel-only", "ref-only", "pos p50", "pos p99", "nrm p90", "relief r/s",
+              "embree r/s", "samples");
+  for (const auto& kind : report["kinds"]) {
+    const nlohmann::json& b = report["summary"][kind.get<std::string>()];
+    std::printf("%-20s %9llu %10s %9llu %9llu %9s %9s %8s %11s %11s %8s\n",
+                kind.get<std::string>().c_str(), b["rays"].get<unsigned long long>(),
+                pct(b["hit_agreement"]).c_str(), b["relief_only"].get<unsigned long long>(),
+                b["reference_only"].get<unsigned long long>(),
+                pct(b["position_error"]["p50"]).c_str(), pct(b["position_error"]["p99"]).c_str(),
+                num(b["normal_error_deg"]["p90"], "%.2f").c_str(),
+                num(b["relief_rays_per_second"], "%.3g").c_str(),
+                num(b["reference_rays_per_second"], "%.3g").c_str(),
+                num(b["samples_per_ray"]["mean"], "%.1f").c_str());
+  }
+  std::printf("(position errors as a fraction of the bounding-box diagonal %.4g; normal errors in "
+              "degrees; shaded PSNR %s dB)\n",
+              cmp.diagonal(), num(report["summary"]["shaded_psnr_db"], "%.2f").c_str());
+  std::printf("wrote %s/report.json\n", a.out.c_str());
+  if (!a.no_html && writeHtmlReport({a.out}, a.out))
+    std::printf("report: %s\n", (fs::absolute(a.out) / "index.html").string().c_str());
+}
+
+}  // namespace
+
+void registerCompare(CLI::App& app) {
+  auto args = std::make_shared<CompareArgs>();
+  CLI::App* sub = app.add_subcommand(
+      "compare",
+      "Compare the relief representation with Embree on the mesh, ray by ray: primary, "
+      "reflected and refracted rays; writes report.json, heatmaps and index.html");
+  sub->add_option("mesh", args->mesh, "Source mesh (PLY, OFF, OBJ, STL)")->required();
+  sub->add_option("-o,--output", args->out, "Output folder")->required();
+  sub->add_option("--model", args->model,
+                  "A .ccr built from this mesh (without it, the model is built with the build "
+                  "options below)");
+  addBuildCliOptions(*sub, args->build);
+  auto* views = sub->add_option("--views", args->views,
+                                "Standard views: all, or a list like 0,6,13 or 0-5")
+                    ->default_val("all");
+  sub->add_option("--camera", args->camera, "One JSON camera instead of the standard views")
+      ->excludes(views);
+  sub->add_option("--size", args->size, "Image size WxH for the standard views")
+      ->default_val("512x512");
+  sub->add_option("--ior", args->ior, "Index of refraction of the object")
+      ->default_val(1.5f)
+      ->check(CLI::Range(1.0f, 4.0f));
+  addReliefCliOptions(*sub, args->relief);
+  sub->add_flag("--no-html", args->no_html, "Write report.json and images, not index.html");
+  sub->callback([args] { runCompare(*args); });
+}
+
+}  // namespace cr::cmd

@@ -1,0 +1,392 @@
+// SPDX-License-Identifier: MIT
+#include "comparison.h"
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <sstream>
+
+#include <CLI/CLI.hpp>
+
+#include "aov.h"
+#include "cases.h"
+#include "ccr_format.h"
+#include "checksum.h"
+#include "compare.h"
+#include "error.h"
+#include "fileutil.h"
+
+#ifndef CUBERELIEF_SOURCE_DIR
+#define CUBERELIEF_SOURCE_DIR ""
+#endif
+
+namespace cr::cmd {
+
+namespace fs = std::filesystem;
+
+int parseGlDevice(const std::string& s) {
+  if (s == "auto") return kGlDeviceAuto;
+  if (s == "surfaceless") return kGlDeviceSurfaceless;
+  try {
+    size_t used = 0;
+    const int k = std::stoi(s, &used);
+    if (used == s.size() && k >= 0) return k;
+  } catch (const std::exception&) {
+  }
+  throw Error(ExitCode::Usage, "--gl-device '" + s +
+                                   "' must be auto, surfaceless or an EGL device index (as "
+                                   "cuberelief_gl_probe --list prints them).");
+}
+
+void addReliefCliOptions(CLI::App& sub, ReliefCliOptions& o) {
+  sub.add_option("--backend", o.backend, "Relief backend: gpu (GL) or cpu (the CPU oracle)")
+      ->default_val("gpu");
+  sub.add_option("--primary", o.primary,
+                 "Primary rays on the GPU: fragment (the paper's), compute, or auto")
+      ->default_val("auto");
+  sub.add_option("--linear-steps", o.search.linear_steps,
+                 "Linear-search samples per cell length in G cells")
+      ->default_val(ReliefSearchOptions{}.linear_steps)
+      ->check(CLI::Range(1, 256));
+  sub.add_option("--binary-steps", o.search.binary_steps,
+                 "Bisections of the interval holding the first crossing")
+      ->default_val(ReliefSearchOptions{}.binary_steps)
+      ->check(CLI::Range(0, 24));
+  sub.add_option("--gl-device", o.gl_device,
+                 "EGL device: auto, surfaceless, or an index (cuberelief_gl_probe --list)")
+      ->default_val("auto");
+  sub.add_flag("--gl-debug", o.gl_debug, "Debug GL context; prints GL errors");
+}
+
+void applyReliefCliOptions(const ReliefCliOptions& o, CompareSettings& s, GlOptions& gl) {
+  if (o.backend != "gpu" && o.backend != "cpu")
+    throw Error(ExitCode::Usage, "--backend '" + o.backend + "' must be gpu or cpu.");
+  s.relief_on_cpu = o.backend == "cpu";
+  if (o.primary == "fragment")
+    s.primary = PrimaryPath::Fragment;
+  else if (o.primary == "compute" || o.primary == "auto")
+    s.primary = PrimaryPath::Compute;  // auto: the faster on llvmpipe (cmd_render.cpp)
+  else
+    throw Error(ExitCode::Usage, "--primary '" + o.primary + "' must be auto, fragment or compute.");
+  s.search = o.search;
+  gl.device = parseGlDevice(o.gl_device);
+  gl.debug = o.gl_debug;
+}
+
+std::vector<int> parseIntList(const std::string& s, const std::string& what) {
+  std::vector<int> out;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    try {
+      size_t used = 0;
+      const int v = std::stoi(item, &used);
+      if (used == item.size() && v >= 1) {
+        out.push_back(v);
+        continue;
+      }
+    } catch (const std::exception&) {
+    }
+    throw Error(ExitCode::Usage, what + " '" + s + "': '" + item + "' is not a positive integer.");
+  }
+  if (out.empty()) throw Error(ExitCode::Usage, what + " is empty.");
+  return out;
+}
+
+std::vector<int> parseViewList(const std::string& s) {
+  std::vector<int> views;
+  if (s == "all") {
+    for (int v = 0; v < kStandardViewCount; ++v) views.push_back(v);
+    return views;
+  }
+  std::stringstream ss(s);
+  std::string item;
+  auto bad = [&](const std::string& why) {
+    return Error(ExitCode::Usage, "--views '" + s + "': " + why + " (views are 0.." +
+                                      std::to_string(kStandardViewCount - 1) + ", or all)");
+  };
+  while (std::getline(ss, item, ',')) {
+    int a = 0, b = 0;
+    char dash = 0;
+    std::istringstream is(item);
+    if (is >> a) {
+      if (is >> dash) {
+        if (dash != '-' || !(is >> b)) throw bad("'" + item + "' is not a view or range");
+      } else {
+        b = a;
+      }
+    } else {
+      throw bad("'" + item + "' is not a view or range");
+    }
+    if (!is.eof() && is.peek() != EOF) throw bad("'" + item + "' is not a view or range");
+    if (a < 0 || b >= kStandardViewCount || a > b) throw bad("'" + item + "' is out of range");
+    for (int v = a; v <= b; ++v) views.push_back(v);
+  }
+  if (views.empty()) throw bad("no views");
+  return views;
+}
+
+Comparison::Comparison(const std::string& mesh_path, const GlOptions& gl, bool need_gl)
+    : mesh_path_(mesh_path), mesh_(loadMesh(mesh_path)) {
+  diagonal_ = double(mesh_.bounds.diagonal());
+  reference_ = std::make_unique<EmbreeBackend>(device_, mesh_);
+  if (need_gl) gl_ = std::make_unique<GlContext>(gl);
+}
+
+Comparison::~Comparison() = default;
+
+std::string Comparison::glRenderer() const { return gl_ ? gl_->renderer() : "none (relief-cpu)"; }
+std::string Comparison::glVersion() const { return gl_ ? gl_->version() : "none"; }
+
+void Comparison::checkModelSource(const Representation& rep, const std::string& model_path) const {
+  const uint64_t hash = fnv1a64File(mesh_path_);
+  if (rep.source_hash != hash) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(rep.source_hash));
+    throw Error(ExitCode::BadInput,
+                model_path + ": built from another mesh ('" + rep.source_name + "', hash " + buf +
+                    "), not from " + mesh_path_ + "; rebuild it with `cuberelief build " +
+                    mesh_path_ + "` or leave out --model");
+  }
+}
+
+std::vector<std::pair<std::string, Camera>> Comparison::cameras(const CompareSettings& s) const {
+  std::vector<std::pair<std::string, Camera>> out;
+  if (!s.camera_file.empty()) {
+    out.emplace_back("camera", cameraFromJsonFile(s.camera_file));
+    return out;
+  }
+  for (int v : s.views) {
+    char name[16];
+    std::snprintf(name, sizeof name, "view_%02d", v);
+    out.emplace_back(name, standardView(v, mesh_.bounds, s.width, s.height));
+  }
+  return out;
+}
+
+nlohmann::json meshJson(const Comparison& c) {
+  return {{"path", c.meshPath()}, {"faces", c.mesh().faceCount()}, {"bbox_diagonal", c.diagonal()}};
+}
+
+nlohmann::json modelJson(const Representation& rep, const std::string& model_path) {
+  const uint64_t table = uint64_t(rep.cells.size()) * kCcrCellRecordBytes;
+  return {{"path", model_path.empty() ? nlohmann::json(nullptr) : nlohmann::json(model_path)},
+          {"source", rep.source_name},
+          {"grid_n", rep.grid_n},
+          {"texture_size", rep.texture_size},
+          {"g_cells", rep.cells.size()},
+          {"domain_faces", rep.layer_count},
+          {"bytes", uint64_t(rep.mapBytes()) + table},
+          {"distance_bytes", rep.distanceBytes()},
+          {"overlap_ratio", rep.stats.overlapRatio()}};
+}
+
+namespace {
+
+// The relief backend for one representation.
+struct ReliefSide {
+  std::unique_ptr<ReliefCpuBackend> cpu;
+  std::unique_ptr<ReliefGpuBackend> gpu;
+  RayBackend& backend() { return gpu ? static_cast<RayBackend&>(*gpu) : *cpu; }
+};
+
+void writeRender(const RenderResult& r, const fs::path& dir, bool samples,
+                 const std::string& note) {
+  ensureDirectory(dir.string());
+  writeCameraJson(r.camera, (dir / "camera.json").string());
+  for (RayKind k : {RayKind::Primary, RayKind::Reflected, RayKind::Refracted})
+    writeRayPassExr(r.pass(k), r.camera.width, r.camera.height,
+                    (dir / (std::string(rayKindName(k)) + ".exr")).string(), samples, note);
+}
+
+std::string percent(double f) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.2f%%", 100.0 * f);
+  return b;
+}
+
+}  // namespace
+
+nlohmann::json Comparison::run(const Representation& rep, const std::string& model_path,
+                               const CompareSettings& s, const std::string& out_dir,
+                               bool cache_reference) {
+  ReliefSide relief;
+  if (s.relief_on_cpu) {
+    relief.cpu = std::make_unique<ReliefCpuBackend>(rep, s.search);
+  } else {
+    if (!gl_) throw Error(ExitCode::Failure, "Comparison: the GPU relief backend needs GL");
+    relief.gpu = std::make_unique<ReliefGpuBackend>(*gl_, rep, s.search);
+    relief.gpu->setPrimaryPath(s.primary);
+    relief.gpu->warmUp(s.primary == PrimaryPath::Fragment);
+  }
+  const bool images = s.write_images && !out_dir.empty();
+  // Disagreements by the class of the cell holding the hit: W, B or the G cell's base case (or
+  // "outside" the grid), so the report shows which projections the errors come from.
+  const std::vector<int32_t> entries = buildCellEntryTable(rep);
+  const CellClassifier classify = [&](const glm::vec3& p) -> const char* {
+    const glm::vec3 c = (p - rep.grid_lo) / rep.cell_size;
+    const int n = rep.grid_n;
+    const int i = int(std::floor(c.x)), j = int(std::floor(c.y)), k = int(std::floor(c.z));
+    if (i < 0 || j < 0 || k < 0 || i >= n || j >= n || k >= n) return "outside";
+    const int32_t e = entries[size_t(i) + size_t(n) * (size_t(j) + size_t(n) * size_t(k))];
+    if (e == -1) return "W";
+    if (e == -2) return "B";
+    return baseCaseName(BaseCase(rep.cells[size_t(e)].base_case));
+  };
+  IntegratorOptions integ;
+  integ.ior = s.ior;
+
+  KindComparison pooled[kCompareKindCount];
+  nlohmann::json views = nlohmann::json::array();
+  double psnrSum = 0.0;
+  int psnrCount = 0;
+  for (const auto& [name, camera] : cameras(s)) {
+    const std::string key = name + "@" + cameraToJson(camera).dump();
+    RenderResult refLocal;
+    const RenderResult* ref = nullptr;
+    if (auto it = reference_cache_.find(key); it != reference_cache_.end()) {
+      ref = &it->second;
+    } else {
+      refLocal = renderAll(*reference_, camera, integ);
+      if (cache_reference)
+        ref = &reference_cache_.emplace(key, std::move(refLocal)).first->second;
+      else
+        ref = &refLocal;
+    }
+    if (relief.gpu) relief.gpu->setCamera(camera);
+    const RenderResult rel = renderAll(relief.backend(), camera, integ);
+    RayPass sameReflected, sameRefracted;
+    sameReflected.rays = ref->pass(RayKind::Reflected).rays;
+    tracePass(relief.backend(), sameReflected, BatchHints{});
+    sameRefracted.rays = ref->pass(RayKind::RefractedInside).rays;
+    tracePass(relief.backend(), sameRefracted, BatchHints{});
+
+    const RayPass* pairs[kCompareKindCount][2] = {
+        {&ref->pass(RayKind::Primary), &rel.pass(RayKind::Primary)},
+        {&ref->pass(RayKind::Reflected), &rel.pass(RayKind::Reflected)},
+        {&ref->pass(RayKind::RefractedInside), &rel.pass(RayKind::RefractedInside)},
+        {&ref->pass(RayKind::Reflected), &sameReflected},
+        {&ref->pass(RayKind::RefractedInside), &sameRefracted}};
+
+    const fs::path dir = fs::path(out_dir) / name;
+    nlohmann::json v = {{"name", name}, {"dir", name}, {"camera", cameraToJson(camera)}};
+    if (name.rfind("view_", 0) == 0) v["view"] = std::stoi(name.substr(5));
+    nlohmann::json errorImages = nlohmann::json::object();
+    Rgb8Image primaryHeatmap;
+    for (int k = 0; k < kCompareKindCount; ++k) {
+      std::vector<SlotOutcome> outcome;
+      std::vector<float> error;
+      KindComparison c = compareKind(*pairs[k][0], *pairs[k][1], diagonal_,
+                                     images ? &outcome : nullptr, images ? &error : nullptr, &classify);
+      pooled[k].merge(c);
+      const char* kind = compareKindName(CompareKind(k));
+      v[kind] = c.toJson();
+      if (images) {
+        const Rgb8Image heat = errorHeatmap(outcome, error, camera.width, camera.height);
+        const std::string file = std::string("error_") + kind + ".png";
+        ensureDirectory(dir.string());
+        writeRgb8Image(heat, (dir / file).string());
+        errorImages[kind] = name + "/" + file;
+        if (k == 0) primaryHeatmap = heat;
+      }
+    }
+    const Rgb8Image refShaded = shadeImage(*ref, s.ior), relShaded = shadeImage(rel, s.ior);
+    const double p = psnr(refShaded, relShaded);
+    v["shaded_psnr_db"] = p;
+    if (std::isfinite(p)) {
+      psnrSum += p;
+      ++psnrCount;
+    }
+    if (images) {
+      writeRender(*ref, dir / "reference", false, "cuberelief compare (reference, Embree)");
+      writeRender(rel, dir / "relief", true,
+                  "cuberelief compare (" + relief.backend().name() + ", " + glRenderer() + ")");
+      writeRgb8Image(refShaded, (dir / "reference" / "shaded.png").string());
+      writeRgb8Image(relShaded, (dir / "relief" / "shaded.png").string());
+      writeRgb8Image(sideBySide({&refShaded, &relShaded, &primaryHeatmap}),
+                     (dir / "side_by_side.png").string());
+      v["images"] = {{"reference_shaded", name + "/reference/shaded.png"},
+                     {"relief_shaded", name + "/relief/shaded.png"},
+                     {"side_by_side", name + "/side_by_side.png"},
+                     {"error", errorImages}};
+    }
+    if (!s.quiet) {
+      const nlohmann::json& pj = v["primary"];
+      const auto pos = pj["position_error"]["p99"];
+      std::printf("  %s: primary agree %s, p99 %s, refl same %s, refr same %s, PSNR %.1f dB\n",
+                  name.c_str(), percent(pj["hit_agreement"].get<double>()).c_str(),
+                  pos.is_null() ? "-" : percent(pos.get<double>()).c_str(),
+                  percent(v["reflected_same_rays"]["hit_agreement"].get<double>()).c_str(),
+                  percent(v["refracted_same_rays"]["hit_agreement"].get<double>()).c_str(), p);
+      std::fflush(stdout);
+    }
+    views.push_back(std::move(v));
+  }
+
+  nlohmann::json summary = nlohmann::json::object();
+  for (int k = 0; k < kCompareKindCount; ++k)
+    summary[compareKindName(CompareKind(k))] = pooled[k].toJson();
+  summary["shaded_psnr_db"] = psnrCount ? nlohmann::json(psnrSum / psnrCount) : nlohmann::json();
+  nlohmann::json kinds = nlohmann::json::array();
+  for (int k = 0; k < kCompareKindCount; ++k) kinds.push_back(compareKindName(CompareKind(k)));
+  nlohmann::json report = {
+      {"tool", "cuberelief compare"},
+      {"version", CUBERELIEF_VERSION},
+      {"mesh", meshJson(*this)},
+      {"model", modelJson(rep, model_path)},
+      {"relief_backend", relief.backend().name()},
+      {"gl_renderer", glRenderer()},
+      {"gl_version", glVersion()},
+      {"size", {s.width, s.height}},
+      {"ior", s.ior},
+      {"search", {{"linear_steps", s.search.linear_steps}, {"binary_steps", s.search.binary_steps}}},
+      {"primary_path", relief.gpu ? primaryPathName(s.primary) : "cpu"},
+      {"heatmap", heatmapJson()},
+      {"kinds", kinds},
+      {"views", views},
+      {"summary", summary}};
+  return report;
+}
+
+bool writeHtmlReport(const std::vector<std::string>& dirs, const std::string& out_dir) {
+  std::vector<fs::path> candidates;
+  if (const char* env = std::getenv("CUBERELIEF_REPORT_SCRIPT")) candidates.emplace_back(env);
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) candidates.push_back(exe.parent_path().parent_path() / "share/cuberelief/make_report.py");
+  if (*CUBERELIEF_SOURCE_DIR)
+    candidates.push_back(fs::path(CUBERELIEF_SOURCE_DIR) / "scripts/make_report.py");
+  fs::path script;
+  for (const fs::path& c : candidates)
+    if (fs::is_regular_file(c, ec)) {
+      script = c;
+      break;
+    }
+  if (script.empty()) {
+    std::fprintf(stderr,
+                 "cuberelief: make_report.py not found (set CUBERELIEF_REPORT_SCRIPT); "
+                 "index.html not written\n");
+    return false;
+  }
+  // Debian's python3 has python3-matplotlib; a python3 earlier on PATH (pyenv) may not.
+  const std::string python = fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
+  auto quote = [](const std::string& s) {
+    std::string q = "'";
+    for (char ch : s) q += ch == '\'' ? std::string("'\\''") : std::string(1, ch);
+    return q + "'";
+  };
+  std::string cmd = python + " " + quote(script.string());
+  for (const std::string& d : dirs) cmd += " " + quote(d);
+  cmd += " -o " + quote(out_dir);
+  std::fflush(stdout);
+  const int rc = std::system(cmd.c_str());
+  if (rc != 0) {
+    std::fprintf(stderr, "cuberelief: the HTML report failed (%s exited with %d); run it again "
+                 "with: %s\n", script.string().c_str(), rc, cmd.c_str());
+    return false;
+  }
+  return true;
+}
+
+}  // namespace cr::cmd

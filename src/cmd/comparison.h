@@ -1,0 +1,107 @@
+// SPDX-License-Identifier: MIT
+// The comparison run behind `compare`, `sweep` and `gate`: one mesh traced by Embree, one or more
+// representations of it traced by the relief backend on the same cameras, compared ray by ray
+// (src/compare.h). The report.json layout is documented in README ("report.json").
+#pragma once
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "camera.h"
+#include "embree_backend.h"
+#include "embree_scene.h"
+#include "gl_context.h"
+#include "integrator.h"
+#include "mesh.h"
+#include "relief_cpu.h"
+#include "relief_gpu.h"
+#include "representation.h"
+
+namespace CLI {
+class App;
+}
+
+namespace cr::cmd {
+
+struct CompareSettings {
+  std::vector<int> views;   // standard views (ignored when camera_file is set)
+  std::string camera_file;  // one JSON camera instead of the views
+  int width = 512, height = 512;
+  float ior = 1.5f;
+  ReliefSearchOptions search;
+  bool relief_on_cpu = false;  // the CPU oracle instead of the GPU backend (no GL needed)
+  PrimaryPath primary = PrimaryPath::Compute;
+  bool write_images = true;    // EXRs, shaded images, heatmaps per view (needs an output folder)
+  bool quiet = false;          // no per-view lines on stdout
+};
+
+// The command-line options of the relief side, shared by compare, sweep and gate.
+struct ReliefCliOptions {
+  std::string backend = "gpu";
+  std::string primary = "auto";
+  std::string gl_device = "auto";
+  bool gl_debug = false;
+  ReliefSearchOptions search;
+};
+void addReliefCliOptions(CLI::App& sub, ReliefCliOptions& o);
+// Applies them to settings and GL options; throws cr::Error(Usage) on a bad value.
+void applyReliefCliOptions(const ReliefCliOptions& o, CompareSettings& s, GlOptions& gl);
+
+// "auto", "surfaceless" or an EGL device index; throws cr::Error(Usage) otherwise.
+int parseGlDevice(const std::string& s);
+
+// "0,6,13", "all" (0..13) or "0-3,6".
+std::vector<int> parseViewList(const std::string& s);
+// "16,32,64" -> ints >= 1; `what` names the option in errors.
+std::vector<int> parseIntList(const std::string& s, const std::string& what);
+
+class Comparison {
+ public:
+  // Loads the mesh and builds its Embree scene; creates the GL context unless `need_gl` is false.
+  Comparison(const std::string& mesh_path, const GlOptions& gl, bool need_gl);
+  ~Comparison();
+
+  const Mesh& mesh() const { return mesh_; }
+  const std::string& meshPath() const { return mesh_path_; }
+  double diagonal() const { return diagonal_; }
+  EmbreeDevice& device() { return device_; }
+  GlContext* gl() { return gl_ ? gl_.get() : nullptr; }
+  std::string glRenderer() const;
+  std::string glVersion() const;
+
+  // Throws cr::Error(BadInput) unless `rep` was built from this mesh file (by its hash).
+  void checkModelSource(const Representation& rep, const std::string& model_path) const;
+
+  // Compares `rep` with the reference under `s`; writes images into out_dir (unless empty or
+  // s.write_images is false). Returns the report (README "report.json"). With
+  // `cache_reference`, the reference renders are kept for the next run with the same cameras.
+  nlohmann::json run(const Representation& rep, const std::string& model_path,
+                     const CompareSettings& s, const std::string& out_dir, bool cache_reference);
+
+  // The cameras the settings name.
+  std::vector<std::pair<std::string, Camera>> cameras(const CompareSettings& s) const;
+
+ private:
+  std::string mesh_path_;
+  Mesh mesh_;
+  double diagonal_ = 0.0;
+  EmbreeDevice device_;
+  std::unique_ptr<EmbreeBackend> reference_;
+  std::unique_ptr<GlContext> gl_;
+  std::map<std::string, RenderResult> reference_cache_;
+};
+
+// The "mesh" and "model" blocks of report.json.
+nlohmann::json meshJson(const Comparison& c);
+nlohmann::json modelJson(const Representation& rep, const std::string& model_path);
+
+// Writes OUTDIR/index.html from OUTDIR's report.json or sweep.json with scripts/make_report.py
+// (found next to the installed binary, or in the source tree); returns false, with a message on
+// stderr saying how to run it, when Python or matplotlib is missing.
+bool writeHtmlReport(const std::vector<std::string>& dirs, const std::string& out_dir);
+
+}  // namespace cr::cmd
