@@ -6,6 +6,7 @@
 #include <filesystem>
 
 #include "camera.h"
+#include "construction.h"
 #include "error.h"
 
 namespace cr::bench {
@@ -40,6 +41,13 @@ Model::Model(Mesh mesh) : mesh_(std::move(mesh)) {}
 EmbreeBackend& Model::embree() {
   if (!embree_) embree_ = std::make_unique<EmbreeBackend>(embreeDevice(), mesh_);
   return *embree_;
+}
+
+const Representation& Model::representation() {
+  if (!representation_)
+    representation_ = std::make_unique<Representation>(
+        buildRepresentation(mesh_, BuildOptions{}, embreeDevice()));
+  return *representation_;
 }
 
 const Batches& Model::batches(int size) {

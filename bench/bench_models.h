@@ -8,6 +8,7 @@
 #include "embree_backend.h"
 #include "integrator.h"
 #include "mesh.h"
+#include "representation.h"
 
 namespace cr::bench {
 
@@ -23,10 +24,13 @@ class Model {
   const Mesh& mesh() const { return mesh_; }
   EmbreeBackend& embree();
   const Batches& batches(int size);
+  // Built at the default BuildOptions (grid auto) on embreeDevice(), once.
+  const Representation& representation();
 
  private:
   Mesh mesh_;
   std::unique_ptr<EmbreeBackend> embree_;
+  std::unique_ptr<Representation> representation_;
   std::map<int, Batches> batches_;
 };
 

@@ -4,13 +4,19 @@
 file(GLOB CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_library(cuberelief_core ${CORE_SOURCES})
 add_library(cuberelief::core ALIAS cuberelief_core)
+set_target_properties(cuberelief_core PROPERTIES EXPORT_NAME core)  # cuberelief::core when installed
 target_include_directories(cuberelief_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/shaders>   # GLSL shared with C++ (projection math)
   $<INSTALL_INTERFACE:include/cuberelief>)
+# The headers use std::span: consumers of the installed package need C++20 too.
+target_compile_features(cuberelief_core PUBLIC cxx_std_20)
+# cuberelief_warnings is a build-tree helper: BUILD_INTERFACE keeps it out of the installed export
+# (a static library's PRIVATE links are exported as link-only dependencies).
 target_link_libraries(cuberelief_core
   PUBLIC glm::glm nlohmann_json::nlohmann_json
-  PRIVATE cuberelief_warnings OpenMeshCore OpenMeshTools OpenImageIO::OpenImageIO TBB::tbb)
+  PRIVATE $<BUILD_INTERFACE:cuberelief_warnings>
+          OpenMeshCore OpenMeshTools OpenImageIO::OpenImageIO TBB::tbb)
 # Construction traces projection lines with Embree (embree_scene.h exposes its types); the
 # reference backend adds the RayBackend on top of the same scene.
 target_link_libraries(cuberelief_core PUBLIC embree)

@@ -15,3 +15,21 @@ add_dependencies(cuberelief_tests cuberelief)
 gtest_discover_tests(cuberelief_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
 add_subdirectory(gl)
+
+# The installed package: `cmake --install` of this build into a prefix under the build folder, then
+# tests/consumer configured against it with find_package, built, and run (it traces rays with the
+# Embree and relief backends and compares them). It needs a GL context like the GL tests, hence the
+# name; CUBERELIEF_GL_OPTIONAL=1 lets it run without one. It takes about 10 s on two cores
+# (configure, one source file to compile, a second to run).
+add_test(NAME InstallConsumerGL
+  COMMAND ${CMAKE_COMMAND}
+    -DBUILD_DIR=${PROJECT_BINARY_DIR}
+    -DCONSUMER_SOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_test
+    -DCONFIG=$<CONFIG>
+    -DGENERATOR=${CMAKE_GENERATOR}
+    -DCXX_COMPILER=${CMAKE_CXX_COMPILER}
+    -DWERROR=${CUBERELIEF_WERROR}
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/install_test.cmake)
+set_tests_properties(InstallConsumerGL PROPERTIES LABELS "install;gl" TIMEOUT 300)
+add_subdirectory(report)

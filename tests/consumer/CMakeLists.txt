@@ -1,0 +1,21 @@
+# SPDX-License-Identifier: MIT
+# A host program built against the installed cuberelief package, as an application outside this
+# repository would build it: nothing here points into the source or build tree, only
+# CMAKE_PREFIX_PATH at the install prefix. ctest's InstallConsumerGL (tests/install_test.cmake)
+# installs the build, configures this project, builds and runs it.
+cmake_minimum_required(VERSION 3.20)
+project(cuberelief_consumer LANGUAGES CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+option(CONSUMER_WERROR "Treat warnings as errors" OFF)
+
+find_package(cuberelief 0.1 REQUIRED)
+
+add_executable(cuberelief_consumer main.cpp)
+# C++20 comes with cuberelief::core (its headers use std::span).
+target_link_libraries(cuberelief_consumer PRIVATE
+  cuberelief::core cuberelief::reference cuberelief::gpu)
+target_compile_options(cuberelief_consumer PRIVATE
+  -Wall -Wextra -Wpedantic $<$<BOOL:${CONSUMER_WERROR}>:-Werror>)
