@@ -9,7 +9,7 @@ BUILD="${CUBERELIEF_BUILD_DIR:-$ROOT/build}"
 BUILD_PACKAGES=(cmake g++ make pkg-config libembree-dev libtbb-dev libopenmesh-dev
   libopenimageio-dev openimageio-tools python3-imath libglm-dev libepoxy-dev libegl-dev
   libegl-mesa0 libgl1-mesa-dri libgtest-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev
-  python3 python3-matplotlib python3-numpy ca-certificates)
+  python3 python3-matplotlib python3-numpy chromium ca-certificates)
 
 install_packages() {
   local missing=()

@@ -1,0 +1,119 @@
+# SPDX-License-Identifier: MIT
+# The HTML report (scripts/make_report.py) on synthetic compare and sweep folders, checked in
+# headless Chromium; `ctest -L report` runs them. The scripts need Debian's python3 with
+# python3-matplotlib and python3-numpy (not a pyenv/venv python3 earlier on PATH), and Chromium.
+find_program(CUBERELIEF_REPORT_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH
+  DOC "Debian's python3, with python3-matplotlib and python3-numpy, for scripts/make_report.py")
+find_program(CUBERELIEF_CHROMIUM NAMES chromium chromium-browser
+  DOC "Chromium, for the headless check of the report page")
+
+set(REPORT_SCRIPT ${PROJECT_SOURCE_DIR}/scripts/make_report.py)
+set(FIXTURE ${CMAKE_CURRENT_BINARY_DIR}/fixture)
+set(HERE ${CMAKE_CURRENT_SOURCE_DIR})
+
+# A test whose tool is missing fails and says why, rather than passing or vanishing.
+function(report_test_missing name)
+  string(JOIN "" why ${ARGN})
+  add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} "-DMESSAGE=${why}" -P ${HERE}/missing_tool.cmake)
+  set_tests_properties(${name} PROPERTIES LABELS report)
+endfunction()
+
+set(PY_TESTS report_fixture report_make_single report_make_multi report_make_sweep
+  report_make_broken report_bad_malformed report_bad_missing_key report_bad_no_report)
+set(CHROMIUM_TESTS report_chromium_single report_chromium_multi report_chromium_broken_image)
+
+if(NOT CUBERELIEF_REPORT_PYTHON)
+  message(WARNING "/usr/bin/python3 not found: the report tests will fail "
+    "(apt-get install python3 python3-matplotlib python3-numpy)")
+  foreach(t IN LISTS PY_TESTS CHROMIUM_TESTS)
+    report_test_missing(${t} "/usr/bin/python3 was not found when CMake configured: install "
+      "python3 python3-matplotlib python3-numpy and configure again")
+  endforeach()
+  return()
+endif()
+
+execute_process(COMMAND ${CUBERELIEF_REPORT_PYTHON} -c "import matplotlib, numpy"
+  RESULT_VARIABLE MATPLOTLIB_MISSING OUTPUT_QUIET ERROR_QUIET)
+if(MATPLOTLIB_MISSING)
+  # The tests still run and fail, with make_report.py naming the missing module.
+  message(WARNING "${CUBERELIEF_REPORT_PYTHON} cannot import matplotlib and numpy: the report "
+    "tests will fail (apt-get install python3-matplotlib python3-numpy)")
+endif()
+set(PY ${CUBERELIEF_REPORT_PYTHON})
+
+# Fixture: every test below reads the folders make_fixture.py writes (see its docstring).
+add_test(NAME report_fixture COMMAND ${PY} ${HERE}/make_fixture.py ${FIXTURE})
+set_tests_properties(report_fixture PROPERTIES FIXTURES_SETUP report_fixture)
+
+add_test(NAME report_make_single COMMAND ${PY} ${REPORT_SCRIPT} ${FIXTURE}/bunny)
+set_tests_properties(report_make_single PROPERTIES FIXTURES_SETUP report_single_page)
+add_test(NAME report_make_multi COMMAND ${PY} ${REPORT_SCRIPT}
+  ${FIXTURE}/bunny ${FIXTURE}/armadillo ${FIXTURE}/sweep -o ${FIXTURE}/all
+  --title "cuberelief accuracy (synthetic fixture)")
+set_tests_properties(report_make_multi PROPERTIES FIXTURES_SETUP report_multi_page)
+add_test(NAME report_make_sweep COMMAND ${PY} ${REPORT_SCRIPT} ${FIXTURE}/sweep)
+# The broken fixture lacks one image: the page is still written, with a warning naming it.
+add_test(NAME report_make_broken COMMAND ${PY} ${REPORT_SCRIPT} ${FIXTURE}/broken)
+set_tests_properties(report_make_broken PROPERTIES FIXTURES_SETUP report_broken_page
+  PASS_REGULAR_EXPRESSION "warning: [^\n]*view_06/relief/shaded.png: no such image")
+
+# Bad input: exit status 3, a message naming the file and the key, and no index.html.
+set(EXPECT ${PY} ${HERE}/expect_failure.py --rc 3)
+add_test(NAME report_bad_malformed COMMAND ${EXPECT}
+  --output "bad_malformed/report.json: not valid JSON" --absent ${FIXTURE}/bad_malformed/index.html
+  -- ${PY} ${REPORT_SCRIPT} ${FIXTURE}/bad_malformed)
+add_test(NAME report_bad_missing_key COMMAND ${EXPECT}
+  --output "bad_missing_key/report.json: key 'views\\[1\\]\\.primary\\.position_error': missing key"
+  --absent ${FIXTURE}/bad_missing_key/index.html
+  -- ${PY} ${REPORT_SCRIPT} ${FIXTURE}/bad_missing_key)
+add_test(NAME report_bad_no_report COMMAND ${EXPECT}
+  --output "bad_no_report/report.json: no such file" --absent ${FIXTURE}/bad_no_report/index.html
+  -- ${PY} ${REPORT_SCRIPT} ${FIXTURE}/bad_no_report)
+
+foreach(t IN LISTS PY_TESTS)
+  set_property(TEST ${t} APPEND PROPERTY LABELS report)
+  set_property(TEST ${t} PROPERTY TIMEOUT 120)
+  if(NOT t STREQUAL report_fixture)
+    set_property(TEST ${t} APPEND PROPERTY FIXTURES_REQUIRED report_fixture)
+  endif()
+endforeach()
+
+if(NOT CUBERELIEF_CHROMIUM)
+  message(WARNING "chromium not found: the report_chromium tests will fail "
+    "(apt-get install -y --no-install-recommends chromium, then configure again)")
+  foreach(t IN LISTS CHROMIUM_TESTS)
+    report_test_missing(${t} "chromium was not found when CMake configured: install it "
+      "(apt-get install -y --no-install-recommends chromium) and configure again")
+  endforeach()
+  return()
+endif()
+
+set(CHECK ${PY} ${HERE}/check_report_chromium.py --chromium ${CUBERELIEF_CHROMIUM})
+add_test(NAME report_chromium_single COMMAND ${CHECK}
+  ${FIXTURE}/bunny/index.html ${FIXTURE}/screenshots/single.png)
+set_tests_properties(report_chromium_single PROPERTIES FIXTURES_REQUIRED report_single_page)
+add_test(NAME report_chromium_multi COMMAND ${CHECK}
+  ${FIXTURE}/all/index.html ${FIXTURE}/screenshots/multi.png)
+set_tests_properties(report_chromium_multi PROPERTIES FIXTURES_REQUIRED report_multi_page)
+# The check must be able to fail: on the page with a missing image it has to name that image.
+add_test(NAME report_chromium_broken_image COMMAND ${PY} ${HERE}/expect_failure.py --rc 1
+  --output "images did not load: [^\n]*view_06/relief/shaded.png"
+  -- ${CHECK} ${FIXTURE}/broken/index.html ${FIXTURE}/screenshots/broken.png)
+set_tests_properties(report_chromium_broken_image PROPERTIES
+  FIXTURES_REQUIRED report_broken_page)
+
+# The real pipeline: `cuberelief compare` on bunny00 (two views, small images) writes its
+# index.html through make_report.py, and that page must load whole in Chromium too.
+add_test(NAME report_compare_bunny00 COMMAND $<TARGET_FILE:cuberelief> compare
+  ${PROJECT_SOURCE_DIR}/data/meshes/bunny00.off -o ${CMAKE_CURRENT_BINARY_DIR}/compare_bunny00
+  --views 0,6 --size 96x96)
+set_tests_properties(report_compare_bunny00 PROPERTIES FIXTURES_SETUP report_compare_page
+  LABELS "report;gl" TIMEOUT 300 PASS_REGULAR_EXPRESSION "report: [^\n]*index.html")
+add_test(NAME report_chromium_compare COMMAND ${CHECK}
+  ${CMAKE_CURRENT_BINARY_DIR}/compare_bunny00/index.html ${FIXTURE}/screenshots/compare.png)
+set_tests_properties(report_chromium_compare PROPERTIES FIXTURES_REQUIRED report_compare_page)
+list(APPEND CHROMIUM_TESTS report_chromium_compare)
+
+# Chromium on two shared cores takes several seconds a page; one at a time keeps them in time.
+set_tests_properties(${CHROMIUM_TESTS} PROPERTIES LABELS report TIMEOUT 300
+  RESOURCE_LOCK chromium)
