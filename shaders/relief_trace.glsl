@@ -13,7 +13,8 @@
 // The search: samples along the ray, h = cellSize / linearSteps apart inside G cells; a W or B cell
 // is crossed in one step (its state is known without a lookup: the flood fill classified it). A
 // sample in a G cell is inside when it lies farther along its projection line than the stored
-// surface (the paper's test, with the line's first crossing as the only one). The first sample
+// surface (the paper's test, with the line's first crossing as the only one), unless the line
+// starts inside the solid (an IG cell's face point, FINDINGS.md section 3): then it is the reverse. The first sample
 // whose state differs from the ray's starting state is refined by binary search against the one
 // before it, as in relief mapping. Rays may start anywhere: outside the grid (outside the solid),
 // in a W cell, in a B cell (inside), or in a G cell, where the test at the origin decides, except
@@ -133,12 +134,19 @@ CR_CPU_GPU ReliefSample reliefSampleAt(ReliefParams P, vec3 p) {
   s.layer = reliefFirstLayer(s.grey) + bitCount(below);
   s.uv = pt.uv;
   float stored = reliefStoredFraction(s.layer, pt.uv, P.mapSize);
+  // The face point's status (representation.h), stored for IG cells only: their domain faces are
+  // all six, and any other cell's domain faces are external, so their face points are outside.
+  bool startInside = false;
+  if (proj.domainMask == 63u) {
+    ivec2 n = clamp(ivec2(floor(pt.uv * float(P.mapSize))), ivec2(0), ivec2(P.mapSize - 1));
+    startInside = (reliefColorCode(s.layer, n) >> 24u) < 128u;
+  }
   if (stored < 0.0f) {
     s.gap = kNoExit;
-    s.inside = false;
+    s.inside = startInside;
   } else {
     s.gap = (stored * pt.lineLength - pt.dist) * P.cellSize;
-    s.inside = s.gap <= 0.0f;
+    s.inside = (s.gap <= 0.0f) != startInside;
   }
   return s;
 }

@@ -23,6 +23,17 @@ namespace cr {
 inline constexpr uint16_t kDistanceEmpty = 0xffff;
 inline constexpr uint16_t kDistanceMaxCode = 0xfffe;
 
+// The face point status (FINDINGS.md section 3): whether a texel's face point P' is inside the
+// solid, in the alpha byte of its color: 0 inside, 255 outside. External faces' points are always
+// outside; an IG cell's (case 6) faces lie next to B or G cells, where a point before the line's
+// first crossing may be inside. The search's inside test is the status, toggled past the stored
+// crossing (relief_trace.glsl).
+inline constexpr uint32_t kColorAlphaMask = 0xff000000u;
+inline constexpr bool facePointInside(uint32_t color) { return (color >> 24) < 128u; }
+inline constexpr uint32_t withFacePointStatus(uint32_t color, bool inside) {
+  return (color & ~kColorAlphaMask) | (inside ? 0u : kColorAlphaMask);
+}
+
 struct GreyCellRecord {
   uint32_t cell = 0;            // linear cell index, i + N * (j + N * k)
   uint8_t external_faces = 0;   // bit f: face f is external (face order of projection.glsl)
@@ -73,7 +84,8 @@ struct Representation {
   uint32_t layer_count = 0;           // domain faces
   std::vector<uint16_t> distance;     // layer_count * T * T, see kDistanceEmpty
   std::vector<uint32_t> normal;       // octahedral unit normal, x in the low 16 bits (octahedral.h)
-  std::vector<uint32_t> color;        // RGBA8, R in the low byte, sRGB-encoded
+  std::vector<uint32_t> color;        // RGB8, R in the low byte, sRGB-encoded; alpha: face point
+                                      // status (facePointInside)
 
   BuildOptions options;
   BuildStats stats;

@@ -5,6 +5,7 @@
 #include <atomic>
 #include <cfloat>
 #include <cmath>
+#include <limits>
 
 #include <embree3/rtcore.h>
 #include <tbb/blocked_range.h>
@@ -89,6 +90,7 @@ std::vector<DomainFace> listDomainFaces(const CellComplex& cells,
         d.cell = cells.greyCoords(g);
         d.face = f;
         d.projection = projections[g];
+        d.external = (cells.externalFaces[g] >> f) & 1u;
         faces.push_back(d);
       }
   return faces;
@@ -169,6 +171,17 @@ int LineTracer::traceLine(glm::ivec3 cell, const glsl::ProjectionLine& line,
   std::copy(scratch, scratch + count, out.begin());
   if (truncated) *truncated = cut;
   return count;
+}
+
+bool LineTracer::lineStartInside(glm::ivec3 cell, const glsl::ProjectionLine& line) const {
+  const LineRay lr = worldRay(grid_, cell, line);
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  RTCRayHit rh;
+  setRtcRay(rh, lr.org, lr.dir, 0.0f, std::numeric_limits<float>::infinity());
+  rtcIntersect1(scene_.get(), &ctx, &rh);
+  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
+  return !frontFacing(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z, lr.dir);
 }
 
 void LineTracer::traceFace(const DomainFace& face, int mapSize, FaceCrossings& out) const {
@@ -345,13 +358,27 @@ SingleLayerMaps sampleSingleLayer(const LineTracer& tracer, std::span<const Doma
             const size_t t = size_t(j) * size_t(mapSize) + size_t(i);
             const std::span<const Crossing> cs = fc.texel(t);
             total += uint32_t(cs.size());
-            if (cs.empty()) continue;
+            // The face point's status (representation.h): outside on external faces; elsewhere
+            // inside when the line's first crossing leaves the solid, or, on a line without one,
+            // when the first surface beyond the cell is seen from its back.
+            bool inside = false;
+            if (!face.external)
+              inside = cs.empty() ? tracer.lineStartInside(
+                                        face.cell, glsl::projectionLine(
+                                                       face.projection, face.face,
+                                                       glsl::texelCenterUV({i, j}, mapSize)))
+                                  : !cs.front().front;
+            if (cs.empty()) {
+              m.color[base + t] = withFacePointStatus(0u, inside);
+              continue;
+            }
             hidden += uint32_t(cs.size() - 1);
             const float length = fc.line_length[t];
             const SurfaceAttributes a = tracer.attributesAt(cs.front());
             m.distance[base + t] = encodeDistance(cs.front().dist, length);
             m.normal[base + t] = glsl::octPackPrecise(a.normal);
-            m.color[base + t] = uniform ? uniformCode : encodeColorSrgb8(a.color);
+            m.color[base + t] =
+                withFacePointStatus(uniform ? uniformCode : encodeColorSrgb8(a.color), inside);
           }
         layerCrossings[face.layer] = total;
         layerHidden[face.layer] = hidden;

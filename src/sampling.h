@@ -46,6 +46,9 @@ struct DomainFace {
   glm::ivec3 cell{0};
   int face = 0;  // projection.glsl numbering
   glsl::CellProjection projection{};
+  // Shared with a W cell or on the grid's boundary: its face points are outside the solid. Only
+  // IG cells (case 6) have domain faces that are not, whose face points may be inside.
+  bool external = true;
 };
 
 // Every G cell's domain faces (the set bits of its projection's domainMask), in layer order.
@@ -93,6 +96,11 @@ class LineTracer {
   // The crossings of all T x T texel lines of one face.
   void traceFace(const DomainFace& face, int mapSize, FaceCrossings& out) const;
   SurfaceAttributes attributesAt(const Crossing& c) const;
+  // Whether the start of a line (its face point) is inside the solid, for a line with no crossing
+  // in the cell: from the orientation of the first surface beyond, along the line and past the
+  // cell (a back face first means inside; nothing at all means outside). FINDINGS.md section 4:
+  // orientation is robust to holes where the parity of crossings is not.
+  bool lineStartInside(glm::ivec3 cell, const glsl::ProjectionLine& line) const;
 
   // True when every vertex has the same color (most meshes have none: white); attributesAt then
   // returns uniformColor() without interpolating.
