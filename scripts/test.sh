@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: MIT
-# Installs what the tests need, builds with warnings as errors, fetches the data, runs ctest.
+# Installs what the tests need, builds with warnings as errors, fetches the data, runs ctest, then
+# the accuracy regression gate on the default models (README "The regression gate").
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 install_packages "${BUILD_PACKAGES[@]}"
 "$ROOT/scripts/fetch-data.sh"
 configure_and_build -DCUBERELIEF_WERROR=ON
 cd "$BUILD"
 ctest --output-on-failure -j"$(nproc)" --timeout 600
+"$BUILD/bin/cuberelief" gate "$ROOT/results/gate.json"
