@@ -66,6 +66,7 @@ int log2Ceil(size_t v) {
 
 void checkRepresentation(const Representation& rep) {
   const size_t texels = size_t(rep.layer_count) * rep.texelsPerLayer();
+  const size_t stored = size_t(rep.distanceLayerCount()) * rep.texelsPerLayer();
   std::string problem;
   if (rep.grid_n < 1)
     problem = "a grid size below 1";
@@ -73,8 +74,8 @@ void checkRepresentation(const Representation& rep) {
     problem = "a map size below 1";
   else if (!(rep.cell_size > 0.0f))
     problem = "a cell size that is not positive";
-  else if (rep.distance.size() != texels || rep.normal.size() != texels ||
-           rep.color.size() != texels)
+  else if (rep.distance.size() != stored || rep.normal.size() != stored ||
+           rep.color.size() != texels || rep.face_layers.size() != rep.layer_count)
     problem = "maps whose sizes do not match its layer count";
   for (const GreyCellRecord& c : rep.cells)
     if (problem.empty() &&
@@ -165,10 +166,18 @@ ReliefGpuBackend::ReliefGpuBackend(GlContext& context, const Representation& rep
                               "relief G cells");
   representation_bytes_ += cells_.size();
 
+  // One word per domain face (a zero-size buffer cannot be bound, so never empty).
+  std::vector<uint32_t> faceLayers = rep.face_layers;
+  if (faceLayers.empty()) faceLayers.push_back(0);
+  face_layers_ = GlBuffer::fromSpan(std::span<const uint32_t>(faceLayers), GL_DYNAMIC_STORAGE_BIT,
+                                    "relief face layers");
+  representation_bytes_ += face_layers_.size();
+  layer_count_ = int(rep.layer_count);
+
   map_storage_ = gpu_options.map_storage;
   const size_t maxBlock = size_t(glInteger(GL_MAX_SHADER_STORAGE_BLOCK_SIZE));
   if (map_storage_ == MapStorage::Buffers &&
-      size_t(rep.layer_count) * rep.texelsPerLayer() * sizeof(uint32_t) > maxBlock)
+      size_t(rep.distanceLayerCount()) * rep.texelsPerLayer() * sizeof(uint32_t) > maxBlock)
     map_storage_ = MapStorage::Textures;
   if (map_storage_ == MapStorage::Buffers)
     uploadMapBuffers(rep);
@@ -193,7 +202,9 @@ ReliefGpuBackend::ReliefGpuBackend(GlContext& context, const Representation& rep
 
 void ReliefGpuBackend::uploadMapTextures(const Representation& rep) {
   // Tiling (relief_storage.glsl): as few tiles per slice as make the layers fit.
-  const size_t layers = std::max<size_t>(rep.layer_count, 1);
+  // The distance and normal maps hold the extra crossings' layers too (representation.h); the
+  // color map has the same tiling over its first layer_count layers.
+  const size_t layers = std::max<size_t>(rep.distanceLayerCount(), 1);
   const size_t maxSlices = size_t(glInteger(GL_MAX_ARRAY_TEXTURE_LAYERS));
   const int tileShift = layers <= maxSlices ? 0 : log2Ceil((layers + maxSlices - 1) / maxSlices);
   tile_shift_x_ = (tileShift + 1) / 2;
@@ -217,23 +228,27 @@ void ReliefGpuBackend::uploadMapTextures(const Representation& rep) {
       GlTexture::create2DArray(GL_R32UI, width, height, slices, GL_NEAREST, "relief color map");
   const size_t slotTexels = size_t(width) * size_t(height) * size_t(slices);
   representation_bytes_ += slotTexels * (2 + 4 + 4);
-  if (rep.layer_count > 0) {
-    if (tile_shift_slice_ == 0) {
-      const glm::ivec3 extent(T, T, int(rep.layer_count));
+  const uint32_t stored = rep.distanceLayerCount();
+  if (tile_shift_slice_ == 0) {
+    if (stored > 0) {
+      const glm::ivec3 extent(T, T, int(stored));
       distance_.upload(GL_RED, GL_UNSIGNED_SHORT, rep.distance.data(), glm::ivec3(0), extent);
       normal_.upload(GL_RED_INTEGER, GL_UNSIGNED_INT, rep.normal.data(), glm::ivec3(0), extent);
-      color_.upload(GL_RED_INTEGER, GL_UNSIGNED_INT, rep.color.data(), glm::ivec3(0), extent);
-    } else {
-      const size_t per = rep.texelsPerLayer();
-      for (uint32_t l = 0; l < rep.layer_count; ++l) {
-        const uint32_t tile = l & uint32_t(tilesPerSlice - 1);
-        const glm::ivec3 at(int(tile & ((1u << tile_shift_x_) - 1)) * T,
-                            int(tile >> tile_shift_x_) * T, int(l >> tile_shift_slice_));
-        const glm::ivec3 extent(T, T, 1);
-        distance_.upload(GL_RED, GL_UNSIGNED_SHORT, rep.distance.data() + l * per, at, extent);
-        normal_.upload(GL_RED_INTEGER, GL_UNSIGNED_INT, rep.normal.data() + l * per, at, extent);
+    }
+    if (rep.layer_count > 0)
+      color_.upload(GL_RED_INTEGER, GL_UNSIGNED_INT, rep.color.data(), glm::ivec3(0),
+                    glm::ivec3(T, T, int(rep.layer_count)));
+  } else {
+    const size_t per = rep.texelsPerLayer();
+    for (uint32_t l = 0; l < stored; ++l) {
+      const uint32_t tile = l & uint32_t(tilesPerSlice - 1);
+      const glm::ivec3 at(int(tile & ((1u << tile_shift_x_) - 1)) * T,
+                          int(tile >> tile_shift_x_) * T, int(l >> tile_shift_slice_));
+      const glm::ivec3 extent(T, T, 1);
+      distance_.upload(GL_RED, GL_UNSIGNED_SHORT, rep.distance.data() + l * per, at, extent);
+      normal_.upload(GL_RED_INTEGER, GL_UNSIGNED_INT, rep.normal.data() + l * per, at, extent);
+      if (l < rep.layer_count)
         color_.upload(GL_RED_INTEGER, GL_UNSIGNED_INT, rep.color.data() + l * per, at, extent);
-      }
     }
   }
 }
@@ -274,12 +289,14 @@ void ReliefGpuBackend::setSearchUniforms(const GlProgram& p) const {
   p.setUniform("uMapSize", map_size_);
   p.setUniform("uLinearSteps", options_.linear_steps);
   p.setUniform("uBinarySteps", options_.binary_steps);
+  p.setUniform("uLayerCount", layer_count_);
   p.setUniform("uMapTileShiftX", tile_shift_x_);
   p.setUniform("uMapTileShiftSlice", tile_shift_slice_);
 }
 
 void ReliefGpuBackend::bindRepresentation() const {
   cells_.bindBase(GL_SHADER_STORAGE_BUFFER, GLuint(glsl::kReliefCellBinding));
+  face_layers_.bindBase(GL_SHADER_STORAGE_BUFFER, GLuint(glsl::kReliefFaceLayersBinding));
   cell_entries_.bindUnit(GLuint(glsl::kReliefCellEntryUnit));
   if (map_storage_ == MapStorage::Buffers) {
     distance_buffer_.bindBase(GL_SHADER_STORAGE_BUFFER, GLuint(glsl::kReliefDistanceBinding));

@@ -148,6 +148,7 @@ class ReliefGpuBackend final : public RayBackend {
   glm::vec3 grid_lo_{0.0f};
   float cell_size_ = 1.0f;
   int grid_n_ = 1;
+  int layer_count_ = 0;
   int map_size_ = 1;
   size_t cell_count_ = 0;
   size_t rays_per_dispatch_ = kMaxRaysPerDispatch;
@@ -159,6 +160,7 @@ class ReliefGpuBackend final : public RayBackend {
   GlTexture distance_, normal_, color_;                      // MapStorage::Textures
   GlBuffer distance_buffer_, normal_buffer_, color_buffer_;  // MapStorage::Buffers
   GlBuffer cells_;
+  GlBuffer face_layers_;  // per domain face: packFaceLayers (representation.h)
   GlProgram compute_, fragment_;
 
   GlBuffer rays_, hits_;

@@ -9,6 +9,11 @@ With one DIR and no -o the page is DIR/index.html with its plots in DIR/plots/; 
 is OUT/index.html with plots in OUT/plots/ and relative links to each DIR's images. The page
 needs no network and no JavaScript.
 
+The keys that came with multi-layer maps (model/run max_layers, single_layer_bytes,
+extra_layers, crossings_beyond_layers, orientation_breaks, distance_bytes, overlap_ratio; a
+block's by_cell_class) are optional: files written before them read as K = 1, with the
+single-layer cost equal to the cost, and their parts of the page are left out or dashed.
+
 Needs Debian's python3-matplotlib and python3-numpy: run it with /usr/bin/python3.
 Exit status: 0 written, 1 the output cannot be written, 2 usage, 3 bad input (the message names
 the file and the key; nothing is written), 4 a Python module is missing.
@@ -71,8 +76,9 @@ class ReportError(Exception):
 
 
 # ---------------------------------------------------------------------------------------------
-# Reading and checking the JSON. Every key the page uses must exist; a value may be null (shown
-# as a dash) unless the page cannot be laid out without it.
+# Reading and checking the JSON. Every key the page uses must exist, but for those of
+# multi-layer maps (see the docstring); a value may be null (shown as a dash) unless the page
+# cannot be laid out without it.
 
 class Node:
     """A JSON value that knows where it came from, so errors can name the file and the key."""
@@ -170,8 +176,26 @@ BLOCK_NUMBERS = ("rays", "both_hit", "both_miss", "relief_only", "reference_only
 def empty_block():
     b = {k: None for k in BLOCK_NUMBERS}
     b.update({f"{g}.{k}": None for g in ("position_error", "normal_error_deg") for k in STAT_KEYS})
-    b.update({"samples_per_ray.mean": None, "samples_per_ray.p99": None, "cdf": ([], [])})
+    b.update({"samples_per_ray.mean": None, "samples_per_ray.p99": None, "cdf": ([], []),
+              "by_cell_class": None})
     return b
+
+
+def read_cell_classes(node):
+    """by_cell_class {class: {hits, bad}} as {class: (hits, bad)}; None when the key is absent
+    (files written before the key existed)."""
+    if node.value is None:
+        return None
+    if not isinstance(node.value, dict):
+        node.fail(f"expected an object, found {json_type(node.value)}")
+    classes = {}
+    for name in node.value:
+        c = node[name]
+        hits, bad = c["hits"].num(), c["bad"].num()
+        if hits is None or bad is None or not 0 <= bad <= hits:
+            c.fail(f"expected 0 <= bad <= hits, found hits {hits}, bad {bad}")
+        classes[name] = (hits, bad)
+    return classes
 
 
 def read_block(node, *, need_cdf=True):
@@ -199,6 +223,7 @@ def read_block(node, *, need_cdf=True):
             if len(q) != len(v):
                 cdf.fail(f"'quantiles' has {len(q)} entries but 'values' has {len(v)}")
             b["cdf"] = (q, v)
+    b["by_cell_class"] = read_cell_classes(node.get("by_cell_class"))
     return b
 
 
@@ -216,6 +241,33 @@ def read_size(node):
     return [items[0].num(), items[1].num()]
 
 
+# Keys that files written before multi-layer maps lack: read as what they meant then (one
+# crossing per texel, so the single-layer cost is the cost) or, for the counts, as unknown.
+LAYER_COUNTS = ("extra_layers", "crossings_beyond_layers", "orientation_breaks", "distance_bytes",
+                "overlap_ratio")
+
+
+def read_layers(node, record):
+    """Adds max_layers, single_layer_bytes and LAYER_COUNTS to record (which holds 'bytes')."""
+    record["layers_recorded"] = node.has("max_layers")
+    k = node["max_layers"].num() if node.has("max_layers") else 1
+    if k is None or k < 1 or not float(k).is_integer():
+        node.fail(f"expected a whole number >= 1, found {json.dumps(node['max_layers'].value)}",
+                  "max_layers")
+    record["max_layers"] = int(k)
+    single = node.get("single_layer_bytes").num()
+    record["single_layer_bytes"] = record["bytes"] if single is None else single
+    record.update({key: node.get(key).num() for key in LAYER_COUNTS})
+    return record
+
+
+def read_model(node):
+    model = {"path": node["path"].text(),
+             **{k: node[k].num() for k in
+                ("grid_n", "texture_size", "g_cells", "domain_faces", "bytes")}}
+    return read_layers(node, model)
+
+
 def read_compare(directory, report_path):
     root = load_json(report_path)
     model = root["model"]
@@ -227,9 +279,7 @@ def read_compare(directory, report_path):
     rep = {
         "type": "compare", "dir": directory, "file": report_path,
         "mesh": read_mesh(root["mesh"]),
-        "model": {"path": model["path"].text(),
-                  **{k: model[k].num() for k in
-                     ("grid_n", "texture_size", "g_cells", "domain_faces", "bytes")}},
+        "model": read_model(model),
         "gl_renderer": root["gl_renderer"].text(), "gl_version": root["gl_version"].text(),
         "size": read_size(root["size"]), "ior": root["ior"].num(),
         "version": root.get("version").text() if root.has("version") else None,
@@ -282,12 +332,13 @@ def read_sweep(directory, sweep_path):
             # The sweep needs the primary statistics; the same-ray kinds may be left out.
             if kind == "primary" or summary.has(kind):
                 blocks[kind] = read_block(summary[kind], need_cdf=False)
-        for key in ("grid_n", "texture_size"):  # the plots and the table are keyed by these
+        for key in ("grid_n", "texture_size"):  # with max_layers, the plots' and table's keys
             if run[key].num() is None:
                 run.fail("expected a number, found null", key)
-        runs.append({**{k: run[k].num() for k in
-                        ("grid_n", "texture_size", "bytes", "g_cells", "domain_faces")},
-                     "build_seconds": run.get("build_seconds").num(), "blocks": blocks})
+        runs.append(read_layers(run, {
+            **{k: run[k].num() for k in
+               ("grid_n", "texture_size", "bytes", "g_cells", "domain_faces")},
+            "build_seconds": run.get("build_seconds").num(), "blocks": blocks}))
     return {"type": "sweep", "dir": directory, "file": sweep_path,
             "mesh": read_mesh(root["mesh"]), "gl_renderer": root.get("gl_renderer").text(),
             "views": [view_id(v) for v in root.get("views").list(nullable=True)],
@@ -316,6 +367,12 @@ def sig3(v):
     return s[:-1] if s.endswith(".") else s
 
 
+def sig2(v):
+    """Two significant digits for sentences: 1.8, 0.055, 0.30."""
+    s = f"{v:#.2g}"
+    return s[:-1] if s.endswith(".") else s
+
+
 def fmt(v, spec=None, scale=1.0, suffix=""):
     if v is None:
         return DASH
@@ -334,6 +391,11 @@ def fmt_percent(v):
     if p < 100.0 and round(p, 2) >= 100.0:
         return "&gt;99.99%"
     return f"{p:.2f}%"
+
+
+def fmt_percent_plain(v):
+    """fmt_percent for text that is escaped later."""
+    return fmt_percent(v).replace("&gt;", ">")
 
 
 def fmt_error_percent(v):
@@ -361,6 +423,11 @@ def fmt_bytes(v):
 
 def fmt_bytes_plain(v):
     return fmt_bytes(v).replace("&nbsp;", " ")
+
+
+def fmt_bytes_ratio(v, single):
+    """Storage against the single-layer maps of the same faces: 1.14×."""
+    return DASH if not v or not single else f"{v / single:.2f}×"
 
 
 def esc(s):
@@ -563,17 +630,48 @@ def plot_legend(heatmap, path):
 
 
 def sweep_series(sweep, metric, kind="primary"):
-    """grid N -> [(texture size, value, bytes)] sorted by texture size, values may be None."""
+    """(K, grid N) -> [(texture size, value, bytes)] sorted by texture size; values may be None."""
     series = {}
     for run in sweep["runs"]:
         block = run["blocks"].get(kind)
         value = None if block is None else block[metric]
-        series.setdefault(run["grid_n"], []).append((run["texture_size"], value, run["bytes"]))
-    return {n: sorted(s, key=lambda t: t[0]) for n, s in sorted(series.items())}
+        series.setdefault(line_key(run), []).append((run["texture_size"], value, run["bytes"]))
+    return {key: sorted(s, key=lambda t: t[0]) for key, s in sorted(series.items())}
+
+
+def line_key(run):
+    """The sweep's lines: one per (K, grid N), along T."""
+    return run["max_layers"], run["grid_n"]
+
+
+def number_text(v):
+    return f"{int(v)}" if float(v).is_integer() else f"{v:g}"
 
 
 def grid_label(n):
-    return f"N = {int(n) if float(n).is_integer() else n}"
+    return f"N = {number_text(n)}"
+
+
+def line_label(key):
+    return f"K = {key[0]}, {grid_label(key[1])}"
+
+
+def line_styles(sweep):
+    """(K, N) -> matplotlib style: a colour per N, so a grid's K = 1 and K > 1 lines sit side by
+    side in one colour, K = 1 dashed (when the sweep has other K too) and a marker per K."""
+    ks = sorted({r["max_layers"] for r in sweep["runs"]})
+    ns = sorted({r["grid_n"] for r in sweep["runs"]})
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    markers = "osD^v<>"
+    return {(k, n): {"color": colors[ns.index(n) % len(colors)],
+                     "ls": "--" if k == 1 and len(ks) > 1 else "-",
+                     "marker": markers[ks.index(k) % len(markers)],
+                     "mfc": "white" if k == 1 and len(ks) > 1 else None}
+            for k in ks for n in ns}
+
+
+def sweep_legend(ax, n_lines):
+    ax.legend(fontsize=8, ncol=2 if n_lines > 4 else 1)
 
 
 def texture_axis(ax, sweep):
@@ -585,21 +683,22 @@ def texture_axis(ax, sweep):
 
 
 def plot_sweep_error(sweep, path):
-    fig, (ax_err, ax_hit) = plt.subplots(1, 2, figsize=(10, 3.6), layout="constrained")
+    fig, (ax_err, ax_hit) = plt.subplots(1, 2, figsize=(10, 4.0), layout="constrained")
+    styles = line_styles(sweep)
     drawn_err, drawn_hit = [], False
-    for n, s in sweep_series(sweep, "position_error.p99").items():
+    for key, s in sweep_series(sweep, "position_error.p99").items():
         pts = [(t, 100 * v) for t, v, _ in s if v is not None and v > 0]
         if pts:
-            ax_err.plot(*zip(*pts), marker="o", label=grid_label(n))
+            ax_err.plot(*zip(*pts), label=line_label(key), **styles[key])
             drawn_err += [p[1] for p in pts]
-    for n, s in sweep_series(sweep, "hit_agreement").items():
+    for key, s in sweep_series(sweep, "hit_agreement").items():
         pts = [(t, 100 * v) for t, v, _ in s if v is not None]
         if pts:
-            ax_hit.plot(*zip(*pts), marker="o", label=grid_label(n))
+            ax_hit.plot(*zip(*pts), label=line_label(key), **styles[key])
             drawn_hit = True
-    ax_err.axhline(100 * TARGETS["primary"]["position_error.p99"][1], color="#888", ls="--", lw=1,
+    ax_err.axhline(100 * TARGETS["primary"]["position_error.p99"][1], color="#888", ls=":", lw=1,
                    label="target")
-    ax_hit.axhline(100 * TARGETS["primary"]["hit_agreement"][1], color="#888", ls="--", lw=1,
+    ax_hit.axhline(100 * TARGETS["primary"]["hit_agreement"][1], color="#888", ls=":", lw=1,
                    label="target")
     for ax, drawn, title, ylabel in (
             (ax_err, drawn_err, "Primary position error p99", "% of bbox diagonal (log)"),
@@ -609,7 +708,7 @@ def plot_sweep_error(sweep, path):
         ax.set_ylabel(ylabel)
         ax.grid(True, which="both", alpha=0.3)
         if drawn:
-            ax.legend(fontsize=8)
+            sweep_legend(ax, len(styles))
         else:
             no_data(ax, title.lower())
     if drawn_err:
@@ -620,17 +719,18 @@ def plot_sweep_error(sweep, path):
 
 
 def plot_sweep_bytes(sweep, path):
-    fig, (ax_bytes, ax_pareto) = plt.subplots(1, 2, figsize=(10, 3.6), layout="constrained")
+    fig, (ax_bytes, ax_pareto) = plt.subplots(1, 2, figsize=(10, 4.0), layout="constrained")
+    styles = line_styles(sweep)
     mib, errors = [], []
-    for n, s in sweep_series(sweep, "position_error.p99").items():
+    for key, s in sweep_series(sweep, "position_error.p99").items():
         pts = [(t, b / (1 << 20)) for t, _, b in s if b is not None and b > 0]
         if pts:
-            ax_bytes.plot(*zip(*pts), marker="o", label=grid_label(n))
+            ax_bytes.plot(*zip(*pts), label=line_label(key), **styles[key])
             mib += [p[1] for p in pts]
         pts = [(b / (1 << 20), 100 * v) for _, v, b in s
                if v is not None and v > 0 and b is not None and b > 0]
         if pts:
-            ax_pareto.plot(*zip(*pts), marker="o", label=grid_label(n))
+            ax_pareto.plot(*zip(*pts), label=line_label(key), **styles[key])
             errors += [p[1] for p in pts]
     texture_axis(ax_bytes, sweep)
     ax_bytes.set_ylabel("MiB (log)")
@@ -649,7 +749,7 @@ def plot_sweep_bytes(sweep, path):
     for ax in (ax_bytes, ax_pareto):
         ax.grid(True, which="both", alpha=0.3)
         if ax.get_lines():
-            ax.legend(fontsize=8)
+            sweep_legend(ax, len(styles))
         else:
             no_data(ax, "storage")
     save(fig, path)
@@ -688,15 +788,60 @@ def ratio_text(a, b):
     return f"{a / b:.3g}\u00d7" if a and b else DASH
 
 
+def layer_sentences(sweep):
+    """Single-layer against multi-layer maps: per (N, T) with a K = 1 run and a K > 1 one, what
+    the K > 1 with the lowest primary p99 buys over K = 1, and for how many bytes."""
+    by_cell = {}
+    for run in sweep["runs"]:
+        by_cell.setdefault((run["grid_n"], run["texture_size"]), []).append(run)
+
+    def p99(run):
+        return run["blocks"]["primary"]["position_error.p99"]
+
+    sentences = []
+    for (n, t), runs in sorted(by_cell.items()):
+        single = next((r for r in runs if r["max_layers"] == 1), None)
+        multi = [r for r in runs if r["max_layers"] > 1]
+        if single is None or not multi:
+            continue
+        at = f"At {grid_label(n)}, T = {t:g}"
+        measured = [r for r in multi if p99(r) is not None]
+        if p99(single) is None or not measured:
+            empty = sorted(r["max_layers"] for r in [single, *multi] if p99(r) is None)
+            runs = "runs have" if len(empty) > 1 else "run has"
+            sentences.append(f"{at}, K = 1 and K > 1 cannot be compared: the K = "
+                             f"{', '.join(map(str, empty))} {runs} no both-hit primary rays.")
+            continue
+        best = min(measured, key=lambda r: (p99(r), r["bytes"] is None, r["bytes"] or 0))
+        v0, v1 = p99(single), p99(best)
+        verb = ("cuts primary p99 from" if v1 < v0 else "raises primary p99 from" if v1 > v0
+                else "leaves primary p99 unchanged at")
+        values = (f"{sig2(100 * v0)}% to {sig2(100 * v1)}%" if v1 != v0 else f"{sig2(100 * v0)}%")
+        bytes_text = (f"for {fmt_bytes_ratio(best['bytes'], single['bytes'])} the bytes"
+                      if best["bytes"] and single["bytes"] else "at a storage cost not recorded")
+        h0 = single["blocks"]["primary"]["hit_agreement"]
+        h1 = best["blocks"]["primary"]["hit_agreement"]
+        hit_text = (f"; primary hit agreement goes from {fmt_percent_plain(h0)} to "
+                    f"{fmt_percent_plain(h1)}"
+                    if h0 is not None and h1 is not None else "")
+        among = (" (the lowest of K = " + ", ".join(str(r["max_layers"]) for r in
+                                                   sorted(measured, key=lambda r: r["max_layers"]))
+                 + ")" if len(measured) > 1 else "")
+        sentences.append(f"{at}, K = {best['max_layers']}{among} {verb} {values} {bytes_text}"
+                         f"{hit_text}.")
+    return sentences
+
+
 def convergence_sentences(sweep):
-    """One sentence per grid N, from the data, and one on the cheapest run that meets the target."""
+    """One sentence per (K, grid N) line, from the data, and one on the cheapest run that meets
+    the targets."""
     sentences = []
     target = TARGETS["primary"]["position_error.p99"][1]
     hit = sweep_series(sweep, "hit_agreement")
-    for n, s in sweep_series(sweep, "position_error.p99").items():
+    for key, s in sweep_series(sweep, "position_error.p99").items():
         known = [(t, v, b) for t, v, b in s if v is not None]
         missing = [t for t, v, _ in s if v is None]
-        label = f"Grid {grid_label(n)}"
+        label = line_label(key)
         note = (f" T = {', '.join(f'{t:g}' for t in missing)} had no both-hit primary rays and "
                 f"{'is' if len(missing) == 1 else 'are'} left out." if missing else "")
         if len(known) < 2:
@@ -715,18 +860,19 @@ def convergence_sentences(sweep):
                   f"{ratio_text(v1, v0)} higher" if v1 > v0 else "unchanged")
         cost = (f"for {ratio_text(b1, b0)} the storage ({fmt_bytes_plain(b0)} to "
                 f"{fmt_bytes_plain(b1)})" if b0 and b1 else "at a storage cost not recorded")
-        hits = [v for t, v, _ in hit.get(n, []) if v is not None]
-        hit_text = (f"; primary hit agreement goes from {fmt_percent(hits[0])} to "
-                    f"{fmt_percent(hits[-1])}" if len(hits) >= 2 else "")
+        hits = [v for t, v, _ in hit.get(key, []) if v is not None]
+        hit_text = (f"; primary hit agreement goes from {fmt_percent_plain(hits[0])} to "
+                    f"{fmt_percent_plain(hits[-1])}" if len(hits) >= 2 else "")
         sentences.append(
             f"{label}: the primary p99 position error {trend}. From T = {t0:g} to T = {t1:g} it "
             f"goes from {100 * v0:.3g}% to {100 * v1:.3g}% of the diagonal ({change}) {cost}"
             f"{hit_text}.{note}")
+
     def cheapest(runs):
         return min(runs, key=lambda r: (r["bytes"] is None, r["bytes"] or 0), default=None)
 
     def run_text(r):
-        return (f"{grid_label(r['grid_n'])}, T = {r['texture_size']:g} "
+        return (f"{line_label(line_key(r))}, T = {r['texture_size']:g} "
                 f"({fmt_bytes_plain(r['bytes'])})")
 
     all_met = cheapest([r for r in sweep["runs"] if targets_verdict(r["blocks"])[1:] == (0, 0)])
@@ -749,7 +895,8 @@ def convergence_sentences(sweep):
 
 CSS = """
 :root { --fg: #1d1f23; --muted: #5b6270; --line: #d5d9e0; --bg: #fbfbfc; --head: #eef1f5;
-        --fail: #fbd4d4; --fail-fg: #8a1111; --pass: #e2f4e4; --unknown: #fff1c9; }
+        --fail: #fbd4d4; --fail-fg: #8a1111; --pass: #e2f4e4; --unknown: #fff1c9;
+        --worst: #e4e0f7; }
 * { box-sizing: border-box; }
 body { font: 14px/1.45 system-ui, -apple-system, "Segoe UI", Roboto, "DejaVu Sans", sans-serif;
        color: var(--fg); background: var(--bg); margin: 0 auto; padding: 16px 24px 48px;
@@ -773,6 +920,9 @@ td.fail, span.fail { background: var(--fail); color: var(--fail-fg); font-weight
 td.pass, span.pass { background: var(--pass); }
 td.unknown, span.unknown { background: var(--unknown); }
 span.fail, span.pass, span.unknown { padding: 1px 6px; border-radius: 3px; }
+td.worst { background: var(--worst); font-weight: 600; }
+tr.total th, tr.total td { border-top: 2px solid var(--muted); }
+tr.group th, tr.group td { border-top: 2px solid var(--muted); }
 .plots { display: flex; flex-wrap: wrap; gap: 12px; align-items: flex-start; }
 .plots img { max-width: 100%; height: auto; border: 1px solid var(--line); background: #fff; }
 .images { display: grid; grid-template-columns: repeat(7, minmax(0, 1fr)); gap: 8px; }
@@ -831,6 +981,91 @@ def view_text(view, fallback=None):
     return esc(view if view is not None else fallback)
 
 
+def plural(n, one, many):
+    return f"{fmt_int(n)} {one if n == 1 else many}"
+
+
+def layers_html(model):
+    """The model's K and what the layers beyond the first cost and left over."""
+    k = model["max_layers"]
+    head = f"K = {k} {'crossing' if k == 1 else 'crossings'} per texel line"
+    if not model["layers_recorded"]:
+        return head + ' <span class="muted">(report.json records no layers; read as K = 1)</span>'
+    cost = []
+    if k == 1 and not model["extra_layers"]:
+        cost.append("single-layer maps, as in the paper")
+    elif model["extra_layers"] is not None:
+        cost.append(plural(model["extra_layers"], "extra layer", "extra layers"))
+    if k > 1 and model["single_layer_bytes"] and model["bytes"]:
+        cost.append(f"{fmt_bytes_ratio(model['bytes'], model['single_layer_bytes'])} the "
+                    f"{fmt_bytes(model['single_layer_bytes'])} of single-layer maps")
+    left = []
+    if model["crossings_beyond_layers"] is not None:
+        left.append(f"{plural(model['crossings_beyond_layers'], 'crossing', 'crossings')} "
+                    "beyond K (not stored)")
+    if model["orientation_breaks"] is not None:
+        breaks = plural(model["orientation_breaks"], "orientation break", "orientation breaks")
+        left.append(f"{breaks} (texel lines whose crossings do not alternate front/back)")
+    if model["overlap_ratio"] is not None:
+        left.append(f"overlap ratio {fmt(model['overlap_ratio'], scale=100.0, suffix='%')}")
+    return (head + (f" ({'; '.join(cost)})" if cost else "")
+            + (f"; {', '.join(left)}" if left else ""))
+
+
+# by_cell_class's kinds on the page: the hits of the camera rays and of Embree's mirror rays,
+# which the relief traces as they are, so the cell is where the relief itself went wrong.
+CELL_CLASS_KINDS = ("primary", "reflected_same_rays")
+BAD_POSITION_ERROR = 0.01  # kBadPositionError in src/compare.h: a hit this far off is elsewhere
+
+
+def cell_class_label(name):
+    if name == "W":
+        return "W <span class=\"muted\">(empty, outside)</span>"
+    if name == "B":
+        return "B <span class=\"muted\">(enclosed)</span>"
+    if name == "outside":
+        return "outside the grid"
+    return f"G, base case {esc(name)}"
+
+
+def cell_class_table(summary):
+    """Hits and bad hits per cell class for CELL_CLASS_KINDS, most bad hits first; None when no
+    kind has by_cell_class (files written before it)."""
+    kinds = [k for k in CELL_CLASS_KINDS
+             if k in summary and summary[k]["by_cell_class"] is not None]
+    if not kinds:
+        return None
+    classes = {k: summary[k]["by_cell_class"] for k in kinds}
+    names = sorted({n for c in classes.values() for n in c},
+                   key=lambda n: ([-classes[k].get(n, (0, 0))[1] for k in kinds], n))
+    rows = ['<tr><th rowspan="2">cell class</th>' + "".join(
+        f'<th colspan="3">{esc(KIND_LABELS.get(k, k))}</th>' for k in kinds) + "</tr>",
+        "<tr>" + "<th>hits</th><th>bad</th><th>bad %</th>" * len(kinds) + "</tr>"]
+    # The class with the largest share of bad hits, per kind: a class of few hits can have it.
+    worst = {k: max((b / h for h, b in classes[k].values() if h and b), default=None)
+             for k in kinds}
+
+    def cells(hits, bad, mark):
+        share = bad / hits if hits else None
+        css = ' class="worst"' if mark and share is not None and share == mark else ""
+        return (f"<td>{fmt_int(hits)}</td><td>{fmt_int(bad)}</td>"
+                f"<td{css}>{fmt(share, scale=100.0, suffix='%')}</td>")
+
+    for n in names:
+        rows.append(f'<tr><th class="kind">{cell_class_label(n)}</th>'
+                    + "".join(cells(*classes[k].get(n, (0, 0)), worst[k]) for k in kinds)
+                    + "</tr>")
+    rows.append('<tr class="total"><th class="kind">all classes</th>' + "".join(
+        cells(sum(h for h, _ in classes[k].values()), sum(b for _, b in classes[k].values()),
+              None) for k in kinds) + "</tr>")
+    return ('<div class="scroll"><table class="metrics">' + "\n".join(rows) + "</table></div>"
+            f'<p class="muted">Every ray that either backend hit, by the cell holding the hit '
+            f"(the reference's, or the relief's where the reference missed). Bad: one backend "
+            f"alone hit, or the two hits are more than {100 * BAD_POSITION_ERROR:g}% of the "
+            "bounding-box diagonal apart. Rows by bad primary hits, most first; per kind the "
+            "largest bad % is marked.</p>")
+
+
 def compare_section(page, rep, name, anchor):
     mesh, model = rep["mesh"], rep["model"]
     out = [f'<section id="{anchor}"><h2>{esc(name)}</h2>']
@@ -840,8 +1075,11 @@ def compare_section(page, rep, name, anchor):
         ("model", f"grid N = {fmt_int(model['grid_n'])}, texture size T = "
                   f"{fmt_int(model['texture_size'])}, {fmt_int(model['g_cells'])} G cells, "
                   f"{fmt_int(model['domain_faces'])} domain faces, {fmt_bytes(model['bytes'])}"
+                  + (f" ({fmt_bytes(model['distance_bytes'])} of distances)"
+                     if model["distance_bytes"] is not None else "")
                   + (f", <code>{esc(model['path'])}</code>" if model["path"] else
                      " (built in memory)")),
+        ("layers", layers_html(model)),
         ("GL", f"{esc(rep['gl_renderer'])}; {esc(rep['gl_version'])}"),
         ("image", f"{size_text(rep['size'])} pixels per view, {len(rep['views'])} views, "
                   f"index of refraction {fmt(rep['ior'], '{:g}')}"),
@@ -852,6 +1090,9 @@ def compare_section(page, rep, name, anchor):
     ]))
     out.append("<h3>All views</h3>")
     out.append(metric_table(rep["kinds"], rep["summary"]))
+    classes = cell_class_table(rep["summary"])
+    if classes is not None:
+        out.append("<h3>Where the errors are</h3>" + classes)
     cdf, rates, legend = (f"{anchor}_cdf.png", f"{anchor}_rays_per_second.png",
                           f"{anchor}_heatmap_legend.png")
     plot_cdf(rep, page.plot(cdf))
@@ -892,6 +1133,7 @@ def compare_section(page, rep, name, anchor):
 
 def sweep_section(page, sweep, name, anchor):
     mesh = sweep["mesh"]
+    ks = sorted({r["max_layers"] for r in sweep["runs"]})
     out = [f'<section id="{anchor}"><h2>{esc(name)}: convergence sweep</h2>']
     out.append(facts([
         ("mesh", f"<code>{esc(mesh['path'])}</code>, {fmt_int(mesh['faces'])} faces, "
@@ -899,12 +1141,21 @@ def sweep_section(page, sweep, name, anchor):
         ("GL", esc(sweep["gl_renderer"])),
         ("views", ", ".join(view_text(v) for v in sweep["views"]) or DASH),
         ("image", f"{size_text(sweep['size'])} pixels per view"),
-        ("runs", str(len(sweep["runs"]))),
+        ("runs", f"{len(sweep['runs'])}: K = " + ", ".join(str(k) for k in ks)
+                 + (" crossing" if ks == [1] else " crossings") + " per texel line \u00d7 N = "
+                 + ", ".join(number_text(n) for n in sorted({r["grid_n"] for r in sweep["runs"]}))
+                 + " \u00d7 T = " + ", ".join(
+                     number_text(t) for t in sorted({r["texture_size"] for r in sweep["runs"]}))),
         ("input", f'<a href="{link_path(sweep["file"], page.out_dir)}"><code>'
                   f'{esc(sweep["file"])}</code></a>'),
     ]))
     out.append('<ul class="sentences">' + "".join(
         f"<li>{esc(s)}</li>" for s in convergence_sentences(sweep)) + "</ul>")
+    layers = layer_sentences(sweep)
+    if layers:
+        out.append("<h3>Single-layer against multi-layer maps</h3>"
+                   '<ul class="sentences">' + "".join(f"<li>{esc(s)}</li>" for s in layers)
+                   + "</ul>")
     err, size = f"{anchor}_error.png", f"{anchor}_storage.png"
     plot_sweep_error(sweep, page.plot(err))
     plot_sweep_bytes(sweep, page.plot(size))
@@ -912,21 +1163,29 @@ def sweep_section(page, sweep, name, anchor):
                + page.img(page.plot(err), "primary error and hit agreement against T", link=False)
                + page.img(page.plot(size), "storage against T and error against storage",
                           link=False) + "</div>")
-    head = ("<tr><th>grid N</th><th>T</th><th>G cells</th><th>domain faces</th><th>storage</th>"
-            "<th>build s</th><th>primary hit agree&shy;ment</th><th>primary pos p50</th>"
+    head = ("<tr><th>K</th><th>grid N</th><th>T</th><th>G cells</th><th>domain faces</th>"
+            "<th>extra layers</th><th>storage</th><th>bytes vs single layer</th><th>build s</th>"
+            "<th>primary hit agree&shy;ment</th><th>primary pos p50</th>"
             "<th>primary pos p99</th><th>primary normal p90</th>"
             "<th>reflected same-ray hit agree&shy;ment</th>"
             "<th>refracted same-ray hit agree&shy;ment</th></tr>")
     rows = [head]
     empty = empty_block()
-    for run in sorted(sweep["runs"], key=lambda r: (r["grid_n"], r["texture_size"])):
+    previous = None
+    for run in sorted(sweep["runs"], key=lambda r: (*line_key(r), r["texture_size"])):
         p = run["blocks"]["primary"]
         refl = run["blocks"].get("reflected_same_rays", empty)
         refr = run["blocks"].get("refracted_same_rays", empty)
+        # A rule above the first run of each (K, N) line of the plots.
+        group = ' class="group"' if previous is not None and line_key(run) != previous else ""
+        previous = line_key(run)
         rows.append(
-            f"<tr><td>{fmt_int(run['grid_n'])}</td><td>{fmt_int(run['texture_size'])}</td>"
+            f"<tr{group}><td>{run['max_layers']}</td><td>{fmt_int(run['grid_n'])}</td>"
+            f"<td>{fmt_int(run['texture_size'])}</td>"
             f"<td>{fmt_int(run['g_cells'])}</td><td>{fmt_int(run['domain_faces'])}</td>"
-            f"<td>{fmt_bytes(run['bytes'])}</td><td>{fmt(run['build_seconds'], '{:.3g}')}</td>"
+            f"<td>{fmt_int(run['extra_layers'])}</td><td>{fmt_bytes(run['bytes'])}</td>"
+            f"<td>{fmt_bytes_ratio(run['bytes'], run['single_layer_bytes'])}</td>"
+            f"<td>{fmt(run['build_seconds'], '{:.3g}')}</td>"
             + cell("primary", "hit_agreement", p["hit_agreement"], fmt_percent(p["hit_agreement"]))
             + f"<td>{fmt_error_percent(p['position_error.p50'])}</td>"
             + cell("primary", "position_error.p99", p["position_error.p99"],
@@ -937,8 +1196,10 @@ def sweep_section(page, sweep, name, anchor):
                    fmt_percent(refl["hit_agreement"]))
             + cell("refracted_same_rays", "hit_agreement", refr["hit_agreement"],
                    fmt_percent(refr["hit_agreement"])) + "</tr>")
-    out.append('<p class="muted">Position errors in % of the bounding-box diagonal, normal '
-               "errors in degrees.</p>")
+    out.append('<p class="muted">K: surface crossings stored per texel line (1: the paper\'s '
+               "single-layer maps). Bytes vs single layer: storage over what the same faces cost "
+               "with K = 1. Position errors in % of the bounding-box diagonal, normal errors in "
+               "degrees.</p>")
     out.append('<div class="scroll"><table class="metrics">' + "\n".join(rows) + "</table></div>")
     out.append("</section>")
     return "\n".join(out)
@@ -946,20 +1207,22 @@ def sweep_section(page, sweep, name, anchor):
 
 def overview(reps, names, anchors, page):
     """Multi-DIR pages: one line per model and the primary CDF of all of them."""
-    rows = ["<tr><th>model</th><th>faces</th><th>N</th><th>T</th><th>storage</th>"
+    rows = ["<tr><th>model</th><th>faces</th><th>K</th><th>N</th><th>T</th><th>storage</th>"
+            "<th>bytes vs single layer</th>"
             "<th>primary hit agree&shy;ment</th><th>primary pos p99</th>"
             "<th>primary normal p90</th><th>reflected same-ray hit agree&shy;ment</th>"
             "<th>refracted same-ray hit agree&shy;ment</th><th>targets</th></tr>"]
     for rep, name, anchor in zip(reps, names, anchors):
-        s = rep["summary"]
+        s, model = rep["summary"], rep["model"]
         empty = empty_block()
         p, refl, refr = (s.get(k, empty) for k in
                          ("primary", "reflected_same_rays", "refracted_same_rays"))
         rows.append(
             f'<tr><td class="left"><a href="#{anchor}">{esc(name)}</a></td>'
-            f"<td>{fmt_int(rep['mesh']['faces'])}</td><td>{fmt_int(rep['model']['grid_n'])}</td>"
-            f"<td>{fmt_int(rep['model']['texture_size'])}</td>"
-            f"<td>{fmt_bytes(rep['model']['bytes'])}</td>"
+            f"<td>{fmt_int(rep['mesh']['faces'])}</td><td>{model['max_layers']}</td>"
+            f"<td>{fmt_int(model['grid_n'])}</td><td>{fmt_int(model['texture_size'])}</td>"
+            f"<td>{fmt_bytes(model['bytes'])}</td>"
+            f"<td>{fmt_bytes_ratio(model['bytes'], model['single_layer_bytes'])}</td>"
             + cell("primary", "hit_agreement", p["hit_agreement"], fmt_percent(p["hit_agreement"]))
             + cell("primary", "position_error.p99", p["position_error.p99"],
                    fmt_error_percent(p["position_error.p99"]))

@@ -35,6 +35,7 @@ void main() {
     P.mapSize = uMapSize;
     P.linearSteps = uLinearSteps;
     P.binarySteps = uBinarySteps;
+    P.layerCount = uLayerCount;
     h = traceRelief(P, ray.originTmin.xyz, ray.directionTmax.xyz, ray.originTmin.w,
                     ray.directionTmax.w);
   }

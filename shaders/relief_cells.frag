@@ -42,6 +42,7 @@ void main() {
   P.mapSize = uMapSize;
   P.linearSteps = uLinearSteps;
   P.binarySteps = uBinarySteps;
+  P.layerCount = uLayerCount;
   ReliefHit h = reliefMiss();
   if (ray.directionTmax.w > ray.originTmin.w) {
     h = traceRelief(P, ray.originTmin.xyz, ray.directionTmax.xyz, ray.originTmin.w,

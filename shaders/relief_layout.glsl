@@ -15,6 +15,7 @@ const int kReliefCellBinding = 2;  // ReliefGpuCell[], one per G cell, in G-inde
 const int kReliefDistanceBinding = 3;
 const int kReliefNormalBinding = 4;
 const int kReliefColorBinding = 5;
+const int kReliefFaceLayersBinding = 6;  // uint[], per domain face: packFaceLayers (representation.h)
 
 // Texture units (texelFetch only; every texture is single-level, NEAREST). The maps are textures
 // unless RELIEF_MAPS_IN_BUFFERS is defined.

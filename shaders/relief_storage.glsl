@@ -31,6 +31,9 @@ layout(binding = kReliefColorUnit) uniform usampler2DArray uColorMap;
 layout(std430, binding = kReliefCellBinding) readonly buffer ReliefCells {
   ReliefGpuCell reliefCells[];
 };
+layout(std430, binding = kReliefFaceLayersBinding) readonly buffer ReliefFaceLayers {
+  uint reliefFaceLayerWords[];
+};
 
 // The relief search's parameters (ReliefParams) as uniforms.
 uniform vec3 uGridLo;
@@ -39,6 +42,7 @@ uniform int uGridN;
 uniform int uMapSize;
 uniform int uLinearSteps;
 uniform int uBinarySteps;
+uniform int uLayerCount;
 
 #ifdef RELIEF_MAPS_IN_BUFFERS
 // Representation order (representation.h): layer-major, row-major. uint arithmetic: the backend
@@ -70,6 +74,10 @@ int reliefGridCellEntry(ivec3 cell) {
 }
 
 int reliefCellEntry(ivec3 cell);
+
+uint reliefFaceLayers(int layer) {
+  return reliefFaceLayerWords[layer];
+}
 
 CellProjection reliefCellProjection(int g) {
   CellProjection p;

@@ -6,15 +6,17 @@
 //   int reliefCellEntry(ivec3 cell)             G index >= 0, or kReliefWhite, kReliefBlack
 //   CellProjection reliefCellProjection(int g)  the G cell's projection (cell-local)
 //   int reliefFirstLayer(int g)                 its first map layer
-//   uint reliefDistanceCode(int layer, ivec2 texel)  unorm16 code (representation.h)
+//   uint reliefFaceLayers(int layer)            the face's packFaceLayers word (representation.h)
+//   uint reliefDistanceCode(int layer, ivec2 texel)  unorm16 code (distance/normal layer)
 //   uint reliefNormalCode(int layer, ivec2 texel)    octahedral code
 //   uint reliefColorCode(int layer, ivec2 texel)     RGBA8, sRGB-encoded
 //
 // The search: samples along the ray, h = cellSize / linearSteps apart inside G cells; a W or B cell
 // is crossed in one step (its state is known without a lookup: the flood fill classified it). A
 // sample in a G cell is inside when it lies farther along its projection line than the stored
-// surface (the paper's test, with the line's first crossing as the only one), unless the line
-// starts inside the solid (an IG cell's face point, FINDINGS.md section 3): then it is the reverse. The first sample
+// surface: the face point's status (outside, except on an IG cell's faces: FINDINGS.md section 3)
+// toggled by every stored crossing of its line closer than the sample (the paper's test is the
+// case of one stored crossing and an outside face point). The first sample
 // whose state differs from the ray's starting state is refined by binary search against the one
 // before it, as in relief mapping. Rays may start anywhere: outside the grid (outside the solid),
 // in a W cell, in a B cell (inside), or in a G cell, where the test at the origin decides, except
@@ -38,14 +40,16 @@ struct ReliefParams {
   int mapSize;
   int linearSteps;  // samples per cell length inside G cells
   int binarySteps;  // bisections of the interval holding the first crossing
+  int layerCount;   // domain faces: distance/normal layers past these hold the extra crossings
 };
 
 struct ReliefSample {
   bool inside;
   int grey;     // G index, or kReliefWhite / kReliefBlack
   int layer;    // map layer of the sample's domain face (G cells)
+  int crossingLayer;  // distance/normal layer of the stored crossing nearest to the sample
   vec2 uv;      // on that face
-  float gap;    // world distance from the sample to the stored surface along its line:
+  float gap;    // world distance from the sample to the nearest stored crossing along its line:
                 // > 0 before it, <= 0 beyond it; kNoExit where the line holds no surface
 };
 
@@ -123,6 +127,7 @@ CR_CPU_GPU ReliefSample reliefSampleAt(ReliefParams P, vec3 p) {
   s.grey = reliefCellEntry(cell);
   s.inside = s.grey == kReliefBlack;
   s.layer = 0;
+  s.crossingLayer = 0;
   s.uv = vec2(0.0f);
   s.gap = 0.0f;
   if (s.grey < 0) {
@@ -132,22 +137,46 @@ CR_CPU_GPU ReliefSample reliefSampleAt(ReliefParams P, vec3 p) {
   CellPoint pt = projectInCell(proj, worldToCellLocal(P.gridLo, P.cellSize, cell, p));
   uint below = proj.domainMask & ((1u << uint(pt.face)) - 1u);
   s.layer = reliefFirstLayer(s.grey) + bitCount(below);
+  s.crossingLayer = s.layer;
   s.uv = pt.uv;
-  float stored = reliefStoredFraction(s.layer, pt.uv, P.mapSize);
   // The face point's status (representation.h), stored for IG cells only: their domain faces are
   // all six, and any other cell's domain faces are external, so their face points are outside.
-  bool startInside = false;
+  bool inside = false;
   if (proj.domainMask == 63u) {
     ivec2 n = clamp(ivec2(floor(pt.uv * float(P.mapSize))), ivec2(0), ivec2(P.mapSize - 1));
-    startInside = (reliefColorCode(s.layer, n) >> 24u) < 128u;
+    inside = (reliefColorCode(s.layer, n) >> 24u) < 128u;
   }
+  float stored = reliefStoredFraction(s.layer, pt.uv, P.mapSize);
   if (stored < 0.0f) {
     s.gap = kNoExit;
-    s.inside = startInside;
-  } else {
-    s.gap = (stored * pt.lineLength - pt.dist) * P.cellSize;
-    s.inside = (s.gap <= 0.0f) != startInside;
+    s.inside = inside;
+    return s;
   }
+  // Toggle past each stored crossing the sample lies beyond; the crossings ascend along the line.
+  float gap = stored * pt.lineLength - pt.dist;
+  if (gap <= 0.0f) {
+    inside = !inside;
+    uint faceLayers = reliefFaceLayers(s.layer);
+    int count = int(faceLayers & 15u);
+    int extra = P.layerCount + int(faceLayers >> 4u) - 1;
+    for (int m = 1; m < count; ++m) {
+      float sm = reliefStoredFraction(extra + m, pt.uv, P.mapSize);
+      if (sm < 0.0f) {
+        break;
+      }
+      float g = sm * pt.lineLength - pt.dist;
+      if (abs(g) < abs(gap)) {
+        gap = g;
+        s.crossingLayer = extra + m;
+      }
+      if (g > 0.0f) {
+        break;
+      }
+      inside = !inside;
+    }
+  }
+  s.gap = gap * P.cellSize;
+  s.inside = inside;
   return s;
 }
 
@@ -205,7 +234,7 @@ CR_CPU_GPU ReliefHit traceRelief(ReliefParams P, vec3 o, vec3 d, float tmin, flo
   if (span.x > tmin) {
     state = false;  // the ray comes from outside the grid, so from outside the solid
   } else if (s.grey >= 0 && s.gap < kNoExit && abs(s.gap) < band) {
-    state = dot(d, reliefStoredNormal(s.layer, s.uv, P.mapSize)) < 0.0f;
+    state = dot(d, reliefStoredNormal(s.crossingLayer, s.uv, P.mapSize)) < 0.0f;
     inStartBand = true;
   }
 
@@ -257,7 +286,7 @@ CR_CPU_GPU ReliefHit traceRelief(ReliefParams P, vec3 o, vec3 d, float tmin, flo
       // Attributes from the G-cell side of the crossing (one side may be a W or B cell).
       ReliefSample at = sb.grey >= 0 ? sb : sa;
       if (at.grey >= 0) {
-        h.n = reliefStoredNormal(at.layer, at.uv, P.mapSize);
+        h.n = reliefStoredNormal(at.crossingLayer, at.uv, P.mapSize);
         h.color = reliefStoredColor(at.layer, at.uv, P.mapSize);
       } else {
         h.n = -d;

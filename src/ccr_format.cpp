@@ -118,16 +118,19 @@ std::string hex32(uint32_t v) {
 // The counts that fix every size in the file. 64-bit arithmetic cannot overflow with the limits
 // checked first: at most 2^32 layers of 4096^2 texels of 10 bytes is under 2^60.
 struct Counts {
-  uint32_t grid_n, texture_size, cells, layers, black;
+  uint32_t grid_n, texture_size, cells, layers, black, extra;
   uint64_t texels() const { return uint64_t(layers) * texture_size * texture_size; }
+  uint64_t storedTexels() const { return uint64_t(layers + uint64_t(extra)) * texture_size * texture_size; }
   uint64_t payloadBytes() const {
     return uint64_t(cells) * kCcrCellRecordBytes + uint64_t(black) * kCcrBlackCellBytes +
-           texels() * kCcrTexelBytes;
+           uint64_t(layers) * kCcrFaceLayersBytes + storedTexels() * kCcrCrossingTexelBytes +
+           texels() * kCcrColorTexelBytes;
   }
   std::string describe() const {
     const std::string t = std::to_string(texture_size);
     return std::to_string(cells) + " G cells, " + std::to_string(black) + " B cells, " +
-           std::to_string(layers) + " layers of " + t + "x" + t + " texels";
+           std::to_string(layers) + " layers and " + std::to_string(extra) +
+           " extra crossing layers of " + t + "x" + t + " texels";
   }
 };
 
@@ -148,6 +151,9 @@ std::string implausibleCount(const Counts& c) {
   // Every G cell has at most six domain faces, one layer each (representation.h).
   if (uint64_t(c.layers) > uint64_t(c.cells) * 6)
     return std::to_string(c.layers) + " layers for " + std::to_string(c.cells) + " G cells (at most 6 each)";
+  if (uint64_t(c.extra) > uint64_t(c.layers) * (kMaxCrossingLayers - 1))
+    return std::to_string(c.extra) + " extra crossing layers for " + std::to_string(c.layers) +
+           " faces (at most " + std::to_string(kMaxCrossingLayers - 1) + " each)";
   return "";
 }
 
@@ -164,10 +170,29 @@ std::string findRepresentationProblem(const Representation& rep) {
   if (rep.source_name.size() > kCcrMaxStringBytes || rep.options.cop.size() > kCcrMaxStringBytes)
     return "source name or cop option longer than " + std::to_string(kCcrMaxStringBytes) + " bytes";
   const uint64_t texels = uint64_t(rep.layer_count) * rep.texelsPerLayer();
-  if (rep.distance.size() != texels || rep.normal.size() != texels || rep.color.size() != texels)
+  const uint64_t stored = uint64_t(rep.distanceLayerCount()) * rep.texelsPerLayer();
+  if (rep.distance.size() != stored || rep.normal.size() != stored || rep.color.size() != texels)
     return "map sizes (" + std::to_string(rep.distance.size()) + ", " + std::to_string(rep.normal.size()) +
-           ", " + std::to_string(rep.color.size()) +
-           ") differ from layer_count * T^2 = " + std::to_string(texels);
+           ", " + std::to_string(rep.color.size()) + ") differ from (layer_count + extra_layers) * T^2 = " +
+           std::to_string(stored) + " and layer_count * T^2 = " + std::to_string(texels);
+  // Each face's crossing layers: 1..kMaxCrossingLayers, its extra ones packed in face order.
+  if (rep.face_layers.size() != rep.layer_count)
+    return std::to_string(rep.face_layers.size()) + " face layer words for " +
+           std::to_string(rep.layer_count) + " layers";
+  uint64_t extra = 0;
+  for (uint32_t l = 0; l < rep.layer_count; ++l) {
+    const uint32_t k = rep.crossingLayers(l);
+    if (k < 1 || k > uint32_t(kMaxCrossingLayers))
+      return "layer " + std::to_string(l) + ": " + std::to_string(k) + " crossing layers (valid: 1.." +
+             std::to_string(kMaxCrossingLayers) + ")";
+    if (rep.extraFirst(l) != extra)
+      return "layer " + std::to_string(l) + ": extra layers start at " +
+             std::to_string(rep.extraFirst(l)) + ", not " + std::to_string(extra);
+    extra += k - 1;
+  }
+  if (extra != rep.extra_layers)
+    return "the faces hold " + std::to_string(extra) + " extra layers, the header says " +
+           std::to_string(rep.extra_layers);
   const uint64_t n = uint64_t(rep.grid_n);
   if (rep.cells.size() > n * n * n) return "more G cells than grid cells";
   if (rep.black_cells.size() > n * n * n - rep.cells.size()) return "more G and B cells than grid cells";
@@ -249,9 +274,9 @@ std::string encodeRepresentation(const Representation& rep) {
 
   std::string out;
   const size_t header_body = kCcrHeaderFixedBytes + rep.options.cop.size() + rep.source_name.size();
-  const size_t texels = rep.distance.size();
   out.reserve(kCcrPrefixBytes + header_body + 2 * kCcrChecksumBytes + rep.cells.size() * kCcrCellRecordBytes +
-              rep.black_cells.size() * kCcrBlackCellBytes + texels * kCcrTexelBytes);
+              rep.black_cells.size() * kCcrBlackCellBytes + rep.face_layers.size() * kCcrFaceLayersBytes +
+              rep.distance.size() * kCcrCrossingTexelBytes + rep.color.size() * kCcrColorTexelBytes);
   ByteWriter w(out);
   for (unsigned char b : kCcrMagic) w.u8(b);
   w.u32(kCcrVersion);
@@ -271,6 +296,10 @@ std::string encodeRepresentation(const Representation& rep) {
   w.u64(rep.stats.crossings);
   w.u64(rep.stats.hidden_crossings);
   w.u64(rep.source_hash);
+  w.u32(rep.extra_layers);
+  w.i32(rep.options.max_layers);
+  w.u64(rep.stats.crossings_beyond_layers);
+  w.u64(rep.stats.orientation_breaks);
   w.str(rep.options.cop);
   w.str(rep.source_name);
   w.u32(crc32(out));
@@ -290,6 +319,7 @@ std::string encodeRepresentation(const Representation& rep) {
     w.u32(c.hidden_crossings);
   }
   for (uint32_t b : rep.black_cells) w.u32(b);
+  for (uint32_t f : rep.face_layers) w.u32(f);
   for (uint16_t d : rep.distance) w.u16(d);
   for (uint32_t v : rep.normal) w.u32(v);
   for (uint32_t v : rep.color) w.u32(v);
@@ -314,7 +344,9 @@ Representation decodeRepresentation(std::string_view bytes, const std::string& n
                std::to_string(kCcrVersion) + "); use a newer cuberelief");
   if (version < kCcrVersion)
     throw fail("format version " + std::to_string(version) + " is older than this cuberelief reads (" +
-               std::to_string(kCcrVersion) + "); rebuild the representation with `cuberelief build`");
+               std::to_string(kCcrVersion) + (version == 1 ? ": version 1 has one crossing per texel and no "
+                                                             "face point status" : "") +
+               "); rebuild the representation with `cuberelief build`");
   const uint32_t header_body = readU32At(bytes, kCcrOffsetHeaderSize);
   if (header_body < kCcrHeaderFixedBytes || header_body > kCcrMaxHeaderBytes)
     throw fail("implausible header size " + std::to_string(header_body) +
@@ -349,6 +381,10 @@ Representation decodeRepresentation(std::string_view bytes, const std::string& n
   rep.stats.crossings = h.u64();
   rep.stats.hidden_crossings = h.u64();
   rep.source_hash = h.u64();
+  counts.extra = h.u32();
+  rep.options.max_layers = h.i32();
+  rep.stats.crossings_beyond_layers = h.u64();
+  rep.stats.orientation_breaks = h.u64();
   rep.options.cop = h.str("cop option");
   rep.source_name = h.str("source name");
   if (h.pos() != header_end)
@@ -375,6 +411,7 @@ Representation decodeRepresentation(std::string_view bytes, const std::string& n
   rep.grid_n = int(counts.grid_n);
   rep.texture_size = int(counts.texture_size);
   rep.layer_count = counts.layers;
+  rep.extra_layers = counts.extra;
   ByteReader p(bytes.substr(0, payload_end), payload_begin, name);
   rep.cells.resize(counts.cells);
   for (GreyCellRecord& c : rep.cells) {
@@ -392,10 +429,13 @@ Representation decodeRepresentation(std::string_view bytes, const std::string& n
   }
   rep.black_cells.resize(counts.black);
   for (uint32_t& b : rep.black_cells) b = p.u32();
+  rep.face_layers.resize(counts.layers);
+  for (uint32_t& f : rep.face_layers) f = p.u32();
   const size_t texels = size_t(counts.texels());
-  rep.distance.resize(texels);
+  const size_t stored = size_t(counts.storedTexels());
+  rep.distance.resize(stored);
   for (uint16_t& d : rep.distance) d = p.u16();
-  rep.normal.resize(texels);
+  rep.normal.resize(stored);
   for (uint32_t& v : rep.normal) v = p.u32();
   rep.color.resize(texels);
   for (uint32_t& v : rep.color) v = p.u32();

@@ -5,7 +5,7 @@
 // stored. That is why BuildStats' timings (cells_seconds, sampling_seconds) are NOT in the file;
 // a loaded Representation has them at 0.
 //
-// LAYOUT, format version 1 (offsets in bytes; u32/u64/i32 little-endian, f32 IEEE-754 binary32
+// LAYOUT, format version 2 (offsets in bytes; u32/u64/i32 little-endian, f32 IEEE-754 binary32
 // little-endian, strings as a u32 byte count then that many UTF-8 bytes, no terminator)
 //
 //   offset       size        field
@@ -29,9 +29,13 @@
 //     +60        8             u64 stats.crossings
 //     +68        8             u64 stats.hidden_crossings
 //     +76        8             u64 source_hash (FNV-1a 64 of the source mesh file, checksum.h)
-//     +84        4 + n         string options.cop
-//     +88 + n    4 + m         string source_name
-//                              (so H = 92 + n + m exactly)
+//     +84        4             u32 E: extra_layers (crossing layers beyond each face's first)
+//     +88        4             i32 options.max_layers
+//     +92        8             u64 stats.crossings_beyond_layers
+//     +100       8             u64 stats.orientation_breaks
+//     +108       4 + n         string options.cop
+//     +112 + n   4 + m         string source_name
+//                              (so H = 116 + n + m exactly)
 //   16 + H       4           u32 CRC-32 (checksum.h) of bytes [0, 16 + H)
 //   P = 20 + H               payload:
 //     P          48 C          G-cell table, ascending cell index; record of 48 bytes:
@@ -42,12 +46,15 @@
 //                                +36 u32 first_layer              +40 u32 crossings
 //                                +44 u32 hidden_crossings
 //     P + 48 C   4 B           B cells: u32 linear cell index each, ascending
-//     D = P + 48 C + 4 B
-//                2 L T^2       distance codes, u16, in Representation::distance order
-//     D + 2 L T^2     4 L T^2  normals, u32
-//     D + 6 L T^2     4 L T^2  colors, u32
+//     P + 48 C + 4 B   4 L     face_layers, u32 each (representation.h packFaceLayers)
+//     D = P + 48 C + 4 B + 4 L, X = (L + E) T^2
+//                2 X           distance codes, u16, in Representation::distance order
+//     D + 2 X         4 X      normals, u32
+//     D + 6 X         4 L T^2  colors, u32 (alpha: face point status)
 //   S - 4        4           u32 CRC-32 of the payload, bytes [P, S - 4)
-//   file size S = 24 + H + 48 C + 4 B + 10 L T^2
+//   file size S = 24 + H + 48 C + 4 B + 4 L + 6 (L + E) T^2 + 4 L T^2
+//
+// Version 1 (one crossing per texel, no face point status) is refused with a message to rebuild.
 //
 // Loading checks, in this order, each failure a cr::Error(BadInput) naming the file and the
 // cause: the magic; the version (newer and older each said so); the header's size and presence;
@@ -64,16 +71,19 @@
 
 namespace cr {
 
-inline constexpr uint32_t kCcrVersion = 1;
+inline constexpr uint32_t kCcrVersion = 2;
 inline constexpr unsigned char kCcrMagic[8] = {0x89, 'C', 'C', 'R', '\r', '\n', 0x1a, '\n'};
 
 // Section sizes and offsets of the layout above, for code (and tests) that look inside a file.
 inline constexpr size_t kCcrPrefixBytes = 16;            // magic, version, H
-inline constexpr size_t kCcrHeaderFixedBytes = 92;       // H without the two strings' bytes
+inline constexpr size_t kCcrHeaderFixedBytes = 116;      // H without the two strings' bytes
 inline constexpr size_t kCcrChecksumBytes = 4;
 inline constexpr size_t kCcrCellRecordBytes = 48;
 inline constexpr size_t kCcrBlackCellBytes = 4;
-inline constexpr size_t kCcrTexelBytes = 2 + 4 + 4;      // distance, normal, color
+inline constexpr size_t kCcrTexelBytes = 2 + 4 + 4;      // distance, normal, color (one layer)
+inline constexpr size_t kCcrFaceLayersBytes = 4;
+inline constexpr size_t kCcrCrossingTexelBytes = 2 + 4;  // distance, normal per stored crossing
+inline constexpr size_t kCcrColorTexelBytes = 4;
 inline constexpr size_t kCcrOffsetVersion = 8;
 inline constexpr size_t kCcrOffsetHeaderSize = 12;
 // Offsets of header fields from the start of the file (16 + the body offsets above).
@@ -82,7 +92,8 @@ inline constexpr size_t kCcrOffsetTextureSize = kCcrPrefixBytes + 20;
 inline constexpr size_t kCcrOffsetCellCount = kCcrPrefixBytes + 24;
 inline constexpr size_t kCcrOffsetLayerCount = kCcrPrefixBytes + 28;
 inline constexpr size_t kCcrOffsetBlackCount = kCcrPrefixBytes + 32;
-inline constexpr size_t kCcrOffsetCopString = kCcrPrefixBytes + 84;  // its u32 length
+inline constexpr size_t kCcrOffsetExtraLayers = kCcrPrefixBytes + 84;
+inline constexpr size_t kCcrOffsetCopString = kCcrPrefixBytes + 108;  // its u32 length
 // Offsets of cell record fields from the start of the record.
 inline constexpr size_t kCcrRecordCell = 0;
 inline constexpr size_t kCcrRecordKind = 7;

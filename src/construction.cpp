@@ -51,7 +51,7 @@ struct GridResult {
 
 // One grid size, start to end. `soft` makes the memory checks return nullopt (with the reason in
 // *refusal) instead of throwing, so auto selection can keep the previous grid.
-std::optional<GridResult> buildOneGrid(const Mesh& mesh, const EmbreeScene& scene, int n,
+std::optional<GridResult> buildOneGrid(const Mesh& mesh, const EmbreeScene* scene, int n,
                                        const BuildOptions& options, const BuildHooks& hooks,
                                        bool soft, std::string* refusal) {
   const std::string what = mesh.report.path.empty() ? std::string("mesh") : mesh.report.path;
@@ -80,9 +80,24 @@ std::optional<GridResult> buildOneGrid(const Mesh& mesh, const EmbreeScene& scen
     return std::nullopt;
   }
   const auto t1 = Clock::now();
-  LineTracer tracer(scene, grid.cells.grid, hooks.call);
-  SingleLayerMaps maps = sampleSingleLayer(tracer, grid.faces, grid.cells.greyCount(),
-                                           options.texture_size, hooks.onSampling);
+  SingleLayerMaps maps;
+  if (hooks.sampler) {
+    maps = hooks.sampler(grid, options.texture_size, hooks.onSampling);
+  } else {
+    LineTracer tracer(*scene, grid.cells.grid, hooks.call);
+    maps = sampleMaps(tracer, grid.faces, grid.cells.greyCount(), options.texture_size,
+                      options.max_layers, hooks.onSampling);
+  }
+  const size_t texels = grid.faces.size() * size_t(options.texture_size) *
+                        size_t(options.texture_size);
+  const size_t layerTexels = size_t(options.texture_size) * size_t(options.texture_size);
+  const size_t stored = texels + size_t(maps.extra_layers) * layerTexels;
+  if (maps.distance.size() != stored || maps.normal.size() != stored ||
+      maps.color.size() != texels ||
+      (!maps.face_layers.empty() && maps.face_layers.size() != grid.faces.size()) || maps.cell_crossings.size() != grid.cells.greyCount() ||
+      maps.cell_hidden.size() != grid.cells.greyCount())
+    throw Error(ExitCode::Failure, "The map sampler returned maps of the wrong size for grid N = " +
+                                       std::to_string(n) + ".");
   trial.overlap_ratio = maps.overlapRatio();
   trial.truncated_lines = maps.truncated_lines;
   GridResult r;
@@ -142,6 +157,9 @@ void checkBuildOptions(const BuildOptions& o) {
   if (!(o.overlap_threshold >= 0.0f && o.overlap_threshold <= 1.0f))
     throw Error(ExitCode::Usage, "--overlap-threshold " + std::to_string(o.overlap_threshold) +
                                      " is outside [0, 1].");
+  if (o.max_layers < 1 || o.max_layers > kMaxCrossingLayers)
+    throw Error(ExitCode::Usage, "--max-layers " + std::to_string(o.max_layers) +
+                                     " is outside [1, " + std::to_string(kMaxCrossingLayers) + "].");
   projectionFitFromName(o.cop);
   // A fixed grid's cell tables are known from N alone: refuse before the mesh is even loaded.
   if (o.grid > 0) checkCellTableMemory(o.grid, "--grid " + std::to_string(o.grid));
@@ -197,6 +215,12 @@ Representation assembleRepresentation(const ClassifiedGrid& grid, SingleLayerMap
   rep.layer_count = layer;
   for (uint32_t c = 0; c < uint32_t(cx.classes.size()); ++c)
     if (cx.classes[c] == CellClass::Black) rep.black_cells.push_back(c);
+  // A sampler that keeps one crossing per line may leave face_layers empty: one layer each.
+  rep.face_layers = maps.face_layers;
+  if (rep.face_layers.empty()) rep.face_layers.assign(rep.layer_count, packFaceLayers(0, 1));
+  rep.extra_layers = maps.extra_layers;
+  rep.stats.crossings_beyond_layers = maps.crossings_beyond_layers;
+  rep.stats.orientation_breaks = maps.orientation_breaks;
   rep.distance = std::move(maps.distance);
   rep.normal = std::move(maps.normal);
   rep.color = std::move(maps.color);
@@ -213,19 +237,23 @@ Representation buildRepresentation(const Mesh& mesh, const BuildOptions& options
   BuildReport local;
   BuildReport& rp = report ? *report : local;
   rp = BuildReport{};
-  EmbreeScene scene(device, mesh);
-  rp.scene_seconds = scene.buildSeconds();
+  std::optional<EmbreeScene> scene;
+  if (!hooks.sampler) {
+    scene.emplace(device, mesh);
+    rp.scene_seconds = scene->buildSeconds();
+  }
+  const EmbreeScene* tracedScene = scene ? &*scene : nullptr;
 
   std::optional<GridResult> best;
   if (options.grid > 0) {
-    best = buildOneGrid(mesh, scene, options.grid, options, hooks, false, nullptr);
+    best = buildOneGrid(mesh, tracedScene, options.grid, options, hooks, false, nullptr);
     rp.trials.push_back(best->trial);
     rp.stop_reason = "fixed grid";
   } else {
     for (int n = 1;; n *= 2) {
       std::string refusal;
       std::optional<GridResult> r =
-          buildOneGrid(mesh, scene, n, options, hooks, best.has_value(), &refusal);
+          buildOneGrid(mesh, tracedScene, n, options, hooks, best.has_value(), &refusal);
       if (!r) {
         rp.stop_reason = "stopped at N = " + std::to_string(best->trial.n) + ": " + refusal;
         break;

@@ -57,6 +57,21 @@ inline constexpr uint64_t kMapBytesPerTexel = 10;
 // N); storing several crossings does.
 inline constexpr float kDefaultOverlapThreshold = 0.07f;
 
+// kDefaultMaxLayers (representation.h), the default of BuildOptions::max_layers (K), from a sweep of K on the five real meshes at their
+// auto grid, T = 64, views 0, 3, 6, 11 at 128x128 (primary position error p99 as a fraction of the
+// diagonal; map bytes against the single-layer maps of the same faces):
+//
+//   K                     1                2                3                4                6
+//   bunny00       1.77%  1.00x   0.061% 1.08x   0.055% 1.13x   0.055% 1.15x   0.055% 1.16x
+//   armadillo     5.67%  1.00x   0.414% 1.23x   0.209% 1.42x   0.160% 1.53x   0.166% 1.63x
+//   refined_el.   0.451% 1.00x   0.042% 1.07x   0.042% 1.09x   0.042% 1.10x   0.042% 1.10x
+//   knot1         0.553% 1.00x   0.135% 1.18x   0.136% 1.26x   0.135% 1.30x   0.135% 1.31x
+//   fandisk       0.823% 1.00x   0.329% 1.10x   0.316% 1.13x   0.316% 1.14x   0.316% 1.14x
+//
+// The second crossing does most of the work everywhere; the third still halves armadillo's error
+// (its fingers and ears cross a line four times); the fourth buys armadillo 0.05 points for bytes
+// past 1.5x the single-layer maps. 3 is the largest K within 1.5x on all five.
+
 uint64_t estimateMapBytes(uint64_t domainFaces, int textureSize);
 uint64_t estimateCellTableBytes(int gridSize);
 std::string formatBytes(uint64_t bytes);  // "336 KiB", "1.5 GiB"
@@ -88,16 +103,28 @@ struct BuildReport {
   double total_seconds = 0.0;     // wall time of the whole build
 };
 
-// Hooks for progress display; all optional. onSampling is called from worker threads.
+struct ClassifiedGrid;
+
+// A sampler of the maps of a classified grid at map size T, in place of the Embree line tracer
+// (sampleSingleLayer): the GPU's rasterizer (gpu/gpu_sampler.h) is one. It must return what
+// sampleSingleLayer returns for grid.faces (maps, per-cell counts of crossings and hidden ones,
+// from which the overlap ratio of --grid auto comes), and call the progress callback as it goes.
+using MapSampler = std::function<SingleLayerMaps(const ClassifiedGrid& grid, int mapSize,
+                                                 const ProgressCallback& progress)>;
+
+// Hooks for progress display and the sampler; all optional. onSampling is called from worker
+// threads (from the sampler's own thread with `sampler`).
 struct BuildHooks {
   std::function<void(int n)> onGridStart;
   ProgressCallback onSampling;
   std::function<void(const GridTrial&)> onGridDone;
   TraceCall call = kDefaultTraceCall;
+  // When set, samples the maps instead of Embree, and no Embree scene is built.
+  MapSampler sampler;
 };
 
-// The whole pipeline. Builds the mesh's Embree scene on `device`, then one grid (options.grid > 0)
-// or the auto selection. The Representation's source_name and source_hash are left empty: they
+// The whole pipeline. Builds the mesh's Embree scene on `device` (unless hooks.sampler replaces the
+// Embree sampler), then one grid (options.grid > 0) or the auto selection. The Representation's source_name and source_hash are left empty: they
 // describe a file, which the caller knows (see buildRepresentationFromFile). Throws cr::Error
 // (Usage) for bad options and for a grid or texture size whose memory would exceed kMaxMapBytes or
 // kMaxCellTableBytes, before allocating it (in auto mode the selection then stops at the previous

@@ -19,6 +19,7 @@ struct ReliefCpuEnv {
   const uint16_t* distance;
   const uint32_t* normal;
   const uint32_t* color;
+  const uint32_t* face_layers;
   int n;
   int map_size;
 
@@ -28,6 +29,7 @@ struct ReliefCpuEnv {
   int reliefCellEntry(ivec3 c) const { return entries[c.x + n * (c.y + n * c.z)]; }
   CellProjection reliefCellProjection(int g) const { return cells[g].projection; }
   int reliefFirstLayer(int g) const { return int(cells[g].first_layer); }
+  uint reliefFaceLayers(int layer) const { return face_layers[layer]; }
   uint reliefDistanceCode(int layer, ivec2 t) const { return distance[texel(layer, t)]; }
   uint reliefNormalCode(int layer, ivec2 t) const { return normal[texel(layer, t)]; }
   uint reliefColorCode(int layer, ivec2 t) const { return color[texel(layer, t)]; }
@@ -49,9 +51,9 @@ ReliefCpuBackend::ReliefCpuBackend(const Representation& rep, ReliefSearchOption
     : rep_(rep), options_(options), entries_(buildCellEntryTable(rep)) {}
 
 void ReliefCpuBackend::trace(std::span<const Ray> rays, std::span<Hit> hits, const BatchHints&) {
-  glsl::ReliefCpuEnv env{entries_.data(),    rep_.cells.data(), rep_.distance.data(),
-                               rep_.normal.data(), rep_.color.data(), rep_.grid_n,
-                               rep_.texture_size};
+  glsl::ReliefCpuEnv env{entries_.data(),      rep_.cells.data(),       rep_.distance.data(),
+                         rep_.normal.data(),    rep_.color.data(),       rep_.face_layers.data(),
+                         rep_.grid_n,           rep_.texture_size};
   glsl::ReliefCpuEnv::ReliefParams params;
   params.gridLo = rep_.grid_lo;
   params.cellSize = rep_.cell_size;
@@ -59,6 +61,7 @@ void ReliefCpuBackend::trace(std::span<const Ray> rays, std::span<Hit> hits, con
   params.mapSize = rep_.texture_size;
   params.linearSteps = options_.linear_steps;
   params.binarySteps = options_.binary_steps;
+  params.layerCount = int(rep_.layer_count);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, rays.size(), 256), [&](const auto& range) {
     for (size_t i = range.begin(); i != range.end(); ++i) {
       const Ray& r = rays[i];

@@ -23,15 +23,36 @@ namespace cr {
 inline constexpr uint16_t kDistanceEmpty = 0xffff;
 inline constexpr uint16_t kDistanceMaxCode = 0xfffe;
 
-// The face point status (FINDINGS.md section 3): whether a texel's face point P' is inside the
-// solid, in the alpha byte of its color: 0 inside, 255 outside. External faces' points are always
-// outside; an IG cell's (case 6) faces lie next to B or G cells, where a point before the line's
-// first crossing may be inside. The search's inside test is the status, toggled past the stored
-// crossing (relief_trace.glsl).
+// The face point status (FINDINGS.md sections 3 and 4): whether a texel's face point P' is inside
+// the solid, and which rule decided it, in the alpha byte of its color: 255 - rule outside, the
+// rule itself inside (so an outside point on an external face keeps an opaque alpha of 255). External faces' points are outside (they touch a W cell); an IG cell's (case 6)
+// faces lie next to B or G cells, where the point may be inside: the orientation of the line's
+// first crossing decides, or on a line without one, that of the first surface beyond the cell
+// along the same line, or, with none, outside. The search's inside test is the status, toggled by
+// every stored crossing closer than the sample (relief_trace.glsl).
+enum class StatusRule : uint8_t { ExternalFace = 0, FirstCrossing = 1, BeyondCell = 2, NoSurface = 3 };
 inline constexpr uint32_t kColorAlphaMask = 0xff000000u;
 inline constexpr bool facePointInside(uint32_t color) { return (color >> 24) < 128u; }
-inline constexpr uint32_t withFacePointStatus(uint32_t color, bool inside) {
-  return (color & ~kColorAlphaMask) | (inside ? 0u : kColorAlphaMask);
+inline constexpr StatusRule statusRule(uint32_t color) {
+  const uint32_t a = color >> 24;
+  return StatusRule(a < 128u ? a & 3u : (255u - a) & 3u);
+}
+inline constexpr uint32_t withFacePointStatus(uint32_t color, bool inside,
+                                              StatusRule rule = StatusRule::ExternalFace) {
+  return (color & ~kColorAlphaMask) | (inside ? uint32_t(rule) : 255u - uint32_t(rule)) << 24;
+}
+
+// Crossings per texel line (FINDINGS.md section 2): a face stores up to BuildOptions::max_layers
+// of its lines' crossings, as many as its own texels need. Per face layer l, face_layers[l] packs
+// the number of crossing layers (low 4 bits, 1..kMaxCrossingLayers) and the first of its extra
+// layers (the rest). Crossing 0 of face l is in distance/normal layer l; crossing m >= 1 in layer
+// layer_count + extraFirst(l) + m - 1.
+inline constexpr int kMaxCrossingLayers = 15;
+// The default K: the largest within 1.5x the single-layer bytes on the five real meshes (the sweep
+// is in construction.h, beside kDefaultOverlapThreshold's).
+inline constexpr int kDefaultMaxLayers = 3;
+inline constexpr uint32_t packFaceLayers(uint32_t extraFirst, uint32_t crossingLayers) {
+  return extraFirst << 4 | crossingLayers;
 }
 
 struct GreyCellRecord {
@@ -56,6 +77,7 @@ struct BuildOptions {
   float overlap_threshold = 0.07f;   // auto doubles N while the overlap ratio is above this
                                      // (why 7%: kDefaultOverlapThreshold in construction.h)
   std::string cop = "center";        // "center" (the paper) or "centroid" (fitted, future work)
+  int max_layers = kDefaultMaxLayers;  // K: crossings stored per texel line, 1 = the paper
 };
 
 // What construction measured; stored so `info` reports it without the mesh.
@@ -68,6 +90,11 @@ struct BuildStats {
   uint64_t crossings = 0;
   uint64_t hidden_crossings = 0;
   double overlapRatio() const { return crossings ? double(hidden_crossings) / double(crossings) : 0.0; }
+  // Crossings past the max_layers stored ones: the overlap that remains.
+  uint64_t crossings_beyond_layers = 0;
+  // Texel lines whose stored crossings do not alternate front/back from the face point's status
+  // (an open or inconsistently oriented mesh there): the toggling test is wrong along them.
+  uint64_t orientation_breaks = 0;
 };
 
 struct Representation {
@@ -82,10 +109,13 @@ struct Representation {
   // raycaster needs the distinction: a ray inside the solid (refracted) crosses B cells as inside.
   std::vector<uint32_t> black_cells;
   uint32_t layer_count = 0;           // domain faces
-  std::vector<uint16_t> distance;     // layer_count * T * T, see kDistanceEmpty
-  std::vector<uint32_t> normal;       // octahedral unit normal, x in the low 16 bits (octahedral.h)
-  std::vector<uint32_t> color;        // RGB8, R in the low byte, sRGB-encoded; alpha: face point
-                                      // status (facePointInside)
+  std::vector<uint32_t> face_layers;  // per domain face, packFaceLayers (see above)
+  uint32_t extra_layers = 0;          // layers of the crossings beyond each face's first
+  std::vector<uint16_t> distance;     // distanceLayerCount() * T * T, see kDistanceEmpty
+  std::vector<uint32_t> normal;       // as distance: octahedral unit normal of each stored
+                                      // crossing, x in the low 16 bits (octahedral.h)
+  std::vector<uint32_t> color;        // layer_count * T * T: RGB8 of the first crossing, R in the
+                                      // low byte, sRGB-encoded; alpha: face point status
 
   BuildOptions options;
   BuildStats stats;
@@ -93,10 +123,16 @@ struct Representation {
   uint64_t source_hash = 0;   // FNV-1a 64 of the source mesh file's bytes
 
   size_t texelsPerLayer() const { return size_t(texture_size) * size_t(texture_size); }
-  // Bytes of the maps and the cell table as the paper counts them (2 bytes per distance, plus
-  // 4 per normal and 4 per color) and the G-cell table.
-  size_t mapBytes() const { return size_t(layer_count) * texelsPerLayer() * (2 + 4 + 4); }
-  size_t distanceBytes() const { return size_t(layer_count) * texelsPerLayer() * 2; }
+  uint32_t crossingLayers(uint32_t layer) const { return face_layers[layer] & 15u; }
+  uint32_t extraFirst(uint32_t layer) const { return face_layers[layer] >> 4; }
+  uint32_t distanceLayerCount() const { return layer_count + extra_layers; }
+  // Bytes of the maps as the paper counts them: 2 per distance and 4 per normal for every stored
+  // crossing, 4 per color; and what the same faces cost with one crossing per texel.
+  size_t mapBytes() const {
+    return (size_t(distanceLayerCount()) * (2 + 4) + size_t(layer_count) * 4) * texelsPerLayer();
+  }
+  size_t singleLayerMapBytes() const { return size_t(layer_count) * texelsPerLayer() * (2 + 4 + 4); }
+  size_t distanceBytes() const { return size_t(distanceLayerCount()) * texelsPerLayer() * 2; }
 };
 
 }  // namespace cr

@@ -173,13 +173,15 @@ int LineTracer::traceLine(glm::ivec3 cell, const glsl::ProjectionLine& line,
   return count;
 }
 
-bool LineTracer::lineStartInside(glm::ivec3 cell, const glsl::ProjectionLine& line) const {
+bool LineTracer::lineStartInside(glm::ivec3 cell, const glsl::ProjectionLine& line,
+                                 int* found) const {
   const LineRay lr = worldRay(grid_, cell, line);
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   RTCRayHit rh;
   setRtcRay(rh, lr.org, lr.dir, 0.0f, std::numeric_limits<float>::infinity());
   rtcIntersect1(scene_.get(), &ctx, &rh);
+  if (found) *found = rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
   if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
   return !frontFacing(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z, lr.dir);
 }
@@ -337,22 +339,34 @@ void traceDomainFaces(const LineTracer& tracer, std::span<const DomainFace> face
                     });
 }
 
-SingleLayerMaps sampleSingleLayer(const LineTracer& tracer, std::span<const DomainFace> faces,
-                                  size_t greyCount, int mapSize, const ProgressCallback& progress) {
-  SingleLayerMaps m;
+SampledMaps sampleMaps(const LineTracer& tracer, std::span<const DomainFace> faces,
+                       size_t greyCount, int mapSize, int maxLayers,
+                       const ProgressCallback& progress) {
+  const int K = std::clamp(maxLayers, 1, kMaxCrossingLayers);
+  SampledMaps m;
   const size_t texels = size_t(mapSize) * size_t(mapSize);
   m.distance.assign(faces.size() * texels, kDistanceEmpty);
   m.normal.assign(faces.size() * texels, 0u);
   m.color.assign(faces.size() * texels, 0u);
+  // Per face: its crossing layers and the extra ones (crossings 1..K-1), packed after all faces.
+  std::vector<uint32_t> layerCount(faces.size(), 1);
+  std::vector<std::vector<uint16_t>> extraDistance(faces.size());
+  std::vector<std::vector<uint32_t>> extraNormal(faces.size());
   std::vector<uint32_t> layerCrossings(faces.size()), layerHidden(faces.size()),
-      layerTruncated(faces.size());
+      layerTruncated(faces.size()), layerBeyond(faces.size()), layerBreaks(faces.size());
   const bool uniform = tracer.hasUniformColor();
   const uint32_t uniformCode = encodeColorSrgb8(tracer.uniformColor());
   traceDomainFaces(
       tracer, faces, mapSize,
       [&](const DomainFace& face, const FaceCrossings& fc) {
         const size_t base = size_t(face.layer) * texels;
-        uint32_t total = 0, hidden = 0;
+        uint32_t total = 0, hidden = 0, beyond = 0, breaks = 0;
+        size_t most = 0;
+        for (size_t t = 0; t < texels; ++t) most = std::max(most, fc.texel(t).size());
+        const uint32_t layers = uint32_t(std::clamp<size_t>(most, 1, size_t(K)));
+        layerCount[face.layer] = layers;
+        extraDistance[face.layer].assign((layers - 1) * texels, kDistanceEmpty);
+        extraNormal[face.layer].assign((layers - 1) * texels, 0u);
         for (int j = 0; j < mapSize; ++j)
           for (int i = 0; i < mapSize; ++i) {
             const size_t t = size_t(j) * size_t(mapSize) + size_t(i);
@@ -362,29 +376,63 @@ SingleLayerMaps sampleSingleLayer(const LineTracer& tracer, std::span<const Doma
             // inside when the line's first crossing leaves the solid, or, on a line without one,
             // when the first surface beyond the cell is seen from its back.
             bool inside = false;
-            if (!face.external)
-              inside = cs.empty() ? tracer.lineStartInside(
-                                        face.cell, glsl::projectionLine(
-                                                       face.projection, face.face,
-                                                       glsl::texelCenterUV({i, j}, mapSize)))
-                                  : !cs.front().front;
+            StatusRule rule = StatusRule::ExternalFace;
+            if (!face.external) {
+              if (!cs.empty()) {
+                inside = !cs.front().front;
+                rule = StatusRule::FirstCrossing;
+              } else {
+                const glsl::ProjectionLine line = glsl::projectionLine(
+                    face.projection, face.face, glsl::texelCenterUV({i, j}, mapSize));
+                int found = 0;
+                inside = tracer.lineStartInside(face.cell, line, &found);
+                rule = found ? StatusRule::BeyondCell : StatusRule::NoSurface;
+              }
+            }
             if (cs.empty()) {
-              m.color[base + t] = withFacePointStatus(0u, inside);
+              m.color[base + t] = withFacePointStatus(0u, inside, rule);
               continue;
             }
             hidden += uint32_t(cs.size() - 1);
+            beyond += uint32_t(cs.size() > layers ? cs.size() - layers : 0);
+            // A closed, consistently oriented surface alternates: entering where the line is
+            // outside, leaving where it is inside.
+            bool state = inside, alternates = true;
+            for (size_t k = 0; k < std::min<size_t>(cs.size(), layers); ++k) {
+              if (cs[k].front == state) alternates = false;
+              state = !state;
+            }
+            if (!alternates) ++breaks;
             const float length = fc.line_length[t];
-            const SurfaceAttributes a = tracer.attributesAt(cs.front());
-            m.distance[base + t] = encodeDistance(cs.front().dist, length);
-            m.normal[base + t] = glsl::octPackPrecise(a.normal);
-            m.color[base + t] =
-                withFacePointStatus(uniform ? uniformCode : encodeColorSrgb8(a.color), inside);
+            for (size_t k = 0; k < std::min<size_t>(cs.size(), layers); ++k) {
+              const SurfaceAttributes a = tracer.attributesAt(cs[k]);
+              const uint16_t code = encodeDistance(cs[k].dist, length);
+              const uint32_t normal = glsl::octPackPrecise(a.normal);
+              if (k == 0) {
+                m.distance[base + t] = code;
+                m.normal[base + t] = normal;
+                m.color[base + t] = withFacePointStatus(
+                    uniform ? uniformCode : encodeColorSrgb8(a.color), inside, rule);
+              } else {
+                extraDistance[face.layer][(k - 1) * texels + t] = code;
+                extraNormal[face.layer][(k - 1) * texels + t] = normal;
+              }
+            }
           }
         layerCrossings[face.layer] = total;
         layerHidden[face.layer] = hidden;
+        layerBeyond[face.layer] = beyond;
+        layerBreaks[face.layer] = breaks;
         layerTruncated[face.layer] = fc.truncated_lines;
       },
       progress);
+  m.face_layers.resize(faces.size());
+  for (size_t l = 0; l < faces.size(); ++l) {
+    m.face_layers[l] = packFaceLayers(m.extra_layers, layerCount[l]);
+    m.extra_layers += layerCount[l] - 1;
+    m.distance.insert(m.distance.end(), extraDistance[l].begin(), extraDistance[l].end());
+    m.normal.insert(m.normal.end(), extraNormal[l].begin(), extraNormal[l].end());
+  }
   m.cell_crossings.assign(greyCount, 0);
   m.cell_hidden.assign(greyCount, 0);
   for (const DomainFace& face : faces) {
@@ -392,9 +440,16 @@ SingleLayerMaps sampleSingleLayer(const LineTracer& tracer, std::span<const Doma
     m.cell_hidden[face.grey] += layerHidden[face.layer];
     m.crossings += layerCrossings[face.layer];
     m.hidden_crossings += layerHidden[face.layer];
+    m.crossings_beyond_layers += layerBeyond[face.layer];
+    m.orientation_breaks += layerBreaks[face.layer];
     m.truncated_lines += layerTruncated[face.layer];
   }
   return m;
+}
+
+SampledMaps sampleSingleLayer(const LineTracer& tracer, std::span<const DomainFace> faces,
+                              size_t greyCount, int mapSize, const ProgressCallback& progress) {
+  return sampleMaps(tracer, faces, greyCount, mapSize, 1, progress);
 }
 
 uint16_t encodeDistance(float dist, float lineLength) {

@@ -19,6 +19,7 @@
 
 #include "cells.h"
 #include "projection.h"
+#include "representation.h"
 
 namespace cr {
 
@@ -100,7 +101,9 @@ class LineTracer {
   // in the cell: from the orientation of the first surface beyond, along the line and past the
   // cell (a back face first means inside; nothing at all means outside). FINDINGS.md section 4:
   // orientation is robust to holes where the parity of crossings is not.
-  bool lineStartInside(glm::ivec3 cell, const glsl::ProjectionLine& line) const;
+  // *found (when given) says whether there was a surface at all.
+  bool lineStartInside(glm::ivec3 cell, const glsl::ProjectionLine& line,
+                       int* found = nullptr) const;
 
   // True when every vertex has the same color (most meshes have none: white); attributesAt then
   // returns uniformColor() without interpolating.
@@ -142,22 +145,35 @@ void traceDomainFaces(const LineTracer& tracer, std::span<const DomainFace> face
                       const FaceVisitor& visit, const ProgressCallback& progress = {});
 
 // The paper's maps: each texel's first crossing, encoded as representation.h says.
-struct SingleLayerMaps {
-  std::vector<uint16_t> distance;  // layers * T^2, kDistanceEmpty where the line has no crossing
-  std::vector<uint32_t> normal;    // octPackPrecise of the shading normal; 0 on empty texels
-  std::vector<uint32_t> color;     // encodeColorSrgb8; 0 (transparent black) on empty texels
+struct SampledMaps {
+  // distance and normal: (faces + extra_layers) * T^2, laid out as Representation's (face_layers);
+  // color: faces * T^2. kDistanceEmpty where a line has no crossing of that rank; normal 0 there.
+  std::vector<uint16_t> distance;
+  std::vector<uint32_t> normal;    // octPackPrecise of the shading normal
+  std::vector<uint32_t> color;     // encodeColorSrgb8 of the first crossing, alpha = face point
+                                   // status (representation.h)
+  std::vector<uint32_t> face_layers;  // per face, packFaceLayers; empty = one layer each
+  uint32_t extra_layers = 0;
   std::vector<uint32_t> cell_crossings;  // per G cell
   std::vector<uint32_t> cell_hidden;     // per G cell: crossings behind their line's first one
   uint64_t crossings = 0;
   uint64_t hidden_crossings = 0;
+  uint64_t crossings_beyond_layers = 0;  // crossings past the stored ones
+  uint64_t orientation_breaks = 0;       // lines whose crossings do not alternate (BuildStats)
   uint64_t truncated_lines = 0;
   double overlapRatio() const {
     return crossings ? double(hidden_crossings) / double(crossings) : 0.0;
   }
 };
-SingleLayerMaps sampleSingleLayer(const LineTracer& tracer, std::span<const DomainFace> faces,
-                                  size_t greyCount, int mapSize,
-                                  const ProgressCallback& progress = {});
+using SingleLayerMaps = SampledMaps;
+// Samples the faces' maps keeping up to maxLayers crossings per texel line (1..kMaxCrossingLayers);
+// each face gets as many layers as its own most crossed line needs, up to maxLayers.
+SampledMaps sampleMaps(const LineTracer& tracer, std::span<const DomainFace> faces,
+                       size_t greyCount, int mapSize, int maxLayers,
+                       const ProgressCallback& progress = {});
+// The paper's maps: the first crossing of each line only.
+SampledMaps sampleSingleLayer(const LineTracer& tracer, std::span<const DomainFace> faces,
+                              size_t greyCount, int mapSize, const ProgressCallback& progress = {});
 
 // The distance code of distance `dist` on a line of length `lineLength` (both cell-local):
 // round(dist / L * kDistanceMaxCode), clamped to [0, kDistanceMaxCode].

@@ -56,6 +56,8 @@ void expectSameRepresentation(const Representation& a, const Representation& b) 
     EXPECT_EQ(x.hidden_crossings, y.hidden_crossings);
   }
   EXPECT_EQ(a.black_cells, b.black_cells);
+  EXPECT_EQ(a.face_layers, b.face_layers);
+  EXPECT_EQ(a.extra_layers, b.extra_layers);
   EXPECT_EQ(a.distance, b.distance);
   EXPECT_EQ(a.normal, b.normal);
   EXPECT_EQ(a.color, b.color);
@@ -64,6 +66,9 @@ void expectSameRepresentation(const Representation& a, const Representation& b) 
   EXPECT_EQ(a.options.max_grid, b.options.max_grid);
   EXPECT_EQ(bits(a.options.overlap_threshold), bits(b.options.overlap_threshold));
   EXPECT_EQ(a.options.cop, b.options.cop);
+  EXPECT_EQ(a.options.max_layers, b.options.max_layers);
+  EXPECT_EQ(a.stats.crossings_beyond_layers, b.stats.crossings_beyond_layers);
+  EXPECT_EQ(a.stats.orientation_breaks, b.stats.orientation_breaks);
   EXPECT_EQ(a.stats.source_faces, b.stats.source_faces);
   EXPECT_EQ(a.stats.crossings, b.stats.crossings);
   EXPECT_EQ(a.stats.hidden_crossings, b.stats.hidden_crossings);
@@ -218,9 +223,14 @@ TEST_F(CcrFile, LayoutMatchesTheDocumentedSizes) {
   EXPECT_EQ(getU32(b, kCcrOffsetLayerCount), rep.layer_count);
   EXPECT_EQ(getU32(b, kCcrOffsetBlackCount), rep.black_cells.size());
   ASSERT_FALSE(rep.black_cells.empty());
+  ASSERT_GT(rep.extra_layers, 0u) << "multi-layer faces present";
+  EXPECT_EQ(getU32(b, kCcrOffsetExtraLayers), rep.extra_layers);
   const size_t texels = size_t(rep.layer_count) * rep.texelsPerLayer();
+  const size_t stored = size_t(rep.distanceLayerCount()) * rep.texelsPerLayer();
   EXPECT_EQ(b.size(), 24 + h + kCcrCellRecordBytes * rep.cells.size() +
-                          kCcrBlackCellBytes * rep.black_cells.size() + kCcrTexelBytes * texels);
+                          kCcrBlackCellBytes * rep.black_cells.size() +
+                          kCcrFaceLayersBytes * rep.layer_count + kCcrCrossingTexelBytes * stored +
+                          kCcrColorTexelBytes * texels);
   const size_t p = payloadBegin(b);
   EXPECT_EQ(getU32(b, p + kCcrRecordCell), rep.cells[0].cell);
   EXPECT_EQ(getU32(b, p + kCcrCellRecordBytes + kCcrRecordFirstLayer), rep.cells[1].first_layer);
@@ -228,8 +238,10 @@ TEST_F(CcrFile, LayoutMatchesTheDocumentedSizes) {
   EXPECT_EQ(getU32(b, p + kCcrCellRecordBytes + kCcrRecordHiddenCrossings), rep.cells[1].hidden_crossings);
   const size_t black = p + kCcrCellRecordBytes * rep.cells.size();
   EXPECT_EQ(getU32(b, black), rep.black_cells[0]);
-  // First distance code, little-endian u16 right after the B cells.
-  const size_t d = black + kCcrBlackCellBytes * rep.black_cells.size();
+  // The face layer words right after the B cells, then the first distance code, little-endian.
+  const size_t faces = black + kCcrBlackCellBytes * rep.black_cells.size();
+  EXPECT_EQ(getU32(b, faces + kCcrFaceLayersBytes), rep.face_layers[1]);
+  const size_t d = faces + kCcrFaceLayersBytes * rep.layer_count;
   EXPECT_EQ(uint16_t(uint8_t(b[d]) | (uint8_t(b[d + 1]) << 8)), rep.distance[0]);
 }
 
@@ -246,11 +258,14 @@ TEST(CcrDecode, NewerAndOlderVersions) {
   EXPECT_CONTAINS(decodeError(b), "newer");
   putU32(b, kCcrOffsetVersion, kCcrVersion - 1);
   EXPECT_CONTAINS(decodeError(b), "older");
+  EXPECT_CONTAINS(decodeError(b), "rebuild");
+  putU32(b, kCcrOffsetVersion, 1);
+  EXPECT_CONTAINS(decodeError(b), "one crossing per texel");
 }
 
 TEST(CcrDecode, EveryTruncationIsRejected) {
   const std::string b = encodeRepresentation(smallRep());
-  ASSERT_LT(b.size(), 1000u) << "keep this file small";
+  ASSERT_LT(b.size(), 1500u) << "keep this file small";
   ASSERT_FALSE(smallRep().black_cells.empty()) << "every section present";
   for (size_t n = 0; n < b.size(); ++n) {
     SCOPED_TRACE("prefix of " + std::to_string(n) + " of " + std::to_string(b.size()) + " bytes");
@@ -378,6 +393,14 @@ TEST(CcrDecode, InvalidContent) {
   putU32(b, kCcrPrefixBytes + 12, std::bit_cast<uint32_t>(-1.0f));  // cell size
   resign(b);
   EXPECT_CONTAINS(decodeError(b), "cell size");
+  // Face layer words: a face with no crossing layer, and extra layers that do not follow on.
+  const size_t faces = p + kCcrCellRecordBytes * rep.cells.size() +
+                       kCcrBlackCellBytes * rep.black_cells.size();
+  ASSERT_GE(rep.layer_count, 2u);
+  EXPECT_CONTAINS(decodeError(patched(faces, packFaceLayers(0, 0))), "0 crossing layers");
+  EXPECT_CONTAINS(decodeError(patched(faces + kCcrFaceLayersBytes,
+                                      packFaceLayers(rep.extraFirst(1) + 1, rep.crossingLayers(1)))),
+                  "extra layers start at");
 }
 
 TEST(CcrDecode, InvalidBlackCells) {

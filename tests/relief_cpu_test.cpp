@@ -1,6 +1,9 @@
 // SPDX-License-Identifier: MIT
 // The relief search (shaders/relief_trace.glsl) on the CPU, against analytic spheres and Embree.
 #include <cmath>
+#include <filesystem>
+#include <string>
+#include <functional>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -8,6 +11,7 @@
 #include "construction.h"
 #include "embree_backend.h"
 #include "integrator.h"
+#include "mesh.h"
 #include "procedural.h"
 #include "relief_cpu.h"
 
@@ -135,17 +139,10 @@ TEST(ReliefCpu, AgreesWithEmbreeOnABumpySphereWhereTheSurfaceIsInBorderCells) {
   std::vector<Hit> a(rays.size()), b(rays.size());
   relief.trace(rays, a, BatchHints{true, cam.width});
   embree.trace(rays, b, BatchHints{true, cam.width});
-  // The paper's method has no answer inside interior G cells (case 6, no external face): an
-  // empty texel there reads as outside even where the cell is inside the solid (FINDINGS.md
-  // section 3). Rays whose true hit lies in such a cell are left out here; the face-point status
-  // of the multi-layer representation is what fixes them.
+  // Interior G cells (case 6, no external face) are counted too: the face-point status answers
+  // them (FINDINGS.md section 3; InteriorGreyCellsAreDecidedByTheFacePointStatus below).
   size_t border = 0, close = 0, agree = 0, counted = 0;
   for (size_t i = 0; i < rays.size(); ++i) {
-    if (b[i].hit) {
-      const glm::ivec3 c = glsl::cellContaining(rep.grid_lo, rep.cell_size, rep.grid_n, b[i].p);
-      const int32_t g = entries[size_t(c.x + rep.grid_n * (c.y + rep.grid_n * c.z))];
-      if (g >= 0 && rep.cells[size_t(g)].external_faces == 0) continue;
-    }
     ++counted;
     agree += a[i].hit == b[i].hit;
     if (a[i].hit && b[i].hit) {
@@ -156,6 +153,122 @@ TEST(ReliefCpu, AgreesWithEmbreeOnABumpySphereWhereTheSurfaceIsInBorderCells) {
   EXPECT_GE(double(agree) / double(counted), 0.99);
   EXPECT_GE(double(close) / double(border), 0.98);
   EXPECT_GT(border, rays.size() / 8);
+  (void)entries;
+}
+
+// Rays of one kind against Embree on the same rays, from four views: primary rays, or the
+// secondary rays Embree spawns from its own hits (mirror rays, or the legs inside the solid of the
+// refracted rays, which cross B and interior G cells).
+struct RayAgreement {
+  size_t rays = 0, agree = 0, both = 0, close = 0;
+  double agreement() const { return rays ? double(agree) / double(rays) : 1.0; }
+  double closeFraction() const { return both ? double(close) / double(both) : 1.0; }
+};
+
+// `select` picks the rays to count by the reference hit (all when empty).
+RayAgreement agreeWithEmbree(const Mesh& mesh, const Representation& rep, RayKind kind,
+                             const std::function<bool(const Hit&)>& select = {}) {
+  static EmbreeDevice device;
+  EmbreeBackend embree(device, mesh);
+  ReliefCpuBackend relief(rep);
+  RayAgreement r;
+  for (int view : {0, 3, 6, 11}) {
+    const Camera cam = standardView(view, mesh.bounds, 64, 64);
+    RenderResult ref = renderAll(embree, cam, IntegratorOptions{});
+    RayPass pass;
+    pass.rays = ref.pass(kind).rays;
+    tracePass(relief, pass, BatchHints{});
+    RayPass truth;
+    truth.rays = pass.rays;
+    tracePass(embree, truth, BatchHints{});
+    for (size_t i = 0; i < pass.rays.size(); ++i) {
+      if (!(pass.rays[i].tmax > pass.rays[i].tmin)) continue;
+      if (select && !select(truth.hits[i])) continue;
+      ++r.rays;
+      r.agree += pass.hits[i].hit == truth.hits[i].hit;
+      if (pass.hits[i].hit && truth.hits[i].hit) {
+        ++r.both;
+        r.close += glm::length(pass.hits[i].p - truth.hits[i].p) < 0.005f * mesh.bounds.diagonal();
+      }
+    }
+  }
+  return r;
+}
+
+// A torus at N = 8 has interior G cells (case 6): cells the surface cuts whose neighbours are all
+// G or B, so their face points can be inside the solid. Rays whose exit lies in one must find it
+// by the stored face-point status; with the status cleared (every face point outside, the paper's
+// implicit assumption) the same rays go wrong.
+TEST(ReliefCpu, InteriorGreyCellsAreDecidedByTheFacePointStatus) {
+  static EmbreeDevice device;
+  const Mesh mesh = makeTorus(1.0f, 0.45f, 96, 48);
+  BuildOptions o;
+  o.grid = 8;
+  Representation rep = buildRepresentation(mesh, o, device);
+  const std::vector<int32_t> entries = buildCellEntryTable(rep);
+  size_t interior = 0;
+  for (const GreyCellRecord& c : rep.cells) interior += c.external_faces == 0;
+  ASSERT_GT(interior, 10u) << "the torus must have interior G cells for this test";
+  size_t insideTexels = 0;
+  for (uint32_t c : rep.color) insideTexels += facePointInside(c);
+  EXPECT_GT(insideTexels, 0u);
+  const auto inInteriorCell = [&](const Hit& h) {
+    if (!h.hit) return false;
+    const glm::ivec3 c = glsl::cellContaining(rep.grid_lo, rep.cell_size, rep.grid_n, h.p);
+    const int32_t g = entries[size_t(c.x + rep.grid_n * (c.y + rep.grid_n * c.z))];
+    return g >= 0 && rep.cells[size_t(g)].external_faces == 0;
+  };
+  const RayAgreement with = agreeWithEmbree(mesh, rep, RayKind::RefractedInside, inInteriorCell);
+  ASSERT_GT(with.rays, 200u);
+  EXPECT_GE(with.agreement(), 0.99);
+  EXPECT_GE(with.closeFraction(), 0.98);
+  for (uint32_t& c : rep.color) c = withFacePointStatus(c, false);
+  const RayAgreement without = agreeWithEmbree(mesh, rep, RayKind::RefractedInside, inInteriorCell);
+  EXPECT_LT(without.closeFraction(), 0.8) << "the status must be what decides these rays";
+}
+
+// Two sheets of surface on one texel line: one stored crossing reads everything behind the first as
+// solid (a ghost surface, FINDINGS.md section 1); storing both crossings removes it.
+TEST(ReliefCpu, SeveralCrossingsPerTexelRemoveGhostSurfaces) {
+  static EmbreeDevice device;
+  const Mesh mesh = makeTorus(1.0f, 0.3f, 96, 48);
+  BuildOptions o;
+  o.grid = 2;
+  o.max_layers = 1;
+  const Representation single = buildRepresentation(mesh, o, device);
+  o.max_layers = 4;
+  const Representation multi = buildRepresentation(mesh, o, device);
+  EXPECT_EQ(single.extra_layers, 0u);
+  EXPECT_GT(multi.extra_layers, 0u);
+  EXPECT_GT(single.stats.crossings_beyond_layers, 0u);
+  EXPECT_EQ(multi.stats.crossings_beyond_layers, 0u);  // a torus crosses a line at most 4 times
+  EXPECT_EQ(multi.stats.orientation_breaks, 0u);       // closed and consistently oriented
+  const RayAgreement one = agreeWithEmbree(mesh, single, RayKind::Primary);
+  const RayAgreement four = agreeWithEmbree(mesh, multi, RayKind::Primary);
+  EXPECT_LT(one.closeFraction(), 0.97) << "the single-layer maps must show the ghosts";
+  EXPECT_GE(four.agreement(), 0.995);
+  EXPECT_GE(four.closeFraction(), 0.995);
+}
+
+// A closed sphere with one triangle taken out: a hole far smaller than a cell. The flood fill
+// cannot leak through it, the cells around it stay G, and the status of their face points comes
+// from the orientation of the crossings, not from parity (FINDINGS.md section 4), so the relief
+// still agrees with Embree everywhere but through the hole itself.
+TEST(ReliefCpu, ASmallHoleDoesNotSpoilTheSolid) {
+  static EmbreeDevice device;
+  Mesh mesh = makeIcosphere(5, 1.0f);
+  mesh.triangles.erase(mesh.triangles.begin() + 100);
+  BuildOptions o;
+  o.grid = 4;
+  const Representation rep = buildRepresentation(mesh, o, device);
+  const RayAgreement primary = agreeWithEmbree(mesh, rep, RayKind::Primary);
+  EXPECT_GE(primary.agreement(), 0.995);
+  EXPECT_GE(primary.closeFraction(), 0.99);
+  // Inside legs may leave through the hole in the mesh but never through the relief's solid:
+  // those few differ, the rest must agree.
+  const RayAgreement inside = agreeWithEmbree(mesh, rep, RayKind::RefractedInside);
+  EXPECT_GE(inside.agreement(), 0.99);
+  EXPECT_GE(inside.closeFraction(), 0.98);
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 #pragma once
 #include <bit>
 #include <random>
+#include <vector>
 
 #include "cases.h"
 #include "octahedral.h"
@@ -56,14 +57,36 @@ inline Representation makeSyntheticRepresentation(uint32_t seed, int grid_n, int
     rep.normal.push_back(glsl::octPackPrecise(n));
     rep.color.push_back(uint32_t(rng()));
   }
+  // Every third face keeps a second and every fifth a third crossing per texel, after the first
+  // (codes ascend along a line), so multi-layer storage is exercised too.
+  std::vector<std::vector<uint16_t>> extraDistance;
+  for (uint32_t l = 0; l < rep.layer_count; ++l) {
+    const uint32_t k = l % 5 == 0 ? 3 : (l % 3 == 0 ? 2 : 1);
+    rep.face_layers.push_back(packFaceLayers(rep.extra_layers, k));
+    for (uint32_t m = 1; m < k; ++m) {
+      for (size_t t = 0; t < rep.texelsPerLayer(); ++t) {
+        const size_t first = size_t(l) * rep.texelsPerLayer() + t;
+        const uint16_t below = rep.distance[first];
+        const bool empty = below == kDistanceEmpty || rng() % 2 == 0;
+        const uint32_t from = below == kDistanceEmpty ? 0u : below;
+        rep.distance.push_back(empty ? kDistanceEmpty
+                                     : uint16_t(from + rng() % (kDistanceMaxCode - from + 1u)));
+        rep.normal.push_back(glsl::octPackPrecise(glm::vec3(0.0f, 1.0f, 0.0f)));
+      }
+    }
+    rep.extra_layers += k - 1;
+  }
   rep.options.grid = 0;
   rep.options.texture_size = texture_size;
   rep.options.max_grid = 32;
   rep.options.overlap_threshold = 0.0625f;
   rep.options.cop = "centroid";
+  rep.options.max_layers = 3;
   rep.stats.source_faces = 16500;
   rep.stats.crossings = 1000 + seed;
   rep.stats.hidden_crossings = 37;
+  rep.stats.crossings_beyond_layers = 5;
+  rep.stats.orientation_breaks = 2;
   rep.stats.cells_seconds = 0.25;
   rep.stats.sampling_seconds = 1.5;
   rep.source_name = "synthetic mesh.ply";

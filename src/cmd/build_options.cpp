@@ -36,6 +36,11 @@ void addBuildCliOptions(CLI::App& sub, BuildCliOptions& o) {
                  "Overlap ratio (hidden / all surface crossings) under which auto stops")
       ->default_val(kDefaultOverlapThreshold)
       ->check(CLI::Range(0.0f, 1.0f));
+  sub.add_option("--max-layers", o.options.max_layers,
+                 "Crossings stored per texel line (1 = the paper's single layer); each face keeps "
+                 "as many as its own lines need, up to this")
+      ->default_val(BuildOptions{}.max_layers)
+      ->check(CLI::Range(1, kMaxCrossingLayers));
   sub.add_option("--cop", o.options.cop,
                  "Projection parameters: center (the paper's: cell, face and edge middles) or "
                  "centroid (fitted to the cell's geometry)")

@@ -80,6 +80,10 @@ struct Summary {
   uint64_t white_cells = 0;       // neither G nor B: outside the solid
   glm::vec3 bbox_min{0.0f}, bbox_max{0.0f};
   std::array<uint64_t, kBaseCaseCount> cases{};
+  std::array<uint64_t, kMaxCrossingLayers + 1> layer_histogram{};  // faces by crossing layers
+  uint64_t single_layer_bytes = 0;  // the same faces' maps with one crossing per texel
+  std::array<uint64_t, 4> status_rules{};  // texels by the rule that decided their face point
+  uint64_t inside_texels = 0;              // texels whose face point is inside the solid
 };
 
 Summary summarize(const Representation& rep, const std::string& path) {
@@ -95,6 +99,12 @@ Summary summarize(const Representation& rep, const std::string& path) {
   s.bbox_min = rep.grid_lo;
   s.bbox_max = rep.grid_lo + rep.cell_size * float(rep.grid_n);
   for (const GreyCellRecord& c : rep.cells) ++s.cases[c.base_case];
+  for (uint32_t l = 0; l < rep.layer_count; ++l) ++s.layer_histogram[rep.crossingLayers(l)];
+  s.single_layer_bytes = rep.singleLayerMapBytes();
+  for (uint32_t c : rep.color) {
+    ++s.status_rules[size_t(statusRule(c))];
+    s.inside_texels += facePointInside(c) ? 1 : 0;
+  }
   return s;
 }
 
@@ -102,6 +112,10 @@ nlohmann::json infoJson(const Representation& rep, const Summary& s, const std::
                         bool with_cells) {
   nlohmann::json cases = nlohmann::json::object();
   for (int c = 0; c < kBaseCaseCount; ++c) cases[baseCaseName(BaseCase(c))] = s.cases[size_t(c)];
+  // Faces by how many crossing layers they store: {"1": 400, "2": 120, ...}, non-zero entries only.
+  nlohmann::json histogram = nlohmann::json::object();
+  for (int k = 1; k <= kMaxCrossingLayers; ++k)
+    if (s.layer_histogram[size_t(k)]) histogram[std::to_string(k)] = s.layer_histogram[size_t(k)];
   nlohmann::json j = {
       {"file", path},
       {"format_version", kCcrVersion},
@@ -116,6 +130,17 @@ nlohmann::json infoJson(const Representation& rep, const Summary& s, const std::
       {"distance_bytes", s.distance_bytes},
       {"map_bytes", s.map_bytes},
       {"cell_table_bytes", s.cell_table_bytes},
+      {"single_layer_map_bytes", s.single_layer_bytes},
+      {"extra_layers", rep.extra_layers},
+      {"layer_histogram", histogram},
+      {"crossings_beyond_layers", rep.stats.crossings_beyond_layers},
+      {"orientation_breaks", rep.stats.orientation_breaks},
+      {"face_point_status",
+       {{"inside_texels", s.inside_texels},
+        {"external_face", s.status_rules[size_t(StatusRule::ExternalFace)]},
+        {"first_crossing", s.status_rules[size_t(StatusRule::FirstCrossing)]},
+        {"beyond_cell", s.status_rules[size_t(StatusRule::BeyondCell)]},
+        {"no_surface", s.status_rules[size_t(StatusRule::NoSurface)]}}},
       {"overlap_ratio", rep.stats.overlapRatio()},
       {"crossings", rep.stats.crossings},
       {"hidden_crossings", rep.stats.hidden_crossings},
@@ -129,6 +154,7 @@ nlohmann::json infoJson(const Representation& rep, const Summary& s, const std::
         {"texture_size", rep.options.texture_size},
         {"max_grid", rep.options.max_grid},
         {"overlap_threshold", rep.options.overlap_threshold},
+        {"max_layers", rep.options.max_layers},
         {"cop", rep.options.cop}}},
   };
   if (with_cells) {
@@ -189,13 +215,33 @@ void printText(const Representation& rep, const Summary& s, const std::string& p
   for (int c = 0; c < kBaseCaseCount; ++c)
     std::printf(" %s:%llu", baseCaseName(BaseCase(c)), static_cast<unsigned long long>(s.cases[size_t(c)]));
   std::printf("\n");
-  std::printf("stored bytes   maps %s (distance %s, normal and color %s each), G-cell table %s\n",
+  std::printf("stored bytes   maps %s (distance %s, normal %s, color %s), G-cell table %s\n",
               formatBytes(s.map_bytes).c_str(), formatBytes(s.distance_bytes).c_str(),
-              formatBytes(s.distance_bytes * 2).c_str(), formatBytes(s.cell_table_bytes).c_str());
+              formatBytes(s.distance_bytes * 2).c_str(),
+              formatBytes(uint64_t(rep.layer_count) * rep.texelsPerLayer() * 4).c_str(),
+              formatBytes(s.cell_table_bytes).c_str());
+  std::printf("crossings      up to %d per texel line; faces by layers stored:", rep.options.max_layers);
+  for (int k = 1; k <= kMaxCrossingLayers; ++k)
+    if (s.layer_histogram[size_t(k)])
+      std::printf(" %d:%llu", k, static_cast<unsigned long long>(s.layer_histogram[size_t(k)]));
+  std::printf("\n               %u extra layers; maps %.2fx the single-layer %s; %llu crossings beyond "
+              "the stored ones; %llu lines that do not alternate front/back\n",
+              rep.extra_layers, s.single_layer_bytes ? double(s.map_bytes) / double(s.single_layer_bytes) : 1.0,
+              formatBytes(s.single_layer_bytes).c_str(),
+              static_cast<unsigned long long>(rep.stats.crossings_beyond_layers),
+              static_cast<unsigned long long>(rep.stats.orientation_breaks));
+  std::printf("face points    %llu texels inside the solid; decided by: external face %llu, first "
+              "crossing %llu, first surface beyond the cell %llu, no surface %llu\n",
+              static_cast<unsigned long long>(s.inside_texels),
+              static_cast<unsigned long long>(s.status_rules[0]),
+              static_cast<unsigned long long>(s.status_rules[1]),
+              static_cast<unsigned long long>(s.status_rules[2]),
+              static_cast<unsigned long long>(s.status_rules[3]));
   const std::string grid = rep.options.grid == 0 ? "auto" : std::to_string(rep.options.grid);
-  std::printf("options        --grid %s --texture-size %d --max-grid %d --overlap-threshold %g --cop %s\n",
+  std::printf("options        --grid %s --tex %d --max-grid %d --overlap-threshold %g --max-layers %d "
+              "--cop %s\n",
               grid.c_str(), rep.options.texture_size, rep.options.max_grid, rep.options.overlap_threshold,
-              rep.options.cop.c_str());
+              rep.options.max_layers, rep.options.cop.c_str());
   std::printf(
       "build timings  not stored (they vary between runs; the file is byte-identical for the same input)\n");
   if (!with_cells) return;

@@ -26,6 +26,7 @@ struct SweepArgs {
   std::string out;
   std::string tex = "16,32,64,128,256";
   std::string grids = "auto";
+  std::string layers = std::to_string(BuildOptions{}.max_layers);
   std::string views = "0,6";
   std::string size = "256x256";
   float ior = 1.5f;
@@ -53,20 +54,23 @@ void runSweep(const SweepArgs& a) {
   s.write_images = false;
   s.quiet = true;
   const std::vector<int> texSizes = parseIntList(a.tex, "--tex");
+  const std::vector<int> layerCounts = parseIntList(a.layers, "--max-layers");
   std::vector<BuildOptions> runs;
-  for (const std::string& g : splitList(a.grids))
-    for (int t : texSizes) {
-      BuildCliOptions b;
-      b.grid = g;
-      b.options.texture_size = t;
-      runs.push_back(resolveBuildOptions(b));  // every option checked before the first build
-    }
+  for (int k : layerCounts)
+    for (const std::string& g : splitList(a.grids))
+      for (int t : texSizes) {
+        BuildCliOptions b;
+        b.grid = g;
+        b.options.texture_size = t;
+        b.options.max_layers = k;
+        runs.push_back(resolveBuildOptions(b));  // every option checked before the first build
+      }
 
   Comparison cmp(a.mesh, gl, !s.relief_on_cpu);
   std::printf("%s\n%zu builds, views %s at %dx%d; GL: %s\n",
               formatLoadReport(cmp.mesh().report).c_str(), runs.size(), a.views.c_str(), s.width,
               s.height, cmp.glRenderer().c_str());
-  std::printf("%5s %5s %8s %10s %10s %10s %10s %10s %8s\n", "N", "T", "G cells", "bytes",
+  std::printf("%3s %5s %5s %8s %10s %10s %10s %10s %10s %8s\n", "K", "N", "T", "G cells", "bytes",
               "prim agree", "pos p99", "nrm p90", "refl same", "build s");
   ensureDirectory(a.out);
   nlohmann::json out = nlohmann::json::array();
@@ -86,7 +90,8 @@ void runSweep(const SweepArgs& a) {
     auto pc = [](const nlohmann::json& v) {
       return v.is_null() ? std::string("-") : std::to_string(100.0 * v.get<double>()).substr(0, 7) + "%";
     };
-    std::printf("%5d %5d %8zu %10llu %10s %10s %10s %10s %8.2f\n", rep.grid_n, rep.texture_size,
+    std::printf("%3d %5d %5d %8zu %10llu %10s %10s %10s %10s %8.2f\n", o.max_layers, rep.grid_n,
+                rep.texture_size,
                 rep.cells.size(), run["bytes"].get<unsigned long long>(),
                 pc(p["hit_agreement"]).c_str(), pc(nullable(p["position_error"]["p99"])).c_str(),
                 p["normal_error_deg"]["p90"].is_null()
@@ -125,6 +130,9 @@ void registerSweep(CLI::App& app) {
       ->default_val("16,32,64,128,256");
   sub->add_option("--grid", args->grids, "Grid sizes N (or auto), comma-separated")
       ->default_val("auto");
+  sub->add_option("--max-layers", args->layers,
+                  "Crossings stored per texel line (K), comma-separated: 1 is the paper's maps")
+      ->default_val(args->layers);
   sub->add_option("--views", args->views, "Standard views: all, or a list like 0,6")
       ->default_val("0,6");
   sub->add_option("--size", args->size, "Image size WxH")->default_val("256x256");

@@ -166,7 +166,13 @@ std::vector<std::pair<std::string, Camera>> Comparison::cameras(const CompareSet
 }
 
 nlohmann::json meshJson(const Comparison& c) {
-  return {{"path", c.meshPath()}, {"faces", c.mesh().faceCount()}, {"bbox_diagonal", c.diagonal()}};
+  // An open or inconsistently oriented mesh breaks the solid the representation models
+  // (FINDINGS.md section 5): the counts go with every report, so its errors are read with them.
+  return {{"path", c.meshPath()},
+          {"faces", c.mesh().faceCount()},
+          {"bbox_diagonal", c.diagonal()},
+          {"boundary_edges", c.mesh().report.boundary_edges},
+          {"inconsistent_edges", c.mesh().report.inconsistent_edges}};
 }
 
 nlohmann::json modelJson(const Representation& rep, const std::string& model_path) {
@@ -178,7 +184,12 @@ nlohmann::json modelJson(const Representation& rep, const std::string& model_pat
           {"g_cells", rep.cells.size()},
           {"domain_faces", rep.layer_count},
           {"bytes", uint64_t(rep.mapBytes()) + table},
+          {"single_layer_bytes", uint64_t(rep.singleLayerMapBytes()) + table},
           {"distance_bytes", rep.distanceBytes()},
+          {"max_layers", rep.options.max_layers},
+          {"extra_layers", rep.extra_layers},
+          {"crossings_beyond_layers", rep.stats.crossings_beyond_layers},
+          {"orientation_breaks", rep.stats.orientation_breaks},
           {"overlap_ratio", rep.stats.overlapRatio()}};
 }
 

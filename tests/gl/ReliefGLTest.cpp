@@ -208,11 +208,13 @@ TEST_F(ReliefGLTest, LayoutMatchesTheDriver) {
   EXPECT_EQ(query("reliefCells[0].meta", GL_OFFSET), GLint(offsetof(ReliefGpuCell, meta)));
   EXPECT_EQ(query("reliefCells[0].origin", GL_TOP_LEVEL_ARRAY_STRIDE),
             GLint(sizeof(ReliefGpuCell)));
-  // The representation's bytes: entries, records, and the three maps, which take 10 bytes a texel
-  // either way (one slice per layer here, an even texel count).
+  // The representation's bytes: entries, records, one face-layer word per face, and the three
+  // maps, which take 10 bytes a texel either way (one slice per layer here, an even texel count;
+  // a sphere seen from its center crosses each line once, so there are no extra layers).
   const Representation& rep = sphereModel(1, 64).rep;
+  ASSERT_EQ(rep.extra_layers, 0u);
   const size_t expected = 4u * size_t(rep.grid_n * rep.grid_n * rep.grid_n) +
-                          48 * rep.cells.size() +
+                          48 * rep.cells.size() + 4u * rep.layer_count +
                           size_t(rep.layer_count) * rep.texelsPerLayer() * 10u;
   EXPECT_EQ(backend.mapStorage(), MapStorage::Buffers);
   EXPECT_EQ(backend.representationBytes(), expected);

@@ -19,8 +19,10 @@ function(report_test_missing name)
 endfunction()
 
 set(PY_TESTS report_fixture report_make_single report_make_multi report_make_sweep
-  report_make_broken report_bad_malformed report_bad_missing_key report_bad_no_report)
-set(CHROMIUM_TESTS report_chromium_single report_chromium_multi report_chromium_broken_image)
+  report_make_broken report_make_old report_bad_malformed report_bad_missing_key
+  report_bad_no_report report_text_single report_text_multi report_text_old)
+set(CHROMIUM_TESTS report_chromium_single report_chromium_multi report_chromium_broken_image
+  report_chromium_old)
 
 if(NOT CUBERELIEF_REPORT_PYTHON)
   message(WARNING "/usr/bin/python3 not found: the report tests will fail "
@@ -56,6 +58,41 @@ add_test(NAME report_make_sweep COMMAND ${PY} ${REPORT_SCRIPT} ${FIXTURE}/sweep)
 add_test(NAME report_make_broken COMMAND ${PY} ${REPORT_SCRIPT} ${FIXTURE}/broken)
 set_tests_properties(report_make_broken PROPERTIES FIXTURES_SETUP report_broken_page
   PASS_REGULAR_EXPRESSION "warning: [^\n]*view_06/relief/shaded.png: no such image")
+
+# Files written before multi-layer maps (no max_layers, single_layer_bytes, by_cell_class) still
+# make a page: read as K = 1.
+add_test(NAME report_make_old COMMAND ${PY} ${REPORT_SCRIPT}
+  ${FIXTURE}/old ${FIXTURE}/old_sweep -o ${FIXTURE}/old_page)
+set_tests_properties(report_make_old PROPERTIES FIXTURES_SETUP report_old_page)
+
+# What the pages say about max layers: K and its cost, where the errors are, K = 1 against K = 4.
+set(TEXT ${PY} ${HERE}/check_page_text.py)
+add_test(NAME report_text_single COMMAND ${TEXT} ${FIXTURE}/bunny/index.html
+  --has "layers K = 4 crossings per texel line \\([0-9,]+ extra layers; [0-9.]+× the [0-9.]+ MiB"
+  --has " MiB of single-layer maps\\); [0-9,]+ crossings beyond K \\(not stored\\)"
+  --has "0 orientation breaks"
+  --has "Where the errors are cell class primary reflected, same rays hits bad bad % hits bad bad %"
+  --has "G, base case [0-9][ab]? [0-9,]+ [0-9,]+ [0-9.]+%"
+  --has "all classes [0-9,]+ [0-9,]+ [0-9.]+%")
+set_tests_properties(report_text_single PROPERTIES FIXTURES_REQUIRED report_single_page)
+add_test(NAME report_text_multi COMMAND ${TEXT} ${FIXTURE}/all/index.html
+  --has "K = 1 crossing per texel line \\(single-layer maps, as in the paper\\); 48,213"
+  --has "48,213 crossings beyond K \\(not stored\\), 1,379 orientation breaks"
+  --has "runs 16: K = 1, 4 crossings per texel line × N = 4, 8 × T = 16, 32, 64, 128"
+  --has "K = 1, N = 4: the primary p99 position error does not fall monotonically"
+  --has "K = 4, N = 8: the primary p99 position error falls monotonically"
+  --has "At N = 8, T = 64, K = 4 cuts primary p99 from [0-9.]+% to [0-9.]+% for 1\\.[0-9]+× the"
+  --has "At N = 4, T = 16, K = 1 and K > 1 cannot be compared: the K = 1 run has no both"
+  --has "K grid N T G cells domain faces extra layers storage bytes vs single layer"
+  --has "model faces K N T storage bytes vs single layer")
+set_tests_properties(report_text_multi PROPERTIES FIXTURES_REQUIRED report_multi_page)
+add_test(NAME report_text_old COMMAND ${TEXT} ${FIXTURE}/old_page/index.html
+  --has "K = 1 crossing per texel line \\(report.json records no layers; read as K = 1\\)"
+  --has "runs 8: K = 1 crossing per texel line"
+  --has "1 8 64 194 582 – [0-9.]+ MiB 1\\.00×"
+  --lacks "Where the errors are" --lacks "Single-layer against multi-layer"
+  --lacks "orientation breaks")
+set_tests_properties(report_text_old PROPERTIES FIXTURES_REQUIRED report_old_page)
 
 # Bad input: exit status 3, a message naming the file and the key, and no index.html.
 set(EXPECT ${PY} ${HERE}/expect_failure.py --rc 3)
@@ -95,6 +132,9 @@ set_tests_properties(report_chromium_single PROPERTIES FIXTURES_REQUIRED report_
 add_test(NAME report_chromium_multi COMMAND ${CHECK}
   ${FIXTURE}/all/index.html ${FIXTURE}/screenshots/multi.png)
 set_tests_properties(report_chromium_multi PROPERTIES FIXTURES_REQUIRED report_multi_page)
+add_test(NAME report_chromium_old COMMAND ${CHECK}
+  ${FIXTURE}/old_page/index.html ${FIXTURE}/screenshots/old.png)
+set_tests_properties(report_chromium_old PROPERTIES FIXTURES_REQUIRED report_old_page)
 # The check must be able to fail: on the page with a missing image it has to name that image.
 add_test(NAME report_chromium_broken_image COMMAND ${PY} ${HERE}/expect_failure.py --rc 1
   --output "images did not load: [^\n]*view_06/relief/shaded.png"

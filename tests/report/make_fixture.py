@@ -6,11 +6,16 @@ the lead's docs).
 
     make_fixture.py OUTDIR
 
-OUTDIR/bunny/            compare folder, 2 views, every target met
+OUTDIR/bunny/            compare folder, 2 views, every target met; K = 4 layers
 OUTDIR/armadillo/        compare folder, 2 views; misses targets, has empty distributions (null
-                         statistics) and a null throughput, so "-" rendering and highlighting show
-OUTDIR/sweep/            sweep.json: grid N in {4, 8} x texture size in {16, 32, 64, 128}; the N=4
-                         error is not monotone in T and one run has no both-hit primary rays
+                         statistics) and a null throughput, so "-" rendering and highlighting show;
+                         K = 1, with crossings beyond K and orientation breaks
+OUTDIR/sweep/            sweep.json: K in {1, 4} x grid N in {4, 8} x texture size in
+                         {16, 32, 64, 128}; the K=1, N=4 error is not monotone in T and one run has
+                         no both-hit primary rays
+OUTDIR/old/              bunny as written before multi-layer maps: no max_layers,
+                         single_layer_bytes and the other layer counts, no by_cell_class
+OUTDIR/old_sweep/        the K = 1 half of sweep, likewise without those keys
 OUTDIR/broken/           like bunny, but view_06/relief/shaded.png is missing (a broken <img>)
 OUTDIR/bad_malformed/    report.json cut off mid-file (not JSON)
 OUTDIR/bad_missing_key/  report.json without views[1].primary.position_error
@@ -59,6 +64,33 @@ def stats(samples):
             "max": float(samples.max()), "mean": float(samples.mean())}
 
 
+# Where hits land (share of hits per cell class) and where the bad ones do: the rare base cases
+# and the W cells (a relief hit in an empty cell is always wrong) take more than their share.
+CLASS_HITS = {"0": 0.30, "1": 0.25, "2a": 0.15, "2b": 0.08, "3a": 0.07, "3b": 0.05, "4a": 0.04,
+              "4b": 0.02, "5": 0.02, "6": 0.012, "W": 0.006, "B": 0.002}
+CLASS_BAD = {"0": 0.06, "1": 0.08, "2a": 0.10, "2b": 0.09, "3a": 0.10, "3b": 0.10, "4a": 0.10,
+             "4b": 0.08, "5": 0.09, "6": 0.12, "W": 0.06, "B": 0.02}
+BAD_POSITION_ERROR = 0.01  # src/compare.h kBadPositionError
+
+
+def cell_classes(rng, hits, bad):
+    """by_cell_class: `hits` hit slots and `bad` bad ones spread over the cell classes."""
+    def shares(weights):
+        w = np.array(list(weights.values()))
+        return w / w.sum()
+
+    names = list(CLASS_HITS)
+    per_class = rng.multinomial(hits, shares(CLASS_HITS))
+    bad_per_class = rng.multinomial(bad, shares(CLASS_BAD))
+    out = {}
+    for name, h, b in zip(names, per_class, bad_per_class):
+        if h == 0:
+            continue  # the comparison only lists classes that some hit fell in
+        b = int(min(b, h))
+        out[name] = {"hits": int(h), "bad": b, "bad_fraction": b / int(h)}
+    return out
+
+
 def block(rng, rays, agreement, error_scale, rps_relief, rps_reference, *, empty=False,
           reference_rps_null=False):
     """One BLOCK of the schema; `empty` means no both-hit rays, so every distribution is null."""
@@ -87,6 +119,9 @@ def block(rng, rays, agreement, error_scale, rps_relief, rps_reference, *, empty
         "samples_per_ray": {"mean": float(samples.mean()),
                             "p99": float(np.percentile(samples, 99))},
         "position_error_cdf": {"quantiles": quantiles, "values": cdf_values},
+        "by_cell_class": cell_classes(
+            rng, both_hit + disagree,
+            disagree + (int(round(np.mean(position > BAD_POSITION_ERROR) * both_hit)) if n else 0)),
     }
 
 
@@ -120,6 +155,42 @@ def heatmap_image(rng, error_scale):
     image[rim & (x > 0)] = np.array(HEATMAP["relief_only"]) / 255.0
     image[rim & (x <= 0)] = np.array(HEATMAP["reference_only"]) / 255.0
     return image
+
+
+CELL_RECORD_BYTES = 64  # kCcrCellRecordBytes in src/ccr_format.h
+
+
+def model_keys(grid_n, texture_size, g_cells, *, max_layers):
+    """The model block's sizes as modelJson writes them: per texel 2 bytes of distance and 4 of
+    normal per stored layer and 4 of colour per face; extra layers only where K > 1."""
+    domain_faces = g_cells * 3
+    # A share of the faces has a second (and rarer, a third) crossing along some texel lines.
+    extra = 0 if max_layers == 1 else int(domain_faces * (0.18 + 0.02 * max_layers) * 8 / grid_n)
+    texels = texture_size * texture_size
+    table = g_cells * CELL_RECORD_BYTES
+    return {"grid_n": grid_n, "texture_size": texture_size, "g_cells": g_cells,
+            "domain_faces": domain_faces,
+            "bytes": ((domain_faces + extra) * 6 + domain_faces * 4) * texels + table,
+            "single_layer_bytes": domain_faces * 10 * texels + table,
+            "distance_bytes": (domain_faces + extra) * 2 * texels,
+            "max_layers": max_layers, "extra_layers": extra,
+            "crossings_beyond_layers": (3 if max_layers > 1 else 900) * texture_size * 8 // grid_n,
+            "orientation_breaks": 0, "overlap_ratio": 0.072}
+
+
+# The keys files written before multi-layer maps lack (an older report.json or sweep.json).
+NEW_MODEL_KEYS = ("single_layer_bytes", "distance_bytes", "max_layers", "extra_layers",
+                  "crossings_beyond_layers", "orientation_breaks", "overlap_ratio")
+
+
+def strip_new_keys(model, blocks):
+    """What the same files looked like before the keys above and by_cell_class existed."""
+    model["bytes"] = model["single_layer_bytes"]
+    for k in NEW_MODEL_KEYS:
+        model.pop(k, None)
+    for b in blocks:
+        if isinstance(b, dict):  # a summary also holds shaded_psnr_db, and a block can be null
+            b.pop("by_cell_class", None)
 
 
 def write_compare(root, mesh, faces, diagonal, view_ids, *, failing):
@@ -176,12 +247,14 @@ def write_compare(root, mesh, faces, diagonal, view_ids, *, failing):
                               4.1e5, 2.3e7, reference_rps_null=failing and kind == "reflected")
     summary["shaded_psnr_db"] = 31.7 if not failing else None
     g_cells = 194 if not failing else 412
+    model = {"path": None if failing else f"results/models/{mesh}.ccr",
+             **model_keys(8, 64, g_cells, max_layers=1 if failing else 4)}
+    if failing:  # an open mesh: crossings that do not alternate and more than K along some lines
+        model.update({"crossings_beyond_layers": 48213, "orientation_breaks": 1379})
     report = {
         "tool": "cuberelief compare", "version": "0.1.0",
         "mesh": {"path": f"data/meshes/{mesh}.off", "faces": faces, "bbox_diagonal": diagonal},
-        "model": {"path": None if failing else f"results/models/{mesh}.ccr",
-                  "grid_n": 8, "texture_size": 64, "g_cells": g_cells,
-                  "domain_faces": g_cells * 3, "bytes": g_cells * 3 * 64 * 64 * 4},
+        "model": model,
         "gl_renderer": "llvmpipe (LLVM 15.0.6, 256 bits)",
         "gl_version": "4.5 (Core Profile) Mesa 22.3.6",
         "size": [IMAGE_SIZE, IMAGE_SIZE], "ior": 1.5,
@@ -192,29 +265,39 @@ def write_compare(root, mesh, faces, diagonal, view_ids, *, failing):
     return report
 
 
-def write_sweep(root):
+def write_sweep(root, layer_counts=(1, 4), *, legacy=False):
+    """A sweep over K x N x T; `legacy`: as written before K existed (K = 1 only, no new keys)."""
     rng = np.random.default_rng(7)
     os.makedirs(root, exist_ok=True)
     runs = []
-    for grid_n, g_cells in ((4, 58), (8, 194)):
-        for texture_size in (16, 32, 64, 128):
-            # Error roughly halves per doubling of T; N=4 gets worse at T=128 (made up, so the
-            # report has a trend that is not monotone to describe).
-            p99_error = (0.02 if grid_n == 4 else 0.012) * 16 / texture_size
-            if grid_n == 4 and texture_size == 128:
-                p99_error = 0.0065
-            summary = {}
-            for kind in ("primary", "reflected_same_rays", "refracted_same_rays"):
-                agreement = 1.0 - 0.05 * 16 / texture_size / (grid_n / 4)
-                summary[kind] = block(rng, 2 * 64 * 64, agreement, p99_error / 10, 4e5, 2.2e7,
-                                      empty=(grid_n == 4 and texture_size == 16
-                                             and kind == "primary"))
-            domain_faces = g_cells * 3
-            runs.append({"grid_n": grid_n, "texture_size": texture_size,
-                         "bytes": domain_faces * texture_size * texture_size * 4,
-                         "g_cells": g_cells, "domain_faces": domain_faces,
-                         "build_seconds": 0.02 * domain_faces * texture_size**2 / 1e4,
-                         "summary": summary})
+    kinds = ("primary", "reflected_same_rays", "refracted_same_rays")
+    for max_layers in layer_counts:
+        for grid_n, g_cells in ((4, 58), (8, 194)):
+            for texture_size in (16, 32, 64, 128):
+                # Error roughly halves per doubling of T; N=4 gets worse at T=128 with K = 1 (made
+                # up, so the report has a trend that is not monotone to describe). K = 4 removes
+                # most of the hidden-surface errors: a far lower p99 and fewer misses.
+                p99_error = (0.02 if grid_n == 4 else 0.012) * 16 / texture_size
+                if grid_n == 4 and texture_size == 128:
+                    p99_error = 0.0065
+                miss = 0.05 * 16 / texture_size / (grid_n / 4)
+                if max_layers > 1:
+                    p99_error /= 30
+                    miss /= 12
+                summary = {}
+                for kind in kinds:
+                    summary[kind] = block(rng, 2 * 64 * 64, 1.0 - miss, p99_error / 10, 4e5,
+                                          2.2e7, empty=(max_layers == 1 and grid_n == 4
+                                                        and texture_size == 16
+                                                        and kind == "primary"))
+                model = model_keys(grid_n, texture_size, g_cells, max_layers=max_layers)
+                if legacy:
+                    strip_new_keys(model, summary.values())
+                texels = texture_size ** 2
+                runs.append({**model, "grid_option": grid_n,
+                             "build_seconds": 0.02 * model["domain_faces"] * texels / 1e4
+                             * (1 + 0.3 * (max_layers > 1)),
+                             "summary": summary})
     sweep = {"tool": "cuberelief sweep",
              "mesh": {"path": "data/meshes/bunny00.off", "faces": 72027, "bbox_diagonal": 0.29},
              "gl_renderer": "llvmpipe (LLVM 15.0.6, 256 bits)", "views": [0, 6],
@@ -234,6 +317,14 @@ def main():
     write_compare(os.path.join(out, "armadillo"), "armadillo", 345944, 2.27, [3, 11],
                   failing=True)
     write_sweep(os.path.join(out, "sweep"))
+    write_sweep(os.path.join(out, "old_sweep"), (1,), legacy=True)
+
+    shutil.copytree(os.path.join(out, "bunny"), os.path.join(out, "old"))
+    old = copy.deepcopy(report)
+    strip_new_keys(old["model"], [*old["summary"].values(),
+                                  *(v[k] for v in old["views"] for k in KINDS)])
+    with open(os.path.join(out, "old", "report.json"), "w") as f:
+        json.dump(old, f, indent=1)
 
     shutil.copytree(os.path.join(out, "bunny"), os.path.join(out, "broken"))
     os.remove(os.path.join(out, "broken", "view_06", "relief", "shaded.png"))
