@@ -49,6 +49,7 @@ struct ReliefSample {
   int layer;    // map layer of the sample's domain face (G cells)
   int crossingLayer;  // distance/normal layer of the stored crossing nearest to the sample
   vec2 uv;      // on that face
+  vec3 lineDir; // unit direction of the sample's projection line, into the cell
   float gap;    // world distance from the sample to the nearest stored crossing along its line:
                 // > 0 before it, <= 0 beyond it; kNoExit where the line holds no surface
 };
@@ -129,16 +130,20 @@ CR_CPU_GPU ReliefSample reliefSampleAt(ReliefParams P, vec3 p) {
   s.layer = 0;
   s.crossingLayer = 0;
   s.uv = vec2(0.0f);
+  s.lineDir = vec3(0.0f);
   s.gap = 0.0f;
   if (s.grey < 0) {
     return s;
   }
   CellProjection proj = reliefCellProjection(s.grey);
-  CellPoint pt = projectInCell(proj, worldToCellLocal(P.gridLo, P.cellSize, cell, p));
+  vec3 local = worldToCellLocal(P.gridLo, P.cellSize, cell, p);
+  CellPoint pt = projectInCell(proj, local);
   uint below = proj.domainMask & ((1u << uint(pt.face)) - 1u);
   s.layer = reliefFirstLayer(s.grey) + bitCount(below);
   s.crossingLayer = s.layer;
   s.uv = pt.uv;
+  s.lineDir = pt.dist > 0.0f ? (clamp(local, vec3(0.0f), vec3(1.0f)) - pt.facePoint) / pt.dist
+                             : -faceOutwardNormal(pt.face);
   // The face point's status (representation.h), stored for IG cells only: their domain faces are
   // all six, and any other cell's domain faces are external, so their face points are outside.
   bool inside = false;
@@ -197,6 +202,25 @@ CR_CPU_GPU vec2 reliefBoxInterval(vec3 lo, vec3 hi, vec3 o, vec3 d) {
   return vec2(t0, t1);
 }
 
+// Whether a sample lies on the stored surface, within `band` of it (world). The gap is measured
+// along the sample's projection line, which may meet the surface at a grazing angle: a point on the
+// surface then shows a gap of the reconstruction's error over the cosine, so the gap is taken
+// across the surface (times |cos|) once it exceeds the band, up to a quarter of a cell.
+CR_CPU_GPU bool reliefOnSurface(ReliefParams P, ReliefSample s, float band) {
+  if (s.grey < 0 || !(s.gap < kNoExit)) {
+    return false;
+  }
+  float g = abs(s.gap);
+  if (g < band) {
+    return true;
+  }
+  if (g > 0.25f * P.cellSize) {
+    return false;
+  }
+  vec3 n = reliefStoredNormal(s.crossingLayer, s.uv, P.mapSize);
+  return g * abs(dot(n, s.lineDir)) < band;
+}
+
 CR_CPU_GPU ReliefHit reliefMiss() {
   ReliefHit h;
   h.hit = false;
@@ -233,10 +257,15 @@ CR_CPU_GPU ReliefHit traceRelief(ReliefParams P, vec3 o, vec3 d, float tmin, flo
   bool inStartBand = false;
   if (span.x > tmin) {
     state = false;  // the ray comes from outside the grid, so from outside the solid
-  } else if (s.grey >= 0 && s.gap < kNoExit && abs(s.gap) < band) {
+  } else if (reliefOnSurface(P, s, band)) {
     state = dot(d, reliefStoredNormal(s.crossingLayer, s.uv, P.mapSize)) < 0.0f;
     inStartBand = true;
   }
+  // A ray that starts in a G cell off the stored surface by its own line's measure may still start
+  // on the surface (a secondary ray whose origin's line does not see the sheet it leaves): a first
+  // crossing within the band of the origin is then that surface, and the search goes on past it
+  // (FINDINGS.md section 8: ignore crossings within the representation's error of the origin).
+  bool maySelfHit = span.x <= tmin && s.grey >= 0 && !inStartBand;
 
   float tPrev = t0;
   int maxSamples = reliefMaxLinearSamples(P);
@@ -255,13 +284,14 @@ CR_CPU_GPU ReliefHit traceRelief(ReliefParams P, vec3 o, vec3 d, float tmin, flo
     ReliefSample sn = reliefSampleAt(P, o + tNext * d);
     h.samples += sn.grey >= 0 ? 1.0f : 0.0f;
     if (inStartBand) {
-      if (sn.grey >= 0 && sn.gap < kNoExit && abs(sn.gap) < band) {
+      if (reliefOnSurface(P, sn, band)) {
         tPrev = tNext;
         s = sn;
         continue;
       }
       inStartBand = false;
     }
+    maySelfHit = maySelfHit && tNext - t0 < 2.0f * step;
     if (sn.inside != state) {
       // Bisect [tPrev, tNext]: tPrev keeps the starting state, tNext the other one.
       float a = tPrev;
@@ -279,6 +309,13 @@ CR_CPU_GPU ReliefHit traceRelief(ReliefParams P, vec3 o, vec3 d, float tmin, flo
           b = m;
           sb = sm;
         }
+      }
+      if (maySelfHit && 0.5f * (a + b) - t0 < band) {
+        maySelfHit = false;
+        state = sn.inside;
+        tPrev = tNext;
+        s = sn;
+        continue;
       }
       h.hit = true;
       h.t = 0.5f * (a + b);

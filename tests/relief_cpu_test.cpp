@@ -271,5 +271,25 @@ TEST(ReliefCpu, ASmallHoleDoesNotSpoilTheSolid) {
   EXPECT_GE(inside.closeFraction(), 0.98);
 }
 
+// Secondary rays start on the mesh, within the representation's own error of its surface: the
+// start rule (relief_trace.glsl reliefOnSurface, the stored normal, and crossings within the band
+// of the origin taken as the surface left) must neither hit the surface they leave nor miss the
+// one they reach. FINDINGS.md section 8 measured 94.7% to 97.8% agreement without such a rule.
+TEST(ReliefCpu, SecondaryRaysLeaveTheSurfaceTheyStartOn) {
+  // A real mesh: its thin parts and grazing projection lines are where the start rule is tested
+  // (a bumpy sphere passes with any rule). scripts/fetch-data.sh provides it.
+  static EmbreeDevice device;
+  const std::string path = std::string(CUBERELIEF_SOURCE_DIR) + "/data/meshes/bunny00.off";
+  ASSERT_TRUE(std::filesystem::exists(path)) << "run scripts/fetch-data.sh first";
+  const Mesh mesh = loadMesh(path);
+  const Representation rep = buildRepresentation(mesh, BuildOptions{}, device);
+  const RayAgreement mirror = agreeWithEmbree(mesh, rep, RayKind::Reflected);
+  const RayAgreement inside = agreeWithEmbree(mesh, rep, RayKind::RefractedInside);
+  ASSERT_GT(mirror.rays, 2000u);
+  EXPECT_GE(mirror.agreement(), 0.995);
+  EXPECT_GE(inside.agreement(), 0.995);
+  EXPECT_GE(inside.closeFraction(), 0.99);
+}
+
 }  // namespace
 }  // namespace cr
