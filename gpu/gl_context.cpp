@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <map>
 #include <sstream>
+#include <stdexcept>
 #include <string_view>
 
 #include "error.h"
@@ -220,6 +221,20 @@ std::string glString(GLenum name) {
 }
 
 }  // namespace
+
+int parseGlDeviceOption(const std::string& value, const std::string& option) {
+  if (value == "auto") return kGlDeviceAuto;
+  if (value == "surfaceless") return kGlDeviceSurfaceless;
+  try {
+    size_t used = 0;
+    const int k = std::stoi(value, &used);
+    if (used == value.size() && k >= 0) return k;
+  } catch (const std::exception&) {
+  }
+  throw Error(ExitCode::Usage, option + " '" + value +
+                                   "' must be auto, surfaceless or an EGL device index (as "
+                                   "cuberelief_gl_probe --list prints them).");
+}
 
 std::string eglClientExtensions() {
   requireLibEgl();

@@ -25,6 +25,10 @@ inline constexpr int kGlDeviceSurfaceless = -2;
 // into the EGL device list (as cuberelief_gl_probe --list prints it) or "surfaceless".
 inline constexpr const char* kGlDeviceEnvVar = "CUBERELIEF_GL_DEVICE";
 
+// A --gl-device value: "auto", "surfaceless" or an EGL device index (as cuberelief_gl_probe --list
+// prints them) to a GlOptions::device. Throws cr::Error(ExitCode::Usage) naming `option`.
+int parseGlDeviceOption(const std::string& value, const std::string& option = "--gl-device");
+
 struct GlOptions {
   int device = kGlDeviceAuto;  // EGL device index (>= 0), kGlDeviceAuto or kGlDeviceSurfaceless
   // A debug context (EGL_CONTEXT_OPENGL_DEBUG) with a synchronous KHR_debug callback that records

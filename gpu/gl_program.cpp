@@ -260,6 +260,17 @@ GlProgram buildProgram(const std::string& label, const std::vector<ShaderStage>&
   return program;
 }
 
+GlProgram buildEmbeddedProgram(const std::string& label, const std::vector<EmbeddedStage>& stages,
+                               const std::vector<ShaderDefine>& defines) {
+  std::vector<ShaderStage> composed;
+  for (const EmbeddedStage& e : stages) {
+    ShaderStage stage{e.type, {}};
+    for (const std::string& name : e.files) stage.files.push_back(embeddedShaderFile(name));
+    composed.push_back(std::move(stage));
+  }
+  return buildProgram(label, composed, defines);
+}
+
 GlProgram buildComputeProgram(const std::vector<std::string>& embeddedFiles,
                               const std::vector<ShaderDefine>& defines) {
   ShaderStage stage{GL_COMPUTE_SHADER, {}};

@@ -112,6 +112,18 @@ class GlProgram {
 GlProgram buildProgram(const std::string& label, const std::vector<ShaderStage>& stages,
                        const std::vector<ShaderDefine>& defines = {});
 
+// A stage composed of embedded shaders/ files, in order.
+struct EmbeddedStage {
+  GLenum type;
+  std::vector<std::string> files;
+};
+
+// A program of several stages from embedded shaders/ files (vertex + geometry + fragment, ...),
+// labelled `label`, every stage with the same defines, e.g.
+// buildEmbeddedProgram("sampler", {{GL_VERTEX_SHADER, {"layout.glsl", "sampler.vert"}}, ...}).
+GlProgram buildEmbeddedProgram(const std::string& label, const std::vector<EmbeddedStage>& stages,
+                               const std::vector<ShaderDefine>& defines = {});
+
 // A compute program from embedded shaders/ files, composed in order, e.g.
 // buildComputeProgram({"projection.glsl", "relief.comp"}, {{"MAX_STEPS", "512"}}).
 GlProgram buildComputeProgram(const std::vector<std::string>& embeddedFiles,

@@ -11,6 +11,12 @@
 
 namespace cr {
 
+GLint glInteger(GLenum name) {
+  GLint v = 0;
+  glGetIntegerv(name, &v);
+  return v;
+}
+
 namespace {
 
 using Clock = std::chrono::steady_clock;

@@ -20,6 +20,9 @@
 
 namespace cr {
 
+// glGetIntegerv of one value (a limit such as GL_MAX_TEXTURE_SIZE).
+GLint glInteger(GLenum name);
+
 // How long a wait on the GPU may take before it is an error. llvmpipe renders a 512x512 frame of
 // a few hundred steps per ray in about a second on two cores (DEPENDENCIES.md figures), so a minute
 // means something is wrong (an unbounded loop, a huge dispatch), not that the machine is slow.

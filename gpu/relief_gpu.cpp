@@ -52,12 +52,6 @@ double secondsSince(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-GLint glInteger(GLenum name) {
-  GLint v = 0;
-  glGetIntegerv(name, &v);
-  return v;
-}
-
 int log2Ceil(size_t v) {
   int k = 0;
   while ((size_t(1) << k) < v) ++k;

@@ -184,6 +184,33 @@ CR_CPU_GPU CellPoint projectInCell(CellProjection c, vec3 localP) {
   return r;
 }
 
+// Where the projection line through a cell-local point q meets the plane of face `face` (the plane
+// q[face / 2] == face % 2), as homogeneous (u * w, v * w, w), (u,v) as uvOnFace gives them: for a
+// point of the cell that projects onto this face, (u,v) is projectInCell's. This is what a
+// rasterizer draws with (the GPU sampler, gpu/gpu_sampler.h): for the perspective kind the map is
+// projective (w is affine in q, zero on the plane through the CoP parallel to the face, 1 on the
+// face's plane), for planar and parallel affine (w = 1), so a triangle's image is the triangle of
+// its vertices' images, clipped where w <= 0 (behind the CoP). For the axial kind the axis
+// coordinate is q's own (the line runs across the axis) but its homogeneous form is that times w,
+// quadratic in q: straight edges map to curves (the paper's Figure 3), so a triangle must be cut
+// before its pieces' vertices are mapped (sampler_axial.geom cuts it along the texel rows).
+CR_CPU_GPU vec3 facePlaneImage(CellProjection c, int face, vec3 q) {
+  if (c.kind == kProjectionPlanar || c.kind == kProjectionParallel) {
+    return vec3(uvOnFace(face, q), 1.0f);
+  }
+  int a = face / 2;
+  float w = (q[a] - c.origin[a]) / (float(face % 2) - c.origin[a]);
+  vec3 r = q - c.origin;
+  // Perspective: the point C + r / w on the plane, times w. Axial: the same from q's foot on the
+  // axis, C + along (every axial cell's axis is parallel to its domain faces, so along[a] == 0).
+  vec3 p = c.origin * w + r;
+  if (c.kind == kProjectionAxial) {
+    vec3 along = dot(r, c.axis) * c.axis;
+    p = (c.origin + along) * w + (r - along);
+  }
+  return vec3(uvOnFace(face, p), w);
+}
+
 // The point at distance dist from the face point (face, uv) along its projection line.
 CR_CPU_GPU vec3 unprojectInCell(CellProjection c, int face, vec2 uv, float dist) {
   ProjectionLine line = projectionLine(c, face, uv);

@@ -124,11 +124,12 @@ struct BuildHooks {
 };
 
 // The whole pipeline. Builds the mesh's Embree scene on `device` (unless hooks.sampler replaces the
-// Embree sampler), then one grid (options.grid > 0) or the auto selection. The Representation's source_name and source_hash are left empty: they
-// describe a file, which the caller knows (see buildRepresentationFromFile). Throws cr::Error
-// (Usage) for bad options and for a grid or texture size whose memory would exceed kMaxMapBytes or
-// kMaxCellTableBytes, before allocating it (in auto mode the selection then stops at the previous
-// N and says so in BuildReport::stop_reason, unless there is none).
+// Embree sampler), then one grid (options.grid > 0) or the auto selection. The Representation's
+// source_name and source_hash are left empty: they describe a file, which the caller knows (see
+// buildRepresentationFromFile). Throws cr::Error (Usage) for bad options and for a grid or texture
+// size whose memory would exceed kMaxMapBytes or kMaxCellTableBytes, before allocating it (in auto
+// mode the selection then stops at the previous N and says so in BuildReport::stop_reason, unless
+// there is none).
 Representation buildRepresentation(const Mesh& mesh, const BuildOptions& options,
                                    EmbreeDevice& device, const BuildHooks& hooks = {},
                                    BuildReport* report = nullptr);

@@ -170,6 +170,37 @@ TEST(Projection, TexelLinesProjectBackOntoTheirTexel) {
   }
 }
 
+// facePlaneImage (what the GPU sampler rasterizes with) is projectInCell's (u,v) for the points
+// that project onto the face, and for the perspective, planar and parallel kinds it is linear in q
+// (homogeneous), so a rasterizer interpolating between the images of a triangle's vertices finds
+// the images of the triangle's points.
+TEST(Projection, FacePlaneImageIsTheProjection) {
+  for (int m = 0; m < 64; ++m) {
+    const CellProjection c = paperProjection(uint8_t(m));
+    SCOPED_TRACE(describe(c));
+    int checked = 0;
+    for (int i = 0; i < 2000; ++i) {
+      SplitMix64 rng(uint64_t(m) << 32 | uint32_t(i));
+      std::uniform_real_distribution<float> u01(0.0f, 1.0f);
+      const glm::vec3 q(u01(rng), u01(rng), u01(rng));
+      const CellPoint r = glsl::projectInCell(c, q);
+      const glm::vec3 h = glsl::facePlaneImage(c, r.face, q);
+      ASSERT_GT(h.z, 0.0f) << "q " << str(q) << " face " << r.face;
+      // (u,v) = h / w loses precision as w -> 0 (q at the CoP or the axis: it projects anywhere).
+      if (h.z < 0.05f) continue;
+      ++checked;
+      EXPECT_NEAR(h.x / h.z, r.uv.x, kRoundTripTol / h.z) << "q " << str(q) << " face " << r.face;
+      EXPECT_NEAR(h.y / h.z, r.uv.y, kRoundTripTol / h.z) << "q " << str(q) << " face " << r.face;
+      if (c.kind == glsl::kProjectionAxial) continue;
+      const glm::vec3 b(u01(rng), u01(rng), u01(rng));
+      const glm::vec3 mid = glsl::facePlaneImage(c, r.face, 0.5f * (q + b));
+      const glm::vec3 avg = 0.5f * (h + glsl::facePlaneImage(c, r.face, b));
+      EXPECT_LE(glm::length(mid - avg), kRoundTripTol) << "q " << str(q) << " b " << str(b);
+    }
+    EXPECT_GT(checked, 1000);
+  }
+}
+
 TEST(Projection, FittedParametersKeepTheGuarantee) {
   for (int m = 0; m < 64; ++m) {
     CellProjection paper = paperProjection(uint8_t(m));

@@ -1,45 +1,50 @@
 // SPDX-License-Identifier: MIT
 // cuberelief build: mesh -> .ccr representation, with a summary in the shape of the paper's
-// Table 1.
+// Table 1. The maps are sampled by Embree (--sampler cpu, sampling.h) or by the GPU's rasterizer
+// as the paper does (--sampler gpu, gpu/gpu_sampler.h).
 #include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include <unistd.h>
 
+#include "build_options.h"
 #include "ccr_format.h"
 #include "commands.h"
 #include "construction.h"
 #include "embree_scene.h"
 #include "error.h"
+#include "gl_context.h"
+#include "gpu_sampler.h"
 #include "mesh.h"
 
 namespace cr::cmd {
 
 namespace {
 
+// Which sampler `build` uses unless told. Both give the same maps to a distance code on all but
+// about 0.01% of the texels (results/sampler/README.md); on the project's machine (two cores, Mesa
+// llvmpipe) the GPU sampler's whole build was slower than Embree's on all five default models in
+// the last series, on three in an earlier one (shader compilation, fresh framebuffer memory, the
+// small grids of --grid auto), though faster once warm: Embree stays the default.
+constexpr const char* kDefaultSampler = "cpu";
+
 struct BuildArgs {
   std::string mesh;
   std::string out;
-  std::string grid = "auto";
-  BuildOptions options;
+  BuildCliOptions build;
+  BuildOptions options;  // resolved from build
   std::string embree_config;
+  std::string sampler = kDefaultSampler;
+  std::string gl_device = "auto";
+  bool gl_debug = false;
 };
-
-int parseGrid(const std::string& s) {
-  if (s == "auto") return 0;
-  try {
-    size_t used = 0;
-    const int n = std::stoi(s, &used);
-    if (used == s.size() && n >= 1) return n;
-  } catch (const std::exception&) {
-  }
-  throw Error(ExitCode::Usage, "--grid '" + s + "' must be auto or a grid size N >= 1.");
-}
 
 // A one-line progress bar on stderr, only when stderr is a terminal (logs get the per-grid lines
 // on stdout and nothing else), and only once a stage has run for a second.
@@ -97,8 +102,20 @@ std::string faceCount(uint64_t n) {
 }
 
 void runBuild(BuildArgs& a) {
-  a.options.grid = parseGrid(a.grid);
-  checkBuildOptions(a.options);
+  a.options = resolveBuildOptions(a.build);
+  if (a.sampler != "cpu" && a.sampler != "gpu")
+    throw Error(ExitCode::Usage, "--sampler '" + a.sampler + "' must be cpu or gpu.");
+  const bool onGpu = a.sampler == "gpu";
+  // The GPU sampler keeps each texel's closest fragment only (the paper's single layer): the file
+  // then says it holds one crossing per texel line.
+  if (onGpu && a.options.max_layers > 1) {
+    std::printf("--sampler gpu keeps one crossing per texel line: --max-layers %d becomes 1\n",
+                a.options.max_layers);
+    a.options.max_layers = 1;
+  }
+  GlOptions gl;
+  gl.device = parseGlDeviceOption(a.gl_device);
+  gl.debug = a.gl_debug;
   EmbreeDevice device(a.embree_config);
   ProgressBar bar;
   BuildHooks hooks;
@@ -118,6 +135,23 @@ void runBuild(BuildArgs& a) {
 
   const Mesh mesh = loadMesh(a.mesh);
   std::printf("%s\n", formatLoadReport(mesh.report).c_str());
+  std::optional<GlContext> context;
+  std::optional<GpuSampler> gpu;
+  if (onGpu) {
+    try {
+      context.emplace(gl);
+    } catch (const Error& e) {
+      if (e.code() != ExitCode::NoGL) throw;
+      throw Error(ExitCode::NoGL,
+                  std::string(e.what()) + " (--sampler cpu samples the maps with Embree, no GL)");
+    }
+    std::printf("GL: %s, %s (%s)\n", context->renderer().c_str(), context->version().c_str(),
+                context->eglDescription().c_str());
+    gpu.emplace(*context, mesh);
+    hooks.sampler = [&](const ClassifiedGrid& grid, int mapSize, const ProgressCallback& progress) {
+      return gpu->sample(grid, mapSize, progress);
+    };
+  }
   BuildReport report;
   if (autoGrid)
     std::printf(
@@ -142,9 +176,38 @@ void runBuild(BuildArgs& a) {
               t.cells_seconds, t.sampling_seconds, 100.0 * rep.stats.overlapRatio());
   std::printf("\ngrid: %s (%zu of the G cells interior, case 6); projections: --cop %s\n",
               report.stop_reason.c_str(), t.interior_grey_cells, rep.options.cop.c_str());
-  std::printf("Embree scene %.3f s (%s, %s); build total %.3f s (scene and every N tried)\n",
-              report.scene_seconds, device.describe().c_str(), traceCallName(hooks.call),
-              report.total_seconds);
+  // The layers per face (README "The representation"): how many faces needed each count.
+  std::vector<uint64_t> faces(size_t(kMaxCrossingLayers) + 1, 0);
+  for (uint32_t l = 0; l < rep.layer_count; ++l) ++faces[rep.crossingLayers(l)];
+  std::string histogram;
+  for (int k = 1; k <= kMaxCrossingLayers; ++k)
+    if (faces[size_t(k)]) histogram += " " + std::to_string(k) + ":" + std::to_string(faces[size_t(k)]);
+  std::printf(
+      "crossings: up to %d per texel line, faces by layers stored%s; maps %.2fx the single-layer "
+      "%s; %llu crossings beyond the stored ones; %llu lines that do not alternate front/back\n",
+      rep.options.max_layers, histogram.c_str(),
+      rep.singleLayerMapBytes() ? double(rep.mapBytes()) / double(rep.singleLayerMapBytes()) : 1.0,
+      formatBytes(rep.singleLayerMapBytes()).c_str(),
+      static_cast<unsigned long long>(rep.stats.crossings_beyond_layers),
+      static_cast<unsigned long long>(rep.stats.orientation_breaks));
+  if (onGpu) {
+    const GpuSamplerTiming& g = gpu->lastTiming();
+    std::printf(
+        "GPU sampler (%s): set-up %.3f s (programs, mesh upload, warm-up); at N = %d: %llu "
+        "draws of %llu triangles, prepare %.3f s, draw %.3f s, read-back %.3f s, decode %.3f s; "
+        "build total %.3f s (set-up and every N tried)\n",
+        context->renderer().c_str(), gpu->setupSeconds(), rep.grid_n,
+        static_cast<unsigned long long>(g.draws), static_cast<unsigned long long>(g.triangles),
+        g.prepare_seconds, g.draw_seconds, g.read_back_seconds, g.decode_seconds,
+        gpu->setupSeconds() + report.total_seconds);
+    if (context->debug() && context->hasSevereDebugMessages())
+      std::fprintf(stderr, "cuberelief: GL reported:\n%s\n",
+                   context->describeSevereDebugMessages().c_str());
+  } else {
+    std::printf("Embree scene %.3f s (%s, %s); build total %.3f s (scene and every N tried)\n",
+                report.scene_seconds, device.describe().c_str(), traceCallName(hooks.call),
+                report.total_seconds);
+  }
   if (t.truncated_lines > 0)
     std::printf(
         "warning: %llu texel lines cross the surface more than %d times; only the "
@@ -169,28 +232,20 @@ void registerBuild(CLI::App& app) {
       app.add_subcommand("build", "Build the cubic-cell relief representation of a mesh (.ccr)");
   sub->add_option("mesh", args->mesh, "Mesh file (PLY, OFF, OBJ, STL)")->required();
   sub->add_option("-o,--output", args->out, "Output representation (.ccr)")->required();
-  sub->add_option("--grid", args->grid,
-                  "Grid size N, or auto: start at 1 and double while the overlap ratio is above "
-                  "--overlap-threshold (paper section 3.3.3)")
-      ->default_val("auto");
-  sub->add_option("--tex", args->options.texture_size, "Texels per map side T")
-      ->default_val(64)
-      ->check(CLI::Range(kMinTextureSize, kMaxTextureSize));
-  sub->add_option("--max-grid", args->options.max_grid,
-                  "Largest N --grid auto may choose (it tries the powers of two up to it)")
-      ->default_val(64)
-      ->check(CLI::Range(1, kMaxGridSize));
-  sub->add_option("--overlap-threshold", args->options.overlap_threshold,
-                  "Overlap ratio (hidden / all surface crossings) under which auto stops")
-      ->default_val(kDefaultOverlapThreshold)
-      ->check(CLI::Range(0.0f, 1.0f));
-  sub->add_option("--cop", args->options.cop,
-                  "Projection parameters: center (the paper's: cell, face and edge middles) or "
-                  "centroid (fitted to the cell's geometry)")
-      ->default_val("center")
-      ->check(CLI::IsMember({"center", "centroid"}));
+  addBuildCliOptions(*sub, args->build);
   sub->add_option("--embree-config", args->embree_config,
                   "Embree device configuration, e.g. isa=avx2 to pin the ISA");
+  sub->add_option("--sampler", args->sampler,
+                  "Who samples the maps: cpu (Embree traces each texel's projection line) or gpu "
+                  "(the rasterizer draws each cell's triangles through its projection, the "
+                  "paper's section 3.3.2)")
+      ->default_val(kDefaultSampler);
+  sub->add_option("--gl-device", args->gl_device,
+                  "EGL device for --sampler gpu: auto, surfaceless, or an index "
+                  "(cuberelief_gl_probe --list)")
+      ->default_val("auto");
+  sub->add_flag("--gl-debug", args->gl_debug,
+                "Debug GL context for --sampler gpu; prints GL errors and high-severity messages");
   sub->callback([args] { runBuild(*args); });
 }
 

@@ -47,20 +47,6 @@ struct RenderArgs {
 // per ray on view 0) and then sorts them out with the depth test.
 constexpr PrimaryPath kDefaultPrimaryPath = PrimaryPath::Compute;
 
-int parseGlDevice(const std::string& s) {
-  if (s == "auto") return kGlDeviceAuto;
-  if (s == "surfaceless") return kGlDeviceSurfaceless;
-  try {
-    size_t used = 0;
-    const int k = std::stoi(s, &used);
-    if (used == s.size() && k >= 0) return k;
-  } catch (const std::exception&) {
-  }
-  throw Error(ExitCode::Usage, "--gl-device '" + s +
-                                   "' must be auto, surfaceless or an EGL device index (as "
-                                   "cuberelief_gl_probe --list prints them).");
-}
-
 // Frames standard views like trace-ref does: on the source mesh's bounds when the mesh is given,
 // else on the G cells' boxes (the .ccr file does not store the mesh's bounds; the G cells hold
 // the surface, so their union is within a cell of them). For pixel-exact comparisons pass
@@ -123,7 +109,7 @@ void runRender(const RenderArgs& a) {
     throw Error(ExitCode::Usage, "--gpu-maps '" + a.maps + "' must be buffers or textures.");
 
   GlOptions gl;
-  gl.device = parseGlDevice(a.gl_device);
+  gl.device = parseGlDeviceOption(a.gl_device);
   gl.debug = a.gl_debug;
 
   const Representation rep = loadRepresentation(a.model);

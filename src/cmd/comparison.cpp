@@ -25,20 +25,6 @@ namespace cr::cmd {
 
 namespace fs = std::filesystem;
 
-int parseGlDevice(const std::string& s) {
-  if (s == "auto") return kGlDeviceAuto;
-  if (s == "surfaceless") return kGlDeviceSurfaceless;
-  try {
-    size_t used = 0;
-    const int k = std::stoi(s, &used);
-    if (used == s.size() && k >= 0) return k;
-  } catch (const std::exception&) {
-  }
-  throw Error(ExitCode::Usage, "--gl-device '" + s +
-                                   "' must be auto, surfaceless or an EGL device index (as "
-                                   "cuberelief_gl_probe --list prints them).");
-}
-
 void addReliefCliOptions(CLI::App& sub, ReliefCliOptions& o) {
   sub.add_option("--backend", o.backend, "Relief backend: gpu (GL) or cpu (the CPU oracle)")
       ->default_val("gpu");
@@ -70,7 +56,7 @@ void applyReliefCliOptions(const ReliefCliOptions& o, CompareSettings& s, GlOpti
   else
     throw Error(ExitCode::Usage, "--primary '" + o.primary + "' must be auto, fragment or compute.");
   s.search = o.search;
-  gl.device = parseGlDevice(o.gl_device);
+  gl.device = parseGlDeviceOption(o.gl_device);
   gl.debug = o.gl_debug;
 }
 

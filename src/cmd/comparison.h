@@ -51,9 +51,6 @@ void addReliefCliOptions(CLI::App& sub, ReliefCliOptions& o);
 // Applies them to settings and GL options; throws cr::Error(Usage) on a bad value.
 void applyReliefCliOptions(const ReliefCliOptions& o, CompareSettings& s, GlOptions& gl);
 
-// "auto", "surfaceless" or an EGL device index; throws cr::Error(Usage) otherwise.
-int parseGlDevice(const std::string& s);
-
 // "0,6,13", "all" (0..13) or "0-3,6".
 std::vector<int> parseViewList(const std::string& s);
 // "16,32,64" -> ints >= 1; `what` names the option in errors.

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -57,6 +58,8 @@ TEST(CompareCliGLTest, WritesTheDocumentedReportAndLayout) {
     EXPECT_TRUE(j.contains(key)) << key;
   EXPECT_EQ(j["mesh"]["faces"].get<int>(), int(makeIcosphere(4, 1.0f).faceCount()));
   EXPECT_GT(j["mesh"]["bbox_diagonal"].get<double>(), 3.4);  // 2 sqrt(3) for the unit sphere
+  EXPECT_EQ(j["mesh"]["boundary_edges"].get<int>(), 0);
+  EXPECT_EQ(j["mesh"]["inconsistent_edges"].get<int>(), 0);
   for (const char* key : {"grid_n", "texture_size", "g_cells", "domain_faces", "bytes"})
     EXPECT_TRUE(j["model"].contains(key)) << key;
   EXPECT_EQ(j["model"]["grid_n"], 2);
@@ -99,6 +102,30 @@ TEST(CompareCliGLTest, RefusesAModelBuiltFromAnotherMesh) {
   EXPECT_TRUE(contains(r.err, "torus.ccr")) << r.err;
   EXPECT_TRUE(contains(r.err, "another mesh")) << r.err;
   EXPECT_FALSE(fs::exists(fs::path(dir.file("cmp")) / "report.json"));
+}
+
+// An open mesh breaks the solid the representation models (FINDINGS.md section 5): compare
+// still runs, warns with the number of boundary edges, and records it in the report, so the
+// errors that follow are read with it.
+TEST(CompareCliGLTest, AnOpenMeshIsComparedWithAWarningAndItsBoundaryEdgesInTheReport) {
+  TempDir dir;
+  Mesh open = makeIcosphere(4, 1.0f);
+  std::vector<glm::uvec3> kept;
+  for (const glm::uvec3& t : open.triangles)
+    if (open.positions[t.x].z + open.positions[t.y].z + open.positions[t.z].z < 2.4f)
+      kept.push_back(t);  // a cap of the sphere above z = 0.8 removed
+  ASSERT_LT(kept.size(), open.triangles.size());
+  open.triangles = kept;
+  saveMesh(open, dir.file("open.off"));
+  const std::string out = dir.file("cmp");
+  const test::CommandResult r = runCommand(
+      cli() + " compare " + shellQuote(dir.file("open.off")) + " -o " + shellQuote(out) + kSmall,
+      dir);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_TRUE(contains(r.out + r.err, "boundary edges")) << r.out << r.err;
+  const nlohmann::json j =
+      nlohmann::json::parse(test::readFile((fs::path(out) / "report.json").string()));
+  EXPECT_GT(j["mesh"]["boundary_edges"].get<int>(), 0);
 }
 
 std::string writeGate(const TempDir& dir, const std::string& name, const nlohmann::json& t) {
