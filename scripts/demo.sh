@@ -9,6 +9,7 @@ install_packages "${BUILD_PACKAGES[@]}"
 "$ROOT/scripts/fetch-data.sh"
 configure_and_build
 OUT="$ROOT/out/bunny00"
+mkdir -p "$ROOT/out"
 "$BUILD/bin/cuberelief" build "$ROOT/data/meshes/bunny00.off" -o "$ROOT/out/bunny00.ccr"
 "$BUILD/bin/cuberelief" compare "$ROOT/data/meshes/bunny00.off" --model "$ROOT/out/bunny00.ccr" \
   -o "$OUT" --views all --size 512x512
