@@ -21,6 +21,7 @@
 #include "mesh.h"
 #include "relief_cpu.h"
 #include "relief_gpu.h"
+#include "relief_options.h"
 #include "render_options.h"
 
 namespace cr::cmd {
@@ -32,20 +33,9 @@ struct RenderArgs {
   std::string out;
   RenderOptions render;
   std::string mesh;
-  ReliefSearchOptions search;
-  std::string gl_device = "auto";
-  bool gl_debug = false;
-  std::string backend = "gpu";
-  std::string primary = "auto";
+  ReliefCliOptions relief;
   std::string maps = "buffers";
 };
-
-// Which primary path `--primary auto` takes: the faster one on llvmpipe (two cores), bunny00 at
-// N = 8, 512x512, views 0 and 6, maps in buffers: compute 0.9-1.2 Mrays/s, fragment 0.55-0.75
-// (wall, every run of three). The compute path searches the grid once per pixel and stops at the
-// first hit; the fragment path searches every G-cell box on the pixel (15.6 against 8.1 samples
-// per ray on view 0) and then sorts them out with the depth test.
-constexpr PrimaryPath kDefaultPrimaryPath = PrimaryPath::Compute;
 
 // Frames standard views like trace-ref does: on the source mesh's bounds when the mesh is given,
 // else on the G cells' boxes (the .ccr file does not store the mesh's bounds; the G cells hold
@@ -91,26 +81,14 @@ double samplesPerRay(const RayPass& p) {
 }
 
 void runRender(const RenderArgs& a) {
-  if (a.backend != "gpu" && a.backend != "cpu")
-    throw Error(ExitCode::Usage, "--backend '" + a.backend + "' must be gpu or cpu.");
-  PrimaryPath primary = kDefaultPrimaryPath;
-  if (a.primary == "fragment")
-    primary = PrimaryPath::Fragment;
-  else if (a.primary == "compute")
-    primary = PrimaryPath::Compute;
-  else if (a.primary != "auto")
-    throw Error(ExitCode::Usage,
-                "--primary '" + a.primary + "' must be auto, fragment or compute.");
+  const ReliefChoice relief = resolveReliefCliOptions(a.relief);
+  const PrimaryPath primary = relief.primary;
 
   ReliefGpuOptions gpuOptions;
   if (a.maps == "textures")
     gpuOptions.map_storage = MapStorage::Textures;
   else if (a.maps != "buffers")
     throw Error(ExitCode::Usage, "--gpu-maps '" + a.maps + "' must be buffers or textures.");
-
-  GlOptions gl;
-  gl.device = parseGlDeviceOption(a.gl_device);
-  gl.debug = a.gl_debug;
 
   const Representation rep = loadRepresentation(a.model);
   const Camera camera = resolveCamera(a.render, viewBounds(a, rep));
@@ -125,22 +103,22 @@ void runRender(const RenderArgs& a) {
                           {"texture_size", rep.texture_size},
                           {"grey_cells", rep.cells.size()},
                           {"map_layers", rep.layer_count},
-                          {"linear_steps", a.search.linear_steps},
-                          {"binary_steps", a.search.binary_steps},
+                          {"linear_steps", relief.search.linear_steps},
+                          {"binary_steps", relief.search.binary_steps},
                           {"ior", a.render.ior},
                           {"camera", cameraToJson(camera)}};
   std::string note;
   RenderResult result;
   std::vector<ReliefGpuTiming> gpuCalls;
-  if (a.backend == "cpu") {
-    ReliefCpuBackend backend(rep, a.search);
+  if (relief.on_cpu) {
+    ReliefCpuBackend backend(rep, relief.search);
     result = renderAll(backend, camera, integ);
     note = "cuberelief render (relief-cpu oracle)";
     stats["backend"] = "relief-cpu";
   } else {
     std::optional<GlContext> context;
     try {
-      context.emplace(gl);
+      context.emplace(relief.gl);
     } catch (const Error& e) {
       if (e.code() != ExitCode::NoGL) throw;
       throw Error(ExitCode::NoGL,
@@ -148,7 +126,7 @@ void runRender(const RenderArgs& a) {
     }
     std::printf("GL: %s, %s (%s)\n", context->renderer().c_str(), context->version().c_str(),
                 context->eglDescription().c_str());
-    ReliefGpuBackend gpu(*context, rep, a.search, gpuOptions);
+    ReliefGpuBackend gpu(*context, rep, relief.search, gpuOptions);
     gpu.setPrimaryPath(primary);
     gpu.setCamera(camera);
     // First-use shader compilation is not ray tracing; trace-ref likewise leaves out its BVH build.
@@ -228,7 +206,7 @@ void runRender(const RenderArgs& a) {
     std::printf(
         "%-18s %10zu %10zu %10.2f %10.2f %10.2f %12.2f %8s\n", rayKindName(RayKind(k)), p.active,
         p.hit_count, p.raysPerSecond() / 1e6, device, timerMs, samplesPerRay(p),
-        perKind[k] ? primaryPathName(perKind[k]->path) : (a.backend == "cpu" ? "cpu" : "-"));
+        perKind[k] ? primaryPathName(perKind[k]->path) : (relief.on_cpu ? "cpu" : "-"));
   }
   std::printf(
       "wrote %s/{camera.json, primary.exr, reflected.exr, refracted.exr, shaded.png, stats.json}\n",
@@ -249,25 +227,7 @@ void registerRender(CLI::App& app) {
   sub->add_option("--mesh", args->mesh,
                   "Source mesh: frame --view on its bounds exactly as trace-ref does (without it, "
                   "on the G cells' boxes)");
-  sub->add_option("--linear-steps", args->search.linear_steps,
-                  "Linear-search samples per cell length in G cells")
-      ->default_val(ReliefSearchOptions{}.linear_steps)
-      ->check(CLI::Range(1, 256));
-  sub->add_option("--binary-steps", args->search.binary_steps,
-                  "Bisections of the interval holding the first crossing")
-      ->default_val(ReliefSearchOptions{}.binary_steps)
-      ->check(CLI::Range(0, 24));
-  sub->add_option("--gl-device", args->gl_device,
-                  "EGL device: auto, surfaceless, or an index (cuberelief_gl_probe --list)")
-      ->default_val("auto");
-  sub->add_flag("--gl-debug", args->gl_debug,
-                "Debug GL context; prints GL errors and high-severity messages");
-  sub->add_option("--backend", args->backend, "gpu (GL) or cpu (the CPU oracle, no GL needed)")
-      ->default_val("gpu");
-  sub->add_option("--primary", args->primary,
-                  "Primary rays: fragment (rasterize the G cells, the paper's), compute, or auto "
-                  "(the faster here)")
-      ->default_val("auto");
+  addReliefCliOptions(*sub, args->relief);
   sub->add_option("--gpu-maps", args->maps,
                   "Where the GPU keeps the maps: buffers (faster on llvmpipe) or textures")
       ->default_val("buffers");

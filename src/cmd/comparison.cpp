@@ -25,39 +25,12 @@ namespace cr::cmd {
 
 namespace fs = std::filesystem;
 
-void addReliefCliOptions(CLI::App& sub, ReliefCliOptions& o) {
-  sub.add_option("--backend", o.backend, "Relief backend: gpu (GL) or cpu (the CPU oracle)")
-      ->default_val("gpu");
-  sub.add_option("--primary", o.primary,
-                 "Primary rays on the GPU: fragment (the paper's), compute, or auto")
-      ->default_val("auto");
-  sub.add_option("--linear-steps", o.search.linear_steps,
-                 "Linear-search samples per cell length in G cells")
-      ->default_val(ReliefSearchOptions{}.linear_steps)
-      ->check(CLI::Range(1, 256));
-  sub.add_option("--binary-steps", o.search.binary_steps,
-                 "Bisections of the interval holding the first crossing")
-      ->default_val(ReliefSearchOptions{}.binary_steps)
-      ->check(CLI::Range(0, 24));
-  sub.add_option("--gl-device", o.gl_device,
-                 "EGL device: auto, surfaceless, or an index (cuberelief_gl_probe --list)")
-      ->default_val("auto");
-  sub.add_flag("--gl-debug", o.gl_debug, "Debug GL context; prints GL errors");
-}
-
 void applyReliefCliOptions(const ReliefCliOptions& o, CompareSettings& s, GlOptions& gl) {
-  if (o.backend != "gpu" && o.backend != "cpu")
-    throw Error(ExitCode::Usage, "--backend '" + o.backend + "' must be gpu or cpu.");
-  s.relief_on_cpu = o.backend == "cpu";
-  if (o.primary == "fragment")
-    s.primary = PrimaryPath::Fragment;
-  else if (o.primary == "compute" || o.primary == "auto")
-    s.primary = PrimaryPath::Compute;  // auto: the faster on llvmpipe (cmd_render.cpp)
-  else
-    throw Error(ExitCode::Usage, "--primary '" + o.primary + "' must be auto, fragment or compute.");
-  s.search = o.search;
-  gl.device = parseGlDeviceOption(o.gl_device);
-  gl.debug = o.gl_debug;
+  const ReliefChoice c = resolveReliefCliOptions(o);
+  s.relief_on_cpu = c.on_cpu;
+  s.primary = c.primary;
+  s.search = c.search;
+  gl = c.gl;
 }
 
 std::vector<int> parseIntList(const std::string& s, const std::string& what) {

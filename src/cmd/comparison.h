@@ -19,6 +19,7 @@
 #include "mesh.h"
 #include "relief_cpu.h"
 #include "relief_gpu.h"
+#include "relief_options.h"
 #include "representation.h"
 
 namespace CLI {
@@ -34,21 +35,13 @@ struct CompareSettings {
   float ior = 1.5f;
   ReliefSearchOptions search;
   bool relief_on_cpu = false;  // the CPU oracle instead of the GPU backend (no GL needed)
-  PrimaryPath primary = PrimaryPath::Compute;
+  PrimaryPath primary = kDefaultPrimaryPath;
   bool write_images = true;    // EXRs, shaded images, heatmaps per view (needs an output folder)
   bool quiet = false;          // no per-view lines on stdout
 };
 
-// The command-line options of the relief side, shared by compare, sweep and gate.
-struct ReliefCliOptions {
-  std::string backend = "gpu";
-  std::string primary = "auto";
-  std::string gl_device = "auto";
-  bool gl_debug = false;
-  ReliefSearchOptions search;
-};
-void addReliefCliOptions(CLI::App& sub, ReliefCliOptions& o);
-// Applies them to settings and GL options; throws cr::Error(Usage) on a bad value.
+// The relief options (relief_options.h) applied to settings and GL options; throws
+// cr::Error(Usage) on a bad value.
 void applyReliefCliOptions(const ReliefCliOptions& o, CompareSettings& s, GlOptions& gl);
 
 // "0,6,13", "all" (0..13) or "0-3,6".
