@@ -405,8 +405,7 @@ SingleLayerMaps GpuSampler::sample(const ClassifiedGrid& grid, int mapSize,
     triangles_.assign(faces.size() * texels, kNoSampledTriangle);
   else
     triangles_.clear();
-  std::vector<uint32_t> layerCrossings(faces.size()), layerHidden(faces.size()),
-      layerTruncated(faces.size()), layerBreaks(faces.size());
+  std::vector<FaceCounts> faceCounts(faces.size());
   // Votes of an IG cell's texels on whether its CoP is inside (see the status below).
   std::vector<int64_t> copInside(cells.greyCount(), 0);
   for (uint32_t t : cells.triangleIndices)
@@ -567,15 +566,17 @@ SingleLayerMaps GpuSampler::sample(const ClassifiedGrid& grid, int mapSize,
             if (options_.record_triangles) triangles_[t] = v.w & ~kBackFaceBit;
             // A line from a face point outside the solid enters it at its first crossing; one
             // that meets a back face first breaks the alternation (sampling.cpp counts the same).
-            if (external && (v.w & kBackFaceBit) != 0) ++layerBreaks[f.layer];
+            if (external && (v.w & kBackFaceBit) != 0) ++faceCounts[f.layer].orientation_breaks;
             // Along the line from the face point to the CoP each crossing flips inside and
             // outside: the CoP's status is the face point's, flipped once per crossing.
             if (!external) copInside[f.grey] += facePointInside(v.z) != (n % 2 == 1) ? 1 : -1;
           }
         }
-        layerCrossings[f.layer] = total;
-        layerHidden[f.layer] = hidden;
-        layerTruncated[f.layer] = truncated;
+        faceCounts[f.layer].crossings = total;
+        faceCounts[f.layer].hidden = hidden;
+        // One crossing stored per line: every hidden one is beyond the stored layers.
+        faceCounts[f.layer].beyond_layers = hidden;
+        faceCounts[f.layer].truncated = truncated;
       }
       timing.decode_seconds += secondsSince(tc);
       timing.faces += count;
@@ -611,18 +612,7 @@ SingleLayerMaps GpuSampler::sample(const ClassifiedGrid& grid, int mapSize,
     }
   }
 
-  m.cell_crossings.assign(cells.greyCount(), 0);
-  m.cell_hidden.assign(cells.greyCount(), 0);
-  for (const DomainFace& f : faces) {
-    m.cell_crossings[f.grey] += layerCrossings[f.layer];
-    m.cell_hidden[f.grey] += layerHidden[f.layer];
-    m.crossings += layerCrossings[f.layer];
-    m.hidden_crossings += layerHidden[f.layer];
-    m.truncated_lines += layerTruncated[f.layer];
-    m.orientation_breaks += layerBreaks[f.layer];
-  }
-  // One crossing stored per line: every hidden one is beyond the stored layers.
-  m.crossings_beyond_layers = m.hidden_crossings;
+  addFaceCounts(m, faces, faceCounts, cells.greyCount());
   timing.wall_seconds = secondsSince(t0);
   last_ = timing;
   total_.add(timing);

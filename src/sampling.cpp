@@ -352,8 +352,7 @@ SampledMaps sampleMaps(const LineTracer& tracer, std::span<const DomainFace> fac
   std::vector<uint32_t> layerCount(faces.size(), 1);
   std::vector<std::vector<uint16_t>> extraDistance(faces.size());
   std::vector<std::vector<uint32_t>> extraNormal(faces.size());
-  std::vector<uint32_t> layerCrossings(faces.size()), layerHidden(faces.size()),
-      layerTruncated(faces.size()), layerBeyond(faces.size()), layerBreaks(faces.size());
+  std::vector<FaceCounts> counts(faces.size());
   const bool uniform = tracer.hasUniformColor();
   const uint32_t uniformCode = encodeColorSrgb8(tracer.uniformColor());
   traceDomainFaces(
@@ -419,11 +418,7 @@ SampledMaps sampleMaps(const LineTracer& tracer, std::span<const DomainFace> fac
               }
             }
           }
-        layerCrossings[face.layer] = total;
-        layerHidden[face.layer] = hidden;
-        layerBeyond[face.layer] = beyond;
-        layerBreaks[face.layer] = breaks;
-        layerTruncated[face.layer] = fc.truncated_lines;
+        counts[face.layer] = {total, hidden, beyond, breaks, fc.truncated_lines};
       },
       progress);
   m.face_layers.resize(faces.size());
@@ -433,18 +428,24 @@ SampledMaps sampleMaps(const LineTracer& tracer, std::span<const DomainFace> fac
     m.distance.insert(m.distance.end(), extraDistance[l].begin(), extraDistance[l].end());
     m.normal.insert(m.normal.end(), extraNormal[l].begin(), extraNormal[l].end());
   }
+  addFaceCounts(m, faces, counts, greyCount);
+  return m;
+}
+
+void addFaceCounts(SampledMaps& m, std::span<const DomainFace> faces,
+                   std::span<const FaceCounts> counts, size_t greyCount) {
   m.cell_crossings.assign(greyCount, 0);
   m.cell_hidden.assign(greyCount, 0);
   for (const DomainFace& face : faces) {
-    m.cell_crossings[face.grey] += layerCrossings[face.layer];
-    m.cell_hidden[face.grey] += layerHidden[face.layer];
-    m.crossings += layerCrossings[face.layer];
-    m.hidden_crossings += layerHidden[face.layer];
-    m.crossings_beyond_layers += layerBeyond[face.layer];
-    m.orientation_breaks += layerBreaks[face.layer];
-    m.truncated_lines += layerTruncated[face.layer];
+    const FaceCounts& c = counts[face.layer];
+    m.cell_crossings[face.grey] += c.crossings;
+    m.cell_hidden[face.grey] += c.hidden;
+    m.crossings += c.crossings;
+    m.hidden_crossings += c.hidden;
+    m.crossings_beyond_layers += c.beyond_layers;
+    m.orientation_breaks += c.orientation_breaks;
+    m.truncated_lines += c.truncated;
   }
-  return m;
 }
 
 SampledMaps sampleSingleLayer(const LineTracer& tracer, std::span<const DomainFace> faces,

@@ -166,6 +166,13 @@ struct SampledMaps {
   }
 };
 using SingleLayerMaps = SampledMaps;
+// One face's counts, as a sampler gathers them (SampledMaps' fields of the same names).
+struct FaceCounts {
+  uint32_t crossings = 0, hidden = 0, beyond_layers = 0, orientation_breaks = 0, truncated = 0;
+};
+// Sums per-face counts (indexed by layer) into the maps' per-cell and total counts.
+void addFaceCounts(SampledMaps& m, std::span<const DomainFace> faces,
+                   std::span<const FaceCounts> counts, size_t greyCount);
 // Samples the faces' maps keeping up to maxLayers crossings per texel line (1..kMaxCrossingLayers);
 // each face gets as many layers as its own most crossed line needs, up to maxLayers.
 SampledMaps sampleMaps(const LineTracer& tracer, std::span<const DomainFace> faces,
