@@ -6,3 +6,13 @@ add_executable(cuberelief_bench ${BENCH_SOURCES})
 target_link_libraries(cuberelief_bench PRIVATE cuberelief_warnings cuberelief::core
   cuberelief::reference cuberelief::gpu benchmark::benchmark embree TBB::tbb)
 target_compile_definitions(cuberelief_bench PRIVATE CUBERELIEF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+if(CUBERELIEF_BUILD_TESTS)
+  # The bench binary runs: one small relief GPU case (bunny00, 256 x 256 primary rays), which also
+  # loads the model, builds its representation and makes the batches; a few seconds on llvmpipe.
+  enable_testing()
+  add_test(NAME BenchSmokeGLTest COMMAND cuberelief_bench
+    --benchmark_filter=^relief/bunny00/primary/gpu-compute/256/)
+  set_tests_properties(BenchSmokeGLTest PROPERTIES TIMEOUT 60 LABELS gl
+    PASS_REGULAR_EXPRESSION "relief/bunny00/primary/gpu-compute/256/[^\n]*rays_per_second"
+    FAIL_REGULAR_EXPRESSION "ERROR OCCURRED")
+endif()

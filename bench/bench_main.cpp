@@ -1,81 +1,147 @@
 // SPDX-License-Identifier: MIT
-// cuberelief_bench: ray throughput of the backends on the same ray batches.
+// cuberelief_bench: ray throughput of the relief and Embree backends on the same ray batches, with
+// scaling in mesh size (bunny00 and its Loop subdivisions), image size and ray kind, and the
+// construction time and memory per model (bench_models.h for the batches and models).
 //
-// Batches are made once per model, outside the timed region: the primary rays of a standard
-// view, and the reflected and refracted rays the integrator spawns from the reference's hits.
-// Every backend then traces exactly those rays. Models come from data/ (scripts/fetch-data.sh);
-// the subdivided bunny is generated on first use and cached under data/generated/.
+// Registration is model by model, so each model is loaded once and only one is resident.
+// `--quick` (taken out before Google Benchmark parses the rest) registers a subset that runs in
+// about a minute; every Google Benchmark flag (--benchmark_filter, --benchmark_format=json,
+// --benchmark_out) works on either set.
 #include <cstdio>
 #include <cstdlib>
-#include <filesystem>
+#include <cstring>
 #include <fstream>
-#include <map>
-#include <memory>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include <benchmark/benchmark.h>
 #include <tbb/info.h>
 
 #include "bench_models.h"
-#include "embree_backend.h"
-#include "integrator.h"
 
 namespace {
 
 using namespace cr;
-using bench::Model;
 
-std::string cpuName() {
+std::string cpuInfoField(const std::string& field) {
   std::ifstream in("/proc/cpuinfo");
   std::string line;
   while (std::getline(in, line))
-    if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
+    if (line.rfind(field, 0) == 0) return line.substr(line.find(':') + 2);
+  return "";
+}
+
+// The widest vector extension the CPU reports, which Embree's ISA dispatch picks.
+std::string cpuIsa() {
+  std::istringstream flags(" " + cpuInfoField("flags") + " ");
+  std::vector<std::string> have;
+  for (std::string f; flags >> f;) have.push_back(f);
+  const auto has = [&](const char* f) {
+    for (const std::string& h : have)
+      if (h == f) return true;
+    return false;
+  };
+  for (const char* isa : {"avx512f", "avx2", "avx", "sse4_2", "sse2"})
+    if (has(isa)) return isa;
   return "unknown";
 }
 
-void embreeBench(benchmark::State& state, const std::string& model_name, RayKind kind,
-                 EmbreeCall call, int size) {
-  Model& m = bench::model(model_name);
-  const bench::Batches& b = m.batches(size);
-  const RayPass& pass = b.pass(kind);
-  EmbreeBackend& backend = m.embree();
-  backend.setCall(call);
-  const BatchHints hints = kind == RayKind::Primary ? BatchHints{true, size} : BatchHints{};
-  std::vector<Hit> hits(pass.rays.size());
-  size_t hit_count = 0;
-  for (auto _ : state) {
-    backend.trace(pass.rays, hits, hints);
-    benchmark::DoNotOptimize(hits.data());
+void printUsage() {
+  std::printf(
+      "cuberelief_bench: ray throughput of the relief (GL) and Embree backends on the same rays\n"
+      "(standard view 6; reflected and refracted rays spawned from Embree's hits), construction\n"
+      "time and memory, on bunny00 and its Loop subdivisions (generated once into data/generated/,\n"
+      "or $CUBERELIEF_DATA/generated/).\n\n"
+      "  --quick   a subset that runs in about a minute: bunny00 and bunny00_sub2 at 512x512,\n"
+      "            Embree's best call per ray kind only, no CPU relief rows\n\n"
+      "Names: embree/MODEL/KIND/CALL/SIZE, relief/MODEL/KIND/{gpu-compute,gpu-fragment,cpu}/SIZE,\n"
+      "construction/{cells,sampling,embree_scene,total}/MODEL[/cpu|gpu], memory/MODEL.\n"
+      "Example: --benchmark_filter=relief/bunny00/ --benchmark_format=json\n"
+      "Figures and the report: results/bench/ (scripts/bench_report.py).\n\n"
+      "Google Benchmark's options:\n");
+}
+
+bench::Matrix fullMatrix() {
+  bench::Matrix m;
+  m.models = {"bunny00", "bunny00_sub1", "bunny00_sub2", "bunny00_sub3"};
+  m.sizes = {256, 512, 1024};
+  m.construction_models = m.models;
+  return m;
+}
+
+bench::Matrix quickMatrix() {
+  bench::Matrix m;
+  m.models = {"bunny00", "bunny00_sub2"};
+  m.sizes = {512};
+  m.all_embree_calls = false;
+  m.relief_cpu = false;
+  m.construction_models = m.models;
+  m.min_time = 0.2;
+  return m;
+}
+
+void addContext() {
+  benchmark::AddCustomContext("cpu", cpuInfoField("model name"));
+  benchmark::AddCustomContext("cpu_isa", cpuIsa());
+  benchmark::AddCustomContext("threads", std::to_string(tbb::info::default_concurrency()));
+  benchmark::AddCustomContext("embree", bench::embreeDevice().describe());
+  std::string failure;
+  if (GlContext* gl = bench::glContext(&failure)) {
+    benchmark::AddCustomContext("gl_renderer", gl->renderer());
+    benchmark::AddCustomContext("gl_version", gl->version());
+    benchmark::AddCustomContext("gl_device", gl->eglDescription());
+  } else {
+    benchmark::AddCustomContext("gl_renderer", "none: " + failure);
   }
-  for (const Hit& h : hits) hit_count += h.hit;
-  state.counters["rays_per_second"] =
-      benchmark::Counter(double(pass.active), benchmark::Counter::kIsIterationInvariantRate);
-  state.counters["hit_fraction"] = double(hit_count) / double(std::max<size_t>(1, pass.active));
-  state.counters["rays"] = double(pass.active);
-  state.counters["faces"] = double(m.mesh().faceCount());
+  const char* lp = std::getenv("LP_NUM_THREADS");
+  benchmark::AddCustomContext("llvmpipe_threads", lp ? lp : "default (one per core)");
+  benchmark::AddCustomContext("view", "standard view " + std::to_string(bench::kView) +
+                                          " (+x+y+z diagonal), size x size pixels");
+  benchmark::AddCustomContext(
+      "relief_time", "rays_per_second is wall time of trace(): ray upload, search, hit read-back;"
+                     " device_rays_per_second dispatch/draw to fence; gpu_timer_rays_per_second"
+                     " GL_TIME_ELAPSED queries");
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  benchmark::Initialize(&argc, argv);
-  const std::vector<std::string> models = {"bunny00", "bunny00_sub2"};
-  const int size = 512;
-  // Secondary batches are compacted (only the rays that exist), as the integrator traces them.
-  for (const auto& name : models)
-    for (RayKind kind : {RayKind::Primary, RayKind::Reflected, RayKind::Refracted})
-      for (EmbreeCall call : {EmbreeCall::Single, EmbreeCall::Packet16, EmbreeCall::Stream}) {
-        const std::string bench_name = "embree/" + name + "/" + rayKindName(kind) + "/" +
-                                       embreeCallName(call) + "/" + std::to_string(size);
-        benchmark::RegisterBenchmark(bench_name.c_str(), [=](benchmark::State& s) {
-          embreeBench(s, name, kind, call, size);
-        })->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(0.5);
-      }
-  benchmark::AddCustomContext("cpu", cpuName());
-  benchmark::AddCustomContext("threads", std::to_string(tbb::info::default_concurrency()));
-  benchmark::AddCustomContext("embree", bench::embreeDevice().describe());
-  benchmark::AddCustomContext("view", "standard view 6 (+x+y+z diagonal)");
+  bool quick = false;
+  std::vector<char*> args;
+  for (int i = 0; i < argc; ++i) {
+    if (i > 0 && std::strcmp(argv[i], "--quick") == 0) {
+      quick = true;
+      continue;
+    }
+    if (i > 0 && (std::strcmp(argv[i], "--help") == 0 || std::strcmp(argv[i], "-h") == 0))
+      printUsage();
+    args.push_back(argv[i]);
+  }
+  int count = int(args.size());
+  args.push_back(nullptr);  // argv[argc], as main's
+  benchmark::Initialize(&count, args.data());
+  if (benchmark::ReportUnrecognizedArguments(count, args.data())) return 2;
+
+  const bench::Matrix matrix = quick ? quickMatrix() : fullMatrix();
+  for (const std::string& name : matrix.models) {
+    for (const std::string& c : matrix.construction_models)
+      if (c == name) bench::registerConstruction(matrix, name);
+    bench::registerMemory(matrix, name);
+    for (int size : matrix.sizes) {
+      bench::registerEmbree(matrix, name, size);
+      bench::registerRelief(matrix, name, size);
+    }
+  }
+  addContext();
+  benchmark::AddCustomContext("matrix", quick ? "quick" : "full");
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
+  bench::releaseModels();
+  if (bench::failureCount() > 0) {
+    std::fprintf(stderr, "cuberelief_bench: %d benchmark(s) failed (ERROR OCCURRED above)\n",
+                 bench::failureCount());
+    return 1;
+  }
   return 0;
 }

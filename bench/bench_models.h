@@ -1,18 +1,37 @@
 // SPDX-License-Identifier: MIT
-// Models and ray batches shared by the benchmarks, made lazily once per process.
+// Models, ray batches and the GL context shared by the benchmarks, made lazily once per process.
+//
+// One model is resident at a time: asking for another releases the previous one (its mesh, Embree
+// scene, batches, representation and GPU backend), so the 4.8M-face bunny never shares memory
+// with the 1.2M-face one. The benchmarks are registered model by model (bench_main.cpp), so each
+// model is loaded once per run.
 #pragma once
-#include <map>
+#include <exception>
 #include <memory>
 #include <string>
+#include <vector>
 
+#include <benchmark/benchmark.h>
+
+#include "camera.h"
 #include "embree_backend.h"
+#include "gl_context.h"
 #include "integrator.h"
 #include "mesh.h"
+#include "relief_gpu.h"
 #include "representation.h"
 
 namespace cr::bench {
 
-// Primary rays of one standard view, and the secondary rays spawned from the reference's hits.
+// Every batch comes from standard view 6 (the +x+y+z diagonal) of the model at size x size.
+inline constexpr int kView = 6;
+Camera benchCamera(const Mesh& mesh, int size);
+// The hints the integrator gives each kind (primary batches are the camera's whole image).
+BatchHints hintsFor(RayKind kind, int size);
+
+// Primary rays of the view, and the secondary rays spawned from the reference's (Embree's) hits,
+// compacted to the rays that exist, as tracePass hands them to a backend: every backend traces
+// exactly the same rays, so the figures compare intersection speed alone.
 struct Batches {
   RayPass passes[kRayKindCount];
   const RayPass& pass(RayKind k) const { return passes[int(k)]; }
@@ -20,22 +39,84 @@ struct Batches {
 
 class Model {
  public:
-  explicit Model(Mesh mesh);
+  Model(std::string name, Mesh mesh);
+  const std::string& name() const { return name_; }
   const Mesh& mesh() const { return mesh_; }
   EmbreeBackend& embree();
   const Batches& batches(int size);
-  // Built at the default BuildOptions (grid auto) on embreeDevice(), once.
+  // Built at the default BuildOptions (grid auto, CPU sampler) on embreeDevice(), once.
   const Representation& representation();
+  // The representation on the GPU (glContext()), or null with `failure` saying why.
+  ReliefGpuBackend* reliefGpu(std::string& failure);
 
  private:
+  std::string name_;
   Mesh mesh_;
   std::unique_ptr<EmbreeBackend> embree_;
   std::unique_ptr<Representation> representation_;
-  std::map<int, Batches> batches_;
+  std::vector<std::pair<int, Batches>> batches_;
+  std::unique_ptr<ReliefGpuBackend> gpu_;  // last: released first, while the context is current
+  std::string gpu_failure_;
 };
 
 EmbreeDevice& embreeDevice();
-// "bunny00" from data/meshes; "<name>_subK" is <name> Loop-subdivided K times (cached on disk).
+// The process's GL context, current on the main thread where the benchmarks run (none uses
+// ->Threads()), made on first use; null with `failure` (when given) saying why there is none.
+GlContext* glContext(std::string* failure = nullptr);
+// "bunny00" from data/meshes; "<name>_subK" is <name> Loop-subdivided K times, made one level at
+// a time from "<name>_sub(K-1)" and cached on disk (data/generated/, or $CUBERELIEF_DATA).
+// Makes the model resident, releasing the previous one.
 Model& model(const std::string& name);
+// Releases the resident model (before the GL context goes away at exit).
+void releaseModels();
+
+// Counters every ray benchmark reports: rays_per_second (rays per second of benchmark real time,
+// which for the relief GPU backend is wall time including upload and read-back), hit_fraction,
+// rays, faces; with `samples`, the relief search's samples_per_ray, and per hit and per miss.
+// With `cpu_seconds` (processCpuSeconds() spent in the timed loop, every thread of the process:
+// TBB's workers and llvmpipe's included), also rays_per_cpu_second: what the backend does per
+// second of CPU it gets, which other work on the machine slows far less than wall time.
+void addRayCounters(benchmark::State& state, Model& m, const RayPass& pass,
+                    const std::vector<Hit>& hits, bool samples, double cpu_seconds);
+// CPU time of the whole process (CLOCK_PROCESS_CPUTIME_ID), seconds.
+double processCpuSeconds();
+// The timed loop: `backend` traces `pass` (of `kind`, from the size x size view) once per
+// iteration into `hits` (sized here). Returns the processCpuSeconds() the loop took.
+double timeTrace(benchmark::State& state, RayBackend& backend, const RayPass& pass, RayKind kind,
+                 int size, std::vector<Hit>& hits);
+
+// Marks the benchmark failed with the reason (SkipWithError) and counts it, so that the run ends
+// with a non-zero exit (bench_main.cpp).
+void fail(benchmark::State& state, const std::string& why);
+int failureCount();
+
+// A benchmark body that reports an exception (a missing mesh, a failed build or GL call) as the
+// benchmark's failure, so the other benchmarks still run.
+template <class Body>
+auto guarded(Body body) {
+  return [body](benchmark::State& state) {
+    try {
+      body(state);
+    } catch (const std::exception& e) {
+      fail(state, e.what());
+    }
+  };
+}
+
+// What bench_main.cpp registers: the ray matrix (models x sizes x kinds x backends) and the
+// construction and memory figures for the models in `construction_models`.
+struct Matrix {
+  std::vector<std::string> models;
+  std::vector<int> sizes;
+  bool all_embree_calls = true;  // every call; else only the best one per kind (--quick)
+  bool relief_cpu = true;        // the CPU relief search, at 512 x 512
+  std::vector<std::string> construction_models;
+  double min_time = 0.3;  // seconds per benchmark
+};
+
+void registerEmbree(const Matrix& matrix, const std::string& model, int size);
+void registerRelief(const Matrix& matrix, const std::string& model, int size);
+void registerConstruction(const Matrix& matrix, const std::string& model);
+void registerMemory(const Matrix& matrix, const std::string& model);
 
 }  // namespace cr::bench

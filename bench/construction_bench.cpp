@@ -1,11 +1,19 @@
 // SPDX-License-Identifier: MIT
-// Construction times (the paper's Table 1 columns) at the default settings: the cells
-// (classification and projections) and the sampling of the maps at the grid size auto selection
-// picks, the Embree scene they trace, the whole auto build, and the two ways of calling Embree.
+// Construction times (the paper's Table 1 columns) and memory at the default settings, per model:
+// - cells: classification and projections at the grid size auto selection picks;
+// - sampling/cpu: the maps traced by Embree (the default build: K = 3 crossings per texel line),
+//   on the model's Embree scene; sampling/gpu: drawn by the GPU sampler (gpu_sampler.h, one
+//   crossing per line as the paper stores it), its set-up (programs, mesh upload) outside;
+// - embree_scene: the Embree BVH of the mesh, which the CPU sampler traces;
+// - total/cpu and total/gpu: the whole --grid auto build (every N tried) with either sampler,
+//   what `cuberelief build` takes less loading and saving;
+// - memory: bytes of the representation against the mesh's vertices and indices and Embree's
+//   (device memory monitor callback, EmbreeDevice::bytesInUse).
 //
-// The grid size of each model is found once, outside the timed regions, by an auto build.
-#include <map>
+// The grid size of each model is that of the model's auto build (bench_models.h), found outside
+// the timed regions.
 #include <memory>
+#include <optional>
 #include <string>
 
 #include <benchmark/benchmark.h>
@@ -13,41 +21,56 @@
 #include "bench_models.h"
 #include "construction.h"
 #include "embree_scene.h"
+#include "error.h"
+#include "gpu_sampler.h"
+
+namespace cr::bench {
 
 namespace {
 
-using namespace cr;
-
+// The classified grid of the resident model at its auto N (one model at a time, as
+// bench_models.h keeps them).
 struct Prepared {
-  std::unique_ptr<EmbreeScene> scene;
-  int n = 0;            // what auto chose at the defaults
-  ClassifiedGrid grid;  // at n
+  std::string name;
+  int n = 0;
+  ClassifiedGrid grid;
 };
 
 Prepared& prepared(const std::string& name) {
-  static std::map<std::string, std::unique_ptr<Prepared>> cache;
-  auto& slot = cache[name];
-  if (!slot) {
-    const Mesh& mesh = bench::model(name).mesh();
-    slot = std::make_unique<Prepared>();
-    slot->scene = std::make_unique<EmbreeScene>(bench::embreeDevice(), mesh);
-    slot->n = buildRepresentation(mesh, BuildOptions{}, bench::embreeDevice()).grid_n;
-    slot->grid = classifyGrid(mesh, slot->n, ProjectionFit::Paper);
+  static Prepared p;
+  if (p.name != name) {
+    Model& m = model(name);
+    p.n = m.representation().grid_n;
+    p.grid = classifyGrid(m.mesh(), p.n, ProjectionFit::Paper);
+    p.name = name;
   }
-  return *slot;
+  return p;
 }
 
 void addContext(benchmark::State& state, const std::string& name) {
   const Prepared& p = prepared(name);
-  state.counters["faces"] = double(bench::model(name).mesh().faceCount());
+  state.counters["faces"] = double(model(name).mesh().faceCount());
   state.counters["N"] = double(p.n);
   state.counters["G_cells"] = double(p.grid.cells.greyCount());
   state.counters["domain_faces"] = double(p.grid.faces.size());
 }
 
+// The GPU sampler of the resident model, or null after fail().
+std::unique_ptr<GpuSampler> makeGpuSampler(benchmark::State& state, const Mesh& mesh) {
+  std::string failure;
+  GlContext* context = glContext(&failure);
+  try {
+    if (context) return std::make_unique<GpuSampler>(*context, mesh);
+  } catch (const Error& e) {
+    failure = e.what();
+  }
+  fail(state, "no GPU sampler: " + failure);
+  return nullptr;
+}
+
 void cellsBench(benchmark::State& state, const std::string& name) {
-  const Mesh& mesh = bench::model(name).mesh();
   const int n = prepared(name).n;
+  const Mesh& mesh = model(name).mesh();
   for (auto _ : state) {
     ClassifiedGrid g = classifyGrid(mesh, n, ProjectionFit::Paper);
     benchmark::DoNotOptimize(g.faces.data());
@@ -55,63 +78,124 @@ void cellsBench(benchmark::State& state, const std::string& name) {
   addContext(state, name);
 }
 
-void samplingBench(benchmark::State& state, const std::string& name, TraceCall call) {
+void samplingCpuBench(benchmark::State& state, const std::string& name) {
   Prepared& p = prepared(name);
-  const int T = BuildOptions{}.texture_size;
-  LineTracer tracer(*p.scene, p.grid.cells.grid, call);
+  const BuildOptions defaults;
+  LineTracer tracer(model(name).embree().scene(), p.grid.cells.grid);
   double ratio = 0.0;
   for (auto _ : state) {
-    SingleLayerMaps maps = sampleSingleLayer(tracer, p.grid.faces, p.grid.cells.greyCount(), T);
+    SampledMaps maps = sampleMaps(tracer, p.grid.faces, p.grid.cells.greyCount(),
+                                  defaults.texture_size, defaults.max_layers);
     ratio = maps.overlapRatio();
     benchmark::DoNotOptimize(maps.distance.data());
   }
   addContext(state, name);
   state.counters["overlap"] = ratio;
-  state.counters["texel_lines_per_second"] = benchmark::Counter(
-      double(p.grid.faces.size()) * T * T, benchmark::Counter::kIsIterationInvariantRate);
+}
+
+void samplingGpuBench(benchmark::State& state, const std::string& name) {
+  Prepared& p = prepared(name);
+  std::unique_ptr<GpuSampler> sampler = makeGpuSampler(state, model(name).mesh());
+  if (!sampler) return;
+  double ratio = 0.0;
+  for (auto _ : state) {
+    SampledMaps maps = sampler->sample(p.grid, BuildOptions{}.texture_size);
+    ratio = maps.overlapRatio();
+    benchmark::DoNotOptimize(maps.distance.data());
+  }
+  addContext(state, name);
+  state.counters["overlap"] = ratio;
+  state.counters["setup_seconds"] = sampler->setupSeconds();
 }
 
 void sceneBench(benchmark::State& state, const std::string& name) {
-  const Mesh& mesh = bench::model(name).mesh();
+  const Mesh& mesh = model(name).mesh();
   for (auto _ : state) {
-    EmbreeScene scene(bench::embreeDevice(), mesh);
+    EmbreeScene scene(embreeDevice(), mesh);
     benchmark::DoNotOptimize(scene.get());
   }
   addContext(state, name);
 }
 
-void autoBuildBench(benchmark::State& state, const std::string& name) {
-  const Mesh& mesh = bench::model(name).mesh();
+void totalBench(benchmark::State& state, const std::string& name, bool gpu) {
+  const Mesh& mesh = model(name).mesh();
+  BuildOptions options;
+  BuildHooks hooks;
+  std::unique_ptr<GpuSampler> sampler;
+  if (gpu) {
+    sampler = makeGpuSampler(state, mesh);
+    if (!sampler) return;
+    // As `build --sampler gpu`: the GPU sampler keeps each line's first crossing only.
+    options.max_layers = 1;
+    hooks.sampler = [&](const ClassifiedGrid& grid, int mapSize, const ProgressCallback& progress) {
+      return sampler->sample(grid, mapSize, progress);
+    };
+  }
+  BuildReport report;
   for (auto _ : state) {
-    Representation rep = buildRepresentation(mesh, BuildOptions{}, bench::embreeDevice());
+    Representation rep = buildRepresentation(mesh, options, embreeDevice(), hooks, &report);
     benchmark::DoNotOptimize(rep.distance.data());
   }
   addContext(state, name);
+  state.counters["trials"] = double(report.trials.size());
+  state.counters["scene_seconds"] = report.scene_seconds;
+  state.counters["chosen_N"] = double(report.trials.empty() ? 0 : report.trials.back().n);
 }
 
-[[maybe_unused]] const bool registered = [] {
-  for (const std::string name : {"bunny00", "armadillo", "refined_elephant", "bunny00_sub2"}) {
-    const std::string prefix = "construction/";
-    benchmark::RegisterBenchmark((prefix + "cells/" + name).c_str(),
-                                 [name](benchmark::State& s) { cellsBench(s, name); })
-        ->Unit(benchmark::kMillisecond)
-        ->UseRealTime();
-    for (TraceCall call : {TraceCall::Single, TraceCall::Packet16})
-      benchmark::RegisterBenchmark(
-          (prefix + "sampling/" + name + "/" + traceCallName(call)).c_str(),
-          [name, call](benchmark::State& s) { samplingBench(s, name, call); })
-          ->Unit(benchmark::kMillisecond)
-          ->UseRealTime();
-    benchmark::RegisterBenchmark((prefix + "embree_scene/" + name).c_str(),
-                                 [name](benchmark::State& s) { sceneBench(s, name); })
-        ->Unit(benchmark::kMillisecond)
-        ->UseRealTime();
-    benchmark::RegisterBenchmark((prefix + "auto_build/" + name).c_str(),
-                                 [name](benchmark::State& s) { autoBuildBench(s, name); })
-        ->Unit(benchmark::kMillisecond)
-        ->UseRealTime();
-  }
-  return true;
-}();
+// Bytes of the representation as a backend holds it: the maps, the G-cell records, the B-cell list
+// and the per-face layer words.
+double representationBytes(const Representation& rep) {
+  return double(rep.mapBytes() + rep.cells.size() * sizeof(GreyCellRecord) +
+                rep.black_cells.size() * sizeof(uint32_t) +
+                rep.face_layers.size() * sizeof(uint32_t));
+}
+
+void memoryBench(benchmark::State& state, const std::string& name) {
+  Model& m = model(name);
+  const Representation& rep = m.representation();
+  const EmbreeScene& scene = m.embree().scene();
+  std::string failure;
+  ReliefGpuBackend* gpu = m.reliefGpu(failure);
+  for (auto _ : state) benchmark::DoNotOptimize(scene.bytes());
+  const Mesh& mesh = m.mesh();
+  // EmbreeScene copies positions, normals and colors (float3 each per vertex) and the indices into
+  // Embree buffers, which the monitor counts with the BVH; the rest is the BVH.
+  const double buffers = double(mesh.positions.size() * 3 * sizeof(glm::vec3) +
+                                mesh.triangles.size() * sizeof(glm::uvec3));
+  const double mesh_bytes = double(mesh.geometryBytes());
+  state.counters["faces"] = double(mesh.faceCount());
+  state.counters["N"] = double(rep.grid_n);
+  state.counters["mesh_bytes"] = mesh_bytes;
+  state.counters["map_bytes"] = double(rep.mapBytes());
+  state.counters["representation_bytes"] = representationBytes(rep);
+  state.counters["relief_gpu_bytes"] = gpu ? double(gpu->representationBytes()) : 0.0;
+  state.counters["embree_bytes"] = double(scene.bytes());
+  state.counters["embree_bvh_bytes"] = double(scene.bytes()) - buffers;
+  state.counters["representation_over_mesh"] = representationBytes(rep) / mesh_bytes;
+  state.counters["embree_bvh_over_mesh"] = (double(scene.bytes()) - buffers) / mesh_bytes;
+}
 
 }  // namespace
+
+void registerConstruction(const Matrix& matrix, const std::string& name) {
+  const auto add = [&](const std::string& bench_name, auto fn) {
+    benchmark::RegisterBenchmark(("construction/" + bench_name).c_str(), guarded(fn))
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime()
+        ->MinTime(matrix.min_time);
+  };
+  add("cells/" + name, [name](benchmark::State& s) { cellsBench(s, name); });
+  add("sampling/" + name + "/cpu", [name](benchmark::State& s) { samplingCpuBench(s, name); });
+  add("sampling/" + name + "/gpu", [name](benchmark::State& s) { samplingGpuBench(s, name); });
+  add("embree_scene/" + name, [name](benchmark::State& s) { sceneBench(s, name); });
+  add("total/" + name + "/cpu", [name](benchmark::State& s) { totalBench(s, name, false); });
+  add("total/" + name + "/gpu", [name](benchmark::State& s) { totalBench(s, name, true); });
+}
+
+void registerMemory(const Matrix& /*matrix*/, const std::string& name) {
+  benchmark::RegisterBenchmark(("memory/" + name).c_str(),
+                               guarded([name](benchmark::State& s) { memoryBench(s, name); }))
+      ->Iterations(1);
+}
+
+}  // namespace cr::bench

@@ -1,0 +1,451 @@
+#!/usr/bin/python3
+# SPDX-License-Identifier: MIT
+"""Tables and plots of a cuberelief_bench run (--benchmark_format=json).
+
+    /usr/bin/python3 scripts/bench_report.py results/bench/bench.json -o results/bench
+
+Writes OUT/rays_vs_faces.png and OUT/rays_per_kind.png (matplotlib), and the tables (rays/s per
+backend, ray kind, model and size with the relief/Embree ratio per row; the issue's aims as
+measured ratios; relief time three ways; construction; memory) between the markers
+<!-- bench_report:begin --> and <!-- bench_report:end --> of OUT/README.md, leaving the text around
+them as it is (the markers are appended when missing). --stdout prints the tables instead.
+"""
+import argparse
+import json
+import math
+import os
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+BEGIN = "<!-- bench_report:begin -->"
+END = "<!-- bench_report:end -->"
+KINDS = ["primary", "reflected", "refracted"]
+MODEL_ORDER = ["bunny00", "bunny00_sub1", "bunny00_sub2", "bunny00_sub3"]
+# The issue's aims (issue 6), as ratios of one run.
+AIM_OUTPUT_SENSITIVITY = 0.9  # relief rays/s on the largest model / on bunny00
+AIM_SECONDARY = 0.8  # relief reflected or refracted rays/s / its primary rays/s
+AIM_PARITY = 1.0  # relief / Embree for secondary rays on the 1.2M-face model
+AIM_BUILD_SECONDS = 1.0  # construction of the 1.2M-face model
+PARITY_MODEL = "bunny00_sub2"
+# Rates: rays per second of wall time (the headline), and per second of the process's CPU time
+# (all its threads), which the other work on a shared machine slows far less.
+WALL = "rays_per_second"
+CPU = "rays_per_cpu_second"
+
+
+def load(path):
+    with open(path) as f:
+        data = json.load(f)
+    rows, spread = {}, {}
+    for b in data.get("benchmarks", []):
+        if b.get("run_type", "iteration") != "iteration":
+            continue
+        # Drop Google Benchmark's suffixes (min_time:..., real_time, iterations:...).
+        parts = [p for p in b["name"].split("/") if ":" not in p and p != "real_time"]
+        name = "/".join(parts)
+        # With --benchmark_repetitions, the fastest repetition: on a machine shared with other
+        # work, interference only ever slows a run down.
+        if ok(b):
+            times = spread.setdefault(name, [])
+            times.append(b["real_time"])
+        if name not in rows or (ok(b) and (not ok(rows[name]) or
+                                           b["real_time"] < rows[name]["real_time"])):
+            rows[name] = b
+    for name, times in spread.items():
+        rows[name]["repetitions"] = len(times)
+        rows[name]["slowest_over_fastest"] = max(times) / min(times)
+    return data.get("context", {}), rows
+
+
+def seconds(b):
+    scale = {"ns": 1e-9, "us": 1e-6, "ms": 1e-3, "s": 1.0}[b.get("time_unit", "ns")]
+    return b["real_time"] * scale
+
+
+def ok(b):
+    return b is not None and not b.get("error_occurred", False)
+
+
+def models_in(rows):
+    found = {k.split("/")[1] for k in rows if k.startswith(("relief/", "embree/"))}
+    ordered = [m for m in MODEL_ORDER if m in found]
+    return ordered + sorted(found - set(ordered))
+
+
+def sizes_in(rows):
+    return sorted({int(k.split("/")[-1]) for k in rows if k.startswith(("relief/", "embree/"))})
+
+
+def faces_of(rows, model):
+    for k, b in rows.items():
+        if f"/{model}/" in k + "/" and "faces" in b:
+            return int(b["faces"])
+    return 0
+
+
+def embree_best(rows, model, kind, size, key=WALL):
+    """The fastest Embree call of the row by `key`: (rate, call, benchmark)."""
+    best = (0.0, "-", None)
+    for call in ["rtcIntersect1", "rtcIntersect16", "rtcIntersect1M"]:
+        b = rows.get(f"embree/{model}/{kind}/{call}/{size}")
+        if ok(b) and b.get(key, 0.0) > best[0]:
+            best = (b[key], call, b)
+    return best
+
+
+def relief(rows, model, kind, path, size):
+    b = rows.get(f"relief/{model}/{kind}/{path}/{size}")
+    return b if ok(b) else None
+
+
+def rate(b, key=WALL):
+    return b.get(key, 0.0) if b else 0.0
+
+
+def fmt_rate(v):
+    if not v:
+        return "-"
+    return f"{v / 1e6:.2f} M" if v >= 1e5 else f"{v / 1e3:.1f} K"
+
+
+def fmt_ratio(a, b):
+    return f"{a / b:.2f}" if a and b else "-"
+
+
+def fmt_bytes(v):
+    for unit in ["B", "KiB", "MiB", "GiB"]:
+        if abs(v) < 1024 or unit == "GiB":
+            return f"{v:.0f} {unit}" if unit == "B" else f"{v:.1f} {unit}"
+        v /= 1024.0
+    return ""
+
+
+def fmt_faces(n):
+    return f"{n / 1e6:.2f}M" if n >= 1e6 else f"{n / 1e3:.1f}K"
+
+
+def pass_fail(value, aim, above=True):
+    if value is None:
+        return "not measured"
+    met = value >= aim if above else value <= aim
+    return "met" if met else "**not met**"
+
+
+def throughput_table(rows):
+    out = [
+        "| model | faces | ray kind | size | rays | relief GPU compute | samples/ray | relief hits |"
+        " relief GPU fragment | relief CPU | Embree best (call) | Embree hits | relief/Embree |"
+        " relief GPU per CPU-s | Embree best per CPU-s | relief/Embree per CPU-s |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for model in models_in(rows):
+        faces = fmt_faces(faces_of(rows, model))
+        for kind in KINDS:
+            for size in sizes_in(rows):
+                gpu = relief(rows, model, kind, "gpu-compute", size)
+                frag = relief(rows, model, kind, "gpu-fragment", size)
+                cpu = relief(rows, model, kind, "cpu", size)
+                e_rate, e_call, e = embree_best(rows, model, kind, size)
+                if not gpu and not e:
+                    continue
+                rays = int((gpu or e)["rays"])
+                spr = f"{gpu['samples_per_ray']:.1f}" if gpu else "-"
+                if frag:
+                    spr += f" (fragment {frag['samples_per_ray']:.1f})"
+                cells = [model, faces, kind, str(size), f"{rays:,}", fmt_rate(rate(gpu)), spr,
+                         f"{100 * gpu['hit_fraction']:.2f}%" if gpu else "-",
+                         fmt_rate(rate(frag)), fmt_rate(rate(cpu)),
+                         f"{fmt_rate(e_rate)} ({e_call})" if e else "-",
+                         f"{100 * e['hit_fraction']:.2f}%" if e else "-",
+                         fmt_ratio(rate(gpu), e_rate), fmt_rate(rate(gpu, CPU)),
+                         fmt_rate(embree_best(rows, model, kind, size, CPU)[0]),
+                         fmt_ratio(rate(gpu, CPU), embree_best(rows, model, kind, size, CPU)[0])]
+                out.append("| " + " | ".join(cells) + " |")
+    return out
+
+
+def embree_calls_table(rows):
+    out = ["| model | ray kind | size | rtcIntersect1 | rtcIntersect16 | rtcIntersect1M | best |",
+           "|---|---|---|---|---|---|---|"]
+    for model in models_in(rows):
+        for kind in KINDS:
+            for size in sizes_in(rows):
+                cells = []
+                for call in ["rtcIntersect1", "rtcIntersect16", "rtcIntersect1M"]:
+                    b = rows.get(f"embree/{model}/{kind}/{call}/{size}")
+                    cells.append(fmt_rate(rate(b)) if ok(b) else "-")
+                if cells == ["-"] * 3:
+                    continue
+                best = embree_best(rows, model, kind, size)[1]
+                out.append(f"| {model} | {kind} | {size} | " + " | ".join(cells) + f" | {best} |")
+    return out
+
+
+def aims(rows, key):
+    """The issue's aims as measured ratios, one line per aim and size."""
+    models = models_in(rows)
+    out = []
+    if not models:
+        return out
+    small, large = models[0], models[-1]
+    out += [f"Output-sensitivity: rays/s on {large} ({fmt_faces(faces_of(rows, large))} faces) /"
+            f" on {small} ({fmt_faces(faces_of(rows, small))} faces); aim: relief >="
+            f" {AIM_OUTPUT_SENSITIVITY}.", "",
+            "| ray kind | size | relief | Embree best | relief aim |", "|---|---|---|---|---|"]
+    for kind in KINDS:
+        for size in sizes_in(rows):
+            r = (rate(relief(rows, large, kind, "gpu-compute", size), key),
+                 rate(relief(rows, small, kind, "gpu-compute", size), key))
+            e = (embree_best(rows, large, kind, size, key)[0],
+                 embree_best(rows, small, kind, size, key)[0])
+            rr = r[0] / r[1] if all(r) else None
+            out.append(f"| {kind} | {size} | {fmt_ratio(*r)} | {fmt_ratio(*e)} |"
+                       f" {pass_fail(rr, AIM_OUTPUT_SENSITIVITY)} |")
+    out += ["", f"Secondary rays: rays/s of the kind / primary rays/s of the same backend, model and"
+            f" size; aim: relief >= {AIM_SECONDARY}. The last two columns are the same ratio for"
+            " the relief search's samples per second (rays/s x samples per ray).", "",
+            "| model | size | relief reflected | relief refracted | Embree reflected |"
+            " Embree refracted | relief aim | relief samples/s, reflected | relief samples/s,"
+            " refracted |", "|---|---|---|---|---|---|---|---|---|"]
+    for model in models:
+        for size in sizes_in(rows):
+            bs = [relief(rows, model, k, "gpu-compute", size) for k in KINDS]
+            r = [rate(b, key) for b in bs]
+            # Samples per second: the search's own rate, whatever the samples per ray.
+            sps = [rate(b, key) * b["samples_per_ray"] if b else 0.0 for b in bs]
+            ep = embree_best(rows, model, "primary", size, key)[0]
+            es = [embree_best(rows, model, k, size, key)[0] for k in KINDS[1:]]
+            worst = min(r[1:]) / r[0] if all(r) else None
+            out.append(f"| {model} | {size} | {fmt_ratio(r[1], r[0])} | {fmt_ratio(r[2], r[0])} |"
+                       f" {fmt_ratio(es[0], ep)} | {fmt_ratio(es[1], ep)} |"
+                       f" {pass_fail(worst, AIM_SECONDARY)} | {fmt_ratio(sps[1], sps[0])} |"
+                       f" {fmt_ratio(sps[2], sps[0])} |")
+    if PARITY_MODEL in models:
+        out += ["", f"Against Embree on {PARITY_MODEL} ({fmt_faces(faces_of(rows, PARITY_MODEL))}"
+                f" faces): relief GPU compute / Embree's best call; aim on llvmpipe: >= {AIM_PARITY}"
+                " for reflected and refracted rays.", "",
+                "| ray kind | size | relief | Embree best | relief/Embree | aim |",
+                "|---|---|---|---|---|---|"]
+        for kind in KINDS:
+            for size in sizes_in(rows):
+                r = rate(relief(rows, PARITY_MODEL, kind, "gpu-compute", size), key)
+                e, call, _ = embree_best(rows, PARITY_MODEL, kind, size, key)
+                aim = "-" if kind == "primary" else pass_fail(r / e if r and e else None, AIM_PARITY)
+                out.append(f"| {kind} | {size} | {fmt_rate(r)} | {fmt_rate(e)} ({call}) |"
+                           f" {fmt_ratio(r, e)} | {aim} |")
+    return out
+
+
+def construction_aim(rows):
+    b = rows.get(f"construction/total/{PARITY_MODEL}/cpu")
+    if not ok(b):
+        return []
+    return [f"Construction of {PARITY_MODEL} (whole --grid auto build, CPU sampler, fastest"
+            f" repetition): {seconds(b):.2f} s; aim < {AIM_BUILD_SECONDS} s:"
+            f" {pass_fail(seconds(b), AIM_BUILD_SECONDS, above=False)}."]
+
+
+def timing_table(rows):
+    out = ["| model | ray kind | path | size | wall (trace call) | device (dispatch/draw to fence) |"
+           " GL timer query | wall rays/s | device rays/s | transfers share of wall |",
+           "|---|---|---|---|---|---|---|---|---|---|"]
+    for model in models_in(rows):
+        for kind in KINDS:
+            for path in ["gpu-compute", "gpu-fragment"]:
+                for size in sizes_in(rows):
+                    b = relief(rows, model, kind, path, size)
+                    if not b:
+                        continue
+                    wall, dev, timer = b["trace_wall_ms"], b["device_ms"], b["gpu_timer_ms"]
+                    out.append(
+                        f"| {model} | {kind} | {path} | {size} | {wall:.1f} ms | {dev:.1f} ms |"
+                        f" {timer:.3f} ms | {fmt_rate(rate(b))} |"
+                        f" {fmt_rate(b['device_rays_per_second'])} |"
+                        f" {100 * (1 - dev / wall):.1f}% |")
+    return out
+
+
+def construction_table(rows):
+    out = ["| model | faces | N | G cells | domain faces | cells | sampling, CPU (K = 3) |"
+           " sampling, GPU (K = 1) | Embree BVH | total, CPU sampler | total, GPU sampler |",
+           "|---|---|---|---|---|---|---|---|---|---|---|"]
+    names = sorted({k.split("/")[2] for k in rows if k.startswith("construction/cells/")},
+                   key=lambda m: (MODEL_ORDER.index(m) if m in MODEL_ORDER else 99, m))
+    for m in names:
+        def t(key):
+            b = rows.get(f"construction/{key}")
+            return f"{seconds(b):.3f} s" if ok(b) else "-"
+        c = rows[f"construction/cells/{m}"]
+        out.append(f"| {m} | {fmt_faces(c['faces'])} | {int(c['N'])} | {int(c['G_cells'])} |"
+                   f" {int(c['domain_faces'])} | {t(f'cells/{m}')} | {t(f'sampling/{m}/cpu')} |"
+                   f" {t(f'sampling/{m}/gpu')} | {t(f'embree_scene/{m}')} | {t(f'total/{m}/cpu')} |"
+                   f" {t(f'total/{m}/gpu')} |")
+    return out
+
+
+def memory_table(rows):
+    out = ["| model | faces | N | mesh (vertices + indices) | representation | representation/mesh |"
+           " relief on the GPU | Embree (buffers + BVH) | Embree BVH | BVH/mesh |",
+           "|---|---|---|---|---|---|---|---|---|---|"]
+    names = [k.split("/")[1] for k in rows if k.startswith("memory/")]
+    names.sort(key=lambda m: (MODEL_ORDER.index(m) if m in MODEL_ORDER else 99, m))
+    for m in names:
+        b = rows[f"memory/{m}"]
+        if not ok(b):
+            continue
+        out.append(f"| {m} | {fmt_faces(b['faces'])} | {int(b['N'])} | {fmt_bytes(b['mesh_bytes'])} |"
+                   f" {fmt_bytes(b['representation_bytes'])} | {b['representation_over_mesh']:.2f} |"
+                   f" {fmt_bytes(b['relief_gpu_bytes'])} | {fmt_bytes(b['embree_bytes'])} |"
+                   f" {fmt_bytes(b['embree_bvh_bytes'])} | {b['embree_bvh_over_mesh']:.2f} |")
+    return out
+
+
+def context_lines(context, rows):
+    keys = ["date", "host_name", "cpu", "cpu_isa", "threads", "embree", "gl_renderer", "gl_version",
+            "gl_device", "llvmpipe_threads", "view", "relief_time", "matrix"]
+    lines = [f"- `{k}`: {context[k]}" for k in keys if k in context]
+    if "load_avg" in context:
+        lines.append("- `load_avg` at the start (1, 5, 15 min): " +
+                     ", ".join(f"{v:.2f}" for v in context["load_avg"]))
+    reps = sorted(b["repetitions"] for b in rows.values() if "repetitions" in b)
+    if reps and reps[-1] > 1:
+        ratios = sorted(b["slowest_over_fastest"] for b in rows.values() if "repetitions" in b)
+        lines.append(f"- repetitions: {reps[-1]}, the fastest of each benchmark kept; slowest /"
+                     f" fastest repetition: median {ratios[len(ratios) // 2]:.2f}, max"
+                     f" {ratios[-1]:.2f}")
+    return lines
+
+
+def save_figure(fig, title, path):
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+# The plots' rows: rays per second of wall time, then per second of the process's CPU time.
+RATE_LABELS = [(WALL, "rays/s (wall)"), (CPU, "rays per CPU-second")]
+
+
+def plot_vs_faces(rows, out_dir):
+    sizes = sizes_in(rows)
+    models = models_in(rows)
+    fig, axes = plt.subplots(len(RATE_LABELS), len(sizes),
+                             figsize=(max(7, 5 * len(sizes)), 4.2 * len(RATE_LABELS)),
+                             squeeze=False)
+    colors = {"primary": "tab:blue", "reflected": "tab:orange", "refracted": "tab:green"}
+    faces = [faces_of(rows, m) for m in models]
+    for axes_row, (key, label) in zip(axes, RATE_LABELS):
+        for ax, size in zip(axes_row, sizes):
+            for kind in KINDS:
+                r = [rate(relief(rows, m, kind, "gpu-compute", size), key) or math.nan
+                     for m in models]
+                e = [embree_best(rows, m, kind, size, key)[0] or math.nan for m in models]
+                ax.plot(faces, r, "o-", color=colors[kind], label=f"relief GPU, {kind}")
+                ax.plot(faces, e, "s--", color=colors[kind], label=f"Embree best, {kind}")
+            ax.set_xscale("log")
+            ax.set_yscale("log")
+            ax.set_xlabel("faces")
+            ax.set_ylabel(label)
+            ax.set_title(f"{size} x {size}, {label}")
+            ax.grid(True, which="both", alpha=0.3)
+    axes[0][0].legend(fontsize=7)
+    return save_figure(fig, "Rays/s against mesh size (bunny00 and its Loop subdivisions)",
+                       os.path.join(out_dir, "rays_vs_faces.png"))
+
+
+def plot_per_kind(rows, out_dir, size):
+    models = models_in(rows)
+    fig, axes = plt.subplots(len(RATE_LABELS), len(models),
+                             figsize=(max(7, 4 * len(models)), 4 * len(RATE_LABELS)),
+                             squeeze=False, sharey="row")
+    x = range(len(KINDS))
+    for axes_row, (key, label) in zip(axes, RATE_LABELS):
+        # Log-scale bars grow from the axis' bottom: the row's limits around its bars.
+        values = [v for m in models for k in KINDS
+                  for v in (rate(relief(rows, m, k, "gpu-compute", size), key),
+                            embree_best(rows, m, k, size, key)[0]) if v > 0]
+        for ax, m in zip(axes_row, models):
+            r = [rate(relief(rows, m, k, "gpu-compute", size), key) for k in KINDS]
+            e = [embree_best(rows, m, k, size, key)[0] for k in KINDS]
+            ax.bar([i - 0.2 for i in x], r, width=0.4, label="relief GPU compute")
+            ax.bar([i + 0.2 for i in x], e, width=0.4, label="Embree best call")
+            ax.set_xticks(list(x))
+            ax.set_xticklabels(KINDS)
+            ax.set_yscale("log")
+            ax.set_title(f"{m} ({fmt_faces(faces_of(rows, m))} faces)")
+            ax.grid(True, axis="y", which="both", alpha=0.3)
+            if values:
+                ax.set_ylim(min(values) / 2, max(values) * 2)
+        axes_row[0].set_ylabel(label)
+    axes[0][0].legend(fontsize=8)
+    return save_figure(fig, f"Rays/s per ray kind, {size} x {size}",
+                       os.path.join(out_dir, "rays_per_kind.png"))
+
+
+def report(context, rows, source):
+    lines = [BEGIN, "", f"Generated by `scripts/bench_report.py` from `{source}`; rays/s of the relief"
+             " GPU backend are wall time of the trace call (ray upload, search, hit read-back and"
+             " decode), the headline; Embree's are its fastest call of the row.", "",
+             "Context of the run:", ""]
+    lines += context_lines(context, rows)
+    lines += ["", "### Measured against the issue's aims, by wall time (the headline)", ""]
+    lines += aims(rows, WALL)
+    lines += ["", "### The same ratios by CPU time of the process (rays per CPU-second)", ""]
+    lines += aims(rows, CPU)
+    lines += [""] + construction_aim(rows)
+    lines += ["", "### Rays/s per backend, ray kind, model and size", ""] + throughput_table(rows)
+    lines += ["", "![rays/s against faces](rays_vs_faces.png)",
+              "![rays/s per ray kind](rays_per_kind.png)"]
+    lines += ["", "### Relief time three ways", ""] + timing_table(rows)
+    lines += ["", "### Embree per call", ""] + embree_calls_table(rows)
+    lines += ["", "### Construction", ""] + construction_table(rows)
+    lines += ["", "### Memory", ""] + memory_table(rows)
+    lines += ["", END]
+    return "\n".join(lines) + "\n"
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("json", help="cuberelief_bench --benchmark_format=json output")
+    ap.add_argument("-o", "--out", default="results/bench", help="folder of README.md and plots")
+    ap.add_argument("--stdout", action="store_true", help="print the tables, write nothing")
+    args = ap.parse_args()
+    try:
+        context, rows = load(args.json)
+    except (OSError, ValueError, KeyError) as e:
+        print(f"bench_report.py: cannot read {args.json}: {e}", file=sys.stderr)
+        return 3
+    if not rows:
+        print(f"bench_report.py: {args.json} holds no benchmarks", file=sys.stderr)
+        return 3
+    text = report(context, rows, os.path.relpath(args.json, args.out))
+    if args.stdout:
+        sys.stdout.write(text)
+        return 0
+    os.makedirs(args.out, exist_ok=True)
+    plot_vs_faces(rows, args.out)
+    sizes = sizes_in(rows)
+    plot_per_kind(rows, args.out, 512 if 512 in sizes else sizes[0])
+    readme = os.path.join(args.out, "README.md")
+    old = open(readme).read() if os.path.exists(readme) else "# Bench results\n"
+    if BEGIN in old and END in old:
+        new = old[:old.index(BEGIN)] + text + old[old.index(END) + len(END) + 1:]
+    else:
+        new = old.rstrip("\n") + "\n\n" + text
+    tmp = readme + ".tmp"
+    with open(tmp, "w") as f:
+        f.write(new)
+    os.replace(tmp, readme)
+    print(f"wrote {readme}, {args.out}/rays_vs_faces.png, {args.out}/rays_per_kind.png")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
