@@ -564,9 +564,8 @@ SingleLayerMaps GpuSampler::sample(const ClassifiedGrid& grid, int mapSize,
             m.normal[t] = v.y;
             m.color[t] = v.z;
             if (options_.record_triangles) triangles_[t] = v.w & ~kBackFaceBit;
-            // A line from a face point outside the solid enters it at its first crossing; one
-            // that meets a back face first breaks the alternation (sampling.cpp counts the same).
-            if (external && (v.w & kBackFaceBit) != 0) ++faceCounts[f.layer].orientation_breaks;
+            // One crossing per line decides the face point's status (sampling.cpp's rule), so no
+            // line can break the alternation: orientation_breaks stays 0, as the CPU's at K = 1.
             // Along the line from the face point to the CoP each crossing flips inside and
             // outside: the CoP's status is the face point's, flipped once per crossing.
             if (!external) copInside[f.grey] += facePointInside(v.z) != (n % 2 == 1) ? 1 : -1;

@@ -167,6 +167,7 @@ ReliefGpuBackend::ReliefGpuBackend(GlContext& context, const Representation& rep
                                     "relief face layers");
   representation_bytes_ += face_layers_.size();
   layer_count_ = int(rep.layer_count);
+  two_sided_ = rep.surface == SurfaceRule::TwoSided;
 
   map_storage_ = gpu_options.map_storage;
   const size_t maxBlock = size_t(glInteger(GL_MAX_SHADER_STORAGE_BLOCK_SIZE));
@@ -284,6 +285,7 @@ void ReliefGpuBackend::setSearchUniforms(const GlProgram& p) const {
   p.setUniform("uLinearSteps", options_.linear_steps);
   p.setUniform("uBinarySteps", options_.binary_steps);
   p.setUniform("uLayerCount", layer_count_);
+  p.setUniform("uTwoSided", two_sided_ ? 1 : 0);
   p.setUniform("uMapTileShiftX", tile_shift_x_);
   p.setUniform("uMapTileShiftSlice", tile_shift_slice_);
 }

@@ -149,6 +149,7 @@ class ReliefGpuBackend final : public RayBackend {
   float cell_size_ = 1.0f;
   int grid_n_ = 1;
   int layer_count_ = 0;
+  bool two_sided_ = false;  // SurfaceRule::TwoSided (representation.h)
   int map_size_ = 1;
   size_t cell_count_ = 0;
   size_t rays_per_dispatch_ = kMaxRaysPerDispatch;

@@ -36,6 +36,7 @@ void main() {
     P.linearSteps = uLinearSteps;
     P.binarySteps = uBinarySteps;
     P.layerCount = uLayerCount;
+    P.twoSided = uTwoSided != 0;
     h = traceRelief(P, ray.originTmin.xyz, ray.directionTmax.xyz, ray.originTmin.w,
                     ray.directionTmax.w);
   }

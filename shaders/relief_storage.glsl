@@ -43,6 +43,7 @@ uniform int uMapSize;
 uniform int uLinearSteps;
 uniform int uBinarySteps;
 uniform int uLayerCount;
+uniform int uTwoSided;
 
 #ifdef RELIEF_MAPS_IN_BUFFERS
 // Representation order (representation.h): layer-major, row-major. uint arithmetic: the backend

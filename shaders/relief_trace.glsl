@@ -41,6 +41,7 @@ struct ReliefParams {
   int linearSteps;  // samples per cell length inside G cells
   int binarySteps;  // bisections of the interval holding the first crossing
   int layerCount;   // domain faces: distance/normal layers past these hold the extra crossings
+  bool twoSided;    // SurfaceRule::TwoSided (representation.h): the state is local to each G cell
 };
 
 struct ReliefSample {
@@ -144,10 +145,11 @@ CR_CPU_GPU ReliefSample reliefSampleAt(ReliefParams P, vec3 p) {
   s.uv = pt.uv;
   s.lineDir = pt.dist > 0.0f ? (clamp(local, vec3(0.0f), vec3(1.0f)) - pt.facePoint) / pt.dist
                              : -faceOutwardNormal(pt.face);
-  // The face point's status (representation.h), stored for IG cells only: their domain faces are
-  // all six, and any other cell's domain faces are external, so their face points are outside.
+  // The face point's status (representation.h). A closed surface does not cross an external face
+  // (the cell beyond would be G), so only an IG cell's face points (domain faces all six) may be
+  // inside there; on a two-sided (open) model any face point may lie behind a sheet.
   bool inside = false;
-  if (proj.domainMask == 63u) {
+  if (proj.domainMask == 63u || P.twoSided) {
     ivec2 n = clamp(ivec2(floor(pt.uv * float(P.mapSize))), ivec2(0), ivec2(P.mapSize - 1));
     inside = (reliefColorCode(s.layer, n) >> 24u) < 128u;
   }
@@ -233,9 +235,10 @@ CR_CPU_GPU ReliefHit reliefMiss() {
 }
 
 // Samples a linear search may take: the ray crosses at most sqrt(3) N cell lengths of G cells
-// (linearSteps each) and at most 3 N cells in all (one step each), plus the start.
+// (linearSteps each) and at most 3 N cells in all (one step each), plus the start; two-sided, one
+// more sample before each cell's exit.
 CR_CPU_GPU int reliefMaxLinearSamples(ReliefParams P) {
-  return 2 * P.gridN * (P.linearSteps + 3) + 4;
+  return 2 * P.gridN * (P.linearSteps + 3) + 4 + (P.twoSided ? 3 * P.gridN : 0);
 }
 
 CR_CPU_GPU ReliefHit traceRelief(ReliefParams P, vec3 o, vec3 d, float tmin, float tmax) {
@@ -256,7 +259,9 @@ CR_CPU_GPU ReliefHit traceRelief(ReliefParams P, vec3 o, vec3 d, float tmin, flo
   bool state = s.inside;
   bool inStartBand = false;
   if (span.x > tmin) {
-    state = false;  // the ray comes from outside the grid, so from outside the solid
+    // The ray comes from outside the grid, so from outside the solid; two-sided, the state is the
+    // side of the entry cell's sheets it enters on.
+    state = P.twoSided ? s.inside : false;
   } else if (reliefOnSurface(P, s, band)) {
     state = dot(d, reliefStoredNormal(s.crossingLayer, s.uv, P.mapSize)) < 0.0f;
     inStartBand = true;
@@ -274,15 +279,35 @@ CR_CPU_GPU ReliefHit traceRelief(ReliefParams P, vec3 o, vec3 d, float tmin, flo
       break;
     }
     float tNext = tPrev + step;
-    if (s.grey < 0) {
-      // Cross the whole W or B cell: its exit along the ray.
+    if (s.grey < 0 || P.twoSided) {
+      // A W or B cell is crossed whole: to its exit along the ray. Two-sided, a G cell's last
+      // sample lies just before its exit, since the next cell's state is not comparable.
       ivec3 cell = cellContaining(P.gridLo, P.cellSize, P.gridN, o + tPrev * d);
       vec3 clo = P.gridLo + P.cellSize * vec3(cell);
-      tNext = reliefBoxInterval(clo, clo + vec3(P.cellSize), o, d).y + nudge;
+      float tExit = reliefBoxInterval(clo, clo + vec3(P.cellSize), o, d).y;
+      if (s.grey < 0) {
+        tNext = tExit + nudge;
+      } else if (tNext > tExit - nudge) {
+        tNext = tPrev < tExit - 2.0f * nudge ? tExit - nudge : tExit + nudge;
+      }
     }
     tNext = min(max(tNext, tPrev + nudge), t1);
     ReliefSample sn = reliefSampleAt(P, o + tNext * d);
     h.samples += sn.grey >= 0 ? 1.0f : 0.0f;
+    if (P.twoSided && (sn.grey < 0 || sn.grey != s.grey)) {
+      // Two-sided (an open surface): inside and outside are only the two sides of the sheets in
+      // one cell, so the state starts afresh in every cell the ray enters, from its first sample
+      // there (or from the stored normal, where the ray is still leaving the surface it started on).
+      if (inStartBand && reliefOnSurface(P, sn, band)) {
+        state = dot(d, reliefStoredNormal(sn.crossingLayer, sn.uv, P.mapSize)) < 0.0f;
+      } else {
+        inStartBand = false;
+        state = sn.inside;
+      }
+      tPrev = tNext;
+      s = sn;
+      continue;
+    }
     if (inStartBand) {
       if (reliefOnSurface(P, sn, band)) {
         tPrev = tNext;
@@ -310,7 +335,10 @@ CR_CPU_GPU ReliefHit traceRelief(ReliefParams P, vec3 o, vec3 d, float tmin, flo
           sb = sm;
         }
       }
-      if (maySelfHit && 0.5f * (a + b) - t0 < band) {
+      // Two-sided, a change of side away from every stored crossing is no surface: it is where
+      // two lines disagree about the side of a sheet that ends in the cell (an open boundary).
+      bool ghost = P.twoSided && !reliefOnSurface(P, sa, band) && !reliefOnSurface(P, sb, band);
+      if (ghost || (maySelfHit && 0.5f * (a + b) - t0 < band)) {
         maySelfHit = false;
         state = sn.inside;
         tPrev = tNext;

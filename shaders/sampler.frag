@@ -112,12 +112,10 @@ void main() {
                                    vec3(0.0), vec3(1.0)));
   }
   // The face point's status in the alpha byte (representation.h; the CPU sampler's rules):
-  // outside on an external face; on an IG cell's face, inside when the line's first crossing
-  // leaves the solid, i.e. meets the triangle from its back (n is Embree's Ng: counter-clockwise
-  // is front).
-  bool externalFace = f.meta.w != 0u;
-  bool inside = !externalFace && across >= 0.0;
-  uint rule = externalFace ? kSamplerStatusExternalFace : kSamplerStatusFirstCrossing;
+  // inside when the line's first crossing leaves the solid, i.e. meets the triangle from its back
+  // (n is Embree's Ng: counter-clockwise is front), on every face. (Empty texels: the caller.)
+  bool inside = across >= 0.0;
+  uint rule = kSamplerStatusFirstCrossing;
   color = (color & 0x00ffffffu) | ((inside ? rule : 255u - rule) << 24u);
   // cr::encodeDistance: round(d / L * kDistanceMaxCode); L >= 1/4 (cases.h kFitMargin).
   float depth = clamp(t / line.length, 0.0, 1.0);

@@ -167,6 +167,8 @@ std::string findRepresentationProblem(const Representation& rep) {
            std::to_string(kCcrMaxTextureSize);
   if (!finite(rep.grid_lo) || !std::isfinite(rep.cell_size) || !(rep.cell_size > 0.0f))
     return "grid corner or cell size is not finite and positive";
+  if (rep.surface != SurfaceRule::Solid && rep.surface != SurfaceRule::TwoSided)
+    return "surface rule " + std::to_string(int(rep.surface)) + " is neither solid (1) nor two-sided (2)";
   if (rep.source_name.size() > kCcrMaxStringBytes || rep.options.cop.size() > kCcrMaxStringBytes)
     return "source name or cop option longer than " + std::to_string(kCcrMaxStringBytes) + " bytes";
   const uint64_t texels = uint64_t(rep.layer_count) * rep.texelsPerLayer();
@@ -300,6 +302,7 @@ std::string encodeRepresentation(const Representation& rep) {
   w.i32(rep.options.max_layers);
   w.u64(rep.stats.crossings_beyond_layers);
   w.u64(rep.stats.orientation_breaks);
+  w.u32(uint32_t(rep.surface));
   w.str(rep.options.cop);
   w.str(rep.source_name);
   w.u32(crc32(out));
@@ -342,11 +345,13 @@ Representation decodeRepresentation(std::string_view bytes, const std::string& n
   if (version > kCcrVersion)
     throw fail("format version " + std::to_string(version) + " is newer than this cuberelief reads (" +
                std::to_string(kCcrVersion) + "); use a newer cuberelief");
-  if (version < kCcrVersion)
+  if (version < kCcrVersion) {
+    const char* lacks = version == 1   ? ": version 1 has one crossing per texel and no face point status"
+                        : version == 2 ? ": version 2 does not record the surface rule (solid or two-sided)"
+                                       : "";
     throw fail("format version " + std::to_string(version) + " is older than this cuberelief reads (" +
-               std::to_string(kCcrVersion) + (version == 1 ? ": version 1 has one crossing per texel and no "
-                                                             "face point status" : "") +
-               "); rebuild the representation with `cuberelief build`");
+               std::to_string(kCcrVersion) + lacks + "); rebuild the representation with `cuberelief build`");
+  }
   const uint32_t header_body = readU32At(bytes, kCcrOffsetHeaderSize);
   if (header_body < kCcrHeaderFixedBytes || header_body > kCcrMaxHeaderBytes)
     throw fail("implausible header size " + std::to_string(header_body) +
@@ -385,6 +390,8 @@ Representation decodeRepresentation(std::string_view bytes, const std::string& n
   rep.options.max_layers = h.i32();
   rep.stats.crossings_beyond_layers = h.u64();
   rep.stats.orientation_breaks = h.u64();
+  rep.surface = SurfaceRule(h.u32());
+  rep.options.surface = rep.surface;  // the request that gives the same rule
   rep.options.cop = h.str("cop option");
   rep.source_name = h.str("source name");
   if (h.pos() != header_end)

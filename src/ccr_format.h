@@ -5,7 +5,7 @@
 // stored. That is why BuildStats' timings (cells_seconds, sampling_seconds) are NOT in the file;
 // a loaded Representation has them at 0.
 //
-// LAYOUT, format version 2 (offsets in bytes; u32/u64/i32 little-endian, f32 IEEE-754 binary32
+// LAYOUT, format version 3 (offsets in bytes; u32/u64/i32 little-endian, f32 IEEE-754 binary32
 // little-endian, strings as a u32 byte count then that many UTF-8 bytes, no terminator)
 //
 //   offset       size        field
@@ -33,9 +33,11 @@
 //     +88        4             i32 options.max_layers
 //     +92        8             u64 stats.crossings_beyond_layers
 //     +100       8             u64 stats.orientation_breaks
-//     +108       4 + n         string options.cop
-//     +112 + n   4 + m         string source_name
-//                              (so H = 116 + n + m exactly)
+//     +108       4             u32 surface (representation.h SurfaceRule: 1 solid, 2 two-sided;
+//                              never 0, auto)
+//     +112       4 + n         string options.cop
+//     +116 + n   4 + m         string source_name
+//                              (so H = 120 + n + m exactly)
 //   16 + H       4           u32 CRC-32 (checksum.h) of bytes [0, 16 + H)
 //   P = 20 + H               payload:
 //     P          48 C          G-cell table, ascending cell index; record of 48 bytes:
@@ -54,7 +56,8 @@
 //   S - 4        4           u32 CRC-32 of the payload, bytes [P, S - 4)
 //   file size S = 24 + H + 48 C + 4 B + 4 L + 6 (L + E) T^2 + 4 L T^2
 //
-// Version 1 (one crossing per texel, no face point status) is refused with a message to rebuild.
+// Versions 1 (one crossing per texel, no face point status) and 2 (no surface rule) are refused with
+// a message to rebuild.
 //
 // Loading checks, in this order, each failure a cr::Error(BadInput) naming the file and the
 // cause: the magic; the version (newer and older each said so); the header's size and presence;
@@ -71,12 +74,12 @@
 
 namespace cr {
 
-inline constexpr uint32_t kCcrVersion = 2;
+inline constexpr uint32_t kCcrVersion = 3;
 inline constexpr unsigned char kCcrMagic[8] = {0x89, 'C', 'C', 'R', '\r', '\n', 0x1a, '\n'};
 
 // Section sizes and offsets of the layout above, for code (and tests) that look inside a file.
 inline constexpr size_t kCcrPrefixBytes = 16;            // magic, version, H
-inline constexpr size_t kCcrHeaderFixedBytes = 116;      // H without the two strings' bytes
+inline constexpr size_t kCcrHeaderFixedBytes = 120;      // H without the two strings' bytes
 inline constexpr size_t kCcrChecksumBytes = 4;
 inline constexpr size_t kCcrCellRecordBytes = 48;
 inline constexpr size_t kCcrBlackCellBytes = 4;
@@ -93,7 +96,8 @@ inline constexpr size_t kCcrOffsetCellCount = kCcrPrefixBytes + 24;
 inline constexpr size_t kCcrOffsetLayerCount = kCcrPrefixBytes + 28;
 inline constexpr size_t kCcrOffsetBlackCount = kCcrPrefixBytes + 32;
 inline constexpr size_t kCcrOffsetExtraLayers = kCcrPrefixBytes + 84;
-inline constexpr size_t kCcrOffsetCopString = kCcrPrefixBytes + 108;  // its u32 length
+inline constexpr size_t kCcrOffsetSurface = kCcrPrefixBytes + 108;
+inline constexpr size_t kCcrOffsetCopString = kCcrPrefixBytes + 112;  // its u32 length
 // Offsets of cell record fields from the start of the record.
 inline constexpr size_t kCcrRecordCell = 0;
 inline constexpr size_t kCcrRecordKind = 7;

@@ -85,8 +85,9 @@ std::optional<GridResult> buildOneGrid(const Mesh& mesh, const EmbreeScene* scen
     maps = hooks.sampler(grid, options.texture_size, hooks.onSampling);
   } else {
     LineTracer tracer(*scene, grid.cells.grid, hooks.call);
+    const SurfaceRule surface = resolveSurfaceRule(options.surface, mesh);
     maps = sampleMaps(tracer, grid.faces, grid.cells.greyCount(), options.texture_size,
-                      options.max_layers, hooks.onSampling);
+                      options.max_layers, hooks.onSampling, surface);
   }
   const size_t texels = grid.faces.size() * size_t(options.texture_size) *
                         size_t(options.texture_size);
@@ -276,9 +277,15 @@ Representation buildRepresentation(const Mesh& mesh, const BuildOptions& options
   }
   Representation rep = std::move(best->rep);
   rep.options = options;
+  rep.surface = resolveSurfaceRule(options.surface, mesh);
   rep.stats.source_faces = mesh.faceCount();
   rp.total_seconds = secondsSince(t0);
   return rep;
+}
+
+SurfaceRule resolveSurfaceRule(SurfaceRule requested, const Mesh& mesh) {
+  if (requested != SurfaceRule::Auto) return requested;
+  return mesh.report.boundary_edges > 0 ? SurfaceRule::TwoSided : SurfaceRule::Solid;
 }
 
 void recordSourceFile(Representation& rep, const std::string& meshPath) {

@@ -134,6 +134,10 @@ Representation buildRepresentation(const Mesh& mesh, const BuildOptions& options
                                    EmbreeDevice& device, const BuildHooks& hooks = {},
                                    BuildReport* report = nullptr);
 
+// The rule a build uses (representation.h SurfaceRule): `requested`, or for Auto, two-sided when the
+// mesh has boundary edges (FINDINGS.md section 5; measured in results/open_meshes/).
+SurfaceRule resolveSurfaceRule(SurfaceRule requested, const Mesh& mesh);
+
 // Records the source file's name (without folder) and FNV-1a 64 hash of its bytes in `rep`.
 // Throws cr::Error(BadInput) naming the file when it cannot be read.
 void recordSourceFile(Representation& rep, const std::string& meshPath);

@@ -62,6 +62,7 @@ void ReliefCpuBackend::trace(std::span<const Ray> rays, std::span<Hit> hits, con
   params.linearSteps = options_.linear_steps;
   params.binarySteps = options_.binary_steps;
   params.layerCount = int(rep_.layer_count);
+  params.twoSided = rep_.surface == SurfaceRule::TwoSided;
   tbb::parallel_for(tbb::blocked_range<size_t>(0, rays.size(), 256), [&](const auto& range) {
     for (size_t i = range.begin(); i != range.end(); ++i) {
       const Ray& r = rays[i];

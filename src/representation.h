@@ -25,10 +25,10 @@ inline constexpr uint16_t kDistanceMaxCode = 0xfffe;
 
 // The face point status (FINDINGS.md sections 3 and 4): whether a texel's face point P' is inside
 // the solid, and which rule decided it, in the alpha byte of its color: 255 - rule outside, the
-// rule itself inside (so an outside point on an external face keeps an opaque alpha of 255). External faces' points are outside (they touch a W cell); an IG cell's (case 6)
-// faces lie next to B or G cells, where the point may be inside: the orientation of the line's
-// first crossing decides, or on a line without one, that of the first surface beyond the cell
-// along the same line, or, with none, outside. The search's inside test is the status, toggled by
+// rule itself inside. The orientation of the line's first crossing decides (a back face first: the
+// point is inside), on every face; on a line without one, an external face's point is outside
+// (it touches a W cell), an IG cell's (case 6, whose faces lie next to B or G cells) takes the
+// orientation of the first surface beyond the cell along the same line, or, with none, outside. The search's inside test is the status, toggled by
 // every stored crossing closer than the sample (relief_trace.glsl).
 enum class StatusRule : uint8_t { ExternalFace = 0, FirstCrossing = 1, BeyondCell = 2, NoSurface = 3 };
 inline constexpr uint32_t kColorAlphaMask = 0xff000000u;
@@ -69,6 +69,16 @@ struct GreyCellRecord {
   double overlapRatio() const { return crossings ? double(hidden_crossings) / double(crossings) : 0.0; }
 };
 
+// How the surface bounds space (FINDINGS.md section 5). Solid: a closed surface, inside and outside
+// hold along the whole ray (the paper). TwoSided: an open surface, a sheet a ray hits from either
+// side: the search's inside/outside state is local to each G cell (relief_trace.glsl). Auto (build
+// only): TwoSided when the mesh has boundary edges, else Solid; a built representation stores the
+// rule it was given or chose.
+enum class SurfaceRule : uint8_t { Auto = 0, Solid = 1, TwoSided = 2 };
+inline constexpr const char* surfaceRuleName(SurfaceRule r) {
+  return r == SurfaceRule::Solid ? "solid" : r == SurfaceRule::TwoSided ? "two-sided" : "auto";
+}
+
 // Options that produced the representation; stored in the file and printed by `info`.
 struct BuildOptions {
   int grid = 0;                      // 0 = auto (section 3.3.3), else the fixed N
@@ -78,6 +88,7 @@ struct BuildOptions {
                                      // (why 7%: kDefaultOverlapThreshold in construction.h)
   std::string cop = "center";        // "center" (the paper) or "centroid" (fitted, future work)
   int max_layers = kDefaultMaxLayers;  // K: crossings stored per texel line, 1 = the paper
+  SurfaceRule surface = SurfaceRule::Auto;
 };
 
 // What construction measured; stored so `info` reports it without the mesh.
@@ -119,6 +130,7 @@ struct Representation {
 
   BuildOptions options;
   BuildStats stats;
+  SurfaceRule surface = SurfaceRule::Solid;  // never Auto: the rule the build chose
   std::string source_name;    // file name of the source mesh (no directory)
   uint64_t source_hash = 0;   // FNV-1a 64 of the source mesh file's bytes
 

@@ -341,7 +341,8 @@ void traceDomainFaces(const LineTracer& tracer, std::span<const DomainFace> face
 
 SampledMaps sampleMaps(const LineTracer& tracer, std::span<const DomainFace> faces,
                        size_t greyCount, int mapSize, int maxLayers,
-                       const ProgressCallback& progress) {
+                       const ProgressCallback& progress, SurfaceRule surface) {
+  const bool twoSided = surface == SurfaceRule::TwoSided;
   const int K = std::clamp(maxLayers, 1, kMaxCrossingLayers);
   SampledMaps m;
   const size_t texels = size_t(mapSize) * size_t(mapSize);
@@ -371,22 +372,23 @@ SampledMaps sampleMaps(const LineTracer& tracer, std::span<const DomainFace> fac
             const size_t t = size_t(j) * size_t(mapSize) + size_t(i);
             const std::span<const Crossing> cs = fc.texel(t);
             total += uint32_t(cs.size());
-            // The face point's status (representation.h): outside on external faces; elsewhere
-            // inside when the line's first crossing leaves the solid, or, on a line without one,
-            // when the first surface beyond the cell is seen from its back.
+            // The face point's status (representation.h): inside when the line's first crossing
+            // leaves the solid (on an external face too: there the orientation overrides the
+            // face's "outside", which only an open or self-crossing surface contradicts); on a
+            // line without one, outside on a solid's external face, elsewhere inside when the
+            // first surface beyond the cell is seen from its back. (Two-sided, a face next to a W
+            // cell may still lie behind a sheet: a W cell is only "not cut".)
             bool inside = false;
             StatusRule rule = StatusRule::ExternalFace;
-            if (!face.external) {
-              if (!cs.empty()) {
-                inside = !cs.front().front;
-                rule = StatusRule::FirstCrossing;
-              } else {
-                const glsl::ProjectionLine line = glsl::projectionLine(
-                    face.projection, face.face, glsl::texelCenterUV({i, j}, mapSize));
-                int found = 0;
-                inside = tracer.lineStartInside(face.cell, line, &found);
-                rule = found ? StatusRule::BeyondCell : StatusRule::NoSurface;
-              }
+            if (!cs.empty()) {
+              inside = !cs.front().front;
+              rule = StatusRule::FirstCrossing;
+            } else if (!face.external || twoSided) {
+              const glsl::ProjectionLine line = glsl::projectionLine(
+                  face.projection, face.face, glsl::texelCenterUV({i, j}, mapSize));
+              int found = 0;
+              inside = tracer.lineStartInside(face.cell, line, &found);
+              rule = found ? StatusRule::BeyondCell : StatusRule::NoSurface;
             }
             if (cs.empty()) {
               m.color[base + t] = withFacePointStatus(0u, inside, rule);

@@ -174,10 +174,13 @@ struct FaceCounts {
 void addFaceCounts(SampledMaps& m, std::span<const DomainFace> faces,
                    std::span<const FaceCounts> counts, size_t greyCount);
 // Samples the faces' maps keeping up to maxLayers crossings per texel line (1..kMaxCrossingLayers);
-// each face gets as many layers as its own most crossed line needs, up to maxLayers.
+// each face gets as many layers as its own most crossed line needs, up to maxLayers. `surface`
+// (resolved, not Auto) decides the status of an external face's empty lines: outside for a solid;
+// two-sided, the side of the first sheet beyond, as on IG cells' faces (representation.h).
 SampledMaps sampleMaps(const LineTracer& tracer, std::span<const DomainFace> faces,
                        size_t greyCount, int mapSize, int maxLayers,
-                       const ProgressCallback& progress = {});
+                       const ProgressCallback& progress = {},
+                       SurfaceRule surface = SurfaceRule::Solid);
 // The paper's maps: the first crossing of each line only.
 SampledMaps sampleSingleLayer(const LineTracer& tracer, std::span<const DomainFace> faces,
                               size_t greyCount, int mapSize, const ProgressCallback& progress = {});

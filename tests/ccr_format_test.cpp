@@ -67,6 +67,7 @@ void expectSameRepresentation(const Representation& a, const Representation& b) 
   EXPECT_EQ(bits(a.options.overlap_threshold), bits(b.options.overlap_threshold));
   EXPECT_EQ(a.options.cop, b.options.cop);
   EXPECT_EQ(a.options.max_layers, b.options.max_layers);
+  EXPECT_EQ(a.surface, b.surface);
   EXPECT_EQ(a.stats.crossings_beyond_layers, b.stats.crossings_beyond_layers);
   EXPECT_EQ(a.stats.orientation_breaks, b.stats.orientation_breaks);
   EXPECT_EQ(a.stats.source_faces, b.stats.source_faces);
@@ -179,7 +180,8 @@ TEST_F(CcrFile, Fnv1a64FileMatchesBytes) {
 }
 
 TEST_F(CcrFile, RoundTripKeepsEveryField) {
-  const Representation rep = mediumRep();
+  Representation rep = mediumRep();
+  rep.surface = SurfaceRule::TwoSided;  // not the default, so the field is seen to travel
   const std::string path = (dir_ / "model.ccr").string();
   saveRepresentation(rep, path);
   const Representation back = loadRepresentation(path);
@@ -259,6 +261,8 @@ TEST(CcrDecode, NewerAndOlderVersions) {
   putU32(b, kCcrOffsetVersion, kCcrVersion - 1);
   EXPECT_CONTAINS(decodeError(b), "older");
   EXPECT_CONTAINS(decodeError(b), "rebuild");
+  putU32(b, kCcrOffsetVersion, 2);
+  EXPECT_CONTAINS(decodeError(b), "does not record the surface rule");
   putU32(b, kCcrOffsetVersion, 1);
   EXPECT_CONTAINS(decodeError(b), "one crossing per texel");
 }
@@ -350,6 +354,13 @@ TEST(CcrDecode, AbsurdSizesAreRejectedBeforeAllocating) {
   putU32(b, kCcrOffsetCopString, kMax);
   resign(b);
   EXPECT_CONTAINS(decodeError(b), "implausible cop option length");
+  // A surface rule that is neither solid nor two-sided (0, auto, is a build request, never stored).
+  for (uint32_t rule : {0u, 3u}) {
+    b = good;
+    putU32(b, kCcrOffsetSurface, rule);
+    resign(b);
+    EXPECT_CONTAINS(decodeError(b), "surface rule " + std::to_string(rule) + " is neither");
+  }
 }
 
 TEST(CcrDecode, InvalidContent) {

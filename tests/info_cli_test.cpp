@@ -99,6 +99,7 @@ TEST_F(CliOnCcr, InfoJsonHasTheTable1Keys) {
   EXPECT_EQ(j.at("cases").get<decltype(expected)>(), expected);
   EXPECT_EQ(j.at("source").at("name"), rep_.source_name);
   EXPECT_EQ(j.at("options").at("cop"), rep_.options.cop);
+  EXPECT_EQ(j.at("options").at("surface"), "solid");
   EXPECT_FALSE(j.contains("cells")) << "the cell table is only there with --cells";
 }
 

@@ -253,22 +253,64 @@ TEST(ReliefCpu, SeveralCrossingsPerTexelRemoveGhostSurfaces) {
 // A closed sphere with one triangle taken out: a hole far smaller than a cell. The flood fill
 // cannot leak through it, the cells around it stay G, and the status of their face points comes
 // from the orientation of the crossings, not from parity (FINDINGS.md section 4), so the relief
-// still agrees with Embree everywhere but through the hole itself.
+// still agrees with Embree everywhere but through the hole itself, built as a solid (and as
+// `--surface auto` builds it, two-sided, since the mesh has boundary edges).
 TEST(ReliefCpu, ASmallHoleDoesNotSpoilTheSolid) {
   static EmbreeDevice device;
   Mesh mesh = makeIcosphere(5, 1.0f);
   mesh.triangles.erase(mesh.triangles.begin() + 100);
+  mesh.report.boundary_edges = 3;  // as loadMesh counts them
+  for (SurfaceRule surface : {SurfaceRule::Solid, SurfaceRule::Auto}) {
+    SCOPED_TRACE(surfaceRuleName(surface));
+    BuildOptions o;
+    o.grid = 4;
+    o.surface = surface;
+    const Representation rep = buildRepresentation(mesh, o, device);
+    EXPECT_EQ(rep.surface, surface == SurfaceRule::Auto ? SurfaceRule::TwoSided : SurfaceRule::Solid);
+    const RayAgreement primary = agreeWithEmbree(mesh, rep, RayKind::Primary);
+    EXPECT_GE(primary.agreement(), 0.995);
+    EXPECT_GE(primary.closeFraction(), 0.99);
+    // Inside legs may leave through the hole in the mesh but never through the relief's solid:
+    // those few differ, the rest must agree.
+    const RayAgreement inside = agreeWithEmbree(mesh, rep, RayKind::RefractedInside);
+    EXPECT_GE(inside.agreement(), 0.99);
+    EXPECT_GE(inside.closeFraction(), 0.98);
+  }
+}
+
+// A sphere with a cap a cell wide cut off: through the opening its inside is seen from the back.
+// A solid reads the back of the far wall as inside and stops short of it, at the boundary of the
+// cells whose face points it takes for outside (FINDINGS.md section 5); two-sided, each cell
+// tells the sides of its own sheets apart (relief_trace.glsl), and rays through the opening reach
+// the inner wall where Embree does. What stays wrong is at the cut's rim (lines that pass the
+// sheet's end disagree about its side) and so a small fraction of the rays.
+TEST(ReliefCpu, AnOpenSurfaceIsSeenFromBothSidesWhenTwoSided) {
+  static EmbreeDevice device;
+  Mesh mesh = makeIcosphere(5, 1.0f);
+  std::erase_if(mesh.triangles, [&](const glm::uvec3& t) {
+    return mesh.positions[t.x].z + mesh.positions[t.y].z + mesh.positions[t.z].z > 3.0f * 0.6f;
+  });
+  mesh.report.boundary_edges = 1;  // open (only "> 0" matters to --surface auto)
   BuildOptions o;
   o.grid = 4;
-  const Representation rep = buildRepresentation(mesh, o, device);
-  const RayAgreement primary = agreeWithEmbree(mesh, rep, RayKind::Primary);
-  EXPECT_GE(primary.agreement(), 0.995);
+  o.surface = SurfaceRule::Solid;
+  const Representation solid = buildRepresentation(mesh, o, device);
+  o.surface = SurfaceRule::Auto;
+  const Representation twoSided = buildRepresentation(mesh, o, device);
+  ASSERT_EQ(twoSided.surface, SurfaceRule::TwoSided);
+  // Rays that see the inside: Embree's hit faces away from the ray's origin side (a back face).
+  const RayAgreement solidPrimary = agreeWithEmbree(mesh, solid, RayKind::Primary);
+  const RayAgreement primary = agreeWithEmbree(mesh, twoSided, RayKind::Primary);
+  RecordProperty("solid_close", std::to_string(solidPrimary.closeFraction()));
+  RecordProperty("two_sided_close", std::to_string(primary.closeFraction()));
+  EXPECT_GE(primary.agreement(), 0.99);
   EXPECT_GE(primary.closeFraction(), 0.99);
-  // Inside legs may leave through the hole in the mesh but never through the relief's solid:
-  // those few differ, the rest must agree.
-  const RayAgreement inside = agreeWithEmbree(mesh, rep, RayKind::RefractedInside);
-  EXPECT_GE(inside.agreement(), 0.99);
-  EXPECT_GE(inside.closeFraction(), 0.98);
+  EXPECT_LT(solidPrimary.closeFraction(), primary.closeFraction() - 0.02)
+      << "the solid rule must fail where the inside shows";
+  const RayAgreement mirror = agreeWithEmbree(mesh, twoSided, RayKind::Reflected);
+  // Measured 0.9979 / 0.9949 primary (solid: close 0.80) and 0.9991 / 0.9938 mirror rays.
+  EXPECT_GE(mirror.agreement(), 0.99);
+  EXPECT_GE(mirror.closeFraction(), 0.99);
 }
 
 // Secondary rays start on the mesh, within the representation's own error of its surface: the

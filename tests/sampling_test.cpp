@@ -220,7 +220,8 @@ TEST(SampleSphere, SingleCellPerspectiveMatchesClosedForm) {
         EXPECT_LE(angle, maxEdgeAngle + kOctahedralMaxAngle)
             << "face " << f.face << " texel " << i << "," << j;
         worstAngle = std::max(worstAngle, angle);
-        EXPECT_EQ(s.maps.color[texel], 0xffffffffu);  // white mesh, opaque
+        // White mesh; the face point outside, decided by the first crossing (a front face).
+        EXPECT_EQ(s.maps.color[texel], withFacePointStatus(0xffffffffu, false, StatusRule::FirstCrossing));
       }
   RecordProperty("worst_distance_cells", std::to_string(worstDist));
   RecordProperty("tessellation_bound_cells", std::to_string(tessellation));

@@ -46,11 +46,20 @@ void addBuildCliOptions(CLI::App& sub, BuildCliOptions& o) {
                  "centroid (fitted to the cell's geometry)")
       ->default_val("center")
       ->check(CLI::IsMember({"center", "centroid"}));
+  sub.add_option("--surface", o.surface,
+                 "How the surface bounds space: solid (closed: inside and outside along the whole "
+                 "ray), two-sided (open: sheets hit from either side), or auto (two-sided when "
+                 "the mesh has boundary edges)")
+      ->default_val("auto")
+      ->check(CLI::IsMember({"auto", "solid", "two-sided"}));
 }
 
 BuildOptions resolveBuildOptions(const BuildCliOptions& o) {
   BuildOptions b = o.options;
   b.grid = parseGrid(o.grid);
+  b.surface = o.surface == "solid"       ? SurfaceRule::Solid
+              : o.surface == "two-sided" ? SurfaceRule::TwoSided
+                                         : SurfaceRule::Auto;
   checkBuildOptions(b);
   return b;
 }

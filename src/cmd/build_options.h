@@ -13,10 +13,11 @@ namespace cr::cmd {
 
 struct BuildCliOptions {
   std::string grid = "auto";
+  std::string surface = "auto";
   BuildOptions options;
 };
 
-// Adds --grid, --tex, --max-grid, --overlap-threshold and --cop.
+// Adds --grid, --tex, --max-grid, --overlap-threshold, --max-layers, --cop and --surface.
 void addBuildCliOptions(CLI::App& sub, BuildCliOptions& o);
 // "auto" -> 0, else N >= 1; throws cr::Error(Usage).
 int parseGrid(const std::string& s);

@@ -135,6 +135,15 @@ void runBuild(BuildArgs& a) {
 
   const Mesh mesh = loadMesh(a.mesh);
   std::printf("%s\n", formatLoadReport(mesh.report).c_str());
+  // The GPU sampler settles an empty line's face point by its cell's CoP, which only case 6's
+  // lines all reach: it has no two-sided rule for external faces (sampling.h sampleMaps).
+  if (onGpu && resolveSurfaceRule(a.options.surface, mesh) == SurfaceRule::TwoSided) {
+    if (a.options.surface == SurfaceRule::TwoSided)
+      throw Error(ExitCode::Usage, "--sampler gpu has no two-sided rule; use --sampler cpu for --surface two-sided.");
+    std::printf("--sampler gpu has no two-sided rule: the open mesh is built --surface solid "
+                "(--sampler cpu builds it two-sided)\n");
+    a.options.surface = SurfaceRule::Solid;
+  }
   std::optional<GlContext> context;
   std::optional<GpuSampler> gpu;
   if (onGpu) {
@@ -214,11 +223,14 @@ void runBuild(BuildArgs& a) {
         "first %d crossings were counted\n",
         static_cast<unsigned long long>(t.truncated_lines), kMaxCrossingsPerLine,
         kMaxCrossingsPerLine);
-  if (mesh.report.boundary_edges > 0)
+  if (mesh.report.boundary_edges > 0 && rep.surface == SurfaceRule::Solid)
     std::printf(
-        "warning: the mesh is open (%lld boundary edges); the representation models "
-        "solids, so surfaces seen from their back side will be wrong\n",
+        "warning: the mesh is open (%lld boundary edges) but built --surface solid, so "
+        "surfaces seen from their back side will be wrong\n",
         static_cast<long long>(mesh.report.boundary_edges));
+  else if (mesh.report.boundary_edges > 0)
+    std::printf("the mesh is open (%lld boundary edges): surface two-sided (a sheet hit from either side)\n",
+                static_cast<long long>(mesh.report.boundary_edges));
   std::error_code ec;
   const auto size = std::filesystem::file_size(a.out, ec);
   std::printf("wrote %s (%s)\n", a.out.c_str(), ec ? "?" : formatBytes(size).c_str());

@@ -155,7 +155,8 @@ nlohmann::json infoJson(const Representation& rep, const Summary& s, const std::
         {"max_grid", rep.options.max_grid},
         {"overlap_threshold", rep.options.overlap_threshold},
         {"max_layers", rep.options.max_layers},
-        {"cop", rep.options.cop}}},
+        {"cop", rep.options.cop},
+        {"surface", surfaceRuleName(rep.surface)}}},
   };
   if (with_cells) {
     Grid grid;
@@ -239,9 +240,9 @@ void printText(const Representation& rep, const Summary& s, const std::string& p
               static_cast<unsigned long long>(s.status_rules[3]));
   const std::string grid = rep.options.grid == 0 ? "auto" : std::to_string(rep.options.grid);
   std::printf("options        --grid %s --tex %d --max-grid %d --overlap-threshold %g --max-layers %d "
-              "--cop %s\n",
+              "--cop %s --surface %s\n",
               grid.c_str(), rep.options.texture_size, rep.options.max_grid, rep.options.overlap_threshold,
-              rep.options.max_layers, rep.options.cop.c_str());
+              rep.options.max_layers, rep.options.cop.c_str(), surfaceRuleName(rep.surface));
   std::printf(
       "build timings  not stored (they vary between runs; the file is byte-identical for the same input)\n");
   if (!with_cells) return;

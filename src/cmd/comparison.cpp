@@ -146,6 +146,7 @@ nlohmann::json modelJson(const Representation& rep, const std::string& model_pat
           {"single_layer_bytes", uint64_t(rep.singleLayerMapBytes()) + table},
           {"distance_bytes", rep.distanceBytes()},
           {"max_layers", rep.options.max_layers},
+          {"surface", surfaceRuleName(rep.surface)},
           {"extra_layers", rep.extra_layers},
           {"crossings_beyond_layers", rep.stats.crossings_beyond_layers},
           {"orientation_breaks", rep.stats.orientation_breaks},

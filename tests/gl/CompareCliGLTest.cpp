@@ -105,8 +105,10 @@ TEST(CompareCliGLTest, RefusesAModelBuiltFromAnotherMesh) {
 }
 
 // An open mesh breaks the solid the representation models (FINDINGS.md section 5): compare
-// still runs, warns with the number of boundary edges, and records it in the report, so the
-// errors that follow are read with it.
+// still runs, warns with the number of boundary edges, records it in the report, so the errors
+// that follow are read with it, and builds the model two-sided (`--surface auto`); `--surface
+// solid` is still there to measure against, and the GPU sampler, which has no two-sided rule,
+// refuses `--surface two-sided`.
 TEST(CompareCliGLTest, AnOpenMeshIsComparedWithAWarningAndItsBoundaryEdgesInTheReport) {
   TempDir dir;
   Mesh open = makeIcosphere(4, 1.0f);
@@ -126,6 +128,22 @@ TEST(CompareCliGLTest, AnOpenMeshIsComparedWithAWarningAndItsBoundaryEdgesInTheR
   const nlohmann::json j =
       nlohmann::json::parse(test::readFile((fs::path(out) / "report.json").string()));
   EXPECT_GT(j["mesh"]["boundary_edges"].get<int>(), 0);
+  EXPECT_EQ(j["model"]["surface"], "two-sided");
+  const test::CommandResult solid =
+      runCommand(cli() + " compare " + shellQuote(dir.file("open.off")) + " -o " +
+                     shellQuote(dir.file("cmp_solid")) + " --surface solid" + kSmall,
+                 dir);
+  ASSERT_EQ(solid.exit_code, 0) << solid.out << solid.err;
+  const nlohmann::json js =
+      nlohmann::json::parse(test::readFile((fs::path(dir.file("cmp_solid")) / "report.json").string()));
+  EXPECT_EQ(js["model"]["surface"], "solid");
+  const test::CommandResult gpu =
+      runCommand(cli() + " build " + shellQuote(dir.file("open.off")) + " -o " +
+                     shellQuote(dir.file("open.ccr")) + " --sampler gpu --surface two-sided",
+                 dir);
+  EXPECT_EQ(gpu.exit_code, 2) << gpu.out << gpu.err;
+  EXPECT_TRUE(contains(gpu.err, "no two-sided rule")) << gpu.err;
+  EXPECT_FALSE(fs::exists(dir.file("open.ccr")));
 }
 
 std::string writeGate(const TempDir& dir, const std::string& name, const nlohmann::json& t) {

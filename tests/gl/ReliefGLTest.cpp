@@ -75,6 +75,22 @@ const Model& torusModel() {
   return m;
 }
 
+// A sphere with its top cap cut off, two-sided (an open surface: representation.h SurfaceRule).
+const Model& openSphereModel() {
+  static const Model m = [] {
+    Model t{makeIcosphere(5, kRadius), {}};
+    std::erase_if(t.mesh.triangles, [&](const glm::uvec3& f) {
+      return t.mesh.positions[f.x].z + t.mesh.positions[f.y].z + t.mesh.positions[f.z].z > 1.8f;
+    });
+    BuildOptions o;
+    o.grid = 4;
+    o.surface = SurfaceRule::TwoSided;
+    t.rep = buildRepresentation(t.mesh, o, embreeDevice());
+    return t;
+  }();
+  return m;
+}
+
 // Same bound as relief_cpu_test.cpp's: tessellation, distance quantum, bilinear interpolation on a
 // curved surface, the bisection's final interval.
 float sphereHitTolerance(const Representation& rep, const ReliefSearchOptions& s) {
@@ -268,6 +284,8 @@ TEST_F(ReliefGLTest, AgreesWithTheCpuOracleOnRandomRays) {
     checkAgainstCpu(context(), sphereModel(1, 64).rep, inSphere, 1000, "icosphere, N = 1" + maps,
                     storage);
     checkAgainstCpu(context(), torusModel().rep, inTorus, 2000, "torus, N = 8" + maps, storage);
+    checkAgainstCpu(context(), openSphereModel().rep, inSphere, 1000,
+                    "open sphere, two-sided, N = 4" + maps, storage);
   }
 }
 
@@ -419,39 +437,46 @@ TEST_F(ReliefGLTest, DispatchesAreBoundedByTheWorstCaseRay) {
 // e.g. a torus at N = 8) the two paths err differently: 0.1% to 0.8% of the rays differ in hit or
 // miss there and 5% to 10% of the common hits by more than a bisection interval.
 TEST_F(ReliefGLTest, FragmentPathAgreesWithTheComputePathOnPrimaryRays) {
-  const Model& m = sphereModel(4, 64);
-  for (MapStorage storage : {MapStorage::Buffers, MapStorage::Textures}) {
-    ReliefGpuBackend gpu(context(), m.rep, {}, ReliefGpuOptions{storage});
-    const float bisection =
-        1.0f / float(gpu.options().linear_steps) / float(1 << gpu.options().binary_steps);
-    for (int view : {0, 4, 6, 13}) {
-      const Camera cam = standardView(view, m.mesh.bounds, 96, 96);
-      const std::vector<Ray> rays = cam.generateRays();
-      std::vector<Hit> compute(rays.size()), fragment(rays.size());
-      gpu.traceCompute(rays, compute);
-      gpu.setCamera(cam);
-      gpu.setPrimaryPath(PrimaryPath::Fragment);
-      gpu.trace(rays, fragment, BatchHints{true, cam.width});
-      EXPECT_EQ(gpu.lastTiming().dispatches, 1u) << "one draw: the fragment path ran";
-      size_t agree = 0, both = 0, close = 0;
-      double worst = 0.0;
-      for (size_t i = 0; i < rays.size(); ++i) {
-        agree += compute[i].hit == fragment[i].hit;
-        if (!(compute[i].hit && fragment[i].hit)) continue;
-        ++both;
-        const double d = glm::length(compute[i].p - fragment[i].p) / m.rep.cell_size;
-        close += d <= 2.0 * bisection;
-        worst = std::max(worst, d);
-        EXPECT_GT(glm::dot(compute[i].n, fragment[i].n), 0.99f)
-            << "view " << view << " pixel " << i;
+  for (const Model* model : {&sphereModel(4, 64), &openSphereModel()}) {
+    const Model& m = *model;
+    SCOPED_TRACE(surfaceRuleName(m.rep.surface));
+    for (MapStorage storage : {MapStorage::Buffers, MapStorage::Textures}) {
+      ReliefGpuBackend gpu(context(), m.rep, {}, ReliefGpuOptions{storage});
+      const float bisection =
+          1.0f / float(gpu.options().linear_steps) / float(1 << gpu.options().binary_steps);
+      for (int view : {0, 4, 6, 13}) {
+        const Camera cam = standardView(view, m.mesh.bounds, 96, 96);
+        const std::vector<Ray> rays = cam.generateRays();
+        std::vector<Hit> compute(rays.size()), fragment(rays.size());
+        gpu.traceCompute(rays, compute);
+        gpu.setCamera(cam);
+        gpu.setPrimaryPath(PrimaryPath::Fragment);
+        gpu.trace(rays, fragment, BatchHints{true, cam.width});
+        EXPECT_EQ(gpu.lastTiming().dispatches, 1u) << "one draw: the fragment path ran";
+        size_t agree = 0, both = 0, close = 0;
+        double worst = 0.0;
+        for (size_t i = 0; i < rays.size(); ++i) {
+          agree += compute[i].hit == fragment[i].hit;
+          if (!(compute[i].hit && fragment[i].hit)) continue;
+          ++both;
+          const double d = glm::length(compute[i].p - fragment[i].p) / m.rep.cell_size;
+          close += d <= 2.0 * bisection;
+          worst = std::max(worst, d);
+          // The same point has the same normal; the rare other point (two-sided: one pixel in 2000,
+          // a sheet within the cell-exit nudge, sampled on one side of the boundary by one path
+          // only) is counted by `close` below.
+          if (d <= 2.0 * bisection) {
+            EXPECT_GT(glm::dot(compute[i].n, fragment[i].n), 0.99f) << "view " << view << " pixel " << i;
+          }
+        }
+        std::printf(
+            "view %d: %zu of %zu rays agree; %zu of %zu common hits within %g cells, worst %.3g\n",
+            view, agree, rays.size(), close, both, 2.0 * bisection, worst);
+        EXPECT_GE(double(agree) / double(rays.size()), kMinHitAgreement) << "view " << view;
+        EXPECT_GE(double(close) / double(both), kMinHitAgreement)
+            << "view " << view << ", worst " << worst;
+        gpu.setPrimaryPath(PrimaryPath::Compute);
       }
-      std::printf(
-          "view %d: %zu of %zu rays agree; %zu of %zu common hits within %g cells, worst %.3g\n",
-          view, agree, rays.size(), close, both, 2.0 * bisection, worst);
-      EXPECT_GE(double(agree) / double(rays.size()), kMinHitAgreement) << "view " << view;
-      EXPECT_GE(double(close) / double(both), kMinHitAgreement)
-          << "view " << view << ", worst " << worst;
-      gpu.setPrimaryPath(PrimaryPath::Compute);
     }
   }
 }
