@@ -14,5 +14,6 @@ void registerRender(CLI::App& app);
 void registerCompare(CLI::App& app);
 void registerSweep(CLI::App& app);
 void registerGate(CLI::App& app);
+void registerExtract(CLI::App& app);
 
 }  // namespace cr::cmd

@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   cr::cmd::registerCompare(app);
   cr::cmd::registerSweep(app);
   cr::cmd::registerGate(app);
+  cr::cmd::registerExtract(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
