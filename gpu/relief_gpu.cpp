@@ -248,12 +248,50 @@ void ReliefGpuBackend::uploadMapTextures(const Representation& rep) {
   }
 }
 
-void ReliefGpuBackend::uploadMapBuffers(const Representation& rep) {
+ImageProjection imageProjection(const Camera& camera, glm::vec3 grid_lo, float grid_side,
+                                float pad) {
+  // Depth from t: the farthest grid corner bounds every t of a ray from the eye.
+  float farthest = 0.0f;
+  for (int c = 0; c < 8; ++c) {
+    const glm::vec3 corner =
+        grid_lo + grid_side * glm::vec3(float(c & 1), float((c >> 1) & 1), float((c >> 2) & 1));
+    farthest = std::max(farthest, glm::length(corner - camera.eye));
+  }
+  ImageProjection p;
+  p.far = kFarPlaneMargin * farthest + pad;
+  glm::mat4 projection = glm::perspective(glm::radians(camera.fov_y_deg),
+                                          float(camera.width) / float(camera.height),
+                                          kNearPlaneFraction * p.far, p.far);
+  // Image rows run down (camera.h) and GL's window rows up: flipping clip-space y makes
+  // framebuffer row r image row r, so the read-back needs no reordering.
+  projection[1][1] = -projection[1][1];
+  p.view_projection = projection * glm::lookAt(camera.eye, camera.target, camera.up);
+  return p;
+}
+
+void beginHitPass(GLuint framebuffer, glm::ivec2 size,
+                  std::initializer_list<int> color_attachments) {
+  const GLfloat zero[4] = {0.0f, 0.0f, 0.0f, 0.0f};
+  const GLfloat one = 1.0f;
+  for (int a : color_attachments) glClearNamedFramebufferfv(framebuffer, GL_COLOR, a, zero);
+  glClearNamedFramebufferfv(framebuffer, GL_DEPTH, 0, &one);
+  glBindFramebuffer(GL_FRAMEBUFFER, framebuffer);
+  glViewport(0, 0, size.x, size.y);
+  glEnable(GL_DEPTH_TEST);
+  glDepthFunc(GL_LESS);
+  glDepthMask(GL_TRUE);
+  glDisable(GL_BLEND);
+}
+
+GlBuffer makeDistanceCodeBuffer(std::span<const uint16_t> codes, std::string_view label) {
   // Two distance codes per uint (relief_layout.glsl); an odd count gets a zero code of padding.
-  std::vector<uint16_t> distance = rep.distance;
+  std::vector<uint16_t> distance(codes.begin(), codes.end());
   if (distance.size() % 2 != 0) distance.push_back(0);
-  distance_buffer_ = GlBuffer::fromSpan(std::span<const uint16_t>(distance), GL_DYNAMIC_STORAGE_BIT,
-                                        "relief distance map");
+  return GlBuffer::fromSpan(std::span<const uint16_t>(distance), GL_DYNAMIC_STORAGE_BIT, label);
+}
+
+void ReliefGpuBackend::uploadMapBuffers(const Representation& rep) {
+  distance_buffer_ = makeDistanceCodeBuffer(rep.distance, "relief distance map");
   normal_buffer_ = GlBuffer::fromSpan(std::span<const uint32_t>(rep.normal), GL_DYNAMIC_STORAGE_BIT,
                                       "relief normal map");
   color_buffer_ = GlBuffer::fromSpan(std::span<const uint32_t>(rep.color), GL_DYNAMIC_STORAGE_BIT,
@@ -498,41 +536,18 @@ void ReliefGpuBackend::traceFragment(const Camera& camera, std::span<const Ray> 
   rays_.upload(rays.data(), rays.size() * sizeof(Ray));
   ensureFramebuffer(w, h);
 
-  // Depth from t: the farthest grid corner bounds every t of a ray from the eye.
-  float farthest = 0.0f;
-  for (int c = 0; c < 8; ++c) {
-    const glm::vec3 corner =
-        grid_lo_ + cell_size_ * float(grid_n_) *
-                       glm::vec3(float(c & 1), float((c >> 1) & 1), float((c >> 2) & 1));
-    farthest = std::max(farthest, glm::length(corner - camera.eye));
-  }
-  const float far = kFarPlaneMargin * farthest + cell_size_;
-  const float near = kNearPlaneFraction * far;
-  glm::mat4 projection =
-      glm::perspective(glm::radians(camera.fov_y_deg), float(w) / float(h), near, far);
-  // Image rows run down (camera.h) and GL's window rows up: flipping clip-space y makes
-  // framebuffer row r image row r, so the read-back needs no reordering.
-  projection[1][1] = -projection[1][1];
-  const glm::mat4 viewProjection = projection * glm::lookAt(camera.eye, camera.target, camera.up);
-
-  const GLfloat zero[4] = {0.0f, 0.0f, 0.0f, 0.0f};
-  const GLfloat one = 1.0f;
-  for (int a : {glsl::kReliefPositionAttachment, glsl::kReliefNormalAttachment,
-                glsl::kReliefColorAttachment})
-    glClearNamedFramebufferfv(framebuffer_, GL_COLOR, a, zero);
-  glClearNamedFramebufferfv(framebuffer_, GL_DEPTH, 0, &one);
+  const ImageProjection view =
+      imageProjection(camera, grid_lo_, cell_size_ * float(grid_n_), cell_size_);
+  const float far = view.far;
+  const glm::mat4& viewProjection = view.view_projection;
   const GLuint noSamples = 0;
   glClearTexImage(samples_image_.id(), 0, GL_RED_INTEGER, GL_UNSIGNED_INT, &noSamples);
-
-  glBindFramebuffer(GL_FRAMEBUFFER, framebuffer_);
-  glViewport(0, 0, w, h);
-  glEnable(GL_DEPTH_TEST);
-  glDepthFunc(GL_LESS);
-  glDepthMask(GL_TRUE);
-  glDisable(GL_BLEND);
+  beginHitPass(framebuffer_, glm::ivec2(w, h),
+               {glsl::kReliefPositionAttachment, glsl::kReliefNormalAttachment,
+                glsl::kReliefColorAttachment});
   // Each box's back faces: they cover the same pixels as its front faces when the eye is outside
-  // the box, and still cover them when it is inside. The flip above mirrors the winding, so GL's
-  // "front" (counter-clockwise on screen) is a clockwise triangle of relief_cells.vert.
+  // the box, and still cover them when it is inside. imageProjection's flip mirrors the winding,
+  // so GL's "front" (counter-clockwise on screen) is a clockwise triangle of relief_cells.vert.
   glEnable(GL_CULL_FACE);
   glFrontFace(GL_CW);
   glCullFace(GL_FRONT);

@@ -18,6 +18,7 @@
 //   R32UI samples image (fragment), grown as needed and kept between batches.
 #pragma once
 #include <cstddef>
+#include <initializer_list>
 #include <optional>
 #include <span>
 #include <string>
@@ -47,6 +48,25 @@ const char* mapStorageName(MapStorage m);
 struct ReliefGpuOptions {
   MapStorage map_storage = MapStorage::Buffers;
 };
+
+// The camera of an image rendered by rasterizing a grid (the fragment path, gpu/mesh_raster.h):
+// view and perspective, clip-space y flipped so framebuffer row r is image row r, the far plane
+// `pad` past the grid's farthest corner and the near plane a small fraction of it (depth is
+// written from t, so the near plane only bounds what is clipped before the eye).
+struct ImageProjection {
+  glm::mat4 view_projection{1.0f};
+  float far = 1.0f;
+};
+ImageProjection imageProjection(const Camera& camera, glm::vec3 grid_lo, float grid_side,
+                                float pad);
+// Starts a pass that keeps the nearest hit per pixel: clears the hit attachments to zero (a miss)
+// and depth to 1, binds the framebuffer with a viewport of `size`, depth test GL_LESS, no blending.
+void beginHitPass(GLuint framebuffer, glm::ivec2 size,
+                  std::initializer_list<int> color_attachments);
+
+// Distance codes (Representation::distance's layout, or a level's: distance_lod.h) as the storage
+// buffer RELIEF_MAPS_IN_BUFFERS reads: two codes per uint, an odd count padded with a zero code.
+GlBuffer makeDistanceCodeBuffer(std::span<const uint16_t> codes, std::string_view label);
 
 // Compute dispatches are kept short: llvmpipe runs a dispatch to its end inside glDispatchCompute
 // (no watchdog, and no fence can stop it: gl_util.h), and a desktop GPU's watchdog resets the
@@ -128,16 +148,20 @@ class ReliefGpuBackend final : public RayBackend {
   const ReliefGpuTiming& totalTiming() const { return total_; }
   void resetTimings() { last_ = total_ = ReliefGpuTiming{}; }
 
+  // For another program over the same GPU copy (gpu/mesh_raster.h): binds the cell records, face
+  // layers, cell entries and maps at relief_layout.glsl's binding points.
+  void bindRepresentation() const;
+  // Whether `rays` are camera.generateRays() (the batch the fragment path takes).
+  bool isCameraImage(const Camera& camera, std::span<const Ray> rays) const;
+
  private:
   void uploadMapBuffers(const Representation& rep);
   void uploadMapTextures(const Representation& rep);
   std::vector<ShaderDefine> shaderDefines() const;
   void setSearchUniforms(const GlProgram& program) const;
-  void bindRepresentation() const;
   void ensureRayBuffer(size_t rays);
   void ensureHitBuffer(size_t rays);
   void ensureFramebuffer(int width, int height);
-  bool isCameraImage(const Camera& camera, std::span<const Ray> rays) const;
 
   GlContext& context_;
   ReliefSearchOptions options_;

@@ -19,6 +19,7 @@
 #include "fileutil.h"
 #include "gl_context.h"
 #include "mesh.h"
+#include "mesh_raster.h"
 #include "relief_cpu.h"
 #include "relief_gpu.h"
 #include "relief_options.h"
@@ -57,21 +58,33 @@ Bounds3 viewBounds(const RenderArgs& a, const Representation& rep) {
   return b;
 }
 
-// Forwards to the backend and keeps each trace() call's GPU timing, so the report can give GPU
-// time per ray kind (renderAll makes one call per ray kind that has live rays, in kind order).
+// Forwards to the backend (the mesh raster, when given, in front of it) and keeps each trace()
+// call's GPU timing and path, so the report can give GPU time per ray kind (renderAll makes one
+// call per ray kind that has live rays, in kind order).
 class TimedGpuBackend final : public RayBackend {
  public:
-  explicit TimedGpuBackend(ReliefGpuBackend& gpu) : gpu_(gpu) {}
-  std::string name() const override { return gpu_.name(); }
+  explicit TimedGpuBackend(ReliefGpuBackend& gpu, MeshRasterBackend* mesh = nullptr)
+      : gpu_(gpu), mesh_(mesh) {}
+  std::string name() const override { return mesh_ ? mesh_->name() : gpu_.name(); }
   void trace(std::span<const Ray> rays, std::span<Hit> hits, const BatchHints& hints) override {
+    if (mesh_) {
+      mesh_->trace(rays, hits, hints);
+      calls_.push_back(mesh_->lastTiming());
+      paths_.push_back(mesh_->lastPathName());
+      return;
+    }
     gpu_.trace(rays, hits, hints);
     calls_.push_back(gpu_.lastTiming());
+    paths_.push_back(primaryPathName(gpu_.lastTiming().path));
   }
   const std::vector<ReliefGpuTiming>& calls() const { return calls_; }
+  const std::vector<std::string>& paths() const { return paths_; }
 
  private:
   ReliefGpuBackend& gpu_;
+  MeshRasterBackend* mesh_;
   std::vector<ReliefGpuTiming> calls_;
+  std::vector<std::string> paths_;
 };
 
 double samplesPerRay(const RayPass& p) {
@@ -110,6 +123,7 @@ void runRender(const RenderArgs& a) {
   std::string note;
   RenderResult result;
   std::vector<ReliefGpuTiming> gpuCalls;
+  std::vector<std::string> gpuPaths;
   if (relief.on_cpu) {
     ReliefCpuBackend backend(rep, relief.search);
     result = renderAll(backend, camera, integ);
@@ -129,8 +143,16 @@ void runRender(const RenderArgs& a) {
     ReliefGpuBackend gpu(*context, rep, relief.search, gpuOptions);
     gpu.setPrimaryPath(primary);
     gpu.setCamera(camera);
+    std::optional<MeshRasterBackend> mesh;
+    if (relief.mesh) {
+      mesh.emplace(*context, rep, gpu, relief.lod);
+      mesh->setCamera(camera);
+      std::printf("mesh raster: level %d (%dx%d maps), %llu groups of 2 x 2 texels per draw\n",
+                  mesh->level(), mesh->levelSize(), mesh->levelSize(),
+                  static_cast<unsigned long long>(mesh->groupCount()));
+    }
     // First-use shader compilation is not ray tracing; trace-ref likewise leaves out its BVH build.
-    const double warmUp = gpu.warmUp(primary == PrimaryPath::Fragment);
+    const double warmUp = mesh ? mesh->warmUp() : gpu.warmUp(primary == PrimaryPath::Fragment);
     constexpr double kMiB = 1024.0 * 1024.0;
     std::printf(
         "relief GPU backend: maps in %s; %.1f MiB on the GPU (representation %.1f, batch %.1f); "
@@ -138,16 +160,31 @@ void runRender(const RenderArgs& a) {
         mapStorageName(gpu.mapStorage()), double(gpu.gpuBytes()) / kMiB,
         double(gpu.representationBytes()) / kMiB, double(gpu.batchBytes()) / kMiB, warmUp);
     stats["warm_up_seconds"] = warmUp;
-    TimedGpuBackend timed(gpu);
+    TimedGpuBackend timed(gpu, mesh ? &*mesh : nullptr);
     result = renderAll(timed, camera, integ);
     gpuCalls = timed.calls();
+    gpuPaths = timed.paths();
     if (context->debug() && context->hasSevereDebugMessages())
       std::fprintf(stderr, "cuberelief: GL reported:\n%s\n",
                    context->describeSevereDebugMessages().c_str());
     note =
         "cuberelief render (relief-gpu, " + context->renderer() + ", " + context->version() + ")";
     stats["backend"] = "relief-gpu";
-    stats["primary_path"] = primaryPathName(primary);
+    stats["primary_path"] = mesh ? kMeshRasterPathName : primaryPathName(primary);
+    stats["mode"] = mesh ? "mesh" : "raycast";
+    if (mesh) {
+      // The raster gives primary hits; the integrator spawns the secondary rays from them and the
+      // relief compute search traces those (gpu/mesh_raster.h).
+      note = "cuberelief render (relief-mesh, " + context->renderer() + ", " + context->version() +
+             ")";
+      stats["backend"] = "relief-mesh";
+      stats["mesh"] = {{"lod", mesh->level()},
+                       {"level_size", mesh->levelSize()},
+                       {"groups", mesh->groupCount()},
+                       {"vertices", mesh->vertexCount()},
+                       {"gpu_bytes", mesh->gpuBytes()},
+                       {"secondary_rays", "relief compute search from the raster's primary hits"}};
+    }
     stats["gpu_maps"] = mapStorageName(gpu.mapStorage());
     stats["gl_renderer"] = context->renderer();
     stats["gl_version"] = context->version();
@@ -170,8 +207,12 @@ void runRender(const RenderArgs& a) {
   // GPU timings per kind: the calls are in kind order, one per kind with live rays.
   size_t call = 0;
   std::vector<std::optional<ReliefGpuTiming>> perKind(kRayKindCount);
+  std::vector<std::string> perKindPath(kRayKindCount, relief.on_cpu ? "cpu" : "-");
   for (int k = 0; k < kRayKindCount; ++k)
-    if (result.passes[k].active > 0 && call < gpuCalls.size()) perKind[k] = gpuCalls[call++];
+    if (result.passes[k].active > 0 && call < gpuCalls.size()) {
+      perKindPath[k] = gpuPaths[call];
+      perKind[k] = gpuCalls[call++];
+    }
   for (int k = 0; k < kRayKindCount; ++k) {
     const RayPass& p = result.passes[k];
     nlohmann::json& j = kinds[rayKindName(RayKind(k))];
@@ -185,7 +226,7 @@ void runRender(const RenderArgs& a) {
       j["device_rays_per_second"] =
           perKind[k]->device_seconds > 0.0 ? double(p.active) / perKind[k]->device_seconds : 0.0;
       j["dispatches"] = perKind[k]->dispatches;
-      j["path"] = primaryPathName(perKind[k]->path);
+      j["path"] = perKindPath[k];
     }
   }
   stats["kinds"] = kinds;
@@ -206,7 +247,7 @@ void runRender(const RenderArgs& a) {
     std::printf(
         "%-18s %10zu %10zu %10.2f %10.2f %10.2f %12.2f %8s\n", rayKindName(RayKind(k)), p.active,
         p.hit_count, p.raysPerSecond() / 1e6, device, timerMs, samplesPerRay(p),
-        perKind[k] ? primaryPathName(perKind[k]->path) : (relief.on_cpu ? "cpu" : "-"));
+        perKindPath[k].c_str());
   }
   std::printf(
       "wrote %s/{camera.json, primary.exr, reflected.exr, refracted.exr, shaded.png, stats.json}\n",

@@ -30,6 +30,8 @@ void applyReliefCliOptions(const ReliefCliOptions& o, CompareSettings& s, GlOpti
   s.relief_on_cpu = c.on_cpu;
   s.primary = c.primary;
   s.search = c.search;
+  s.mesh = c.mesh;
+  s.mesh_lod = c.lod;
   gl = c.gl;
 }
 
@@ -159,7 +161,11 @@ namespace {
 struct ReliefSide {
   std::unique_ptr<ReliefCpuBackend> cpu;
   std::unique_ptr<ReliefGpuBackend> gpu;
-  RayBackend& backend() { return gpu ? static_cast<RayBackend&>(*gpu) : *cpu; }
+  std::unique_ptr<MeshRasterBackend> mesh;  // in front of gpu with --mode mesh
+  RayBackend& backend() {
+    if (mesh) return *mesh;
+    return gpu ? static_cast<RayBackend&>(*gpu) : *cpu;
+  }
 };
 
 void writeRender(const RenderResult& r, const fs::path& dir, bool samples,
@@ -189,7 +195,12 @@ nlohmann::json Comparison::run(const Representation& rep, const std::string& mod
     if (!gl_) throw Error(ExitCode::Failure, "Comparison: the GPU relief backend needs GL");
     relief.gpu = std::make_unique<ReliefGpuBackend>(*gl_, rep, s.search);
     relief.gpu->setPrimaryPath(s.primary);
-    relief.gpu->warmUp(s.primary == PrimaryPath::Fragment);
+    if (s.mesh) {
+      relief.mesh = std::make_unique<MeshRasterBackend>(*gl_, rep, *relief.gpu, s.mesh_lod);
+      relief.mesh->warmUp();
+    } else {
+      relief.gpu->warmUp(s.primary == PrimaryPath::Fragment);
+    }
   }
   const bool images = s.write_images && !out_dir.empty();
   // Disagreements by the class of the cell holding the hit: W, B or the G cell's base case (or
@@ -226,6 +237,7 @@ nlohmann::json Comparison::run(const Representation& rep, const std::string& mod
         ref = &refLocal;
     }
     if (relief.gpu) relief.gpu->setCamera(camera);
+    if (relief.mesh) relief.mesh->setCamera(camera);
     const RenderResult rel = renderAll(relief.backend(), camera, integ);
     RayPass sameReflected, sameRefracted;
     sameReflected.rays = ref->pass(RayKind::Reflected).rays;
@@ -312,7 +324,15 @@ nlohmann::json Comparison::run(const Representation& rep, const std::string& mod
       {"size", {s.width, s.height}},
       {"ior", s.ior},
       {"search", {{"linear_steps", s.search.linear_steps}, {"binary_steps", s.search.binary_steps}}},
-      {"primary_path", relief.gpu ? primaryPathName(s.primary) : "cpu"},
+      {"primary_path", relief.mesh ? kMeshRasterPathName
+                                   : relief.gpu ? primaryPathName(s.primary) : "cpu"},
+      // Which render made the relief side: the ray-cast search, or the mesh raster for primary
+      // rays with the search tracing the reflected and refracted rays spawned from its hits (and
+      // the *_same_rays kinds, which are the search's alone).
+      {"relief_mode", relief.mesh ? "mesh" : "raycast"},
+      {"mesh_lod", relief.mesh ? nlohmann::json(relief.mesh->level()) : nlohmann::json()},
+      {"mesh_level_size",
+       relief.mesh ? nlohmann::json(relief.mesh->levelSize()) : nlohmann::json()},
       {"heatmap", heatmapJson()},
       {"kinds", kinds},
       {"views", views},

@@ -17,6 +17,7 @@
 #include "gl_context.h"
 #include "integrator.h"
 #include "mesh.h"
+#include "mesh_raster.h"
 #include "relief_cpu.h"
 #include "relief_gpu.h"
 #include "relief_options.h"
@@ -36,6 +37,8 @@ struct CompareSettings {
   ReliefSearchOptions search;
   bool relief_on_cpu = false;  // the CPU oracle instead of the GPU backend (no GL needed)
   PrimaryPath primary = kDefaultPrimaryPath;
+  bool mesh = false;           // --mode mesh: primary rays by the mesh raster (gpu/mesh_raster.h)
+  int mesh_lod = 0;            // its level of the distance maps
   bool write_images = true;    // EXRs, shaded images, heatmaps per view (needs an output folder)
   bool quiet = false;          // no per-view lines on stdout
 };

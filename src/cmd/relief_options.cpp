@@ -28,6 +28,15 @@ void addReliefCliOptions(CLI::App& sub, ReliefCliOptions& o) {
       ->default_val("auto");
   sub.add_flag("--gl-debug", o.gl_debug,
                "Debug GL context; prints GL errors and high-severity messages");
+  sub.add_option("--mode", o.mode,
+                 "raycast (the relief search) or mesh (rasterize the maps as geometry images on "
+                 "the GPU, paper section 3.5.1: primary rays; reflected and refracted rays from "
+                 "its hits by the compute search)")
+      ->default_val("raycast");
+  sub.add_option("--lod", o.lod,
+                 "--mode mesh: level of detail of the distance maps, 0 (T x T) to the model's "
+                 "last (2 x 2); each level halves the map side")
+      ->default_val(0);
 }
 
 ReliefChoice resolveReliefCliOptions(const ReliefCliOptions& o) {
@@ -45,6 +54,17 @@ ReliefChoice resolveReliefCliOptions(const ReliefCliOptions& o) {
   c.search = o.search;
   c.gl.device = parseGlDeviceOption(o.gl_device);
   c.gl.debug = o.gl_debug;
+  if (o.mode != "raycast" && o.mode != "mesh")
+    throw Error(ExitCode::Usage, "--mode '" + o.mode + "' must be raycast or mesh.");
+  c.mesh = o.mode == "mesh";
+  if (c.mesh && c.on_cpu)
+    throw Error(ExitCode::Usage,
+                "--mode mesh rasterizes on the GPU; it does not take --backend cpu.");
+  if (!c.mesh && o.lod != 0)
+    throw Error(ExitCode::Usage, "--lod applies to --mode mesh only.");
+  if (o.lod < 0)
+    throw Error(ExitCode::Usage, "--lod must be 0 or more, not " + std::to_string(o.lod) + ".");
+  c.lod = o.lod;
   return c;
 }
 

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // The relief backend's options on the command line, shared by render, compare, sweep and gate:
-// --backend, --primary, --linear-steps, --binary-steps, --gl-device, --gl-debug.
+// --backend, --primary, --linear-steps, --binary-steps, --gl-device, --gl-debug, --mode, --lod.
 #pragma once
 #include <string>
 
@@ -27,6 +27,8 @@ struct ReliefCliOptions {
   std::string gl_device = "auto";
   bool gl_debug = false;
   ReliefSearchOptions search;
+  std::string mode = "raycast";  // or "mesh": rasterize the reconstruction (gpu/mesh_raster.h)
+  int lod = 0;                   // mesh mode: level of the distance maps (distance_lod.h)
 };
 
 // The options, checked.
@@ -35,6 +37,8 @@ struct ReliefChoice {
   PrimaryPath primary = kDefaultPrimaryPath;
   ReliefSearchOptions search;
   GlOptions gl;
+  bool mesh = false;  // primary rays by the mesh raster, secondary rays by the compute search
+  int lod = 0;
 };
 
 void addReliefCliOptions(CLI::App& sub, ReliefCliOptions& o);
