@@ -268,6 +268,42 @@ def read_model(node):
     return read_layers(node, model)
 
 
+def read_reconstruction(node):
+    """`compare --reconstruction`: the maps' triangle mesh per level against the original."""
+    levels = []
+    for lv in node["levels"].list():
+        cracks = lv["cracks"]
+        levels.append({
+            "level": lv["level"].num(), "size": lv["size"].num(), "faces": lv["faces"].num(),
+            "vertices": lv["vertices"].num(), "cracks": cracks["cracks"].num(),
+            "max_crack_texels": cracks["max_texels"].num(),
+            **{d: {q: lv[d][q].num() for q in ("mean", "p99", "max")}
+               for d in ("to_original", "from_original")}})
+    if not levels:
+        node["levels"].fail("expected at least one level")
+    return levels
+
+
+def reconstruction_table(levels):
+    head = ("<tr><th>level</th><th>map size</th><th>vertices</th><th>faces</th><th>cracks</th>"
+            "<th>largest crack (texels)</th><th>vertices &rarr; mesh (% of diagonal): mean</th><th>p99</th>"
+            "<th>max</th><th>mesh &rarr; reconstruction (%): mean</th><th>p99</th>"
+            "<th>max (Hausdorff)</th></tr>")
+    rows = [head]
+    for lv in levels:
+        dists = "".join(f"<td>{fmt_error_percent(lv[d][q])}</td>"
+                        for d in ("to_original", "from_original") for q in ("mean", "p99", "max"))
+        rows.append(f"<tr><td>{fmt_int(lv['level'])}</td><td>{fmt_int(lv['size'])}</td>"
+                    f"<td>{fmt_int(lv['vertices'])}</td><td>{fmt_int(lv['faces'])}</td>"
+                    f"<td>{fmt_int(lv['cracks'])}</td><td>{fmt(lv['max_crack_texels'], '{:.2f}')}"
+                    f"</td>{dists}</tr>")
+    return ('<div class="scroll"><table class="metrics">' + "\n".join(rows) + "</table></div>"
+            '<p class="muted">The distance maps as a triangle mesh (<code>cuberelief extract'
+            "</code>) at each level of detail, against the original: distances as a fraction of "
+            "the bounding-box diagonal; a crack is a patch border farther than a texel from "
+            "every other patch.</p>")
+
+
 def read_compare(directory, report_path):
     root = load_json(report_path)
     model = root["model"]
@@ -292,6 +328,8 @@ def read_compare(directory, report_path):
         "kinds": kinds,
         "summary": {k: read_block(root["summary"][k]) for k in kinds},
         "psnr": root["summary"].get("shaded_psnr_db").num(),
+        "reconstruction": (read_reconstruction(root["reconstruction"])
+                           if root.has("reconstruction") else None),
         "views": [],
     }
     hm = rep["heatmap"]
@@ -1093,6 +1131,9 @@ def compare_section(page, rep, name, anchor):
     classes = cell_class_table(rep["summary"])
     if classes is not None:
         out.append("<h3>Where the errors are</h3>" + classes)
+    if rep["reconstruction"] is not None:
+        out.append("<h3>Reconstruction per level of detail</h3>"
+                   + reconstruction_table(rep["reconstruction"]))
     cdf, rates, legend = (f"{anchor}_cdf.png", f"{anchor}_rays_per_second.png",
                           f"{anchor}_heatmap_legend.png")
     plot_cdf(rep, page.plot(cdf))

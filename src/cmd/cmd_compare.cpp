@@ -15,6 +15,7 @@
 #include "construction.h"
 #include "error.h"
 #include "fileutil.h"
+#include "point_distance.h"
 #include "render_options.h"
 
 namespace cr::cmd {
@@ -32,6 +33,7 @@ struct CompareArgs {
   float ior = 1.5f;
   ReliefCliOptions relief;
   bool no_html = false;
+  bool reconstruction = false;
 };
 
 std::string pct(const nlohmann::json& v) {
@@ -80,7 +82,14 @@ void runCompare(const CompareArgs& a) {
   std::fflush(stdout);
 
   ensureDirectory(a.out);
-  const nlohmann::json report = cmp.run(rep, a.model, s, a.out, false);
+  nlohmann::json report = cmp.run(rep, a.model, s, a.out, false);
+  if (a.reconstruction) {
+    // The maps as a triangle mesh per level of detail, against the mesh (extract --measure).
+    std::printf("measuring the reconstruction at every level of detail\n");
+    std::fflush(stdout);
+    report["reconstruction"] = reconstructionJson(cmp.device(), rep, cmp.mesh(),
+                                                  kDefaultDistanceSamples, kDefaultDistanceSeed, true);
+  }
   namespace fs = std::filesystem;
   writeFileAtomic((fs::path(a.out) / "report.json").string(), report.dump(2) + "\n");
 
@@ -133,6 +142,9 @@ void registerCompare(CLI::App& app) {
       ->check(CLI::Range(1.0f, 4.0f));
   addReliefCliOptions(*sub, args->relief);
   sub->add_flag("--no-html", args->no_html, "Write report.json and images, not index.html");
+  sub->add_flag("--reconstruction", args->reconstruction,
+                "Also measure the maps' triangle mesh at every level of detail against the mesh "
+                "(as extract --measure --all-levels does): report.json \"reconstruction\"");
   sub->callback([args] { runCompare(*args); });
 }
 

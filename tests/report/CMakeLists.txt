@@ -73,7 +73,9 @@ add_test(NAME report_text_single COMMAND ${TEXT} ${FIXTURE}/bunny/index.html
   --has "0 orientation breaks"
   --has "Where the errors are cell class primary reflected, same rays hits bad bad % hits bad bad %"
   --has "G, base case [0-9][ab]? [0-9,]+ [0-9,]+ [0-9.]+%"
-  --has "all classes [0-9,]+ [0-9,]+ [0-9.]+%")
+  --has "all classes [0-9,]+ [0-9,]+ [0-9.]+%"
+  --has "Reconstruction per level of detail level map size vertices faces cracks"
+  --has "1 32 350,000 675,000 16,000 9\\.85 ")
 set_tests_properties(report_text_single PROPERTIES FIXTURES_REQUIRED report_single_page)
 add_test(NAME report_text_multi COMMAND ${TEXT} ${FIXTURE}/all/index.html
   --has "K = 1 crossing per texel line \\(single-layer maps, as in the paper\\); 48,213"
@@ -91,6 +93,7 @@ add_test(NAME report_text_old COMMAND ${TEXT} ${FIXTURE}/old_page/index.html
   --has "runs 8: K = 1 crossing per texel line"
   --has "1 8 64 194 582 – [0-9.]+ MiB 1\\.00×"
   --lacks "Where the errors are" --lacks "Single-layer against multi-layer"
+  --lacks "Reconstruction per level"
   --lacks "orientation breaks")
 set_tests_properties(report_text_old PROPERTIES FIXTURES_REQUIRED report_old_page)
 

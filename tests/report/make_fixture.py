@@ -260,6 +260,14 @@ def write_compare(root, mesh, faces, diagonal, view_ids, *, failing):
         "size": [IMAGE_SIZE, IMAGE_SIZE], "ior": 1.5,
         "heatmap": HEATMAP, "kinds": KINDS, "views": views, "summary": summary,
     }
+    if not failing:  # compare --reconstruction: the maps' mesh per level of detail
+        report["reconstruction"] = {"levels": [
+            {"level": lv, "size": 64 >> lv, "vertices": 1400000 >> (2 * lv),
+             "faces": 2700000 >> (2 * lv),
+             "cracks": {"cracks": 32000 >> lv, "max_texels": 19.7 / (lv + 1)},
+             "to_original": {"mean": 2.5e-7 * 8 ** lv, "p99": 7.1e-7 * 8 ** lv, "max": 1e-6 * 8 ** lv},
+             "from_original": {"mean": 5.6e-5 * 3 ** lv, "p99": 1.4e-3 * 3 ** lv,
+                               "max": 1.1e-2 * 2 ** lv}} for lv in range(3)]}
     with open(os.path.join(root, "report.json"), "w") as f:
         json.dump(report, f, indent=1)
     return report
@@ -321,6 +329,7 @@ def main():
 
     shutil.copytree(os.path.join(out, "bunny"), os.path.join(out, "old"))
     old = copy.deepcopy(report)
+    del old["reconstruction"]
     strip_new_keys(old["model"], [*old["summary"].values(),
                                   *(v[k] for v in old["views"] for k in KINDS)])
     with open(os.path.join(out, "old", "report.json"), "w") as f:
