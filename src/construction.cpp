@@ -234,6 +234,11 @@ Representation buildRepresentation(const Mesh& mesh, const BuildOptions& options
                                    EmbreeDevice& device, const BuildHooks& hooks,
                                    BuildReport* report) {
   checkBuildOptions(options);
+  // A MapSampler (the GPU sampler) decides an external face's empty lines as a solid's.
+  if (hooks.sampler && resolveSurfaceRule(options.surface, mesh) == SurfaceRule::TwoSided)
+    throw Error(ExitCode::Usage,
+                "The map sampler has no two-sided rule: build this open mesh with the Embree "
+                "sampler, or as a solid (surface rule solid).");
   const auto t0 = Clock::now();
   BuildReport local;
   BuildReport& rp = report ? *report : local;

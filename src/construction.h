@@ -124,7 +124,8 @@ struct BuildHooks {
 };
 
 // The whole pipeline. Builds the mesh's Embree scene on `device` (unless hooks.sampler replaces the
-// Embree sampler), then one grid (options.grid > 0) or the auto selection. The Representation's
+// Embree sampler, which has no two-sided rule: an options.surface that resolves to TwoSided is then
+// refused), then one grid (options.grid > 0) or the auto selection. The Representation's
 // source_name and source_hash are left empty: they describe a file, which the caller knows (see
 // buildRepresentationFromFile). Throws cr::Error (Usage) for bad options and for a grid or texture
 // size whose memory would exceed kMaxMapBytes or kMaxCellTableBytes, before allocating it (in auto

@@ -371,6 +371,12 @@ TEST_F(GpuSamplerGLTest, AutoGridChoosesTheSameSize) {
   uint64_t crossings = 0;
   for (const GreyCellRecord& c : gpu.cells) crossings += c.crossings;
   EXPECT_EQ(crossings, gpu.stats.crossings);
+  // The GPU sampler has no two-sided rule: an open mesh is refused unless built as a solid.
+  Mesh open = mesh;
+  open.report.boundary_edges = 4;
+  EXPECT_THROW(buildRepresentation(open, o, embreeDevice(), hooks), Error);
+  o.surface = SurfaceRule::Solid;
+  EXPECT_EQ(buildRepresentation(open, o, embreeDevice(), hooks).surface, SurfaceRule::Solid);
 }
 
 // Several draws (a small framebuffer budget) give the same maps as one.
