@@ -28,12 +28,24 @@ constexpr std::array<std::array<Tri, 2>, 2> kQuadSplits = {{
 struct Patch {
   std::vector<glm::vec3> positions, normals, colors;
   std::vector<glm::uvec3> triangles;
-  std::vector<int> vertex_of;  // per texel: its vertex in `positions`, -1 for none
+  std::vector<int> vertex_of;  // per node (PatchGrid): its vertex in `positions`, -1 for none
   uint64_t quads = 0, corners = 0, jumps = 0, isolated = 0;
 };
 
+// The nodes a patch's groups join: the texels of the level, and with border groups one more row
+// and column on every side, on the face's border (node (x, y) is texel (x, y) - border, clamped).
+struct PatchGrid {
+  int size = 0;    // texels per side
+  int border = 0;  // 1 with border groups
+  int side() const { return size + 2 * border; }
+  size_t nodes() const { return size_t(side()) * size_t(side()); }
+  glm::ivec2 node(size_t k) const { return glm::ivec2(int(k % size_t(side())), int(k / size_t(side()))) - border; }
+  glm::ivec2 texel(glm::ivec2 n) const { return glm::clamp(n, glm::ivec2(0), glm::ivec2(size - 1)); }
+};
+
 struct LayerTexels {
-  std::vector<glm::vec3> point;   // cell-local
+  std::vector<glm::vec3> point;   // cell-local: the node's texel's surface point (the tests')
+  std::vector<glm::vec3> drawn;   // cell-local: where the node is drawn (point, or on the border)
   std::vector<glm::vec3> normal;  // unit
   std::vector<bool> full;
 };
@@ -50,48 +62,55 @@ float splitAgreement(const Tri& t, const std::array<glm::vec3, 4>& p, const std:
 }
 
 Patch buildPatch(const Representation& rep, const DistanceLevel& level, uint32_t layer,
-                 const DistanceLayerInfo& li) {
-  const int size = level.size;
+                 const DistanceLayerInfo& li, const PatchGrid& pg) {
+  const int size = level.size, side = pg.side();
   const GreyCellRecord& cell = rep.cells[li.grey];
   Grid grid;
   grid.n = rep.grid_n;
   const glm::ivec3 ijk = grid.coords(cell.cell);
   LayerTexels lt;
-  lt.point.resize(level.texelsPerLayer());
-  lt.normal.resize(level.texelsPerLayer());
-  lt.full.assign(level.texelsPerLayer(), false);
-  for (int j = 0; j < size; ++j)
-    for (int i = 0; i < size; ++i) {
-      const size_t k = size_t(j) * size_t(size) + size_t(i);
-      const uint16_t code = level.distance[level.index(layer, i, j)];
-      if (code == kDistanceEmpty) continue;
-      lt.full[k] = true;
-      lt.point[k] = texelSurfacePoint(cell.projection, li.face, glm::ivec2(i, j), size, code);
-      lt.normal[k] = glsl::octUnpack(level.normal[level.index(layer, i, j)]);
+  lt.point.resize(pg.nodes());
+  lt.drawn.resize(pg.nodes());
+  lt.normal.resize(pg.nodes());
+  lt.full.assign(pg.nodes(), false);
+  for (size_t k = 0; k < pg.nodes(); ++k) {
+    const glm::ivec2 n = pg.node(k), t = pg.texel(n);
+    const uint16_t code = level.distance[level.index(layer, t.x, t.y)];
+    if (code == kDistanceEmpty) continue;
+    lt.full[k] = true;
+    lt.point[k] = texelSurfacePoint(cell.projection, li.face, t, size, code);
+    lt.normal[k] = glsl::octUnpack(level.normal[level.index(layer, t.x, t.y)]);
+    lt.drawn[k] = lt.point[k];
+    if (n != t) {  // on the border, as mesh_raster.vert places it
+      const glm::vec2 uv = glm::clamp((glm::vec2(n) + 0.5f) / float(size), glm::vec2(0.0f), glm::vec2(1.0f));
+      const glsl::ProjectionLine line = glsl::projectionLine(cell.projection, li.face, uv);
+      lt.drawn[k] = line.start + std::max(storedFraction(rep, level, layer, uv), 0.0f) * line.length * line.dir;
     }
+  }
   const float spacing = 1.0f / float(size);
   Patch patch;
   std::vector<int>& vertexOf = patch.vertex_of;
-  vertexOf.assign(level.texelsPerLayer(), -1);
+  vertexOf.assign(pg.nodes(), -1);
   auto vertex = [&](size_t k) {
     if (vertexOf[k] >= 0) return uint32_t(vertexOf[k]);
     vertexOf[k] = int(patch.positions.size());
-    patch.positions.push_back(glsl::cellLocalToWorld(rep.grid_lo, rep.cell_size, ijk, lt.point[k]));
+    patch.positions.push_back(glsl::cellLocalToWorld(rep.grid_lo, rep.cell_size, ijk, lt.drawn[k]));
     patch.normals.push_back(lt.normal[k]);
-    const int i = int(k % size_t(size)), j = int(k / size_t(size));
-    patch.colors.push_back(glm::vec3(decodeColorSrgb8(level.color[level.index(li.face_layer, i, j)])));
+    const glm::ivec2 t = pg.texel(pg.node(k));
+    patch.colors.push_back(glm::vec3(decodeColorSrgb8(level.color[level.index(li.face_layer, t.x, t.y)])));
     return uint32_t(vertexOf[k]);
   };
-  for (int j = 0; j + 1 < size; ++j)
-    for (int i = 0; i + 1 < size; ++i) {
+  for (int j = 0; j + 1 < side; ++j)
+    for (int i = 0; i + 1 < side; ++i) {
       std::array<size_t, 4> k{};
-      std::array<glm::vec3, 4> p{}, nrm{};
+      std::array<glm::vec3, 4> p{}, d{}, nrm{};
       std::array<bool, 4> full{};
       int count = 0;
       for (int c = 0; c < 4; ++c) {
-        k[size_t(c)] = size_t(j + c / 2) * size_t(size) + size_t(i + c % 2);
+        k[size_t(c)] = size_t(j + c / 2) * size_t(side) + size_t(i + c % 2);
         full[size_t(c)] = lt.full[k[size_t(c)]];
         p[size_t(c)] = lt.point[k[size_t(c)]];
+        d[size_t(c)] = lt.drawn[k[size_t(c)]];
         nrm[size_t(c)] = lt.normal[k[size_t(c)]];
         count += full[size_t(c)] ? 1 : 0;
       }
@@ -126,32 +145,36 @@ Patch buildPatch(const Representation& rep, const DistanceLevel& level, uint32_t
         }
       }
       for (const Tri& t : tris) {
-        const glm::vec3 g = glm::cross(p[size_t(t[1])] - p[size_t(t[0])], p[size_t(t[2])] - p[size_t(t[0])]);
+        // Wound by the triangle as drawn (at a border group the tests' points coincide in pairs).
+        const glm::vec3 g = glm::cross(d[size_t(t[1])] - d[size_t(t[0])], d[size_t(t[2])] - d[size_t(t[0])]);
         const glm::vec3 facing = nrm[size_t(t[0])] + nrm[size_t(t[1])] + nrm[size_t(t[2])];
         glm::uvec3 tri(vertex(k[size_t(t[0])]), vertex(k[size_t(t[1])]), vertex(k[size_t(t[2])]));
         if (glm::dot(g, facing) < 0.0f) std::swap(tri.y, tri.z);
         patch.triangles.push_back(tri);
       }
     }
-  for (size_t k = 0; k < lt.full.size(); ++k) patch.isolated += lt.full[k] && vertexOf[k] < 0 ? 1 : 0;
+  for (size_t k = 0; k < lt.full.size(); ++k) {
+    const glm::ivec2 n = pg.node(k);
+    patch.isolated += lt.full[k] && vertexOf[k] < 0 && n == pg.texel(n) ? 1 : 0;
+  }
   return patch;
 }
 
-// Whether texels ka and kb (indices j * size + i) both lie on the same border row or column of the
-// face: an edge there is where the face's map ends, not a contour.
-bool alongFaceBorder(size_t ka, size_t kb, int size) {
-  const int ia = int(ka % size_t(size)), ja = int(ka / size_t(size));
-  const int ib = int(kb % size_t(size)), jb = int(kb / size_t(size));
-  const int last = size - 1;
+// Whether nodes ka and kb (indices y * side + x, PatchGrid) both lie on the same outer row or
+// column of the face's nodes: an edge there is where the face's map ends, not a contour.
+bool alongFaceBorder(size_t ka, size_t kb, int side) {
+  const int ia = int(ka % size_t(side)), ja = int(ka / size_t(side));
+  const int ib = int(kb % size_t(side)), jb = int(kb / size_t(side));
+  const int last = side - 1;
   return (ia == ib && (ia == 0 || ia == last)) || (ja == jb && (ja == 0 || ja == last));
 }
 
 // Closes the contours where a sheet turns back along the lines (see reconstruct.h).
 uint64_t stitchFolds(const Representation& rep, const std::vector<DistanceLayerInfo>& info,
-                     const std::vector<Patch>& patches, const std::vector<uint32_t>& base, int size,
+                     const std::vector<Patch>& patches, const std::vector<uint32_t>& base, int side,
                      ReconstructedMesh& out) {
   Mesh& m = out.mesh;
-  // Vertex -> texel, to find the same texel's vertex in the next crossing layer.
+  // Vertex -> node, to find the same node's vertex in the next crossing layer.
   std::vector<uint32_t> texelOf(m.positions.size());
   for (size_t layer = 0; layer < patches.size(); ++layer)
     for (size_t k = 0; k < patches[layer].vertex_of.size(); ++k)
@@ -172,7 +195,7 @@ uint64_t stitchFolds(const Representation& rep, const std::vector<DistanceLayerI
     if (next >= rep.crossingLayers(fl)) continue;
     const uint32_t nextLayer = rep.layer_count + rep.extraFirst(fl) + next - 1;
     const size_t ka = texelOf[e.a], kb = texelOf[e.b];
-    if (alongFaceBorder(ka, kb, size)) continue;
+    if (alongFaceBorder(ka, kb, side)) continue;
     const int va = patches[nextLayer].vertex_of[ka], vb = patches[nextLayer].vertex_of[kb];
     if (va < 0 || vb < 0) continue;
     const uint32_t a2 = base[nextLayer] + uint32_t(va), b2 = base[nextLayer] + uint32_t(vb);
@@ -227,12 +250,15 @@ std::vector<BoundaryEdge> boundaryEdges(const Mesh& mesh, const std::vector<uint
 }
 
 ReconstructedMesh reconstructMesh(const Representation& rep, const DistanceLevel& level, int levelIndex,
-                                  bool stitch_folds) {
+                                  const ReconstructOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   const std::vector<DistanceLayerInfo> info = distanceLayerInfo(rep);
+  PatchGrid pg;
+  pg.size = level.size;
+  pg.border = options.border_groups ? 1 : 0;
   std::vector<Patch> patches(info.size());
   tbb::parallel_for(size_t(0), info.size(), [&](size_t layer) {
-    patches[layer] = buildPatch(rep, level, uint32_t(layer), info[layer]);
+    patches[layer] = buildPatch(rep, level, uint32_t(layer), info[layer], pg);
   });
   ReconstructedMesh out;
   out.level = levelIndex;
@@ -254,7 +280,7 @@ ReconstructedMesh reconstructMesh(const Representation& rep, const DistanceLevel
     out.jump_groups += p.jumps;
     out.isolated_texels += p.isolated;
   }
-  if (stitch_folds) out.fold_quads = stitchFolds(rep, info, patches, bases, level.size, out);
+  if (options.stitch_folds) out.fold_quads = stitchFolds(rep, info, patches, bases, pg.side(), out);
   computeBounds(m);
   m.report.format = "reconstruction";
   m.report.vertices = int64_t(m.positions.size());
@@ -263,10 +289,10 @@ ReconstructedMesh reconstructMesh(const Representation& rep, const DistanceLevel
   return out;
 }
 
-ReconstructedMesh reconstructMesh(const Representation& rep, int level, bool stitch_folds) {
+ReconstructedMesh reconstructMesh(const Representation& rep, int level, const ReconstructOptions& options) {
   checkDistanceLevel(rep, level, "the model");
   const std::vector<DistanceLevel> all = buildDistanceLevels(rep, level + 1);
-  return reconstructMesh(rep, all.back(), level, stitch_folds);
+  return reconstructMesh(rep, all.back(), level, options);
 }
 
 }  // namespace cr

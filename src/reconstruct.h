@@ -22,8 +22,16 @@
 // on bunny00 it closes 10% of the cracks and lowers the original-to-reconstruction p99 from
 // 1.4e-3 to 9.2e-4 of the diagonal, but some quads bridge two unrelated sheets, and points on the
 // reconstruction's surface then lie farther from the original (p99 6.0e-5 to 1.6e-3), which is
-// worse. Neighbouring patches (the faces of one cell, the next cell's faces) are not stitched: each stops at its last texel center, half a texel
-// inside its face. Where they fail to meet is measured as cracks (point_distance.h, measureCracks).
+// worse.
+//
+// Seams (border groups, on by default): the groups go on past the last texel centers to the face's
+// border, as render --mode mesh draws them (gpu/mesh_raster.cpp, shaders/mesh_raster.vert), so that
+// the patches of neighbouring faces (of one cell, or of the next cell) meet instead of each stopping
+// at its last texel center, half a texel inside its face. A border corner takes its edge texel's
+// crossing, normal and color for the tests above, and sits on the face's border at the distance the
+// ray-cast search extrapolates there (storedFraction, distance_lod.h). Off, the mesh is the groups
+// between texel centers alone (the GPU's setBorderGroups(false)). Where patches still fail to meet
+// is measured as cracks (point_distance.h, measureCracks; results/reconstruction).
 #pragma once
 #include <cstdint>
 #include <vector>
@@ -57,11 +65,15 @@ std::vector<BoundaryEdge> boundaryEdges(const Mesh& mesh, const std::vector<uint
 // The key of an undirected edge.
 uint64_t edgeKey(uint32_t a, uint32_t b);
 
+struct ReconstructOptions {
+  bool border_groups = true;  // groups out to each face's border (see above), as render --mode mesh
+  bool stitch_folds = false;  // stitch the folds (see above; off by default, see results/reconstruction)
+};
+
 // The mesh of one level (levels from buildDistanceLevels(rep, ...)).
-// `stitch_folds` stitches the folds (see above; off by default, see results/reconstruction).
 ReconstructedMesh reconstructMesh(const Representation& rep, const DistanceLevel& level, int levelIndex,
-                                  bool stitch_folds = false);
+                                  const ReconstructOptions& options = {});
 // The same, building the levels it needs (checkDistanceLevel first).
-ReconstructedMesh reconstructMesh(const Representation& rep, int level, bool stitch_folds = false);
+ReconstructedMesh reconstructMesh(const Representation& rep, int level, const ReconstructOptions& options = {});
 
 }  // namespace cr

@@ -71,11 +71,23 @@ TEST(PointDistance, SphereSamplesAndDistances) {
   EXPECT_TRUE(std::isinf(bvh.distance(glm::vec3(0.0f, 3.0f, 0.0f), 1.0f)));  // nothing within 1
 }
 
+ReconstructOptions withoutBorderGroups() {
+  ReconstructOptions o;
+  o.border_groups = false;
+  return o;
+}
+
 TEST(Reconstruct, SphereInOneCellLiesWithinTheQuantizationError) {
   const Mesh sphere = makeIcosphere(4, 0.8f);
   const Representation rep = build(sphere, 1, 32);
-  const ReconstructedMesh rec = reconstructMesh(rep, 0);
-  // Every texel of the six faces sees the sphere once: 6 (T - 1)^2 quads, T^2 vertices per face.
+  // Every texel of the six faces sees the sphere once: with the border groups, (T + 1)^2 quads and
+  // (T + 2)^2 vertices per face (a row and a column more on every side, on the face's border).
+  const ReconstructedMesh bordered = reconstructMesh(rep, 0);
+  EXPECT_EQ(bordered.quads, 6u * 33u * 33u);
+  EXPECT_EQ(bordered.mesh.positions.size(), 6u * 34u * 34u);
+  // Without them, (T - 1)^2 quads and T^2 vertices, all at texel centers: those are the stored
+  // crossings, checked against the quantization bound (the border vertices are extrapolated).
+  const ReconstructedMesh rec = reconstructMesh(rep, 0, withoutBorderGroups());
   EXPECT_EQ(rec.quads, 6u * 31u * 31u);
   EXPECT_EQ(rec.mesh.positions.size(), 6u * 32u * 32u);
   EXPECT_EQ(rec.mesh.triangles.size(), 2u * rec.quads);
@@ -89,22 +101,37 @@ TEST(Reconstruct, SphereInOneCellLiesWithinTheQuantizationError) {
   for (size_t v = 0; v < rec.mesh.positions.size(); v += 97)
     EXPECT_GT(glm::dot(rec.mesh.normals[v], glm::normalize(rec.mesh.positions[v] - center)), 0.99f);
   EXPECT_GT(signedVolume(rec.mesh), 0.0);
+  // The border vertices lie on the border's projection lines at the ray-cast's extrapolated
+  // distance: off the sphere by the linear extrapolation's error over half a texel, second order
+  // in the pitch (measured 0.011 texels here); a tenth of a texel leaves a ninefold margin.
+  float worstBorder = 0.0f;
+  for (float d : original.distances(bordered.mesh.positions)) worstBorder = std::max(worstBorder, d);
+  EXPECT_LE(worstBorder, 0.1f * bordered.texel_world);
 }
 
-TEST(Reconstruct, ClosedMeshInOneCellAtLevelZeroHasNoCrackAboveOneTexel) {
-  // In one cell every seam is between two faces of the cell, which meet at the cube's edges; each
-  // patch stops at its last texel center, half a texel inside the face, so they end about one
-  // texel apart at most (measured 0.51 texels for both). Seams between cells, where the surface
-  // meets the shared plane at a grazing angle to the lines, are not stitched and can exceed
-  // that (results/reconstruction/README.md): this test is the one-cell case only.
+TEST(Reconstruct, ClosedMeshAtLevelZeroHasNoCrackAboveOneTexel) {
+  // The border groups take every patch out to its face's border, where the next face's (same cell)
+  // or the next cell's patch starts on the same extrapolated surface: measured at most 0.07 texels
+  // apart on these meshes at N = 1 to 4 (16 to 64 texels per face). Without them each patch stops
+  // half a texel inside its face, and two neighbours end up to one texel apart, over one where the
+  // seam is not at right angles to both faces' texel rows (N = 3: 816 and 864 cracks of 1.02 texels).
+  // Contours seen along the lines are another matter (a torus' inner equator seen from the faces
+  // above and below it: results/reconstruction/README.md); these spheres have none inside a face.
   for (const auto& [name, mesh] : {std::pair<const char*, Mesh>{"sphere", makeIcosphere(4, 0.8f)},
                                    {"bumpy sphere", makeBumpySphere(4, 0.8f, 0.05f, 3.0f)}}) {
-    const Representation rep = build(mesh, 1, 32);
-    const ReconstructedMesh rec = reconstructMesh(rep, 0);
-    const CrackStats cracks = measureCracks(device(), rec);
-    EXPECT_GT(cracks.boundary_edges, 0u) << name;  // the patches are not welded: their borders are seams
-    EXPECT_LE(cracks.max_texels, 1.0) << name << ": " << cracks.cracks << " cracks of " << cracks.boundary_edges;
-    EXPECT_EQ(cracks.cracks, 0u) << name;
+    for (int grid : {1, 2, 3, 4}) {
+      const Representation rep = build(mesh, grid, 32);
+      const CrackStats cracks = measureCracks(device(), reconstructMesh(rep, 0));
+      EXPECT_GT(cracks.boundary_edges, 0u) << name;  // the patches are not welded: their borders are seams
+      EXPECT_LE(cracks.max_texels, 1.0) << name << " N = " << grid << ": " << cracks.cracks << " cracks of "
+                                        << cracks.boundary_edges;
+      EXPECT_EQ(cracks.cracks, 0u) << name << " N = " << grid;
+      if (grid == 3) {  // the cracks the border groups close
+        const CrackStats before = measureCracks(device(), reconstructMesh(rep, 0, withoutBorderGroups()));
+        EXPECT_GT(before.cracks, 0u) << name;
+        EXPECT_GT(before.max_texels, 1.0) << name;
+      }
+    }
   }
 }
 
@@ -113,7 +140,9 @@ TEST(Reconstruct, FoldsBetweenCrossingLayersAreStitched) {
   // of the same texels up to the contour; the stitched folds join them there, and their edges are
   // then no longer boundary edges.
   const Representation rep = build(makeTorus(1.0f, 0.45f, 96, 48), 3, 32);
-  const ReconstructedMesh rec = reconstructMesh(rep, 0, true);
+  ReconstructOptions stitch;
+  stitch.stitch_folds = true;
+  const ReconstructedMesh rec = reconstructMesh(rep, 0, stitch);
   EXPECT_EQ(reconstructMesh(rep, 0).fold_quads, 0u);  // off by default
   EXPECT_GT(rec.fold_quads, 0u);
   const std::vector<BoundaryEdge> boundary = boundaryEdges(rec.mesh, rec.triangle_layer);
@@ -181,9 +210,10 @@ TEST(DistanceLevels, FacesFallFourfoldAndErrorGrowsWithTheLevel) {
     const ReconstructedMesh rec = reconstructMesh(rep, levels[l], int(l));
     const SurfaceDistance d = measureSurfaceDistance(device(), mesh, original, rec.mesh, 20000, 1);
     if (l > 0) {
-      // A level of size s has (s - 1)^2 quads per full face against (2s - 1)^2 one level finer:
-      // 4x at large s, (2s - 1)^2 / (s - 1)^2 = 9x at s = 2; jumps and borders move it a little.
-      const double s = double(rec.size), expected = (2 * s - 1) * (2 * s - 1) / ((s - 1) * (s - 1));
+      // A level of size s has (s + 1)^2 groups per full face with the border groups against
+      // (2s + 1)^2 one level finer: 4x at large s, (2s + 1)^2 / (s + 1)^2 = 2.8x at s = 2; jumps
+      // and the surface's outline on the faces move it a little.
+      const double s = double(rec.size), expected = (2 * s + 1) * (2 * s + 1) / ((s + 1) * (s + 1));
       const double ratio = double(previousFaces) / double(rec.mesh.triangles.size());
       EXPECT_NEAR(ratio, expected, 0.2 * expected) << "level " << l;
       // The distance error grows with the level, never shrinks (mean, both directions).
@@ -210,7 +240,14 @@ TEST(ExtractCli, WritesAMeshAndRefusesBadInput) {
       dir);
   ASSERT_EQ(ok.exit_code, 0) << ok.err;
   const Mesh out = loadMesh(dir.file("out.off"));
-  EXPECT_EQ(out.faceCount(), size_t(2 * 6 * 7 * 7));  // level 1: 8 x 8 texels per face
+  // Level 1: 8 x 8 texels per face, all on the sphere: 9 x 9 quads with the border groups, 7 x 7 without.
+  EXPECT_EQ(out.faceCount(), size_t(2 * 6 * 9 * 9));
+  const test::CommandResult inner = test::runCommand(
+      cli + " extract " + test::shellQuote(model) + " --lod 1 --no-border-groups -o " +
+          test::shellQuote(dir.file("inner.off")),
+      dir);
+  ASSERT_EQ(inner.exit_code, 0) << inner.err;
+  EXPECT_EQ(loadMesh(dir.file("inner.off")).faceCount(), size_t(2 * 6 * 7 * 7));
   EXPECT_NE(ok.out.find("cracks"), std::string::npos);
   EXPECT_NE(test::readFile(dir.file("m.json")).find("from_original"), std::string::npos);
   const test::CommandResult badLod =

@@ -31,7 +31,8 @@ struct ExtractArgs {
   std::string json;
   size_t samples = kDefaultDistanceSamples;
   bool all_levels = false;
-  bool stitch_folds = false;
+  ReconstructOptions options;
+  bool no_border_groups = false;
 };
 
 void printDistance(const char* what, const DistanceStats& s) {
@@ -65,7 +66,9 @@ void runExtract(const ExtractArgs& a) {
     if (a.out.empty()) return;
   }
   std::fprintf(stderr, "reconstructing %s at level %d of %d\n", a.model.c_str(), a.lod, levels);
-  const ReconstructedMesh rec = reconstructMesh(rep, a.lod, a.stitch_folds);
+  ReconstructOptions options = a.options;
+  options.border_groups = !a.no_border_groups;
+  const ReconstructedMesh rec = reconstructMesh(rep, a.lod, options);
   const CrackStats cracks = measureCracks(device, rec);
   if (!a.out.empty()) saveMesh(rec.mesh, a.out);
   std::printf("%s: level %d (%d x %d texels per face)\n", a.model.c_str(), rec.level, rec.size, rec.size);
@@ -124,9 +127,13 @@ void registerExtract(CLI::App& app) {
       ->check(CLI::PositiveNumber);
   sub->add_flag("--all-levels", args->all_levels,
                 "With --measure: measure every level (the accuracy report's table) instead of --lod alone");
-  sub->add_flag("--stitch-folds", args->stitch_folds,
+  sub->add_flag("--stitch-folds", args->options.stitch_folds,
                 "Stitch the folds between crossing layers (closes some cracks, bridges some wrong places: "
                 "results/reconstruction/README.md)");
+  sub->add_flag("--no-border-groups", args->no_border_groups,
+                "Stop each patch at its last texel centers, half a texel inside its face, instead of "
+                "going on to the face's border to meet the next patch (as render --mode mesh draws); for the "
+                "--lod mesh, not for --all-levels' table");
   sub->callback([args] { runExtract(*args); });
 }
 

@@ -107,28 +107,31 @@ TEST_F(MeshRasterGLTest, SphereAgreesWithTheAnalyticSphereAndTheRayCast) {
   }
 }
 
-// With the groups between texel centers alone (no border groups), the vertex shader makes the
-// triangles of src/reconstruct.h: the same rules, so the same count, but for a jump test or a
-// diagonal decided by float rounding on the other side (GLSL's own dot and cross): 0.1%.
+// With or without the border groups, the vertex shader makes the triangles of src/reconstruct.h
+// with the same option: the same rules, so the same count, but for a jump test or a diagonal
+// decided by float rounding on the other side (GLSL's own dot and cross): 0.1%.
 TEST_F(MeshRasterGLTest, DrawsTheCpuReconstructionsTriangles) {
   const Model m = sphereModel(2, 32);
   ReliefGpuBackend gpu(context(), m.rep);
-  for (int level : {0, 2}) {
-    MeshRasterBackend raster(context(), m.rep, gpu, level);
-    raster.setBorderGroups(false);
-    raster.setCountTriangles(true);
-    // Far enough out that the whole grid is in view: counting happens before clipping anyway.
-    const Camera cam = standardView(6, m.mesh.bounds, 32, 32);
-    std::vector<Hit> hits(size_t(cam.width) * cam.height);
-    raster.rasterize(cam, hits);
-    const ReconstructedMesh cpu = reconstructMesh(m.rep, level);
-    const double expected = double(2 * cpu.quads + cpu.corner_triangles);
-    std::printf("level %d: GPU %llu triangles, CPU %.0f\n", level,
-                static_cast<unsigned long long>(raster.lastTriangles()), expected);
-    EXPECT_NEAR(double(raster.lastTriangles()), expected, 1e-3 * expected + 1.0)
-        << "level " << level;
-    ASSERT_GT(expected, 0.0);
-  }
+  for (bool border : {false, true})
+    for (int level : {0, 2}) {
+      MeshRasterBackend raster(context(), m.rep, gpu, level);
+      raster.setBorderGroups(border);
+      raster.setCountTriangles(true);
+      // Far enough out that the whole grid is in view: counting happens before clipping anyway.
+      const Camera cam = standardView(6, m.mesh.bounds, 32, 32);
+      std::vector<Hit> hits(size_t(cam.width) * cam.height);
+      raster.rasterize(cam, hits);
+      ReconstructOptions options;
+      options.border_groups = border;
+      const ReconstructedMesh cpu = reconstructMesh(m.rep, level, options);
+      const double expected = double(2 * cpu.quads + cpu.corner_triangles);
+      std::printf("border %d level %d: GPU %llu triangles, CPU %.0f\n", int(border), level,
+                  static_cast<unsigned long long>(raster.lastTriangles()), expected);
+      EXPECT_NEAR(double(raster.lastTriangles()), expected, 1e-3 * expected + 1.0)
+          << "border " << border << " level " << level;
+      ASSERT_GT(expected, 0.0);
+    }
 }
 
 // Each level halves the map side, so a face's groups, (S + 1)^2 with the border ones, fall by
