@@ -5,8 +5,13 @@ import json
 import pathlib
 import sys
 
+# table.py [--dir SUBDIR] [MODEL...]: SUBDIR holds another run's JSON files (no_border_groups/: the
+# figures from before the border groups, `extract --no-border-groups`).
 here = pathlib.Path(__file__).parent
-models = sys.argv[1:] or ["bunny00", "armadillo", "refined_elephant", "knot1", "fandisk"]
+args = sys.argv[1:]
+if args[:1] == ["--dir"]:
+    here, args = here / args[1], args[2:]
+models = args or ["bunny00", "armadillo", "refined_elephant", "knot1", "fandisk"]
 
 
 def fmt(v):
