@@ -18,8 +18,8 @@
 // The triangles are those of src/reconstruct.h, the CPU reconstruction: a group whose four texels
 // hold the crossing and are joined (continuousSurface, distance_lod.h: the jump test the levels
 // are built with) gives two triangles, cut along the diagonal whose triangles agree best with the
-// stored normals; a group with exactly three joined texels gives one; any other gives none. One
-// addition (uBorder = 1): the groups go on past the last texel centers to the face's border,
+// stored normals; a group with exactly three joined texels gives one; any other gives none. With
+// the border groups (uBorder = 1, as extract's default ReconstructOptions): the groups go on past the last texel centers to the face's border,
 // where a corner takes its edge texel's data for the tests and sits at the border on the
 // distance relief_trace.glsl's reliefStoredFraction extrapolates there, the surface the ray-cast
 // search sees; so the patches of neighbouring faces and cells meet instead of leaving a one-texel
@@ -32,7 +32,7 @@ layout(std430, binding = kMeshLayerBinding) readonly buffer MeshLayers {
   uvec4 meshLayers[];  // per distance layer: face layer, G index, face, crossing
 };
 
-uniform int uBorder;  // 1: groups out to the face border (see above); 0: the CPU's groups alone
+uniform int uBorder;  // 1: groups out to the face border (see above); 0: the texel groups alone
 
 out vec3 cPoint;   // the texel's surface point, cell-local (the jump test's point)
 out vec3 cNormal;  // its stored normal
