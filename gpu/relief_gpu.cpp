@@ -300,8 +300,12 @@ void ReliefGpuBackend::uploadMapBuffers(const Representation& rep) {
 }
 
 std::vector<ShaderDefine> ReliefGpuBackend::shaderDefines() const {
-  if (map_storage_ == MapStorage::Buffers) return {{"RELIEF_MAPS_IN_BUFFERS", ""}};
-  return {};
+  std::vector<ShaderDefine> defines;
+  if (map_storage_ == MapStorage::Buffers) defines.push_back({"RELIEF_MAPS_IN_BUFFERS", ""});
+  // A constant, not a uniform: llvmpipe ran the solid search at half speed with the two-sided
+  // branches present behind a uniform (bunny00 view 6, 512^2: 0.78 M against 1.54 M rays/s).
+  if (two_sided_) defines.push_back({"RELIEF_TWO_SIDED", ""});
+  return defines;
 }
 
 ReliefGpuBackend::~ReliefGpuBackend() {
@@ -323,7 +327,6 @@ void ReliefGpuBackend::setSearchUniforms(const GlProgram& p) const {
   p.setUniform("uLinearSteps", options_.linear_steps);
   p.setUniform("uBinarySteps", options_.binary_steps);
   p.setUniform("uLayerCount", layer_count_);
-  p.setUniform("uTwoSided", two_sided_ ? 1 : 0);
   p.setUniform("uMapTileShiftX", tile_shift_x_);
   p.setUniform("uMapTileShiftSlice", tile_shift_slice_);
 }

@@ -36,7 +36,7 @@ void main() {
     P.linearSteps = uLinearSteps;
     P.binarySteps = uBinarySteps;
     P.layerCount = uLayerCount;
-    P.twoSided = uTwoSided != 0;
+    P.twoSided = kReliefTwoSided;
     h = traceRelief(P, ray.originTmin.xyz, ray.directionTmax.xyz, ray.originTmin.w,
                     ray.directionTmax.w);
   }

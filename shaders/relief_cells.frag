@@ -43,7 +43,7 @@ void main() {
   P.linearSteps = uLinearSteps;
   P.binarySteps = uBinarySteps;
   P.layerCount = uLayerCount;
-  P.twoSided = uTwoSided != 0;
+  P.twoSided = kReliefTwoSided;
   ReliefHit h = reliefMiss();
   if (ray.directionTmax.w > ray.originTmin.w) {
     h = traceRelief(P, ray.originTmin.xyz, ray.directionTmax.xyz, ray.originTmin.w,

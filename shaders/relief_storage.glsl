@@ -43,7 +43,12 @@ uniform int uMapSize;
 uniform int uLinearSteps;
 uniform int uBinarySteps;
 uniform int uLayerCount;
-uniform int uTwoSided;
+// SurfaceRule::TwoSided as a compile-time constant, so the solid search carries no two-sided code.
+#ifdef RELIEF_TWO_SIDED
+const bool kReliefTwoSided = true;
+#else
+const bool kReliefTwoSided = false;
+#endif
 
 #ifdef RELIEF_MAPS_IN_BUFFERS
 // Representation order (representation.h): layer-major, row-major. uint arithmetic: the backend
