@@ -1119,9 +1119,13 @@ void saveMesh(const Mesh& mesh, const std::string& path) {
     // OpenMesh's halfedge mesh cannot hold a third face on an edge: that face gets its own
     // vertices, as when OpenMesh reads such a file.
     for (auto& h : v) {
-      const auto copy = om.add_vertex(om.point(h));
-      om.set_normal(copy, om.normal(h));
-      om.set_color(copy, om.color(h));
+      // By value: add_vertex may grow the property arrays that om.point(h) refers into.
+      const WriteMesh::Point point = om.point(h);
+      const WriteMesh::Normal normal = om.normal(h);
+      const WriteMesh::Color color = om.color(h);
+      const auto copy = om.add_vertex(point);
+      om.set_normal(copy, normal);
+      om.set_color(copy, color);
       h = copy;
     }
     om.add_face(v[0], v[1], v[2]);

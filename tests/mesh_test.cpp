@@ -557,6 +557,32 @@ TEST(MeshSave, RoundTripEveryFormat) {
   EXPECT_EQ(files, 5);
 }
 
+// Many faces on one edge: every face past the second gets its own three vertices in the writer's
+// halfedge mesh, so its vertex arrays grow far past what was reserved while faces are added. The
+// copies must carry their positions (they once read the point through a reference that the
+// growth left dangling: a crash on refined_elephant's reconstruction). 20,000 faces make the
+// arrays larger than the allocator's mmap threshold, so a dangling read faults at once.
+TEST(MeshSave, ManyFacesOnOneEdgeKeepTheirPositions) {
+  TempDir dir;
+  Mesh fan;
+  fan.positions = {{0.0f, 0.0f, 0.0f}, {0.0f, 0.0f, 1.0f}};
+  const int n = 20000;
+  for (int i = 0; i < n; ++i) {
+    const float a = 6.2831853f * float(i) / float(n);
+    fan.positions.push_back({std::cos(a), std::sin(a), 0.5f});
+    fan.triangles.push_back({0u, 1u, uint32_t(2 + i)});
+  }
+  fan.normals.assign(fan.positions.size(), glm::vec3(0.0f, 0.0f, 1.0f));
+  fan.colors.assign(fan.positions.size(), glm::vec3(1.0f));
+  const std::string path = dir.file("fan.ply");
+  saveMesh(fan, path);
+  const Mesh back = loadMesh(path);
+  ASSERT_EQ(back.faceCount(), fan.faceCount());
+  for (size_t t = 0; t < fan.triangles.size(); t += 997)
+    for (int c = 0; c < 3; ++c)
+      ASSERT_EQ(back.positions[back.triangles[t][c]], fan.positions[fan.triangles[t][c]]) << "face " << t;
+}
+
 TEST(MeshSave, ErrorsNameTheFile) {
   TempDir dir;
   const Mesh m = makeIcosphere(0);
