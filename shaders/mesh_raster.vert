@@ -76,6 +76,11 @@ void main() {
     float f = reliefStoredFraction(layer, cUV, size);
     ProjectionLine edge = projectionLine(proj, face, cUV);
     at = edge.start + max(f, 0.0f) * edge.length * edge.dir;
+    // Extrapolated across a jump (the last two texels on different sheets), the corner leaves the
+    // surface: it keeps the edge texel's own distance instead (continuousSurface's test).
+    if (abs(dot(at - cPoint, cNormal)) > 1.0f / float(size)) {
+      at = edge.start + (float(code) / 65534.0f) * edge.length * edge.dir;
+    }
   }
   int cellIndex = int(reliefCells[grey].meta.w);
   int N = uGridN;

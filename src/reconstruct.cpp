@@ -85,6 +85,9 @@ Patch buildPatch(const Representation& rep, const DistanceLevel& level, uint32_t
       const glm::vec2 uv = glm::clamp((glm::vec2(n) + 0.5f) / float(size), glm::vec2(0.0f), glm::vec2(1.0f));
       const glsl::ProjectionLine line = glsl::projectionLine(cell.projection, li.face, uv);
       lt.drawn[k] = line.start + std::max(storedFraction(rep, level, layer, uv), 0.0f) * line.length * line.dir;
+      // Extrapolated across a jump, the corner keeps the edge texel's own distance.
+      if (!continuousSurface(lt.point[k], lt.normal[k], lt.drawn[k], lt.normal[k], 1.0f / float(size)))
+        lt.drawn[k] = line.start + float(code) / float(kDistanceMaxCode) * line.length * line.dir;
     }
   }
   const float spacing = 1.0f / float(size);
