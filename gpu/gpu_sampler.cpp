@@ -12,6 +12,7 @@
 #include "error.h"
 #include "gpu_sampler_layout.h"
 #include "representation.h"
+#include "stopwatch.h"
 
 namespace cr {
 
@@ -41,10 +42,6 @@ const std::vector<std::string> kCommonFiles = {"projection.glsl", "sampler_layou
 std::vector<std::string> withCommon(std::vector<std::string> files, const char* last) {
   files.push_back(last);
   return files;
-}
-
-double secondsSince(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
 // The perspective, planar and parallel cells' program (sampler.vert, sampler.frag) or the axial

@@ -9,6 +9,7 @@
 #include "error.h"
 #include "glsl_compat.h"
 #include "octahedral.h"
+#include "stopwatch.h"
 
 namespace cr {
 
@@ -19,10 +20,6 @@ namespace glsl {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-double secondsSince(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
 
 // The warm-up's image side: a few fragments of every triangle kind make the driver compile all.
 constexpr int kWarmUpImageSide = 16;

@@ -11,6 +11,7 @@
 
 #include "error.h"
 #include "relief_gpu_layout.h"
+#include "stopwatch.h"
 
 namespace cr {
 
@@ -47,10 +48,6 @@ constexpr GLuint kLocalSize = 64;
 const std::vector<std::string> kSearchFiles = {"projection.glsl", "octahedral.glsl",
                                                "relief_layout.glsl", "relief_storage.glsl",
                                                "relief_trace.glsl"};
-
-double secondsSince(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
 
 int log2Ceil(size_t v) {
   int k = 0;

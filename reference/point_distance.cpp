@@ -12,6 +12,7 @@
 #include <tbb/parallel_for.h>
 
 #include "distance_lod.h"
+#include "stopwatch.h"
 
 namespace cr {
 
@@ -26,10 +27,6 @@ struct QueryState {
   const uint32_t* patch;  // nullptr: no patches
   uint32_t skip;
 };
-
-double secondsSince(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 }  // namespace
 

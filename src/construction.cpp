@@ -10,6 +10,7 @@
 #include "checksum.h"
 #include "embree_scene.h"
 #include "error.h"
+#include "stopwatch.h"
 
 namespace cr {
 
@@ -19,10 +20,6 @@ using Clock = std::chrono::steady_clock;
 
 static_assert(BuildOptions{}.overlap_threshold == kDefaultOverlapThreshold,
               "representation.h's default must be the documented one");
-
-double secondsSince(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
 
 std::string percent(double ratio) {
   char buf[32];

@@ -11,6 +11,7 @@
 #include "cells.h"
 #include "octahedral.h"
 #include "sampling.h"
+#include "stopwatch.h"
 
 namespace cr {
 
@@ -288,7 +289,7 @@ ReconstructedMesh reconstructMesh(const Representation& rep, const DistanceLevel
   m.report.format = "reconstruction";
   m.report.vertices = int64_t(m.positions.size());
   m.report.triangles = int64_t(m.triangles.size());
-  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  out.seconds = secondsSince(start);
   return out;
 }
 

@@ -18,6 +18,7 @@
 #include "mesh.h"
 #include "point_distance.h"
 #include "reconstruct.h"
+#include "stopwatch.h"
 
 namespace cr::cmd {
 
@@ -102,7 +103,7 @@ void runExtract(const ExtractArgs& a) {
   }
   if (!a.out.empty()) std::printf("  wrote %s\n", a.out.c_str());
   std::printf("  time %.3f s (reconstruction %.3f s)\n",
-              std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), rec.seconds);
+              secondsSince(t0), rec.seconds);
 }
 
 }  // namespace

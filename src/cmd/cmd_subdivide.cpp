@@ -11,6 +11,7 @@
 #include "commands.h"
 #include "error.h"
 #include "mesh.h"
+#include "stopwatch.h"
 
 namespace cr::cmd {
 
@@ -27,10 +28,6 @@ struct SubdivideArgs {
   std::string out;
   int levels = 1;
 };
-
-double secondsSince(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
 
 void runSubdivide(const SubdivideArgs& a) {
   // Refuse an output we cannot write before the work, not after it.
