@@ -11,6 +11,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include "compare.h"
 #include "distance_lod.h"
 #include "stopwatch.h"
 
@@ -151,14 +152,10 @@ DistanceStats distanceStats(std::vector<float> distances, double scale) {
   DistanceStats s;
   s.points = distances.size();
   if (distances.empty()) return s;
-  double sum = 0.0;
-  for (float d : distances) sum += double(d);
-  s.mean = sum / double(distances.size()) / scale;
-  // Nearest rank: the smallest value with at least 99% of the values at or below it.
-  const size_t rank = size_t(std::ceil(0.99 * double(distances.size())));
-  std::nth_element(distances.begin(), distances.begin() + std::ptrdiff_t(rank - 1), distances.end());
-  s.p99 = double(distances[rank - 1]) / scale;
-  s.max = double(*std::max_element(distances.begin(), distances.end())) / scale;
+  const Distribution d = summarize(distances);  // nearest-rank percentiles, as compare's
+  s.mean = d.mean / scale;
+  s.p99 = d.p99 / scale;
+  s.max = d.max / scale;
   return s;
 }
 
