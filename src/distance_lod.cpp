@@ -10,32 +10,10 @@
 #include "error.h"
 #include "octahedral.h"
 #include "projection.h"
+#include "relief_cpu_env.h"
 #include "sampling.h"
 
 namespace cr {
-
-namespace glsl {
-
-// The storage functions relief_trace.glsl expects, over one level's maps (the cell records from the
-// representation); the shader text is included inside the struct so its functions become members.
-// Only the map lookups are used here: no search runs, so no cell is entered.
-struct DistanceLevelStorage {
-  const Representation& rep;
-  const DistanceLevel& level;
-
-  size_t at(int layer, ivec2 t) const { return level.index(uint32_t(layer), t.x, t.y); }
-  int reliefCellEntry(ivec3) const { return kReliefWhite; }
-  CellProjection reliefCellProjection(int g) const { return rep.cells[size_t(g)].projection; }
-  int reliefFirstLayer(int g) const { return int(rep.cells[size_t(g)].first_layer); }
-  uint reliefFaceLayers(int layer) const { return rep.face_layers[size_t(layer)]; }
-  uint reliefDistanceCode(int layer, ivec2 t) const { return level.distance[at(layer, t)]; }
-  uint reliefNormalCode(int layer, ivec2 t) const { return level.normal[at(layer, t)]; }
-  uint reliefColorCode(int layer, ivec2 t) const { return level.color[at(layer, t)]; }
-
-#include "relief_trace.glsl"
-};
-
-}  // namespace glsl
 
 namespace {
 
@@ -201,8 +179,11 @@ glm::vec3 texelSurfacePoint(const glsl::CellProjection& projection, int face, gl
 }
 
 float storedFraction(const Representation& rep, const DistanceLevel& level, uint32_t layer, glm::vec2 uv) {
-  glsl::DistanceLevelStorage storage{rep, level};  // the shader's functions are not const members
-  return storage.reliefStoredFraction(int(layer), uv, level.size);
+  // No search runs here, so no cell is entered: the entry table is left out.
+  glsl::ReliefCpuEnv env{nullptr,          rep.cells.data(),       level.distance.data(),
+                         level.normal.data(), level.color.data(), rep.face_layers.data(),
+                         rep.grid_n,       level.size};
+  return env.reliefStoredFraction(int(layer), uv, level.size);
 }
 
 bool continuousSurface(glm::vec3 pa, glm::vec3 na, glm::vec3 pb, glm::vec3 nb, float spacing) {

@@ -4,40 +4,9 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
-#include "octahedral.h"
-#include "projection.h"
+#include "relief_cpu_env.h"
 
 namespace cr {
-
-namespace glsl {
-
-// The storage functions relief_trace.glsl expects, over the Representation's arrays; the shader
-// text is included inside the struct so its functions become members that can reach them.
-struct ReliefCpuEnv {
-  const int32_t* entries;
-  const GreyCellRecord* cells;
-  const uint16_t* distance;
-  const uint32_t* normal;
-  const uint32_t* color;
-  const uint32_t* face_layers;
-  int n;
-  int map_size;
-
-  size_t texel(int layer, ivec2 t) const {
-    return (size_t(layer) * size_t(map_size) + size_t(t.y)) * size_t(map_size) + size_t(t.x);
-  }
-  int reliefCellEntry(ivec3 c) const { return entries[c.x + n * (c.y + n * c.z)]; }
-  CellProjection reliefCellProjection(int g) const { return cells[g].projection; }
-  int reliefFirstLayer(int g) const { return int(cells[g].first_layer); }
-  uint reliefFaceLayers(int layer) const { return face_layers[layer]; }
-  uint reliefDistanceCode(int layer, ivec2 t) const { return distance[texel(layer, t)]; }
-  uint reliefNormalCode(int layer, ivec2 t) const { return normal[texel(layer, t)]; }
-  uint reliefColorCode(int layer, ivec2 t) const { return color[texel(layer, t)]; }
-
-#include "relief_trace.glsl"
-};
-
-}  // namespace glsl
 
 std::vector<int32_t> buildCellEntryTable(const Representation& rep) {
   const size_t n = size_t(rep.grid_n);
