@@ -82,9 +82,8 @@ std::optional<GridResult> buildOneGrid(const Mesh& mesh, const EmbreeScene* scen
     maps = hooks.sampler(grid, options.texture_size, hooks.onSampling);
   } else {
     LineTracer tracer(*scene, grid.cells.grid, hooks.call);
-    const SurfaceRule surface = resolveSurfaceRule(options.surface, mesh);
     maps = sampleMaps(tracer, grid.faces, grid.cells.greyCount(), options.texture_size,
-                      options.max_layers, hooks.onSampling, surface);
+                      options.max_layers, hooks.onSampling, options.surface);
   }
   const size_t texels = grid.faces.size() * size_t(options.texture_size) *
                         size_t(options.texture_size);
@@ -231,8 +230,11 @@ Representation buildRepresentation(const Mesh& mesh, const BuildOptions& options
                                    EmbreeDevice& device, const BuildHooks& hooks,
                                    BuildReport* report) {
   checkBuildOptions(options);
+  // The grids are built with the surface rule resolved (never Auto); rep.options keeps the request.
+  BuildOptions resolved = options;
+  resolved.surface = resolveSurfaceRule(options.surface, mesh);
   // A MapSampler (the GPU sampler) decides an external face's empty lines as a solid's.
-  if (hooks.sampler && resolveSurfaceRule(options.surface, mesh) == SurfaceRule::TwoSided)
+  if (hooks.sampler && resolved.surface == SurfaceRule::TwoSided)
     throw Error(ExitCode::Usage,
                 "The map sampler has no two-sided rule: build this open mesh with the Embree "
                 "sampler, or as a solid (surface rule solid).");
@@ -249,14 +251,14 @@ Representation buildRepresentation(const Mesh& mesh, const BuildOptions& options
 
   std::optional<GridResult> best;
   if (options.grid > 0) {
-    best = buildOneGrid(mesh, tracedScene, options.grid, options, hooks, false, nullptr);
+    best = buildOneGrid(mesh, tracedScene, options.grid, resolved, hooks, false, nullptr);
     rp.trials.push_back(best->trial);
     rp.stop_reason = "fixed grid";
   } else {
     for (int n = 1;; n *= 2) {
       std::string refusal;
       std::optional<GridResult> r =
-          buildOneGrid(mesh, tracedScene, n, options, hooks, best.has_value(), &refusal);
+          buildOneGrid(mesh, tracedScene, n, resolved, hooks, best.has_value(), &refusal);
       if (!r) {
         rp.stop_reason = "stopped at N = " + std::to_string(best->trial.n) + ": " + refusal;
         break;
@@ -279,7 +281,7 @@ Representation buildRepresentation(const Mesh& mesh, const BuildOptions& options
   }
   Representation rep = std::move(best->rep);
   rep.options = options;
-  rep.surface = resolveSurfaceRule(options.surface, mesh);
+  rep.surface = resolved.surface;
   rep.stats.source_faces = mesh.faceCount();
   rp.total_seconds = secondsSince(t0);
   return rep;
