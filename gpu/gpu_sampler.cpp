@@ -111,7 +111,7 @@ glsl::SamplerGpuFace faceRecord(const CellComplex& cells, const DomainFace& f) {
   r.axis = glm::vec4(f.projection.axis, 0.0f);
   r.cell = glm::ivec4(f.cell, f.face);
   r.meta = glm::uvec4(uint32_t(f.projection.kind), f.projection.domainMask,
-                      cells.triangleOffsets[f.grey], isExternal(cells, f) ? 1u : 0u);
+                      cells.triangleOffsets[f.grey], 0u);
   return r;
 }
 

@@ -33,8 +33,8 @@ const int kSamplerSampleAttachment = 0;
 const float kSamplerEdgeSlackTexels = 0.0625f;
 
 // representation.h's face point status in the color's alpha byte: the rule that decided it when
-// inside, 255 minus the rule when outside; the fragment shader decides by these two rules.
-const uint kSamplerStatusExternalFace = 0u;  // StatusRule::ExternalFace
+// inside, 255 minus the rule when outside; the fragment shader decides by the first crossing (the
+// caller settles the empty texels).
 const uint kSamplerStatusFirstCrossing = 1u;  // StatusRule::FirstCrossing
 
 // representation.h kDistanceMaxCode: a distance is stored as round(d / L * this).
@@ -53,5 +53,5 @@ struct SamplerGpuFace {
   vec4 axis;    // xyz: CellProjection.axis
   ivec4 cell;   // xyz: the G cell's grid coordinates, w: the face (projection.glsl numbering)
   uvec4 meta;   // x: CellProjection.kind, y: domainMask, z: the face's first triangle in
-                // samplerDrawTriangles (indexed draws), w: 1 on an external face
+                // samplerDrawTriangles (indexed draws), w: unused
 };
