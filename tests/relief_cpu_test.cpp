@@ -14,26 +14,15 @@
 #include "mesh.h"
 #include "procedural.h"
 #include "relief_cpu.h"
+#include "sphere_model.h"
 
 namespace cr {
 namespace {
 
-constexpr float kRadius = 1.0f;
+constexpr float kRadius = test::kSphereRadius;
+using SphereModel = test::MeshModel;
 
-struct SphereModel {
-  Mesh mesh;
-  Representation rep;
-};
-
-SphereModel buildSphere(int grid, int tex) {
-  static EmbreeDevice device;
-  SphereModel m{makeIcosphere(6, kRadius), {}};
-  BuildOptions o;
-  o.grid = grid;
-  o.texture_size = tex;
-  m.rep = buildRepresentation(m.mesh, o, device);
-  return m;
-}
+SphereModel buildSphere(int grid, int tex) { return test::buildSphereModel(grid, tex, 6); }
 
 // Error bound of a relief hit on the sphere: the tessellation (icosphere level 6 lies within
 // 1.2e-4 of the sphere), plus the distance quantum (L / 65534 with L <= sqrt(3)/2 cell), plus

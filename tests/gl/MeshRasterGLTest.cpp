@@ -19,6 +19,7 @@
 #include "procedural.h"
 #include "reconstruct.h"
 #include "relief_gpu.h"
+#include "sphere_model.h"
 #include "test_util.h"
 
 namespace cr {
@@ -26,23 +27,11 @@ namespace {
 
 class MeshRasterGLTest : public test::GlTest {};
 
-constexpr float kRadius = 1.0f;
-
-struct Model {
-  Mesh mesh;
-  Representation rep;
-};
+constexpr float kRadius = test::kSphereRadius;
+using Model = test::MeshModel;
 
 // Each test builds its own sphere (each takes well under a second at these sizes).
-Model sphereModel(int grid, int tex) {
-  static EmbreeDevice device;
-  BuildOptions options;
-  options.grid = grid;
-  options.texture_size = tex;
-  Mesh mesh = makeIcosphere(5, kRadius);
-  Representation rep = buildRepresentation(mesh, options, device);
-  return Model{std::move(mesh), std::move(rep)};
-}
+Model sphereModel(int grid, int tex) { return test::buildSphereModel(grid, tex, 5); }
 
 // Distance from the sphere's center to the ray's line: R at the silhouette.
 float rayCenterDistance(const Ray& r) { return glm::length(glm::cross(-r.o, r.d)); }

@@ -20,6 +20,7 @@
 #include "relief_cpu.h"
 #include "relief_gpu.h"
 #include "relief_gpu_layout.h"
+#include "sphere_model.h"
 #include "synthetic_representation.h"
 
 namespace cr {
@@ -27,7 +28,7 @@ namespace {
 
 class ReliefGLTest : public test::GlTest {};
 
-constexpr float kRadius = 1.0f;
+constexpr float kRadius = test::kSphereRadius;
 
 // GPU and CPU run the same text, but GLSL allows 2.5-ulp divisions, its own sqrt, and contracts
 // a * b + c into fused multiply-adds where C++ does not: a sample right at the stored surface can
@@ -42,10 +43,7 @@ constexpr float kPositionTolCells = 1e-4f;
 // interval on a T = 16 model (RenderCliGLTest), so drivers that round differently get 0.1%.
 constexpr double kMaxPositionOutliers = 0.001;
 
-struct Model {
-  Mesh mesh;
-  Representation rep;
-};
+using Model = test::MeshModel;
 
 EmbreeDevice& embreeDevice() {
   static EmbreeDevice device;
@@ -56,11 +54,7 @@ const Model& sphereModel(int grid, int tex) {
   static std::map<std::pair<int, int>, Model> cache;
   auto it = cache.find({grid, tex});
   if (it != cache.end()) return it->second;
-  Model m{makeIcosphere(6, kRadius), {}};
-  BuildOptions o;
-  o.grid = grid;
-  o.texture_size = tex;
-  m.rep = buildRepresentation(m.mesh, o, embreeDevice());
+  Model m = test::buildSphereModel(grid, tex, 6);
   return cache.emplace(std::make_pair(grid, tex), std::move(m)).first->second;
 }
 

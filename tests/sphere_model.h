@@ -1,0 +1,34 @@
+// SPDX-License-Identifier: MIT
+// A unit icosphere and its representation at a given grid and texture size: the model most
+// search and raster tests check against the analytic sphere.
+#pragma once
+#include <utility>
+
+#include "construction.h"
+#include "embree_scene.h"
+#include "mesh.h"
+#include "procedural.h"
+#include "representation.h"
+
+namespace cr::test {
+
+inline constexpr float kSphereRadius = 1.0f;
+
+// A mesh and the representation built from it.
+struct MeshModel {
+  Mesh mesh;
+  Representation rep;
+};
+
+// `subdivisions`: the makeIcosphere level (each level quarters the triangles' area).
+inline MeshModel buildSphereModel(int grid, int tex, int subdivisions) {
+  static EmbreeDevice device;
+  MeshModel m{makeIcosphere(subdivisions, kSphereRadius), {}};
+  BuildOptions o;
+  o.grid = grid;
+  o.texture_size = tex;
+  m.rep = buildRepresentation(m.mesh, o, device);
+  return m;
+}
+
+}  // namespace cr::test
