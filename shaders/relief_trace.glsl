@@ -42,6 +42,9 @@ struct ReliefParams {
   int binarySteps;  // bisections of the interval holding the first crossing
   int layerCount;   // domain faces: distance/normal layers past these hold the extra crossings
   bool twoSided;    // SurfaceRule::TwoSided (representation.h): the state is local to each G cell
+  int subcells;     // B: sub-cells per G cell side of the skip tables (relief_skip.glsl)
+  bool raysFromOutside;  // every ray starts outside the grid (a camera's, from an eye outside it):
+                         // the skip search then needs no start rule (relief_skip.glsl)
 };
 
 struct ReliefSample {
@@ -241,12 +244,19 @@ CR_CPU_GPU int reliefMaxLinearSamples(ReliefParams P) {
   return 2 * P.gridN * (P.linearSteps + 3) + 4 + (P.twoSided ? 3 * P.gridN : 0);
 }
 
-CR_CPU_GPU ReliefHit traceRelief(ReliefParams P, vec3 o, vec3 d, float tmin, float tmax) {
-  ReliefHit h = reliefMiss();
+// The part of (tmin, tmax] inside the grid's cube, (t0, t1); empty when t0 >= t1. The ray comes
+// from outside the grid exactly when t0 > tmin.
+CR_CPU_GPU vec2 reliefGridSpan(ReliefParams P, vec3 o, vec3 d, float tmin, float tmax) {
   vec3 hi = P.gridLo + vec3(P.cellSize * float(P.gridN));
   vec2 span = reliefBoxInterval(P.gridLo, hi, o, d);
-  float t0 = max(span.x, tmin);
-  float t1 = min(span.y, tmax);
+  return vec2(max(span.x, tmin), min(span.y, tmax));
+}
+
+CR_CPU_GPU ReliefHit traceRelief(ReliefParams P, vec3 o, vec3 d, float tmin, float tmax) {
+  ReliefHit h = reliefMiss();
+  vec2 span = reliefGridSpan(P, o, d, tmin, tmax);
+  float t0 = span.x;
+  float t1 = span.y;
   if (!(t0 < t1)) {
     return h;
   }
@@ -258,7 +268,7 @@ CR_CPU_GPU ReliefHit traceRelief(ReliefParams P, vec3 o, vec3 d, float tmin, flo
   h.samples = s.grey >= 0 ? 1.0f : 0.0f;
   bool state = s.inside;
   bool inStartBand = false;
-  if (span.x > tmin) {
+  if (t0 > tmin) {
     // The ray comes from outside the grid, so from outside the solid; two-sided, the state is the
     // side of the entry cell's sheets it enters on.
     state = P.twoSided ? s.inside : false;
@@ -270,7 +280,7 @@ CR_CPU_GPU ReliefHit traceRelief(ReliefParams P, vec3 o, vec3 d, float tmin, flo
   // on the surface (a secondary ray whose origin's line does not see the sheet it leaves): a first
   // crossing within the band of the origin is then that surface, and the search goes on past it
   // (FINDINGS.md section 8: ignore crossings within the representation's error of the origin).
-  bool maySelfHit = span.x <= tmin && s.grey >= 0 && !inStartBand;
+  bool maySelfHit = t0 <= tmin && s.grey >= 0 && !inStartBand;
 
   float tPrev = t0;
   int maxSamples = reliefMaxLinearSamples(P);

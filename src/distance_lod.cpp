@@ -179,10 +179,12 @@ glm::vec3 texelSurfacePoint(const glsl::CellProjection& projection, int face, gl
 }
 
 float storedFraction(const Representation& rep, const DistanceLevel& level, uint32_t layer, glm::vec2 uv) {
-  // No search runs here, so no cell is entered: the entry table is left out.
-  glsl::ReliefCpuEnv env{nullptr,          rep.cells.data(),       level.distance.data(),
-                         level.normal.data(), level.color.data(), rep.face_layers.data(),
-                         rep.grid_n,       level.size};
+  // No search runs here, so no cell is entered: the entry tables are left out. The level's maps.
+  glsl::ReliefCpuEnv env = reliefCpuEnv(rep, nullptr, nullptr);
+  env.distance = level.distance.data();
+  env.normal = level.normal.data();
+  env.color = level.color.data();
+  env.map_size = level.size;
   return env.reliefStoredFraction(int(layer), uv, level.size);
 }
 

@@ -40,6 +40,7 @@ using glm::cross;
 using glm::dot;
 using glm::findLSB;
 using glm::floor;
+using glm::greaterThanEqual;
 using glm::length;
 using glm::max;
 using glm::min;

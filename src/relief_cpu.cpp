@@ -16,29 +16,61 @@ std::vector<int32_t> buildCellEntryTable(const Representation& rep) {
   return entries;
 }
 
+const char* reliefSearchName(ReliefSearch s) { return s == ReliefSearch::Skip ? "skip" : "linear"; }
+
+glsl::ReliefCpuEnv reliefCpuEnv(const Representation& rep, const int32_t* entries,
+                                const SkipGrid* skip) {
+  glsl::ReliefCpuEnv env;
+  env.entries = entries;
+  env.cells = rep.cells.data();
+  env.distance = rep.distance.data();
+  env.normal = rep.normal.data();
+  env.color = rep.color.data();
+  env.face_layers = rep.face_layers.data();
+  env.n = rep.grid_n;
+  env.map_size = rep.texture_size;
+  if (skip) {
+    env.skip_entries = skip->entries.data();
+    env.subcell_codes = skip->codes.data();
+    env.subcells = skip->subcells;
+  }
+  return env;
+}
+
+glsl::ReliefCpuEnv::ReliefParams reliefParams(const Representation& rep,
+                                              const ReliefSearchOptions& options, int subcells) {
+  glsl::ReliefCpuEnv::ReliefParams params;
+  params.gridLo = rep.grid_lo;
+  params.cellSize = rep.cell_size;
+  params.gridN = rep.grid_n;
+  params.mapSize = rep.texture_size;
+  params.linearSteps = options.linear_steps;
+  params.binarySteps = options.binary_steps;
+  params.layerCount = int(rep.layer_count);
+  params.twoSided = rep.surface == SurfaceRule::TwoSided;
+  params.subcells = subcells;
+  params.raysFromOutside = false;
+  return params;
+}
+
 ReliefCpuBackend::ReliefCpuBackend(const Representation& rep, ReliefSearchOptions options)
-    : rep_(rep), options_(options), entries_(buildCellEntryTable(rep)) {}
+    : rep_(rep), options_(options), entries_(buildCellEntryTable(rep)) {
+  if (options_.search == ReliefSearch::Skip) skip_ = buildSkipGrid(rep, options_.subcells);
+}
 
 void ReliefCpuBackend::trace(std::span<const Ray> rays, std::span<Hit> hits, const BatchHints&) {
-  glsl::ReliefCpuEnv env{entries_.data(),      rep_.cells.data(),       rep_.distance.data(),
-                         rep_.normal.data(),    rep_.color.data(),       rep_.face_layers.data(),
-                         rep_.grid_n,           rep_.texture_size};
-  glsl::ReliefCpuEnv::ReliefParams params;
-  params.gridLo = rep_.grid_lo;
-  params.cellSize = rep_.cell_size;
-  params.gridN = rep_.grid_n;
-  params.mapSize = rep_.texture_size;
-  params.linearSteps = options_.linear_steps;
-  params.binarySteps = options_.binary_steps;
-  params.layerCount = int(rep_.layer_count);
-  params.twoSided = rep_.surface == SurfaceRule::TwoSided;
+  const bool skip = options_.search == ReliefSearch::Skip;
+  glsl::ReliefCpuEnv env = reliefCpuEnv(rep_, entries_.data(), skip ? &skip_ : nullptr);
+  const glsl::ReliefCpuEnv::ReliefParams params =
+      reliefParams(rep_, options_, skip ? skip_.subcells : 1);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, rays.size(), 256), [&](const auto& range) {
     for (size_t i = range.begin(); i != range.end(); ++i) {
       const Ray& r = rays[i];
       Hit& out = hits[i];
       out = Hit{};
       if (!(r.tmax > r.tmin)) continue;
-      const auto h = env.traceRelief(params, r.o, r.d, r.tmin, r.tmax);
+      const auto h = skip ? env.traceReliefSkip(params, r.o, r.d, r.tmin, r.tmax)
+                          : env.traceRelief(params, r.o, r.d, r.tmin, r.tmax);
       out.samples = h.samples;
       if (!h.hit) continue;
       out.hit = true;

@@ -1,0 +1,590 @@
+// SPDX-License-Identifier: MIT
+// The relief search that skips empty space (the default; relief_trace.glsl's traceRelief is the
+// linear search it replaced, kept as `--search linear`). Written once for the CPU and the GPU, like
+// relief_trace.glsl, which it needs before it, with these storage functions beyond that file's:
+//   int reliefSkipEntry(ivec3 cell)        G index >= 0, or a W or B cell with its reach (below)
+//   uint reliefSubcellCode(int g, int sub) sub-cell sub = x + B (y + B z) of G cell g (below)
+//   uvec4 reliefDistanceQuad(int layer, ivec2 a)  the codes of texels a, a + (1,0), a + (0,1),
+//                                                 a + (1,1) (the four of a bilinear lookup)
+// The tables come from src/skip_grid.h, which proves each empty region empty:
+// - a W or B cell's entry is -1 - (2 r + black): every cell within r cells of it (in each axis) is
+//   of its kind, so the ray crosses that whole box in one step;
+// - each G cell is cut into B x B x B sub-cells. Code 0: the stored surface (any crossing layer,
+//   its bilinear patch, the walls where the inside test jumps) may pass through it. Else bit 7 is
+//   the inside test's constant answer there and bits 0..6 hold r + 1: the sub-cells within r of it,
+//   in this cell, are all empty too.
+//
+// The search (paper section 3.5.2 with the skips): from the ray's start, each step either crosses
+// an empty box to its exit (no map lookup: its state is in the table) or, in an occupied sub-cell,
+// takes a linear step of a cell length / linearSteps to a sample. The state is carried unchanged
+// across empty boxes, since it only changes where the stored surface is. The first point whose
+// state differs from the ray's brackets the crossing with the point before it, and the bracket is
+// refined by regula falsi (Illinois) on the sample's signed gap to its nearest stored crossing,
+// bisecting where a bracket end has no gap (a table point), until the crossing is known within
+// kReliefRefineTexels texels. Each G cell's projection is set up once when the ray enters it; a
+// sample is then the projection of one point, one gather of four distance codes per layer it
+// tests, and the face point's status where that is read. The start rule, the two-sided rule and
+// the self-hit rule are relief_trace.glsl's.
+
+// Refinement tolerance along the ray, in texels of the cell's maps: the search's hit is within this
+// of the crossing it brackets. The linear search's final interval (8 bisections of a 1/16-cell step
+// at T = 64), so that where no gap guides the refinement (a wall of the inside test, the two-sided
+// rule's ghosts) the skip search bisects to the same points, and where one does, the hit is as
+// precise; it is 1/28 of the reconstruction's own error here (the gate's primary p99 of 0.05% of
+// the diagonal is 0.44 texels at N = 8, T = 64).
+const float kReliefRefineTexels = 1.0f / 64.0f;
+// How far past the secant's estimate a probe goes, in refinement tolerances: two probes on either
+// side bracket a good estimate within 0.9 tolerances.
+const float kReliefProbeOffset = 0.45f;
+// Refinement steps at most: bisection alone takes 8 to bring a 1/16-cell step to 1/64 texel
+// at T = 64; regula falsi needs 2 to 4.
+const int kReliefMaxRefinements = 16;
+// Sub-cell codes (src/skip_grid.h).
+const uint kSubcellInside = 128u;
+const uint kSubcellReachMask = 127u;
+// Below this 1 - delta the sample is at the projection's CoP, axis or plane.
+const float kSkipMinK = 1.0e-30f;
+
+// A G cell's projection as the search uses it, set up once per cell the ray enters. Every kind's
+// direction is (q - origin) * mask (perspective: all of it; axial: across the axis; planar and
+// parallel: along it, the parallel origin lying on the opposite face), and the face point is
+// where that direction, from the origin, leaves the cell: the domain face of largest
+// k_a = dir_a / (side_a - origin_a). 1 - k is then the sample's distance along its line as a
+// fraction of the line (delta), so the inside test is stored fraction <= 1 - k, no square root.
+struct SkipCell {
+  int g;             // G index; -1 when no cell is set up
+  int firstLayer;
+  uint domainMask;
+  bool readStatus;   // the face point's status is read: IG cells, two-sided models
+  vec3 lo;           // the cell's corner (world)
+  vec3 origin;       // CellProjection.origin
+  vec3 mask;
+  vec3 invHi;        // per axis 1 / (1 - origin), 0 where the + face is no domain face
+  vec3 invLo;        // per axis 1 / (0 - origin), 0 where the - face is no domain face
+};
+
+// A sample of the maps in a G cell.
+struct SkipSample {
+  bool inside;
+  int layer;          // map layer of the sample's domain face
+  int crossingLayer;  // distance/normal layer of the stored crossing nearest to the sample
+  vec2 uv;
+  float gap;          // stored fraction - delta of that crossing (> 0 before it, <= 0 beyond);
+                      // kNoExit where the line holds no surface
+  vec3 dir;           // projection direction (cell-local, towards the face)
+  float k;            // 1 - delta
+};
+
+// A point of the ray, evaluated: where it lies, and its state, from the tables or the maps.
+struct SkipPoint {
+  int cell;         // linear index of the grid cell holding it
+  int g;            // its G index, -1 in a W or B cell
+  bool coarse;      // in a W or B cell
+  bool empty;       // in a W or B box or an empty sub-cell box: the state is the table's
+  bool mapped;      // sampled: s holds the maps' answer
+  bool inside;
+  float exitT;      // empty: where the empty box ends along the ray
+  float cellExitT;  // two-sided: where the ray leaves the grid cell
+  SkipSample s;
+};
+
+CR_CPU_GPU float skipFaceInverse(uint domainMask, int face, float span) {
+  return ((domainMask >> uint(face)) & 1u) != 0u ? 1.0f / span : 0.0f;
+}
+
+// 1 / d per component, a zero component standing for a tiny positive one: box exits along it are
+// then far away and finite.
+CR_CPU_GPU vec3 skipInverse(vec3 d) {
+  return vec3(d.x != 0.0f ? 1.0f / d.x : 1.0e30f, d.y != 0.0f ? 1.0f / d.y : 1.0e30f,
+              d.z != 0.0f ? 1.0f / d.z : 1.0e30f);
+}
+
+// Where the ray o + t d, inside the box [lo, hi], leaves it (invD = skipInverse(d)).
+CR_CPU_GPU float skipBoxExit(vec3 lo, vec3 hi, vec3 o, vec3 invD) {
+  vec3 far = mix(lo, hi, greaterThanEqual(invD, vec3(0.0f)));
+  vec3 t = (far - o) * invD;
+  return min(min(t.x, t.y), t.z);
+}
+
+CR_CPU_GPU SkipCell skipNoCell() {
+  SkipCell c;
+  c.g = -1;
+  c.firstLayer = 0;
+  c.domainMask = 0u;
+  c.readStatus = false;
+  c.lo = vec3(0.0f);
+  c.origin = vec3(0.0f);
+  c.mask = vec3(0.0f);
+  c.invHi = vec3(0.0f);
+  c.invLo = vec3(0.0f);
+  return c;
+}
+
+CR_CPU_GPU SkipCell skipCellSetup(ReliefParams P, int g, ivec3 cell) {
+  CellProjection proj = reliefCellProjection(g);
+  SkipCell c;
+  c.g = g;
+  c.firstLayer = reliefFirstLayer(g);
+  c.domainMask = proj.domainMask;
+  c.readStatus = proj.domainMask == 63u || P.twoSided;
+  c.lo = P.gridLo + P.cellSize * vec3(cell);
+  c.origin = proj.origin;
+  vec3 along = abs(proj.axis);
+  c.mask = proj.kind == kProjectionPerspective
+               ? vec3(1.0f)
+               : (proj.kind == kProjectionAxial ? vec3(1.0f) - along : along);
+  // The case parameters keep the origin off every domain face (cases.h), so the spans are > 0.
+  vec3 o1 = vec3(1.0f) - proj.origin;
+  uint m = proj.domainMask;
+  c.invHi = vec3(skipFaceInverse(m, 1, o1.x), skipFaceInverse(m, 3, o1.y),
+                 skipFaceInverse(m, 5, o1.z));
+  c.invLo = vec3(skipFaceInverse(m, 0, -proj.origin.x), skipFaceInverse(m, 2, -proj.origin.y),
+                 skipFaceInverse(m, 4, -proj.origin.z));
+  return c;
+}
+
+// The stored fraction of a quad's codes at (w, nearest): bilinear with weights w, or the nearest
+// texel's code where one of the four is empty, -1 where that one is empty too (as
+// reliefStoredFraction, from one gather).
+CR_CPU_GPU float skipStoredFraction(uvec4 c, vec2 w, ivec2 nearest) {
+  const uint kEmpty = 65535u;
+  if (c.x == kEmpty || c.y == kEmpty || c.z == kEmpty || c.w == kEmpty) {
+    uint n = nearest.y == 0 ? (nearest.x == 0 ? c.x : c.y) : (nearest.x == 0 ? c.z : c.w);
+    return n == kEmpty ? -1.0f : float(n) / 65534.0f;
+  }
+  float top = mix(float(c.x), float(c.y), w.x);
+  float bottom = mix(float(c.z), float(c.w), w.x);
+  return mix(top, bottom, w.y) / 65534.0f;
+}
+
+// The maps' answer at the world point p of the set-up cell (relief_trace.glsl's reliefSampleAt,
+// with the projection from the cell's set-up).
+CR_CPU_GPU SkipSample skipSampleCell(ReliefParams P, SkipCell c, vec3 p) {
+  vec3 q = clamp((p - c.lo) / P.cellSize, vec3(0.0f), vec3(1.0f));
+  vec3 dir = (q - c.origin) * c.mask;
+  vec3 k3 = dir * mix(c.invLo, c.invHi, greaterThanEqual(dir, vec3(0.0f)));
+  // Ties (an edge) go to the lower axis, as in projectInCell.
+  int axis = k3.x >= k3.y ? (k3.x >= k3.z ? 0 : 2) : (k3.y >= k3.z ? 1 : 2);
+  float k = max(max(k3.x, k3.y), k3.z);
+  float dirAxis = axis == 0 ? dir.x : (axis == 1 ? dir.y : dir.z);
+  int face = 2 * axis + (dirAxis >= 0.0f ? 1 : 0);
+  if (!(k > 0.0f)) {
+    // At the CoP, on the axis or on the plane: as projectionDirection, the first domain face.
+    face = findLSB(c.domainMask);
+    axis = face / 2;
+  }
+  vec3 f = clamp(q + (1.0f / max(k, kSkipMinK) - 1.0f) * dir, vec3(0.0f), vec3(1.0f));
+  SkipSample s;
+  s.uv = axis == 0 ? vec2(f.y, f.z) : (axis == 1 ? vec2(f.z, f.x) : vec2(f.x, f.y));
+  s.layer = c.firstLayer + bitCount(c.domainMask & ((1u << uint(face)) - 1u));
+  s.crossingLayer = s.layer;
+  s.dir = dir;
+  s.k = k;
+  float delta = 1.0f - k;
+  vec2 st = s.uv * float(P.mapSize) - vec2(0.5f);
+  ivec2 a = clamp(ivec2(floor(st)), ivec2(0), ivec2(P.mapSize - 2));
+  vec2 w = st - vec2(a);
+  ivec2 nearest =
+      clamp(ivec2(floor(s.uv * float(P.mapSize))), ivec2(0), ivec2(P.mapSize - 1)) - a;
+  bool inside = false;
+  if (c.readStatus) {
+    inside = (reliefColorCode(s.layer, a + nearest) >> 24u) < 128u;
+  }
+  // Toggle past each stored crossing the sample lies beyond; the crossings ascend along the line,
+  // so the first one beyond the sample, or an empty one, ends the walk. One loop for all layers:
+  // most samples read the first layer only.
+  uint faceLayers = reliefFaceLayers(s.layer);
+  int count = int(faceLayers & 15u);
+  int extra = P.layerCount + int(faceLayers >> 4u) - 1;
+  float gap = kNoExit;
+  for (int m = 0; m < count; ++m) {
+    int layer = m == 0 ? s.layer : extra + m;
+    float sm = skipStoredFraction(reliefDistanceQuad(layer, a), w, nearest);
+    if (sm < 0.0f) {
+      break;
+    }
+    float gm = sm - delta;
+    if (abs(gm) < abs(gap)) {
+      gap = gm;
+      s.crossingLayer = layer;
+    }
+    if (gm > 0.0f) {
+      break;
+    }
+    inside = !inside;
+  }
+  s.gap = gap;
+  s.inside = inside;
+  return s;
+}
+
+// The state at the cell-local point q of G cell g (the skip grid's builder asks this of each
+// empty sub-cell's center).
+CR_CPU_GPU bool skipInsideAt(ReliefParams P, int g, ivec3 cell, vec3 q) {
+  SkipCell c = skipCellSetup(P, g, cell);
+  return skipSampleCell(P, c, c.lo + P.cellSize * q).inside;
+}
+
+// relief_trace.glsl's reliefOnSurface for a skip sample: within `band` (world) of its nearest
+// stored crossing along its line, or across the surface from it at a grazing line.
+CR_CPU_GPU bool skipOnSurface(ReliefParams P, SkipSample s, float band) {
+  if (!(s.gap < kNoExit)) {
+    return false;
+  }
+  float len = length(s.dir);
+  float g = abs(s.gap) * len / max(s.k, kSkipMinK) * P.cellSize;
+  if (g < band) {
+    return true;
+  }
+  if (g > 0.25f * P.cellSize || !(len > 0.0f)) {
+    return false;
+  }
+  vec3 n = reliefStoredNormal(s.crossingLayer, s.uv, P.mapSize);
+  return g * abs(dot(n, s.dir)) / len < band;
+}
+
+CR_CPU_GPU SkipSample skipNoSample() {
+  SkipSample s;
+  s.inside = false;
+  s.layer = 0;
+  s.crossingLayer = 0;
+  s.uv = vec2(0.0f);
+  s.gap = kNoExit;
+  s.dir = vec3(0.0f);
+  s.k = 0.0f;
+  return s;
+}
+
+// Where the point p of the ray lies: in a W or B box (every cell within the entry's reach), in an
+// empty sub-cell box (within its reach, in its G cell), or in an occupied sub-cell; and the
+// table's state of an empty one. No sample.
+CR_CPU_GPU SkipPoint skipLocate(ReliefParams P, vec3 o, vec3 invD, vec3 p) {
+  ivec3 cell = cellContaining(P.gridLo, P.cellSize, P.gridN, p);
+  int e = reliefSkipEntry(cell);
+  SkipPoint r;
+  r.cell = cell.x + P.gridN * (cell.y + P.gridN * cell.z);
+  r.g = max(e, -1);
+  r.coarse = e < 0;
+  r.mapped = false;
+  r.s = skipNoSample();
+  int B = P.subcells;
+  vec3 cellLo = P.gridLo + P.cellSize * vec3(cell);
+  ivec3 sub = clamp(ivec3(floor((p - cellLo) * (float(B) / P.cellSize))), ivec3(0), ivec3(B - 1));
+  uint code = reliefSubcellCode(max(e, 0), sub.x + B * (sub.y + B * sub.z));
+  int coarseCode = -e - 1;
+  // The empty box: a W or B cell's reach in cells of the grid, an empty sub-cell's in sub-cells of
+  // its cell (both codes store reach + 1 where 0 would mean occupied).
+  int reach = r.coarse ? coarseCode >> 1 : int(code & kSubcellReachMask) - 1;
+  r.empty = r.coarse || reach >= 0;
+  r.inside = r.coarse ? (coarseCode & 1) != 0 : code >= kSubcellInside;
+  float unit = r.coarse ? P.cellSize : P.cellSize / float(B);
+  vec3 base = r.coarse ? P.gridLo : cellLo;
+  ivec3 at = r.coarse ? cell : sub;
+  ivec3 limit = ivec3(r.coarse ? P.gridN : B);
+  vec3 lo = base + unit * vec3(max(at - ivec3(reach), ivec3(0)));
+  vec3 hi = base + unit * vec3(min(at + ivec3(reach + 1), limit));
+  r.exitT = skipBoxExit(lo, hi, o, invD);
+  r.cellExitT = kNoExit;
+  if (P.twoSided) {
+    r.cellExitT = skipBoxExit(cellLo, cellLo + vec3(P.cellSize), o, invD);
+  }
+  return r;
+}
+
+// The linear search's next point after the point at t (relief_trace.glsl): a lattice step in a G
+// cell, the exit of a W or B box (where the lattice starts again), the first lattice point past an
+// empty sub-cell box; two-sided, a G cell's last point lies just before its exit. Returns the next
+// point and the lattice's start after it.
+CR_CPU_GPU vec2 skipNextPoint(ReliefParams P, SkipPoint at, float t, float tStart, float t1) {
+  float step = P.cellSize / float(P.linearSteps);
+  float nudge = kReliefCellNudge * P.cellSize;
+  float tNext = t + step;
+  bool restart = false;
+  if (at.coarse) {
+    tNext = at.exitT + nudge;
+    restart = true;
+  } else if (at.empty) {
+    tNext = max(tStart + ceil((at.exitT - tStart) / step) * step, t + step);
+  }
+  if (P.twoSided && !at.coarse && tNext > at.cellExitT - nudge) {
+    tNext = t < at.cellExitT - 2.0f * nudge ? at.cellExitT - nudge : at.cellExitT + nudge;
+    restart = true;
+  }
+  tNext = min(max(tNext, t + nudge), t1);
+  return vec2(tNext, restart ? tNext : tStart);
+}
+
+// Whether a bracket's ends measured their gap to the same stored crossing (the same face and
+// layer), so that the gaps are one continuous function of t between them: the secant's premise.
+CR_CPU_GPU bool skipSameCrossing(SkipPoint a, SkipPoint b) {
+  return a.mapped && b.mapped && a.s.gap < kNoExit && b.s.gap < kNoExit &&
+         a.s.gap * b.s.gap < 0.0f && a.s.layer == b.s.layer &&
+         a.s.crossingLayer == b.s.crossingLayer;
+}
+
+// Iterations the search may take: each crosses an empty box or takes a linear step, and a ray
+// crosses at most 3 N cells, each in at most 3 B sub-cell boxes and sqrt(3) linearSteps steps,
+// with a few more at the boundaries; then the refinements.
+CR_CPU_GPU int reliefSkipMaxIterations(ReliefParams P) {
+  return 3 * P.gridN * (3 * P.subcells + 2 * P.linearSteps + 4) + 8;
+}
+
+// The search. On a SIMD machine every lane runs every line of a loop's body while any lane is in
+// the loop (llvmpipe runs each such body at least once), so the search is one loop whose body
+// takes one sample, for a linear step or a refinement step alike, around an inner loop that only
+// looks the tables up (the skips); the start band before it and the hit's attributes after it.
+CR_CPU_GPU ReliefHit traceReliefSkip(ReliefParams P, vec3 o, vec3 d, float tmin, float tmax) {
+  ReliefHit h = reliefMiss();
+  vec2 span = reliefGridSpan(P, o, d, tmin, tmax);
+  float t0 = span.x;
+  float t1 = span.y;
+  if (!(t0 < t1)) {
+    return h;
+  }
+  float step = P.cellSize / float(P.linearSteps);
+  float band = kReliefStartBandTexels * P.cellSize / float(P.mapSize);
+  float tolerance = kReliefRefineTexels * P.cellSize / float(P.mapSize);
+  vec3 invD = skipInverse(d);
+  int maxIterations = reliefSkipMaxIterations(P);
+
+  // The start: from outside the grid the ray is outside the solid (two-sided: on the side of the
+  // entry cell's sheets it enters on) and needs no sample; inside it the origin's sample, and the
+  // start rule while the ray is within the band of the surface it leaves. A batch whose rays all
+  // start outside the grid compiles none of it (raysFromOutside, a constant in the shaders).
+  bool fromOutside = P.raysFromOutside || t0 > tmin;
+  bool solidEntry = fromOutside && !P.twoSided;
+  SkipCell cell = skipNoCell();
+  vec3 p0 = o + t0 * d;
+  SkipPoint cur = skipLocate(P, o, invD, p0);
+  bool state = false;
+  bool maySelfHit = false;
+  float t = t0;
+  float tStart = t0;
+  bool pending = false;
+  SkipPoint next = cur;
+  float tPending = t0;
+  if (!P.raysFromOutside || P.twoSided) {
+    if (cur.g >= 0) {
+      cell = skipCellSetup(P, cur.g, ivec3(cur.cell % P.gridN, (cur.cell / P.gridN) % P.gridN,
+                                           cur.cell / (P.gridN * P.gridN)));
+      cur.s = skipSampleCell(P, cell, p0);
+      cur.mapped = !solidEntry && (!fromOutside || !cur.empty);
+    }
+    if (cur.mapped) {
+      cur.inside = cur.s.inside;
+    }
+    h.samples = cur.mapped ? 1.0f : 0.0f;
+    state = solidEntry ? false : cur.inside;
+  }
+  if (!P.raysFromOutside) {
+    bool inStartBand = false;
+    if (!fromOutside && cur.mapped && skipOnSurface(P, cur.s, band)) {
+      state = dot(d, reliefStoredNormal(cur.s.crossingLayer, cur.s.uv, P.mapSize)) < 0.0f;
+      inStartBand = true;
+    }
+    maySelfHit = !fromOutside && cur.mapped && !inStartBand;
+
+    // The start band: samples at the lattice points while they lie on the surface the ray
+    // leaves. The first point off it is compared in the search below (`pending`).
+    for (int it = 0; it < maxIterations && inStartBand; ++it) {
+      if (!(t < t1)) {
+        inStartBand = false;
+        break;
+      }
+      vec2 n = skipNextPoint(P, cur, t, tStart, t1);
+      tStart = n.y;
+      vec3 p = o + n.x * d;
+      next = skipLocate(P, o, invD, p);
+      if (next.g >= 0 && next.g != cell.g) {
+        cell = skipCellSetup(P, next.g,
+                             ivec3(next.cell % P.gridN, (next.cell / P.gridN) % P.gridN,
+                                   next.cell / (P.gridN * P.gridN)));
+      }
+      if (next.g >= 0) {
+        next.s = skipSampleCell(P, cell, p);
+        next.mapped = true;
+        next.inside = next.s.inside;
+      }
+      h.samples += next.mapped ? 1.0f : 0.0f;
+      bool on = next.mapped && skipOnSurface(P, next.s, band);
+      if (P.twoSided && next.cell != cur.cell) {
+        // Two-sided, the state starts afresh in each cell (relief_trace.glsl).
+        if (on) {
+          state = dot(d, reliefStoredNormal(next.s.crossingLayer, next.s.uv, P.mapSize)) < 0.0f;
+        } else {
+          inStartBand = false;
+          state = next.inside;
+        }
+        t = n.x;
+        cur = next;
+        continue;
+      }
+      if (on) {
+        t = n.x;
+        cur = next;
+        continue;
+      }
+      inStartBand = false;
+      pending = true;
+      tPending = n.x;
+    }
+  }
+
+  // The search: each iteration takes the next point (a linear step, past the empty boxes whose
+  // state is the ray's, or a refinement step) and samples it. The first point whose state differs
+  // from the ray's brackets a crossing with the point before; the bracket is refined by regula
+  // falsi where both ends measure their gap to the same stored crossing, the probe going a little
+  // past the secant's estimate to the side of the end the last probe did not move, so that a good
+  // estimate is bracketed within the tolerance by two probes, each far enough from the crossing
+  // that rounding (FMA contraction on the GPU, not in C++) cannot decide its side; Illinois: an end
+  // kept twice has its gap halved. Bisection otherwise.
+  bool refining = false;
+  bool done = false;
+  bool found = false;
+  float tb = t;       // the bracket's far end (its state differs from the ray's)
+  SkipPoint pb = cur;
+  float ga = kNoExit;  // the secant's weights: the ends' gaps, Illinois-halved
+  float gb = kNoExit;
+  bool keptA = false;
+  bool keptB = false;
+  int refinements = 0;
+  float tResume = t;  // where the search goes on if the bracket's crossing is no hit
+  SkipPoint resume = cur;
+  float tHit = t;
+  SkipPoint attr = cur;
+  for (int it = 0; it < maxIterations && !done; ++it) {
+    if (!pending && !refining && !(t < t1)) {
+      done = true;
+      continue;
+    }
+    float te = tPending;
+    if (!pending) {
+      if (refining) {
+        te = 0.5f * (t + tb);
+        if (skipSameCrossing(cur, pb)) {
+          float est = (t * gb - tb * ga) / (gb - ga);
+          float past = kReliefProbeOffset * tolerance;
+          te = keptB ? est - past : est + past;
+          if (!(te > t && te < tb)) {
+            te = keptB ? est + past : est - past;
+          }
+          if (!(te > t && te < tb)) {
+            te = 0.5f * (t + tb);
+          }
+        }
+      } else {
+        vec2 n = skipNextPoint(P, cur, t, tStart, t1);
+        te = n.x;
+        tStart = n.y;
+      }
+    }
+    // The skips: past every empty box whose state is the ray's (two-sided: in the same cell).
+    for (int k = 0; k < maxIterations; ++k) {
+      next = skipLocate(P, o, invD, o + te * d);
+      bool skip = !pending && !refining && next.empty && next.inside == state && te < t1 &&
+                  (!P.twoSided || next.cell == cur.cell);
+      if (!skip) {
+        break;
+      }
+      t = te;
+      cur = next;
+      vec2 n = skipNextPoint(P, cur, t, tStart, t1);
+      te = n.x;
+      tStart = n.y;
+    }
+    if (!pending && !refining && !(te < t1) && next.empty && next.inside == state) {
+      done = true;  // the ray leaves the grid (or its range) in an empty box of its state
+      continue;
+    }
+    // The sample at te (the state of a point in an empty box is the table's, and the sample's).
+    vec3 p = o + te * d;
+    if (next.g >= 0 && next.g != cell.g) {
+      cell = skipCellSetup(P, next.g, ivec3(next.cell % P.gridN, (next.cell / P.gridN) % P.gridN,
+                                            next.cell / (P.gridN * P.gridN)));
+    }
+    if (next.g >= 0) {
+      next.s = skipSampleCell(P, cell, p);
+      next.mapped = true;
+      next.inside = next.s.inside;
+    }
+    // (A pending point was sampled, and counted, in the start band.)
+    h.samples += next.mapped && !pending ? 1.0f : 0.0f;
+    pending = false;
+
+    if (!refining) {
+      if (P.twoSided && next.cell != cur.cell) {
+        // Two-sided, the state starts afresh in each cell.
+        state = next.inside;
+        t = te;
+        cur = next;
+        continue;
+      }
+      maySelfHit = maySelfHit && te - t0 < 2.0f * step;
+      if (next.inside != state) {
+        refining = true;
+        tb = te;
+        pb = next;
+        ga = cur.s.gap;
+        gb = next.s.gap;
+        keptA = false;
+        keptB = false;
+        refinements = 0;
+        tResume = te;
+        resume = next;
+      } else {
+        t = te;
+        cur = next;
+      }
+    } else {
+      ++refinements;
+      if (next.inside == state) {
+        t = te;
+        cur = next;
+        ga = next.s.gap;
+        gb *= keptB ? 0.5f : 1.0f;
+        keptA = false;
+        keptB = true;
+      } else {
+        tb = te;
+        pb = next;
+        gb = next.s.gap;
+        ga *= keptA ? 0.5f : 1.0f;
+        keptA = true;
+        keptB = false;
+      }
+    }
+    if (refining && (tb - t <= tolerance || refinements >= kReliefMaxRefinements)) {
+      refining = false;
+      tHit = skipSameCrossing(cur, pb) ? clamp((t * gb - tb * ga) / (gb - ga), t, tb)
+                                       : 0.5f * (t + tb);
+      // Two-sided, a change of side away from every stored crossing is no surface: it is where
+      // two lines disagree about the side of a sheet that ends in the cell (an open boundary).
+      bool ghost = P.twoSided && !(cur.mapped && skipOnSurface(P, cur.s, band)) &&
+                   !(pb.mapped && skipOnSurface(P, pb.s, band));
+      if (ghost || (maySelfHit && tHit - t0 < band)) {
+        maySelfHit = false;
+        state = resume.inside;
+        t = tResume;
+        cur = resume;
+      } else {
+        done = true;
+        found = true;
+        // Attributes from the sampled bracket end nearer the hit (a table end has none).
+        attr = cur.mapped && (!pb.mapped || tHit - t < tb - tHit) ? cur : pb;
+      }
+    }
+  }
+  if (found) {
+    h.hit = true;
+    h.t = tHit;
+    h.p = o + tHit * d;
+    if (attr.mapped) {
+      h.n = reliefStoredNormal(attr.s.crossingLayer, attr.s.uv, P.mapSize);
+      h.color = reliefStoredColor(attr.s.layer, attr.s.uv, P.mapSize);
+    } else {
+      h.n = -d;
+      h.color = vec3(1.0f);
+    }
+  }
+  return h;
+}
