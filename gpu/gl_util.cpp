@@ -339,6 +339,55 @@ GlTexture GlTexture::create(GLenum target, GLenum internalFormat, glm::ivec3 siz
   return t;
 }
 
+namespace {
+
+// Bytes per texel of the formats buffer textures are made with here.
+std::size_t bufferTexelBytes(GLenum internalFormat) {
+  switch (internalFormat) {
+    case GL_R8UI: return 1;
+    case GL_R16UI: return 2;
+    case GL_R32UI: case GL_R32I: case GL_R32F: return 4;
+    case GL_RGBA16UI: return 8;
+    case GL_RGBA32UI: case GL_RGBA32F: return 16;
+    default: break;
+  }
+  throw Error(ExitCode::Failure, "No buffer texture format " + std::to_string(internalFormat) + " here.");
+}
+
+}  // namespace
+
+bool GlTexture::fitsBufferTexture(GLenum internalFormat, std::size_t bytes) {
+  return bytes / bufferTexelBytes(internalFormat) <=
+         static_cast<std::size_t>(glInteger(GL_MAX_TEXTURE_BUFFER_SIZE));
+}
+
+GlTexture GlTexture::createBuffer(GLenum internalFormat, const GlBuffer& buffer,
+                                  std::string_view label) {
+  const std::size_t texels = buffer.size() / bufferTexelBytes(internalFormat);
+  std::string what = "a buffer texture of ";
+  what += std::to_string(texels);
+  what += " texels";
+  if (!label.empty()) {
+    what += " (";
+    what += label;
+    what += ")";
+  }
+  if (!fitsBufferTexture(internalFormat, buffer.size()))
+    throw Error(ExitCode::Failure, "The GPU's GL_MAX_TEXTURE_BUFFER_SIZE is " +
+                                       std::to_string(glInteger(GL_MAX_TEXTURE_BUFFER_SIZE)) +
+                                       ", too small for " + what + ".");
+  GlTexture t;
+  t.target_ = GL_TEXTURE_BUFFER;
+  t.internalFormat_ = internalFormat;
+  t.size_ = glm::ivec3(int(texels), 1, 1);
+  glGetError();
+  glCreateTextures(GL_TEXTURE_BUFFER, 1, &t.id_);
+  glTextureBuffer(t.id_, internalFormat, buffer.id());
+  if (std::optional<Error> error = allocationError(what)) throw *error;
+  labelObject(GL_TEXTURE, t.id_, label);
+  return t;
+}
+
 GlTexture GlTexture::create2D(GLenum internalFormat, int width, int height, GLenum filter,
                               std::string_view label) {
   return create(GL_TEXTURE_2D, internalFormat, glm::ivec3(width, height, 1), filter, label);

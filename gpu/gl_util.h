@@ -164,6 +164,13 @@ class GlTexture {
                                  GLenum filter = GL_NEAREST, std::string_view label = {});
   static GlTexture create3D(GLenum internalFormat, int width, int height, int depth,
                             GLenum filter = GL_NEAREST, std::string_view label = {});
+  // A buffer texture (samplerBuffer, usamplerBuffer, ...) over the whole of `buffer`, which must
+  // outlive it: texel i is element i of the buffer in `internalFormat` (GL_R16UI, GL_R32UI,
+  // GL_RGBA32UI, ...). Throws when the buffer holds more texels than GL_MAX_TEXTURE_BUFFER_SIZE
+  // (fitsBufferTexture says beforehand).
+  static GlTexture createBuffer(GLenum internalFormat, const GlBuffer& buffer,
+                                std::string_view label = {});
+  static bool fitsBufferTexture(GLenum internalFormat, std::size_t bytes);
   GlTexture(GlTexture&& other) noexcept;
   GlTexture& operator=(GlTexture&& other) noexcept;
   GlTexture(const GlTexture&) = delete;

@@ -69,10 +69,9 @@ MeshRasterBackend::MeshRasterBackend(GlContext& context, const Representation& r
   // The level's codes, read by relief_storage.glsl's buffer functions at uMapSize = the level's
   // size.
   distance_ = makeDistanceCodeBuffer(level.distance, "mesh raster distance level");
-  std::vector<uint32_t> normalCodes = level.normal;
-  if (normalCodes.empty()) normalCodes.push_back(0);  // a zero-size buffer cannot be bound
-  normal_codes_ = GlBuffer::fromSpan(std::span<const uint32_t>(normalCodes), GL_DYNAMIC_STORAGE_BIT,
-                                     "mesh raster normal level");
+  normal_codes_ = makeCodeBuffer(level.normal, "mesh raster normal level");
+  distance_texture_ = GlTexture::createBuffer(GL_R16UI, distance_, "mesh raster distance level");
+  normal_code_texture_ = GlTexture::createBuffer(GL_R32UI, normal_codes_, "mesh raster normal level");
   std::vector<glm::uvec4> layers;
   for (const DistanceLayerInfo& li : distanceLayerInfo(rep))
     layers.emplace_back(li.face_layer, li.grey, uint32_t(li.face), uint32_t(li.crossing));
@@ -256,8 +255,8 @@ void MeshRasterBackend::rasterize(const Camera& camera, std::span<Hit> hits) {
   program_.setUniform("uBorder", border_ ? 1 : 0);
   program_.setUniform("uCountTriangles", count_triangles_ ? 1 : 0);
   relief_.bindRepresentation();  // the cell records (and the relief's own maps, rebound below)
-  distance_.bindBase(GL_SHADER_STORAGE_BUFFER, GLuint(glsl::kReliefDistanceBinding));
-  normal_codes_.bindBase(GL_SHADER_STORAGE_BUFFER, GLuint(glsl::kReliefNormalBinding));
+  distance_texture_.bindUnit(GLuint(glsl::kReliefDistanceUnit));
+  normal_code_texture_.bindUnit(GLuint(glsl::kReliefNormalUnit));
   layers_.bindBase(GL_SHADER_STORAGE_BUFFER, GLuint(glsl::kMeshLayerBinding));
   groups_.bindBase(GL_SHADER_STORAGE_BUFFER, GLuint(glsl::kMeshGroupBinding));
   counter_.bindBase(GL_SHADER_STORAGE_BUFFER, GLuint(glsl::kMeshCounterBinding));

@@ -99,6 +99,7 @@ class MeshRasterBackend final : public RayBackend {
   uint64_t group_count_ = 0;
 
   GlBuffer distance_, normal_codes_, layers_, counter_, groups_;
+  GlTexture distance_texture_, normal_code_texture_;  // the level's codes as buffer textures
   GlTexture normal_map_, color_map_;
   GlProgram program_;
   GLuint vertex_array_ = 0, framebuffer_ = 0;

@@ -45,9 +45,12 @@ constexpr int kWarmUpImageSide = 16;
 // The compute shader's local size (relief_batch.comp), checked against the program.
 constexpr GLuint kLocalSize = 64;
 
-const std::vector<std::string> kSearchFiles = {"projection.glsl", "octahedral.glsl",
+const std::vector<std::string> kSearchFiles = {"projection.glsl",    "octahedral.glsl",
                                                "relief_layout.glsl", "relief_storage.glsl",
-                                               "relief_trace.glsl"};
+                                               "relief_trace.glsl",  "relief_skip.glsl"};
+
+// relief_skip.glsl's kReliefMaxRefinements: the skip search's refinement steps at most.
+constexpr int kSkipMaxRefinements = 16;
 
 int log2Ceil(size_t v) {
   int k = 0;
@@ -83,6 +86,10 @@ void checkSearchOptions(const ReliefSearchOptions& o) {
   if (o.linear_steps < 1 || o.linear_steps > kMaxLinearSteps)
     throw Error(ExitCode::Usage, "Linear steps must be in 1.." + std::to_string(kMaxLinearSteps) +
                                      ", not " + std::to_string(o.linear_steps) + ".");
+  if (o.subcells < 1 || o.subcells > kMaxSubcells)
+    throw Error(ExitCode::Usage, "Sub-cells per G cell side must be in 1.." +
+                                     std::to_string(kMaxSubcells) + ", not " +
+                                     std::to_string(o.subcells) + ".");
   if (o.binary_steps < 0 || o.binary_steps > kMaxBinarySteps)
     throw Error(ExitCode::Usage, "Binary steps must be in 0.." + std::to_string(kMaxBinarySteps) +
                                      ", not " + std::to_string(o.binary_steps) + ".");
@@ -128,9 +135,12 @@ ReliefGpuBackend::ReliefGpuBackend(GlContext& context, const Representation& rep
   checkRepresentation(rep);
   checkSearchOptions(options);
   // Bound each dispatch by its worst case, the samples the search's loop bounds allow per ray
-  // (reliefMaxLinearSamples in relief_trace.glsl, plus the bisection), not by typical rays.
+  // (reliefMaxLinearSamples in relief_trace.glsl, plus the refinement), not by typical rays: the
+  // skip search samples a subset of the linear search's points, then refines by at most
+  // kSkipMaxRefinements.
+  const int refinement = options.search == ReliefSearch::Skip ? kSkipMaxRefinements : options.binary_steps;
   const size_t maxSamplesPerRay =
-      size_t(2 * rep.grid_n * (options.linear_steps + 3) + 4 + options.binary_steps);
+      size_t(2 * rep.grid_n * (options.linear_steps + 3) + 4 + refinement);
   rays_per_dispatch_ = std::clamp<size_t>(kMaxSamplesPerDispatch / maxSamplesPerRay, kLocalSize,
                                           kMaxRaysPerDispatch);
   grid_lo_ = rep.grid_lo;
@@ -153,8 +163,10 @@ ReliefGpuBackend::ReliefGpuBackend(GlContext& context, const Representation& rep
     records[g].meta =
         glm::uvec4(uint32_t(c.projection.kind), c.projection.domainMask, c.first_layer, c.cell);
   }
+  if (records.empty()) records.emplace_back();  // a zero-size buffer cannot be bound
   cells_ = GlBuffer::fromSpan(std::span<const glsl::ReliefGpuCell>(records), GL_DYNAMIC_STORAGE_BIT,
                               "relief G cells");
+  cell_records_ = GlTexture::createBuffer(GL_RGBA32UI, cells_, "relief G cell records");
   representation_bytes_ += cells_.size();
 
   // One word per domain face (a zero-size buffer cannot be bound, so never empty).
@@ -162,14 +174,17 @@ ReliefGpuBackend::ReliefGpuBackend(GlContext& context, const Representation& rep
   if (faceLayers.empty()) faceLayers.push_back(0);
   face_layers_ = GlBuffer::fromSpan(std::span<const uint32_t>(faceLayers), GL_DYNAMIC_STORAGE_BIT,
                                     "relief face layers");
+  face_layer_texture_ = GlTexture::createBuffer(GL_R32UI, face_layers_, "relief face layers");
   representation_bytes_ += face_layers_.size();
   layer_count_ = int(rep.layer_count);
+  if (options_.search == ReliefSearch::Skip) uploadSkipGrid(rep);
   two_sided_ = rep.surface == SurfaceRule::TwoSided;
 
   map_storage_ = gpu_options.map_storage;
-  const size_t maxBlock = size_t(glInteger(GL_MAX_SHADER_STORAGE_BLOCK_SIZE));
+  // The normal map is the largest in texels (every stored crossing), at 4 bytes a texel.
   if (map_storage_ == MapStorage::Buffers &&
-      size_t(rep.distanceLayerCount()) * rep.texelsPerLayer() * sizeof(uint32_t) > maxBlock)
+      !GlTexture::fitsBufferTexture(
+          GL_R32UI, size_t(rep.distanceLayerCount()) * rep.texelsPerLayer() * sizeof(uint32_t)))
     map_storage_ = MapStorage::Textures;
   if (map_storage_ == MapStorage::Buffers)
     uploadMapBuffers(rep);
@@ -188,8 +203,28 @@ ReliefGpuBackend::ReliefGpuBackend(GlContext& context, const Representation& rep
   if (compute_.computeLocalSize() != glm::uvec3(kLocalSize, 1, 1))
     throw Error(ExitCode::Failure, "relief_batch.comp's local size is not the backend's.");
   setSearchUniforms(compute_);
+  if (options_.search == ReliefSearch::Skip && !two_sided_) {
+    compute_outside_ = buildComputeProgram(computeFiles, shaderDefines(true));
+    setSearchUniforms(compute_outside_);
+  }
   glCreateVertexArrays(1, &vertex_array_);
   checkGlError("uploading the relief representation");
+}
+
+void ReliefGpuBackend::uploadSkipGrid(const Representation& rep) {
+  const SkipGrid grid = buildSkipGrid(rep, options_.subcells);
+  skip_seconds_ = grid.seconds;
+  skip_bytes_ = grid.bytes();
+  skip_occupied_ = grid.occupiedFraction();
+  skip_entries_ = GlBuffer::fromSpan(std::span<const int32_t>(grid.entries), GL_DYNAMIC_STORAGE_BIT,
+                                     "relief skip entries");
+  skip_entry_texture_ = GlTexture::createBuffer(GL_R32I, skip_entries_, "relief skip entries");
+  std::vector<uint8_t> codes = grid.codes;
+  if (codes.empty()) codes.push_back(0);  // a zero-size buffer cannot be bound
+  subcells_ = GlBuffer::fromSpan(std::span<const uint8_t>(codes), GL_DYNAMIC_STORAGE_BIT,
+                                 "relief sub-cell codes");
+  subcell_texture_ = GlTexture::createBuffer(GL_R8UI, subcells_, "relief sub-cell codes");
+  representation_bytes_ += skip_entries_.size() + subcells_.size();
 }
 
 void ReliefGpuBackend::uploadMapTextures(const Representation& rep) {
@@ -281,27 +316,37 @@ void beginHitPass(GLuint framebuffer, glm::ivec2 size,
 }
 
 GlBuffer makeDistanceCodeBuffer(std::span<const uint16_t> codes, std::string_view label) {
-  // Two distance codes per uint (relief_layout.glsl); an odd count gets a zero code of padding.
+  // Read as GL_R16UI texels; an odd count (or none) gets a zero code of padding, so the buffer is
+  // whole 32-bit words and never of zero size (which cannot be bound).
   std::vector<uint16_t> distance(codes.begin(), codes.end());
-  if (distance.size() % 2 != 0) distance.push_back(0);
+  distance.resize(std::max<size_t>(2, (distance.size() + 1) / 2 * 2), 0);
   return GlBuffer::fromSpan(std::span<const uint16_t>(distance), GL_DYNAMIC_STORAGE_BIT, label);
+}
+
+GlBuffer makeCodeBuffer(std::span<const uint32_t> codes, std::string_view label) {
+  std::vector<uint32_t> words(codes.begin(), codes.end());
+  if (words.empty()) words.push_back(0);  // a zero-size buffer cannot be bound
+  return GlBuffer::fromSpan(std::span<const uint32_t>(words), GL_DYNAMIC_STORAGE_BIT, label);
 }
 
 void ReliefGpuBackend::uploadMapBuffers(const Representation& rep) {
   distance_buffer_ = makeDistanceCodeBuffer(rep.distance, "relief distance map");
-  normal_buffer_ = GlBuffer::fromSpan(std::span<const uint32_t>(rep.normal), GL_DYNAMIC_STORAGE_BIT,
-                                      "relief normal map");
-  color_buffer_ = GlBuffer::fromSpan(std::span<const uint32_t>(rep.color), GL_DYNAMIC_STORAGE_BIT,
-                                     "relief color map");
+  normal_buffer_ = makeCodeBuffer(rep.normal, "relief normal map");
+  color_buffer_ = makeCodeBuffer(rep.color, "relief color map");
+  distance_codes_ = GlTexture::createBuffer(GL_R16UI, distance_buffer_, "relief distance map");
+  normal_codes_ = GlTexture::createBuffer(GL_R32UI, normal_buffer_, "relief normal map");
+  color_codes_ = GlTexture::createBuffer(GL_R32UI, color_buffer_, "relief color map");
   representation_bytes_ += distance_buffer_.size() + normal_buffer_.size() + color_buffer_.size();
 }
 
-std::vector<ShaderDefine> ReliefGpuBackend::shaderDefines() const {
+std::vector<ShaderDefine> ReliefGpuBackend::shaderDefines(bool raysFromOutside) const {
   std::vector<ShaderDefine> defines;
+  if (raysFromOutside) defines.push_back({"RELIEF_RAYS_FROM_OUTSIDE", ""});
   if (map_storage_ == MapStorage::Buffers) defines.push_back({"RELIEF_MAPS_IN_BUFFERS", ""});
   // A constant, not a uniform: llvmpipe ran the solid search at half speed with the two-sided
   // branches present behind a uniform (bunny00 view 6, 512^2: 0.78 M against 1.54 M rays/s).
   if (two_sided_) defines.push_back({"RELIEF_TWO_SIDED", ""});
+  if (options_.search == ReliefSearch::Linear) defines.push_back({"RELIEF_SEARCH_LINEAR", ""});
   return defines;
 }
 
@@ -324,18 +369,24 @@ void ReliefGpuBackend::setSearchUniforms(const GlProgram& p) const {
   p.setUniform("uLinearSteps", options_.linear_steps);
   p.setUniform("uBinarySteps", options_.binary_steps);
   p.setUniform("uLayerCount", layer_count_);
+  p.setUniform("uSubcells", options_.subcells);
   p.setUniform("uMapTileShiftX", tile_shift_x_);
   p.setUniform("uMapTileShiftSlice", tile_shift_slice_);
 }
 
 void ReliefGpuBackend::bindRepresentation() const {
   cells_.bindBase(GL_SHADER_STORAGE_BUFFER, GLuint(glsl::kReliefCellBinding));
-  face_layers_.bindBase(GL_SHADER_STORAGE_BUFFER, GLuint(glsl::kReliefFaceLayersBinding));
+  cell_records_.bindUnit(GLuint(glsl::kReliefCellRecordUnit));
+  face_layer_texture_.bindUnit(GLuint(glsl::kReliefFaceLayersUnit));
+  if (options_.search == ReliefSearch::Skip) {
+    skip_entry_texture_.bindUnit(GLuint(glsl::kReliefSkipEntryUnit));
+    subcell_texture_.bindUnit(GLuint(glsl::kReliefSubcellUnit));
+  }
   cell_entries_.bindUnit(GLuint(glsl::kReliefCellEntryUnit));
   if (map_storage_ == MapStorage::Buffers) {
-    distance_buffer_.bindBase(GL_SHADER_STORAGE_BUFFER, GLuint(glsl::kReliefDistanceBinding));
-    normal_buffer_.bindBase(GL_SHADER_STORAGE_BUFFER, GLuint(glsl::kReliefNormalBinding));
-    color_buffer_.bindBase(GL_SHADER_STORAGE_BUFFER, GLuint(glsl::kReliefColorBinding));
+    distance_codes_.bindUnit(GLuint(glsl::kReliefDistanceUnit));
+    normal_codes_.bindUnit(GLuint(glsl::kReliefNormalUnit));
+    color_codes_.bindUnit(GLuint(glsl::kReliefColorUnit));
   } else {
     distance_.bindUnit(GLuint(glsl::kReliefDistanceUnit));
     normal_.bindUnit(GLuint(glsl::kReliefNormalUnit));
@@ -381,7 +432,9 @@ void ReliefGpuBackend::traceCompute(std::span<const Ray> rays, std::span<Hit> hi
     ensureRayBuffer(segment);
     ensureHitBuffer(segment);
   }
-  compute_.use();
+  const GlProgram& program =
+      compute_outside_.id() != 0 && startsOutsideGrid(rays) ? compute_outside_ : compute_;
+  program.use();
   bindRepresentation();
   rays_.bindBase(GL_SHADER_STORAGE_BUFFER, GLuint(glsl::kReliefRayBinding));
   hits_.bindBase(GL_SHADER_STORAGE_BUFFER, GLuint(glsl::kReliefHitBinding));
@@ -393,8 +446,8 @@ void ReliefGpuBackend::traceCompute(std::span<const Ray> rays, std::span<Hit> hi
     timer.begin();
     for (size_t d = 0; d < count; d += rays_per_dispatch_) {
       const size_t chunk = std::min(rays_per_dispatch_, count - d);
-      compute_.setUniform("uRayBase", unsigned(d));
-      compute_.setUniform("uRayCount", unsigned(chunk));
+      program.setUniform("uRayBase", unsigned(d));
+      program.setUniform("uRayCount", unsigned(chunk));
       dispatchCompute(
           workGroupsFor(glm::uvec3(unsigned(chunk), 1, 1), glm::uvec3(kLocalSize, 1, 1)));
       ++timing.dispatches;
@@ -415,6 +468,18 @@ void ReliefGpuBackend::traceCompute(std::span<const Ray> rays, std::span<Hit> hi
   total_.add(timing);
 }
 
+bool ReliefGpuBackend::startsOutsideGrid(std::span<const Ray> rays) const {
+  // Outside the grid's box by a margin, from t = 0 or before: the search's own test
+  // (reliefBoxInterval's entry after tmin) then holds whatever its rounding.
+  const float margin = 1e-3f * cell_size_;
+  const glm::vec3 lo = grid_lo_ - margin, hi = grid_lo_ + cell_size_ * float(grid_n_) + margin;
+  for (const Ray& r : rays)
+    if (r.tmax > r.tmin &&
+        !(r.tmin <= 0.0f && (glm::any(glm::lessThan(r.o, lo)) || glm::any(glm::greaterThan(r.o, hi)))))
+      return false;
+  return true;
+}
+
 double ReliefGpuBackend::warmUp(bool fragment) {
   const Clock::time_point t0 = Clock::now();
   const ReliefGpuTiming last = last_, total = total_;
@@ -428,6 +493,10 @@ double ReliefGpuBackend::warmUp(bool fragment) {
   const std::vector<Ray> rays = camera.generateRays();
   std::vector<Hit> hits(rays.size());
   traceCompute(rays, hits);
+  // The same rays from the grid's center: the program for rays that start inside it.
+  std::vector<Ray> inside = rays;
+  for (Ray& r : inside) r.o = center;
+  traceCompute(inside, hits);
   if (fragment) traceFragment(camera, rays, hits);
   if (camera_) {
     // The set camera's batch sizes the buffers now, and clearing them touches their pages: on

@@ -10,8 +10,8 @@
 // - cell entries: 3D texture GL_R32I, N^3, texel (i, j, k) = G index, -1 (W) or -2 (B), as
 //   buildCellEntryTable makes it;
 // - G-cell records: SSBO of ReliefGpuCell (CellProjection, first map layer, linear cell index);
-// - maps (MapStorage): three storage buffers in the Representation's order (distance codes two
-//   per uint, normal and color codes one per uint), or three GL_TEXTURE_2D_ARRAYs, distance GL_R16
+// - maps (MapStorage): three buffer textures over buffers in the Representation's order (distance
+//   GL_R16UI, normal and color GL_R32UI), or three GL_TEXTURE_2D_ARRAYs, distance GL_R16
 //   (unorm16 codes), normal and color GL_R32UI (the codes as stored), one T x T map layer per
 //   slice, or 2^k layers tiled per slice when the layers outnumber GL_MAX_ARRAY_TEXTURE_LAYERS;
 // - per batch: rays and hits as SSBOs (compute), or RGBA32F attachments, a 32F depth buffer and an
@@ -38,10 +38,10 @@ namespace cr {
 enum class PrimaryPath { Compute, Fragment };
 const char* primaryPathName(PrimaryPath p);
 
-// Where the maps live on the GPU. Buffers: measured 1.6 times faster than textures on llvmpipe
-// (bunny00, N = 8, 512^2 primary rays: 0.15 s against 0.25 s, identical hits), so the default;
-// textures leave room for hardware filtering and address more than a storage block can (the
-// backend falls back to them when a map exceeds GL_MAX_SHADER_STORAGE_BLOCK_SIZE).
+// Where the maps live on the GPU. Buffers (buffer textures): faster than array textures on
+// llvmpipe (results/bench/README.md), so the default; array textures leave room for hardware
+// filtering and address more than a buffer texture can (the backend falls back to them when a map
+// exceeds GL_MAX_TEXTURE_BUFFER_SIZE texels).
 enum class MapStorage { Buffers, Textures };
 const char* mapStorageName(MapStorage m);
 
@@ -64,9 +64,11 @@ ImageProjection imageProjection(const Camera& camera, glm::vec3 grid_lo, float g
 void beginHitPass(GLuint framebuffer, glm::ivec2 size,
                   std::initializer_list<int> color_attachments);
 
-// Distance codes (Representation::distance's layout, or a level's: distance_lod.h) as the storage
-// buffer RELIEF_MAPS_IN_BUFFERS reads: two codes per uint, an odd count padded with a zero code.
+// Distance codes (Representation::distance's layout, or a level's: distance_lod.h) as the buffer
+// RELIEF_MAPS_IN_BUFFERS reads through a GL_R16UI buffer texture, padded to whole words; and
+// 32-bit codes (normal, color) for GL_R32UI ones. Never of zero size.
 GlBuffer makeDistanceCodeBuffer(std::span<const uint16_t> codes, std::string_view label);
+GlBuffer makeCodeBuffer(std::span<const uint32_t> codes, std::string_view label);
 
 // Compute dispatches are kept short: llvmpipe runs a dispatch to its end inside glDispatchCompute
 // (no watchdog, and no fence can stop it: gl_util.h), and a desktop GPU's watchdog resets the
@@ -138,6 +140,11 @@ class ReliefGpuBackend final : public RayBackend {
   size_t representationBytes() const { return representation_bytes_; }
   size_t batchBytes() const;
   size_t gpuBytes() const { return representationBytes() + batchBytes(); }
+  // The skip search's tables (skip_grid.h), built when the backend is made: seconds to build,
+  // bytes on the GPU, occupied fraction of the G cells' sub-cells (0 for the linear search).
+  double skipGridSeconds() const { return skip_seconds_; }
+  size_t skipGridBytes() const { return skip_bytes_; }
+  double skipGridOccupied() const { return skip_occupied_; }
   // Rays per compute dispatch for this grid and search (kMaxSamplesPerDispatch).
   size_t raysPerDispatch() const { return rays_per_dispatch_; }
   // Map layers per array slice with textures (1 unless the layers outnumber
@@ -156,8 +163,9 @@ class ReliefGpuBackend final : public RayBackend {
 
  private:
   void uploadMapBuffers(const Representation& rep);
+  void uploadSkipGrid(const Representation& rep);
   void uploadMapTextures(const Representation& rep);
-  std::vector<ShaderDefine> shaderDefines() const;
+  std::vector<ShaderDefine> shaderDefines(bool raysFromOutside = false) const;
   void setSearchUniforms(const GlProgram& program) const;
   void ensureRayBuffer(size_t rays);
   void ensureHitBuffer(size_t rays);
@@ -186,7 +194,17 @@ class ReliefGpuBackend final : public RayBackend {
   GlBuffer distance_buffer_, normal_buffer_, color_buffer_;  // MapStorage::Buffers
   GlBuffer cells_;
   GlBuffer face_layers_;  // per domain face: packFaceLayers (representation.h)
+  GlBuffer skip_entries_, subcells_;  // the skip search's tables (skip_grid.h)
+  // Buffer textures over the buffers above (relief_layout.glsl's units).
+  GlTexture cell_records_, face_layer_texture_, skip_entry_texture_, subcell_texture_;
+  GlTexture distance_codes_, normal_codes_, color_codes_;  // MapStorage::Buffers
+  double skip_seconds_ = 0.0, skip_occupied_ = 0.0;
+  size_t skip_bytes_ = 0;
   GlProgram compute_, fragment_;
+  // The skip search's program for batches whose rays all start outside the grid (a camera's from
+  // outside it): no start rule (relief_skip.glsl, raysFromOutside). Solid models only.
+  GlProgram compute_outside_;
+  bool startsOutsideGrid(std::span<const Ray> rays) const;
 
   GlBuffer rays_, hits_;
   size_t ray_capacity_ = 0, hit_capacity_ = 0;

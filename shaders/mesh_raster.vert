@@ -82,8 +82,6 @@ void main() {
       at = edge.start + (float(code) / 65534.0f) * edge.length * edge.dir;
     }
   }
-  int cellIndex = int(reliefCells[grey].meta.w);
-  int N = uGridN;
-  ivec3 cell = ivec3(cellIndex % N, (cellIndex / N) % N, cellIndex / (N * N));
+  ivec3 cell = reliefGreyCell(grey);
   cWorld = cellLocalToWorld(uGridLo, uCellSize, cell, at);
 }

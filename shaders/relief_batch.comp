@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // The compute path: one invocation per ray of a batch, the relief search (relief_trace.glsl) over
 // the whole grid. Composed as projection.glsl + octahedral.glsl + relief_layout.glsl +
-// relief_storage.glsl + relief_trace.glsl + this file (gpu/relief_gpu.cpp). A batch longer than
+// relief_storage.glsl + relief_trace.glsl + relief_skip.glsl + this file (gpu/relief_gpu.cpp). A batch longer than
 // one dispatch is split: each dispatch covers rays [uRayBase, uRayBase + uRayCount).
 
 layout(local_size_x = 64) in;
@@ -18,6 +18,10 @@ uniform uint uRayCount;
 
 int reliefCellEntry(ivec3 cell) {
   return reliefGridCellEntry(cell);
+}
+
+int reliefSkipEntry(ivec3 cell) {
+  return reliefGridSkipEntry(cell);
 }
 
 void main() {
@@ -37,8 +41,15 @@ void main() {
     P.binarySteps = uBinarySteps;
     P.layerCount = uLayerCount;
     P.twoSided = kReliefTwoSided;
+    P.subcells = uSubcells;
+    P.raysFromOutside = kReliefRaysFromOutside;
+#ifdef RELIEF_SEARCH_LINEAR
     h = traceRelief(P, ray.originTmin.xyz, ray.directionTmax.xyz, ray.originTmin.w,
                     ray.directionTmax.w);
+#else
+    h = traceReliefSkip(P, ray.originTmin.xyz, ray.directionTmax.xyz, ray.originTmin.w,
+                        ray.directionTmax.w);
+#endif
   }
   ReliefGpuHit result;
   result.positionT = vec4(h.p, h.t);

@@ -29,12 +29,14 @@ int reliefCellEntry(ivec3 cell) {
   return vGrey;
 }
 
+int reliefSkipEntry(ivec3 cell) {
+  return vGrey;
+}
+
 void main() {
   ivec2 pixel = ivec2(gl_FragCoord.xy);
   ReliefGpuRay ray = reliefRays[pixel.y * uImageWidth + pixel.x];
-  int n = uGridN;
-  int cell = int(reliefCells[vGrey].meta.w);
-  ivec3 c = ivec3(cell % n, (cell / n) % n, cell / (n * n));
+  ivec3 c = reliefGreyCell(vGrey);
   ReliefParams P;
   P.gridLo = uGridLo + uCellSize * vec3(c);
   P.cellSize = uCellSize;
@@ -44,10 +46,17 @@ void main() {
   P.binarySteps = uBinarySteps;
   P.layerCount = uLayerCount;
   P.twoSided = kReliefTwoSided;
+  P.subcells = uSubcells;
+  P.raysFromOutside = kReliefRaysFromOutside;
   ReliefHit h = reliefMiss();
   if (ray.directionTmax.w > ray.originTmin.w) {
+#ifdef RELIEF_SEARCH_LINEAR
     h = traceRelief(P, ray.originTmin.xyz, ray.directionTmax.xyz, ray.originTmin.w,
                     ray.directionTmax.w);
+#else
+    h = traceReliefSkip(P, ray.originTmin.xyz, ray.directionTmax.xyz, ray.originTmin.w,
+                        ray.directionTmax.w);
+#endif
   }
   if (h.samples > 0.0) {
     imageAtomicAdd(uSamples, pixel, uint(h.samples));

@@ -8,21 +8,27 @@
 // Shader storage buffer bindings.
 const int kReliefRayBinding = 0;   // ReliefGpuRay[], one per ray of the batch
 const int kReliefHitBinding = 1;   // ReliefGpuHit[], written by the compute path
-const int kReliefCellBinding = 2;  // ReliefGpuCell[], one per G cell, in G-index order
-// The maps as storage buffers (RELIEF_MAPS_IN_BUFFERS), in Representation order (layer-major,
-// row-major texels): distance codes two per uint (texel 2w in the low half of word w), normal and
-// color codes one per uint.
-const int kReliefDistanceBinding = 3;
-const int kReliefNormalBinding = 4;
-const int kReliefColorBinding = 5;
-const int kReliefFaceLayersBinding = 6;  // uint[], per domain face: packFaceLayers (representation.h)
+const int kReliefCellBinding = 2;  // ReliefGpuCell[], one per G cell, in G-index order (the
+                                   // fragment path's boxes; the search reads kReliefCellRecordUnit)
 
-// Texture units (texelFetch only; every texture is single-level, NEAREST). The maps are textures
-// unless RELIEF_MAPS_IN_BUFFERS is defined.
+// Texture units (texelFetch only; every texture is single-level, NEAREST). The maps are 2D array
+// textures, or with RELIEF_MAPS_IN_BUFFERS buffer textures over buffers in Representation order
+// (layer-major, row-major texels): distance GL_R16UI, normal and color GL_R32UI. A texelFetch from
+// a buffer texture is cheaper than a storage-buffer load on llvmpipe (one gathered fetch against a
+// loop over the lanes: results/bench/README.md), and costs the same on a GPU.
 const int kReliefCellEntryUnit = 0;  // isampler3D, GL_R32I, N^3: G index, -1 (W) or -2 (B)
-const int kReliefDistanceUnit = 1;   // sampler2DArray, GL_R16 (unorm16 distance codes)
-const int kReliefNormalUnit = 2;     // usampler2DArray, GL_R32UI (octahedral codes)
-const int kReliefColorUnit = 3;      // usampler2DArray, GL_R32UI (RGBA8 sRGB, R in the low byte)
+const int kReliefDistanceUnit = 1;   // sampler2DArray GL_R16 (unorm16 codes) / usamplerBuffer
+const int kReliefNormalUnit = 2;     // usampler2DArray / usamplerBuffer, GL_R32UI (octahedral)
+const int kReliefColorUnit = 3;      // usampler2DArray / usamplerBuffer, GL_R32UI (RGBA8 sRGB, R
+                                     // in the low byte)
+// Buffer textures whatever the maps' storage:
+const int kReliefCellRecordUnit = 8;  // usamplerBuffer GL_RGBA32UI over kReliefCellBinding's
+                                      // buffer: ReliefGpuCell g is texels 3g .. 3g + 2
+const int kReliefFaceLayersUnit = 9;  // usamplerBuffer GL_R32UI, per domain face: packFaceLayers
+                                      // (representation.h)
+const int kReliefSkipEntryUnit = 10;  // isamplerBuffer GL_R32I, per grid cell: the skip search's
+                                      // entry (src/skip_grid.h)
+const int kReliefSubcellUnit = 11;    // usamplerBuffer GL_R8UI, per G cell B^3 sub-cell codes
 
 // Image units of the fragment path.
 const int kReliefSamplesImageUnit = 0;  // uimage2D, GL_R32UI: samples per pixel, summed over cells

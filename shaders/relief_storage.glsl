@@ -4,36 +4,27 @@
 // compute path (relief_batch.comp) and the fragment path (relief_cells.frag). Composed after
 // projection.glsl, octahedral.glsl and relief_layout.glsl, before relief_trace.glsl.
 //
-// The maps are array textures, or with RELIEF_MAPS_IN_BUFFERS storage buffers: on llvmpipe the
-// buffers make the whole search 1.6 times faster (a texelFetch there is an address computation
-// with per-texel clamping and a format conversion, a buffer read one load), with the same codes.
+// The maps are array textures, or with RELIEF_MAPS_IN_BUFFERS buffer textures over plain buffers:
+// on llvmpipe those make the search faster (a 2D array fetch computes and clamps a 3D address and
+// converts a format, a buffer texture fetch reads an element), with the same codes.
 //
 // reliefCellEntry is only declared here: the grid's table answers it in the compute path
 // (reliefGridCellEntry), the cell being rasterized in the fragment path.
 
 layout(binding = kReliefCellEntryUnit) uniform isampler3D uCellEntry;
 #ifdef RELIEF_MAPS_IN_BUFFERS
-layout(std430, binding = kReliefDistanceBinding) readonly buffer ReliefDistanceMap {
-  uint reliefDistanceWords[];
-};
-layout(std430, binding = kReliefNormalBinding) readonly buffer ReliefNormalMap {
-  uint reliefNormalCodes[];
-};
-layout(std430, binding = kReliefColorBinding) readonly buffer ReliefColorMap {
-  uint reliefColorCodes[];
-};
+layout(binding = kReliefDistanceUnit) uniform usamplerBuffer uDistanceCodes;
+layout(binding = kReliefNormalUnit) uniform usamplerBuffer uNormalCodes;
+layout(binding = kReliefColorUnit) uniform usamplerBuffer uColorCodes;
 #else
 layout(binding = kReliefDistanceUnit) uniform sampler2DArray uDistanceMap;
 layout(binding = kReliefNormalUnit) uniform usampler2DArray uNormalMap;
 layout(binding = kReliefColorUnit) uniform usampler2DArray uColorMap;
 #endif
-
-layout(std430, binding = kReliefCellBinding) readonly buffer ReliefCells {
-  ReliefGpuCell reliefCells[];
-};
-layout(std430, binding = kReliefFaceLayersBinding) readonly buffer ReliefFaceLayers {
-  uint reliefFaceLayerWords[];
-};
+layout(binding = kReliefCellRecordUnit) uniform usamplerBuffer uCellRecords;
+layout(binding = kReliefFaceLayersUnit) uniform usamplerBuffer uFaceLayers;
+layout(binding = kReliefSkipEntryUnit) uniform isamplerBuffer uSkipEntries;
+layout(binding = kReliefSubcellUnit) uniform usamplerBuffer uSubcellCodes;
 
 // The relief search's parameters (ReliefParams) as uniforms.
 uniform vec3 uGridLo;
@@ -43,16 +34,24 @@ uniform int uMapSize;
 uniform int uLinearSteps;
 uniform int uBinarySteps;
 uniform int uLayerCount;
+uniform int uSubcells;
 // SurfaceRule::TwoSided as a compile-time constant, so the solid search carries no two-sided code.
 #ifdef RELIEF_TWO_SIDED
 const bool kReliefTwoSided = true;
 #else
 const bool kReliefTwoSided = false;
 #endif
+// ReliefParams.raysFromOutside as a compile-time constant: the program for batches whose rays all
+// start outside the grid carries no start rule.
+#ifdef RELIEF_RAYS_FROM_OUTSIDE
+const bool kReliefRaysFromOutside = true;
+#else
+const bool kReliefRaysFromOutside = false;
+#endif
 
 #ifdef RELIEF_MAPS_IN_BUFFERS
-// Representation order (representation.h): layer-major, row-major. uint arithmetic: the backend
-// keeps every map under 2^32 texels (it falls back to textures beyond GL's storage block size).
+// Representation order (representation.h): layer-major, row-major. The backend keeps every map
+// within GL_MAX_TEXTURE_BUFFER_SIZE texels (it falls back to textures beyond), so under 2^31.
 uint reliefTexelIndex(int layer, ivec2 texel) {
   return (uint(layer) * uint(uMapSize) + uint(texel.y)) * uint(uMapSize) + uint(texel.x);
 }
@@ -80,36 +79,58 @@ int reliefGridCellEntry(ivec3 cell) {
 }
 
 int reliefCellEntry(ivec3 cell);
+int reliefSkipEntry(ivec3 cell);
+
+int reliefGridSkipEntry(ivec3 cell) {
+  return texelFetch(uSkipEntries, cell.x + uGridN * (cell.y + uGridN * cell.z)).r;
+}
+
+uint reliefSubcellCode(int g, int sub) {
+  return texelFetch(uSubcellCodes, g * (uSubcells * uSubcells * uSubcells) + sub).r;
+}
 
 uint reliefFaceLayers(int layer) {
-  return reliefFaceLayerWords[layer];
+  return texelFetch(uFaceLayers, layer).r;
 }
 
 CellProjection reliefCellProjection(int g) {
+  uvec4 meta = texelFetch(uCellRecords, 3 * g + 2);
   CellProjection p;
-  p.kind = int(reliefCells[g].meta.x);
-  p.domainMask = reliefCells[g].meta.y;
-  p.origin = reliefCells[g].origin.xyz;
-  p.axis = reliefCells[g].axis.xyz;
+  p.kind = int(meta.x);
+  p.domainMask = meta.y;
+  p.origin = uintBitsToFloat(texelFetch(uCellRecords, 3 * g).xyz);
+  p.axis = uintBitsToFloat(texelFetch(uCellRecords, 3 * g + 1).xyz);
   return p;
 }
 
 int reliefFirstLayer(int g) {
-  return int(reliefCells[g].meta.z);
+  return int(texelFetch(uCellRecords, 3 * g + 2).z);
+}
+
+// The G cell's grid cell, as (i, j, k).
+ivec3 reliefGreyCell(int g) {
+  int cell = int(texelFetch(uCellRecords, 3 * g + 2).w);
+  return ivec3(cell % uGridN, (cell / uGridN) % uGridN, cell / (uGridN * uGridN));
 }
 
 #ifdef RELIEF_MAPS_IN_BUFFERS
 uint reliefDistanceCode(int layer, ivec2 texel) {
-  uint i = reliefTexelIndex(layer, texel);
-  return (reliefDistanceWords[i >> 1u] >> ((i & 1u) * 16u)) & 0xffffu;
+  return texelFetch(uDistanceCodes, int(reliefTexelIndex(layer, texel))).r;
 }
 
 uint reliefNormalCode(int layer, ivec2 texel) {
-  return reliefNormalCodes[reliefTexelIndex(layer, texel)];
+  return texelFetch(uNormalCodes, int(reliefTexelIndex(layer, texel))).r;
+}
+
+uvec4 reliefDistanceQuad(int layer, ivec2 a) {
+  int i = int(reliefTexelIndex(layer, a));
+  return uvec4(texelFetch(uDistanceCodes, i).r, texelFetch(uDistanceCodes, i + 1).r,
+               texelFetch(uDistanceCodes, i + uMapSize).r,
+               texelFetch(uDistanceCodes, i + uMapSize + 1).r);
 }
 
 uint reliefColorCode(int layer, ivec2 texel) {
-  return reliefColorCodes[reliefTexelIndex(layer, texel)];
+  return texelFetch(uColorCodes, int(reliefTexelIndex(layer, texel))).r;
 }
 #else
 uint reliefDistanceCode(int layer, ivec2 texel) {
@@ -119,6 +140,11 @@ uint reliefDistanceCode(int layer, ivec2 texel) {
 
 uint reliefNormalCode(int layer, ivec2 texel) {
   return texelFetch(uNormalMap, reliefMapTexel(layer, texel), 0).r;
+}
+
+uvec4 reliefDistanceQuad(int layer, ivec2 a) {
+  return uvec4(reliefDistanceCode(layer, a), reliefDistanceCode(layer, a + ivec2(1, 0)),
+               reliefDistanceCode(layer, a + ivec2(0, 1)), reliefDistanceCode(layer, a + ivec2(1, 1)));
 }
 
 uint reliefColorCode(int layer, ivec2 texel) {

@@ -19,6 +19,7 @@
 #include "gl_context.h"
 #include "procedural.h"
 #include "relief_cpu.h"
+#include "relief_cpu_env.h"
 #include "relief_gpu.h"
 
 namespace {
@@ -28,7 +29,7 @@ using namespace cr;
 // Relief against Embree on the same mesh. The representation samples the mesh's own surface
 // (construction traces it with Embree), so hits differ by the map quantization: bilinear
 // interpolation between texels 1/64 of a cell apart on a curved surface, the distance code's
-// quantum and the bisection's final interval (1/4096 of a cell), together well under a hundredth
+// quantum and the refinement's tolerance (1/4096 of a cell), together well under a hundredth
 // of a cell. Rays grazing the silhouette may go either way, hence a fraction, not all.
 // Measured on llvmpipe and the CPU (sphere, N = 4, T = 64, 96 x 96 rays, 1992 hits): 100% same hit
 // or miss, largest position difference 0.0008 cells on either relief backend.
@@ -36,10 +37,12 @@ constexpr double kMinHitAgreement = 0.99;
 constexpr float kPositionTolCells = 0.02f;
 constexpr double kMinPositionAgreement = 0.99;
 
-// GPU against CPU relief: the same relief_trace.glsl text on both, which differ only by GLSL's
-// rounding latitude (fused multiply-adds, 2.5-ulp divisions); tests/gl/ReliefGLTest.cpp's bounds.
+// GPU against CPU relief: the same relief_skip.glsl text on both, which differ only by GLSL's
+// rounding latitude (fused multiply-adds, 2.5-ulp divisions). Where that moves a refinement probe
+// across the crossing, the two final brackets differ, each within the refinement tolerance
+// (kReliefRefineTexels texels) of the crossing: that is the position bound. Measured on llvmpipe:
+// 1989 of 1992 hits equal to 1e-6 cells, the rest within 1.2e-4 cells.
 constexpr double kMinGpuCpuHitAgreement = 0.999;
-constexpr float kGpuCpuPositionTolCells = 1e-4f;
 constexpr double kMinGpuCpuPositionAgreement = 0.999;
 
 struct Agreement {
@@ -127,7 +130,8 @@ int run() {
     gpu.trace(rays, gpu_hits, hints);  // the compute path, the default for every batch
     ok &= agree("relief-gpu (compute) vs embree", gpu_hits, reference, against_embree);
     ok &= agree("relief-gpu (compute) vs relief-cpu", gpu_hits, cpu_hits,
-                Agreement{kMinGpuCpuHitAgreement, kGpuCpuPositionTolCells * cell,
+                Agreement{kMinGpuCpuHitAgreement,
+                          glsl::ReliefCpuEnv{}.kReliefRefineTexels / float(rep.texture_size) * cell,
                           kMinGpuCpuPositionAgreement});
 
     // The paper's path for a camera's primary rays: the G cells' boxes rasterized.

@@ -186,46 +186,61 @@ void expectAgreement(const Agreement& r, double minAgree, double maxOutliers, co
 
 TEST_F(ReliefGLTest, LayoutMatchesTheDriver) {
   ReliefGpuBackend backend(context(), sphereModel(1, 64).rep);
-  // The compute program declares every record; ask the driver where it put each member.
+  // The compute program declares the ray and hit records, the fragment path's vertex shader the
+  // G-cell records (the search reads those through a buffer texture, texel by texel, as the C++
+  // struct lays them out); ask the driver where it put each member.
   GlProgram program =
       buildComputeProgram({"projection.glsl", "octahedral.glsl", "relief_layout.glsl",
-                           "relief_storage.glsl", "relief_trace.glsl", "relief_batch.comp"});
-  auto query = [&](const char* name, GLenum property) {
-    const GLuint index = glGetProgramResourceIndex(program.id(), GL_BUFFER_VARIABLE, name);
+                           "relief_storage.glsl", "relief_trace.glsl", "relief_skip.glsl",
+                           "relief_batch.comp"});
+  GlProgram cells = buildProgram(
+      "relief cells",
+      {{GL_VERTEX_SHADER,
+        {embeddedShaderFile("relief_layout.glsl"), embeddedShaderFile("relief_cells.vert")}},
+       {GL_FRAGMENT_SHADER,
+        {embeddedShaderFile("relief_layout.glsl"),
+         {"main.frag", "out vec4 color;\nvoid main() { color = vec4(1.0); }\n"}}}});
+  auto query = [&](const GlProgram& p, const char* name, GLenum property) {
+    const GLuint index = glGetProgramResourceIndex(p.id(), GL_BUFFER_VARIABLE, name);
     EXPECT_NE(index, GL_INVALID_INDEX) << name;
     GLint value = -1;
-    glGetProgramResourceiv(program.id(), GL_BUFFER_VARIABLE, index, 1, &property, 1, nullptr,
-                           &value);
+    glGetProgramResourceiv(p.id(), GL_BUFFER_VARIABLE, index, 1, &property, 1, nullptr, &value);
     return value;
   };
   using glsl::ReliefGpuCell;
   using glsl::ReliefGpuHit;
   using glsl::ReliefGpuRay;
-  EXPECT_EQ(query("reliefRays[0].originTmin", GL_OFFSET),
+  EXPECT_EQ(query(program, "reliefRays[0].originTmin", GL_OFFSET),
             GLint(offsetof(ReliefGpuRay, originTmin)));
-  EXPECT_EQ(query("reliefRays[0].directionTmax", GL_OFFSET),
+  EXPECT_EQ(query(program, "reliefRays[0].directionTmax", GL_OFFSET),
             GLint(offsetof(ReliefGpuRay, directionTmax)));
-  EXPECT_EQ(query("reliefRays[0].originTmin", GL_TOP_LEVEL_ARRAY_STRIDE),
+  EXPECT_EQ(query(program, "reliefRays[0].originTmin", GL_TOP_LEVEL_ARRAY_STRIDE),
             GLint(sizeof(ReliefGpuRay)));
-  EXPECT_EQ(query("reliefHits[0].positionT", GL_OFFSET), GLint(offsetof(ReliefGpuHit, positionT)));
-  EXPECT_EQ(query("reliefHits[0].normalSamples", GL_OFFSET),
+  EXPECT_EQ(query(program, "reliefHits[0].positionT", GL_OFFSET),
+            GLint(offsetof(ReliefGpuHit, positionT)));
+  EXPECT_EQ(query(program, "reliefHits[0].normalSamples", GL_OFFSET),
             GLint(offsetof(ReliefGpuHit, normalSamples)));
-  EXPECT_EQ(query("reliefHits[0].colorHit", GL_OFFSET), GLint(offsetof(ReliefGpuHit, colorHit)));
-  EXPECT_EQ(query("reliefHits[0].positionT", GL_TOP_LEVEL_ARRAY_STRIDE),
+  EXPECT_EQ(query(program, "reliefHits[0].colorHit", GL_OFFSET),
+            GLint(offsetof(ReliefGpuHit, colorHit)));
+  EXPECT_EQ(query(program, "reliefHits[0].positionT", GL_TOP_LEVEL_ARRAY_STRIDE),
             GLint(sizeof(ReliefGpuHit)));
-  EXPECT_EQ(query("reliefCells[0].origin", GL_OFFSET), GLint(offsetof(ReliefGpuCell, origin)));
-  EXPECT_EQ(query("reliefCells[0].axis", GL_OFFSET), GLint(offsetof(ReliefGpuCell, axis)));
-  EXPECT_EQ(query("reliefCells[0].meta", GL_OFFSET), GLint(offsetof(ReliefGpuCell, meta)));
-  EXPECT_EQ(query("reliefCells[0].origin", GL_TOP_LEVEL_ARRAY_STRIDE),
+  EXPECT_EQ(query(cells, "reliefCells[0].origin", GL_OFFSET),
+            GLint(offsetof(ReliefGpuCell, origin)));
+  EXPECT_EQ(query(cells, "reliefCells[0].axis", GL_OFFSET), GLint(offsetof(ReliefGpuCell, axis)));
+  EXPECT_EQ(query(cells, "reliefCells[0].meta", GL_OFFSET), GLint(offsetof(ReliefGpuCell, meta)));
+  EXPECT_EQ(query(cells, "reliefCells[0].origin", GL_TOP_LEVEL_ARRAY_STRIDE),
             GLint(sizeof(ReliefGpuCell)));
-  // The representation's bytes: entries, records, one face-layer word per face, and the three
-  // maps, which take 10 bytes a texel either way (one slice per layer here, an even texel count;
-  // a sphere seen from its center crosses each line once, so there are no extra layers).
+  // The representation's bytes: entries, records, one face-layer word per face, the three maps,
+  // which take 10 bytes a texel either way (one slice per layer here, an even texel count; a
+  // sphere seen from its center crosses each line once, so there are no extra layers), and the
+  // skip search's tables.
   const Representation& rep = sphereModel(1, 64).rep;
   ASSERT_EQ(rep.extra_layers, 0u);
+  const SkipGrid skip = buildSkipGrid(rep, backend.options().subcells);
+  EXPECT_EQ(backend.skipGridBytes(), skip.bytes());
   const size_t expected = 4u * size_t(rep.grid_n * rep.grid_n * rep.grid_n) +
                           48 * rep.cells.size() + 4u * rep.layer_count +
-                          size_t(rep.layer_count) * rep.texelsPerLayer() * 10u;
+                          size_t(rep.layer_count) * rep.texelsPerLayer() * 10u + skip.bytes();
   EXPECT_EQ(backend.mapStorage(), MapStorage::Buffers);
   EXPECT_EQ(backend.representationBytes(), expected);
   ReliefGpuBackend textures(context(), rep, {}, ReliefGpuOptions{MapStorage::Textures});
