@@ -73,6 +73,8 @@ struct SkipSample {
                       // kNoExit where the line holds no surface
   vec3 dir;           // projection direction (cell-local, towards the face)
   float k;            // 1 - delta
+  float slope;        // d gap / d t along the ray (world t), 0 where unknown (a nearest-texel
+                      // fallback, no crossing)
 };
 
 // A point of the ray, evaluated: where it lies, and its state, from the tables or the maps.
@@ -157,12 +159,26 @@ CR_CPU_GPU float skipStoredFraction(uvec4 c, vec2 w, ivec2 nearest) {
   return mix(top, bottom, w.y) / 65534.0f;
 }
 
+// d (stored fraction) / d t of a quad's bilinear patch at weights w, the face point moving by
+// dst (texels per unit t); 0 for the nearest-texel fallback, which is flat.
+CR_CPU_GPU float skipFractionSlope(uvec4 c, vec2 w, vec2 dst) {
+  const uint kEmpty = 65535u;
+  if (c.x == kEmpty || c.y == kEmpty || c.z == kEmpty || c.w == kEmpty) {
+    return 0.0f;
+  }
+  float du = mix(float(c.y) - float(c.x), float(c.w) - float(c.z), w.y);
+  float dv = mix(float(c.z) - float(c.x), float(c.w) - float(c.y), w.x);
+  return (du * dst.x + dv * dst.y) / 65534.0f;
+}
+
 // The maps' answer at the world point p of the set-up cell (relief_trace.glsl's reliefSampleAt,
-// with the projection from the cell's set-up).
-CR_CPU_GPU SkipSample skipSampleCell(ReliefParams P, SkipCell c, vec3 p) {
+// with the projection from the cell's set-up), and the slope of its gap along the ray of unit
+// direction d (for the refinement's Newton step; d = 0 where there is no ray).
+CR_CPU_GPU SkipSample skipSampleCell(ReliefParams P, SkipCell c, vec3 p, vec3 d) {
   vec3 q = clamp((p - c.lo) / P.cellSize, vec3(0.0f), vec3(1.0f));
   vec3 dir = (q - c.origin) * c.mask;
-  vec3 k3 = dir * mix(c.invLo, c.invHi, greaterThanEqual(dir, vec3(0.0f)));
+  vec3 inv = mix(c.invLo, c.invHi, greaterThanEqual(dir, vec3(0.0f)));
+  vec3 k3 = dir * inv;
   // Ties (an edge) go to the lower axis, as in projectInCell.
   int axis = k3.x >= k3.y ? (k3.x >= k3.z ? 0 : 2) : (k3.y >= k3.z ? 1 : 2);
   float k = max(max(k3.x, k3.y), k3.z);
@@ -173,9 +189,17 @@ CR_CPU_GPU SkipSample skipSampleCell(ReliefParams P, SkipCell c, vec3 p) {
     face = findLSB(c.domainMask);
     axis = face / 2;
   }
-  vec3 f = clamp(q + (1.0f / max(k, kSkipMinK) - 1.0f) * dir, vec3(0.0f), vec3(1.0f));
+  float kc = max(k, kSkipMinK);
+  vec3 f = clamp(q + (1.0f / kc - 1.0f) * dir, vec3(0.0f), vec3(1.0f));
   SkipSample s;
   s.uv = axis == 0 ? vec2(f.y, f.z) : (axis == 1 ? vec2(f.z, f.x) : vec2(f.x, f.y));
+  // Along the ray (q' = d / cellSize): dir' = q' * mask, k' = dir'[axis] inv[axis], and the face
+  // point f = q + (1/k - 1) dir moves by q' + (1/k - 1) dir' - (k' / k^2) dir.
+  vec3 dq = d / P.cellSize;
+  vec3 ddir = dq * c.mask;
+  float dk = axis == 0 ? ddir.x * inv.x : (axis == 1 ? ddir.y * inv.y : ddir.z * inv.z);
+  vec3 df = dq + (1.0f / kc - 1.0f) * ddir - (dk / (kc * kc)) * dir;
+  vec2 dst = float(P.mapSize) * (axis == 0 ? vec2(df.y, df.z) : (axis == 1 ? vec2(df.z, df.x) : vec2(df.x, df.y)));
   s.layer = c.firstLayer + bitCount(c.domainMask & ((1u << uint(face)) - 1u));
   s.crossingLayer = s.layer;
   s.dir = dir;
@@ -197,9 +221,11 @@ CR_CPU_GPU SkipSample skipSampleCell(ReliefParams P, SkipCell c, vec3 p) {
   int count = int(faceLayers & 15u);
   int extra = P.layerCount + int(faceLayers >> 4u) - 1;
   float gap = kNoExit;
+  s.slope = 0.0f;
   for (int m = 0; m < count; ++m) {
     int layer = m == 0 ? s.layer : extra + m;
-    float sm = skipStoredFraction(reliefDistanceQuad(layer, a), w, nearest);
+    uvec4 codes = reliefDistanceQuad(layer, a);
+    float sm = skipStoredFraction(codes, w, nearest);
     if (sm < 0.0f) {
       break;
     }
@@ -207,6 +233,7 @@ CR_CPU_GPU SkipSample skipSampleCell(ReliefParams P, SkipCell c, vec3 p) {
     if (abs(gm) < abs(gap)) {
       gap = gm;
       s.crossingLayer = layer;
+      s.slope = skipFractionSlope(codes, w, dst) + dk;  // gap = fraction - (1 - k)
     }
     if (gm > 0.0f) {
       break;
@@ -222,7 +249,7 @@ CR_CPU_GPU SkipSample skipSampleCell(ReliefParams P, SkipCell c, vec3 p) {
 // empty sub-cell's center).
 CR_CPU_GPU bool skipInsideAt(ReliefParams P, int g, ivec3 cell, vec3 q) {
   SkipCell c = skipCellSetup(P, g, cell);
-  return skipSampleCell(P, c, c.lo + P.cellSize * q).inside;
+  return skipSampleCell(P, c, c.lo + P.cellSize * q, vec3(0.0f)).inside;
 }
 
 // relief_trace.glsl's reliefOnSurface for a skip sample: within `band` (world) of its nearest
@@ -252,6 +279,7 @@ CR_CPU_GPU SkipSample skipNoSample() {
   s.gap = kNoExit;
   s.dir = vec3(0.0f);
   s.k = 0.0f;
+  s.slope = 0.0f;
   return s;
 }
 
@@ -367,7 +395,7 @@ CR_CPU_GPU ReliefHit traceReliefSkip(ReliefParams P, vec3 o, vec3 d, float tmin,
     if (cur.g >= 0) {
       cell = skipCellSetup(P, cur.g, ivec3(cur.cell % P.gridN, (cur.cell / P.gridN) % P.gridN,
                                            cur.cell / (P.gridN * P.gridN)));
-      cur.s = skipSampleCell(P, cell, p0);
+      cur.s = skipSampleCell(P, cell, p0, d);
       cur.mapped = !solidEntry && (!fromOutside || !cur.empty);
     }
     if (cur.mapped) {
@@ -401,7 +429,7 @@ CR_CPU_GPU ReliefHit traceReliefSkip(ReliefParams P, vec3 o, vec3 d, float tmin,
                                    next.cell / (P.gridN * P.gridN)));
       }
       if (next.g >= 0) {
-        next.s = skipSampleCell(P, cell, p);
+        next.s = skipSampleCell(P, cell, p, d);
         next.mapped = true;
         next.inside = next.s.inside;
       }
@@ -462,11 +490,20 @@ CR_CPU_GPU ReliefHit traceReliefSkip(ReliefParams P, vec3 o, vec3 d, float tmin,
       if (refining) {
         te = 0.5f * (t + tb);
         if (skipSameCrossing(cur, pb)) {
+          // Newton from the end nearer the crossing (the gap is smooth within a texel, where
+          // the bracket soon lies), else the secant.
           float est = (t * gb - tb * ga) / (gb - ga);
+          bool fromA = abs(cur.s.gap) < abs(pb.s.gap);
+          float slope = fromA ? cur.s.slope : pb.s.slope;
+          float newton = fromA ? t - cur.s.gap / slope : tb - pb.s.gap / slope;
+          if (slope != 0.0f && newton > t && newton < tb) {
+            est = newton;
+          }
           float past = kReliefProbeOffset * tolerance;
-          te = keptB ? est - past : est + past;
+          // After b moved (a kept), go below the estimate to move a; else above, to move b.
+          te = keptA ? est - past : est + past;
           if (!(te > t && te < tb)) {
-            te = keptB ? est + past : est - past;
+            te = keptA ? est + past : est - past;
           }
           if (!(te > t && te < tb)) {
             te = 0.5f * (t + tb);
@@ -503,7 +540,7 @@ CR_CPU_GPU ReliefHit traceReliefSkip(ReliefParams P, vec3 o, vec3 d, float tmin,
                                             next.cell / (P.gridN * P.gridN)));
     }
     if (next.g >= 0) {
-      next.s = skipSampleCell(P, cell, p);
+      next.s = skipSampleCell(P, cell, p, d);
       next.mapped = true;
       next.inside = next.s.inside;
     }
@@ -553,7 +590,11 @@ CR_CPU_GPU ReliefHit traceReliefSkip(ReliefParams P, vec3 o, vec3 d, float tmin,
         keptB = false;
       }
     }
-    if (refining && (tb - t <= tolerance || refinements >= kReliefMaxRefinements)) {
+    // Settled: a bracket within the tolerance, or within twice it where the gaps place the
+    // crossing by the secant inside it (the probes set at 0.45 tolerances either side of an
+    // estimate leave a bracket of up to about twice that when the estimate was off by a tolerance).
+    float settle = skipSameCrossing(cur, pb) ? 2.0f * tolerance : tolerance;
+    if (refining && (tb - t <= settle || refinements >= kReliefMaxRefinements)) {
       refining = false;
       tHit = skipSameCrossing(cur, pb) ? clamp((t * gb - tb * ga) / (gb - ga), t, tb)
                                        : 0.5f * (t + tb);

@@ -5,6 +5,7 @@
 #include <array>
 #include <bit>
 #include <chrono>
+#include <cstddef>
 #include <string>
 
 #include <tbb/blocked_range.h>
@@ -52,42 +53,52 @@ struct FaceInfo {
 
 // For each cell of an n x n x n grid (x + n (y + n z)) that is not marked: how many cells it
 // reaches along every axis before a marked one (the Chebyshev distance to the nearest marked cell,
-// less one), at most `cap`; -1 for marked cells. By dilating the marked set one cell at a time, one
-// axis at a time (the 3 x 3 x 3 cube is the product of three 3-cell segments).
+// less one), at most `cap`; -1 for marked cells. The chessboard distance transform: two raster
+// passes over the 3 x 3 x 3 neighbourhood, exact for this metric (Rosenfeld and Pfaltz 1966;
+// Borgefors 1984 for any dimension).
 std::vector<int> reachToMarked(const std::vector<uint8_t>& marked, int n, int cap) {
-  const auto at = [n](int x, int y, int z) {
-    return size_t(x) + size_t(n) * (size_t(y) + size_t(n) * size_t(z));
+  // On a copy padded by one cell of `far` on every side, so the passes need no bounds checks.
+  const int m = n + 2;
+  const auto at = [m](int x, int y, int z) {
+    return ptrdiff_t(x) + ptrdiff_t(m) * (ptrdiff_t(y) + ptrdiff_t(m) * ptrdiff_t(z));
   };
-  std::vector<uint8_t> grown = marked, next(marked.size());
-  std::vector<int> reach(marked.size(), cap);
-  size_t open = 0;
-  for (size_t c = 0; c < marked.size(); ++c) {
-    if (marked[c]) reach[c] = -1;
-    open += !marked[c];
-  }
-  if (open == marked.size()) return reach;  // nothing marked: every box may span the grid
-  for (int r = 0; r < cap && open > 0; ++r) {
-    for (int axis = 0; axis < 3; ++axis) {
-      for (int z = 0; z < n; ++z)
-        for (int y = 0; y < n; ++y)
-          for (int x = 0; x < n; ++x) {
-            const glm::ivec3 p(x, y, z);
-            uint8_t v = grown[at(x, y, z)];
-            for (int d : {-1, 1}) {
-              glm::ivec3 q = p;
-              q[axis] += d;
-              if (q[axis] >= 0 && q[axis] < n) v |= grown[at(q.x, q.y, q.z)];
-            }
-            next[at(x, y, z)] = v;
+  const int far = cap + 1;
+  std::vector<int> dist(size_t(m) * size_t(m) * size_t(m), far);
+  bool any = false;
+  for (int z = 0; z < n; ++z)
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x)
+        if (marked[size_t(x) + size_t(n) * (size_t(y) + size_t(n) * size_t(z))]) {
+          dist[size_t(at(x + 1, y + 1, z + 1))] = 0;
+          any = true;
+        }
+  // The 13 neighbours before a cell in raster order; the other 13 are their opposites.
+  std::array<ptrdiff_t, 13> before{};
+  int count = 0;
+  for (int dz = -1; dz <= 1; ++dz)
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx)
+        if ((dz != 0 ? dz : dy != 0 ? dy : dx) < 0) before[size_t(count++)] = at(dx, dy, dz);
+  if (any) {
+    for (int pass = 0; pass < 2; ++pass) {
+      const ptrdiff_t sign = pass == 0 ? 1 : -1;
+      for (int i = 1; i <= n; ++i)
+        for (int j = 1; j <= n; ++j)
+          for (int k = 1; k <= n; ++k) {
+            const ptrdiff_t p = pass == 0 ? at(k, j, i) : at(m - 1 - k, m - 1 - j, m - 1 - i);
+            int best = dist[size_t(p)];
+            for (ptrdiff_t o : before) best = std::min(best, dist[size_t(p + sign * o)] + 1);
+            dist[size_t(p)] = best;
           }
-      grown.swap(next);
     }
-    for (size_t c = 0; c < marked.size(); ++c)
-      if (grown[c] && reach[c] == cap) {
-        reach[c] = r;
-        --open;
-      }
   }
+  std::vector<int> reach(marked.size());
+  for (int z = 0; z < n; ++z)
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x) {
+        const size_t c = size_t(x) + size_t(n) * (size_t(y) + size_t(n) * size_t(z));
+        reach[c] = marked[c] ? -1 : std::min(dist[size_t(at(x + 1, y + 1, z + 1))] - 1, cap);
+      }
   return reach;
 }
 
@@ -121,7 +132,7 @@ class CellBuilder {
       for (int j = 0; j + 1 < t_; ++j)
         for (int i = 0; i + 1 < t_; ++i) {
           const QuadProfile q = profile(fi, i, j);
-          for (const Span& s : changes(q)) mark(fi, i, j, s);
+          markChanges(fi, i, j, q);
         }
     }
     // Where two faces' regions meet: the lines through their common edge.
@@ -208,18 +219,17 @@ class CellBuilder {
   }
 
   // The ranges of delta where the inside test may change along the quad's lines.
-  static std::vector<Span> changes(const QuadProfile& q) {
-    std::vector<Span> out;
+  // Marks the ranges of delta where the inside test may change along the quad's lines.
+  void markChanges(const FaceInfo& f, int i, int j, const QuadProfile& q) {
     if (q.mixedStatus) {
-      out.push_back({0.0f, 1.0f});
-      return out;
+      mark(f, i, j, {0.0f, 1.0f});
+      return;
     }
     for (int m = 0; m < q.count; ++m) {
       const LayerSpan& s = q.layers[size_t(m)];
       const float lo = std::max(s.lo, 0.0f), hi = s.partial ? 1.0f : std::min(s.hi, 1.0f);
-      if (lo <= 1.0f && lo <= hi) out.push_back({lo, hi});
+      if (lo <= 1.0f && lo <= hi) mark(f, i, j, {lo, hi});
     }
-    return out;
   }
 
   static bool uncertain(const QuadProfile& q, float delta) {
@@ -314,18 +324,36 @@ class CellBuilder {
     const glm::ivec3 c(int(cell.cell % uint32_t(rep_.grid_n)),
                        int((cell.cell / uint32_t(rep_.grid_n)) % uint32_t(rep_.grid_n)),
                        int(cell.cell / (uint32_t(rep_.grid_n) * uint32_t(rep_.grid_n))));
+    // One state per connected region of empty sub-cells: two face-adjacent empty sub-cells hold
+    // no change between them (every change's box is dilated across a shared face), so the maps
+    // are asked once per region, at its first sub-cell's center.
+    std::vector<int8_t> state(occupied_.size(), -1);
+    std::vector<glm::ivec3> stack;
     for (int z = 0; z < b_; ++z)
       for (int y = 0; y < b_; ++y)
         for (int x = 0; x < b_; ++x) {
-          const size_t s = index(x, y, z);
-          if (occupied_[s]) {
-            out[s] = 0;
-            continue;
-          }
+          if (occupied_[index(x, y, z)] || state[index(x, y, z)] >= 0) continue;
           const glm::vec3 center = (glm::vec3(x, y, z) + 0.5f) / float(b_);
-          const bool inside = env_.skipInsideAt(params_, int(g), c, center);
-          out[s] = uint8_t((reach[s] + 1) | (inside ? kSubcellInside : 0));
+          const int8_t inside = env_.skipInsideAt(params_, int(g), c, center) ? 1 : 0;
+          stack.assign(1, glm::ivec3(x, y, z));
+          state[index(x, y, z)] = inside;
+          while (!stack.empty()) {
+            const glm::ivec3 p = stack.back();
+            stack.pop_back();
+            for (int axis = 0; axis < 3; ++axis)
+              for (int dir : {-1, 1}) {
+                glm::ivec3 q = p;
+                q[axis] += dir;
+                if (q[axis] < 0 || q[axis] >= b_) continue;
+                const size_t i = index(q.x, q.y, q.z);
+                if (occupied_[i] || state[i] >= 0) continue;
+                state[i] = inside;
+                stack.push_back(q);
+              }
+          }
         }
+    for (size_t i = 0; i < occupied_.size(); ++i)
+      out[i] = occupied_[i] ? 0 : uint8_t((reach[i] + 1) | (state[i] ? kSubcellInside : 0));
     return occupied;
   }
 

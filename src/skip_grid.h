@@ -31,7 +31,7 @@
 namespace cr {
 
 // B, the sub-cells per G cell side, chosen by measurement (results/bench/README.md).
-inline constexpr int kDefaultSubcells = 8;
+inline constexpr int kDefaultSubcells = 24;
 // The codes hold 1 + reach in 7 bits, so B <= 127; 32 already costs 32 KiB per G cell.
 inline constexpr int kMaxSubcells = 32;
 // Sub-cell code bits (relief_skip.glsl's kSubcellInside, kSubcellReachMask).

@@ -175,6 +175,26 @@ TEST(SkipGrid, EmptySubcellsHoldTheInsideTestsAnswer) {
       wrong += bool(code & kSubcellInside) != env.skipInsideAt(params, int(g), cell, q);
     }
     EXPECT_GT(empty, 100000u) << "B = " << subcells;
+    // Sub-cell boxes: every sub-cell within an empty one's reach is empty, in its G cell.
+    for (size_t g = 0; g < rep.cells.size(); ++g) {
+      const uint8_t* codes = grid.codes.data() + g * size_t(b * b * b);
+      for (int z = 0; z < b; ++z)
+        for (int y = 0; y < b; ++y)
+          for (int x = 0; x < b; ++x) {
+            const int r = int(codes[x + b * (y + b * z)] & kSubcellReachMask) - 1;
+            for (int dz = -r; dz <= r; ++dz)
+              for (int dy = -r; dy <= r; ++dy)
+                for (int dx = -r; dx <= r; ++dx) {
+                  const glm::ivec3 p(x + dx, y + dy, z + dz);
+                  if (glm::any(glm::lessThan(p, glm::ivec3(0))) ||
+                      glm::any(glm::greaterThanEqual(p, glm::ivec3(b))))
+                    continue;
+                  ASSERT_NE(codes[p.x + b * (p.y + b * p.z)] & kSubcellReachMask, 0)
+                      << "B = " << b << ", G cell " << g << ", sub-cell (" << x << ", " << y
+                      << ", " << z << ") reach " << r;
+                }
+          }
+    }
     EXPECT_EQ(wrong, 0u) << "B = " << subcells << ": " << wrong << " of " << empty
                          << " points of empty sub-cells disagree with the maps";
     // W and B boxes: every cell within the reach is of the entry's kind.

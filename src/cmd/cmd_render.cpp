@@ -29,6 +29,18 @@ namespace cr::cmd {
 
 namespace {
 
+// The skip search's tables are built when the backend loads the model: say what that cost.
+void printSkipGrid(const ReliefSearchOptions& search, double seconds, size_t bytes,
+                   double occupied, nlohmann::json& stats) {
+  if (search.search != ReliefSearch::Skip) return;
+  std::printf("skip tables: B = %d, %.1f KiB, %.1f%% of the sub-cells occupied, built in %.3f s\n",
+              search.subcells, double(bytes) / 1024.0, 100.0 * occupied, seconds);
+  stats["skip_grid"] = {{"subcells", search.subcells},
+                        {"bytes", bytes},
+                        {"occupied_fraction", occupied},
+                        {"seconds", seconds}};
+}
+
 struct RenderArgs {
   std::string model;
   std::string out;
@@ -116,8 +128,10 @@ void runRender(const RenderArgs& a) {
                           {"texture_size", rep.texture_size},
                           {"grey_cells", rep.cells.size()},
                           {"map_layers", rep.layer_count},
+                          {"search", reliefSearchName(relief.search.search)},
                           {"linear_steps", relief.search.linear_steps},
                           {"binary_steps", relief.search.binary_steps},
+                          {"subcells", relief.search.subcells},
                           {"ior", a.render.ior},
                           {"camera", cameraToJson(camera)}};
   std::string note;
@@ -126,6 +140,8 @@ void runRender(const RenderArgs& a) {
   std::vector<std::string> gpuPaths;
   if (relief.on_cpu) {
     ReliefCpuBackend backend(rep, relief.search);
+    printSkipGrid(relief.search, backend.skipGrid().seconds, backend.skipGrid().bytes(),
+                  backend.skipGrid().occupiedFraction(), stats);
     result = renderAll(backend, camera, integ);
     note = "cuberelief render (relief-cpu oracle)";
     stats["backend"] = "relief-cpu";
@@ -141,6 +157,8 @@ void runRender(const RenderArgs& a) {
     std::printf("GL: %s, %s (%s)\n", context->renderer().c_str(), context->version().c_str(),
                 context->eglDescription().c_str());
     ReliefGpuBackend gpu(*context, rep, relief.search, gpuOptions);
+    printSkipGrid(relief.search, gpu.skipGridSeconds(), gpu.skipGridBytes(), gpu.skipGridOccupied(),
+                  stats);
     gpu.setPrimaryPath(primary);
     gpu.setCamera(camera);
     std::optional<MeshRasterBackend> mesh;

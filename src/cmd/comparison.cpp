@@ -323,7 +323,11 @@ nlohmann::json Comparison::run(const Representation& rep, const std::string& mod
       {"gl_version", glVersion()},
       {"size", {s.width, s.height}},
       {"ior", s.ior},
-      {"search", {{"linear_steps", s.search.linear_steps}, {"binary_steps", s.search.binary_steps}}},
+      {"search",
+       {{"search", reliefSearchName(s.search.search)},
+        {"linear_steps", s.search.linear_steps},
+        {"binary_steps", s.search.binary_steps},
+        {"subcells", s.search.subcells}}},
       {"primary_path", relief.mesh ? kMeshRasterPathName
                                    : relief.gpu ? primaryPathName(s.primary) : "cpu"},
       // Which render made the relief side: the ray-cast search, or the mesh raster for primary

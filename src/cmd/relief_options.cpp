@@ -15,14 +15,22 @@ void addReliefCliOptions(CLI::App& sub, ReliefCliOptions& o) {
                  "Primary rays on the GPU: fragment (rasterize the G cells, the paper's), compute, "
                  "or auto (the faster here)")
       ->default_val("auto");
+  sub.add_option("--search", o.search_kind,
+                 "skip (the default: empty space crossed by the skip tables, regula falsi) or "
+                 "linear (every lattice point sampled, bisection: the search it replaced)")
+      ->default_val("skip");
   sub.add_option("--linear-steps", o.search.linear_steps,
                  "Linear-search samples per cell length in G cells")
       ->default_val(ReliefSearchOptions{}.linear_steps)
       ->check(CLI::Range(1, 256));
   sub.add_option("--binary-steps", o.search.binary_steps,
-                 "Bisections of the interval holding the first crossing")
+                 "--search linear: bisections of the interval holding the first crossing")
       ->default_val(ReliefSearchOptions{}.binary_steps)
       ->check(CLI::Range(0, 24));
+  sub.add_option("--subcells", o.search.subcells,
+                 "--search skip: sub-cells per G cell side of the skip tables (B)")
+      ->default_val(ReliefSearchOptions{}.subcells)
+      ->check(CLI::Range(1, kMaxSubcells));
   sub.add_option("--gl-device", o.gl_device,
                  "EGL device: auto, surfaceless, or an index (cuberelief_gl_probe --list)")
       ->default_val("auto");
@@ -52,6 +60,12 @@ ReliefChoice resolveReliefCliOptions(const ReliefCliOptions& o) {
     throw Error(ExitCode::Usage,
                 "--primary '" + o.primary + "' must be auto, fragment or compute.");
   c.search = o.search;
+  if (o.search_kind == "skip")
+    c.search.search = ReliefSearch::Skip;
+  else if (o.search_kind == "linear")
+    c.search.search = ReliefSearch::Linear;
+  else
+    throw Error(ExitCode::Usage, "--search '" + o.search_kind + "' must be skip or linear.");
   c.gl.device = parseGlDeviceOption(o.gl_device);
   c.gl.debug = o.gl_debug;
   if (o.mode != "raycast" && o.mode != "mesh")

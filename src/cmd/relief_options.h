@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 // The relief backend's options on the command line, shared by render, compare, sweep and gate:
-// --backend, --primary, --linear-steps, --binary-steps, --gl-device, --gl-debug, --mode, --lod.
+// --backend, --primary, --search, --linear-steps, --binary-steps, --subcells, --gl-device,
+// --gl-debug, --mode, --lod.
 #pragma once
 #include <string>
 
@@ -24,6 +25,7 @@ inline constexpr PrimaryPath kDefaultPrimaryPath = PrimaryPath::Compute;
 struct ReliefCliOptions {
   std::string backend = "gpu";
   std::string primary = "auto";
+  std::string search_kind = "skip";
   std::string gl_device = "auto";
   bool gl_debug = false;
   ReliefSearchOptions search;
