@@ -54,9 +54,12 @@ void printUsage() {
       "time and memory, on bunny00 and its Loop subdivisions (generated once into data/generated/,\n"
       "or $CUBERELIEF_DATA/generated/).\n\n"
       "  --quick   a subset that runs in about a minute: bunny00 and bunny00_sub2 at 512x512,\n"
-      "            Embree's best call per ray kind only, no CPU relief rows\n\n"
-      "Names: embree/MODEL/KIND/CALL/SIZE, relief/MODEL/KIND/{gpu-compute,gpu-fragment,cpu}/SIZE,\n"
-      "construction/{cells,sampling,embree_scene,total}/MODEL[/cpu|gpu], memory/MODEL.\n"
+      "            Embree's best call per ray kind only, no CPU relief, linear-search or\n"
+      "            sample rows\n\n"
+      "Names: embree/MODEL/KIND/CALL/SIZE, relief/MODEL/KIND/{gpu-compute,gpu-fragment,cpu}[-linear]/SIZE\n"
+      "(-linear: the search the skip search replaced, at 512 only; SIZE 256, 512, 1024, 1920x1080),\n"
+      "sample/MODEL/{perspective,axial,planar,parallel}/{cpu,gpu} (ns per sample),\n"
+      "construction/{cells,sampling,embree_scene,skip_tables,total}/MODEL[/cpu|gpu], memory/MODEL.\n"
       "Example: --benchmark_filter=relief/bunny00/ --benchmark_format=json\n"
       "Figures and the report: results/bench/ (scripts/bench_report.py).\n\n"
       "Google Benchmark's options:\n");
@@ -65,7 +68,7 @@ void printUsage() {
 bench::Matrix fullMatrix() {
   bench::Matrix m;
   m.models = {"bunny00", "bunny00_sub1", "bunny00_sub2", "bunny00_sub3"};
-  m.sizes = {256, 512, 1024};
+  m.sizes = {{256, 256}, {512, 512}, {1024, 1024}, {1920, 1080}};
   m.construction_models = m.models;
   return m;
 }
@@ -73,9 +76,11 @@ bench::Matrix fullMatrix() {
 bench::Matrix quickMatrix() {
   bench::Matrix m;
   m.models = {"bunny00", "bunny00_sub2"};
-  m.sizes = {512};
+  m.sizes = {{512, 512}};
   m.all_embree_calls = false;
   m.relief_cpu = false;
+  m.linear_rows = false;
+  m.sample_rows = false;
   m.construction_models = m.models;
   m.min_time = 0.2;
   return m;
@@ -128,7 +133,8 @@ int main(int argc, char** argv) {
     for (const std::string& c : matrix.construction_models)
       if (c == name) bench::registerConstruction(matrix, name);
     bench::registerMemory(matrix, name);
-    for (int size : matrix.sizes) {
+    if (matrix.sample_rows && name == matrix.models.front()) bench::registerSample(matrix, name);
+    for (bench::ImageSize size : matrix.sizes) {
       bench::registerEmbree(matrix, name, size);
       bench::registerRelief(matrix, name, size);
     }

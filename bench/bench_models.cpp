@@ -82,10 +82,17 @@ Resident& resident() {
 
 }  // namespace
 
-Camera benchCamera(const Mesh& mesh, int size) { return standardView(kView, mesh.bounds, size, size); }
+std::string ImageSize::name() const {
+  return width == height ? std::to_string(width)
+                         : std::to_string(width) + "x" + std::to_string(height);
+}
 
-BatchHints hintsFor(RayKind kind, int size) {
-  return kind == RayKind::Primary ? BatchHints{true, size} : BatchHints{};
+Camera benchCamera(const Mesh& mesh, ImageSize size) {
+  return standardView(kView, mesh.bounds, size.width, size.height);
+}
+
+BatchHints hintsFor(RayKind kind, ImageSize size) {
+  return kind == RayKind::Primary ? BatchHints{true, size.width} : BatchHints{};
 }
 
 EmbreeDevice& embreeDevice() {
@@ -125,8 +132,9 @@ const Representation& Model::representation() {
   return *representation_;
 }
 
-ReliefGpuBackend* Model::reliefGpu(std::string& failure) {
-  if (gpu_) return gpu_.get();
+ReliefGpuBackend* Model::reliefGpu(ReliefSearch search, std::string& failure) {
+  std::unique_ptr<ReliefGpuBackend>& gpu = gpu_[int(search)];
+  if (gpu) return gpu.get();
   GlContext* context = glContext(&failure);
   if (!context) return nullptr;
   if (!gpu_failure_.empty()) {
@@ -134,14 +142,16 @@ ReliefGpuBackend* Model::reliefGpu(std::string& failure) {
     return nullptr;
   }
   try {
-    gpu_ = std::make_unique<ReliefGpuBackend>(*context, representation());
+    ReliefSearchOptions options;
+    options.search = search;
+    gpu = std::make_unique<ReliefGpuBackend>(*context, representation(), options);
   } catch (const Error& e) {
     failure = gpu_failure_ = e.what();
   }
-  return gpu_.get();
+  return gpu.get();
 }
 
-const Batches& Model::batches(int size) {
+const Batches& Model::batches(ImageSize size) {
   for (const auto& [s, b] : batches_)
     if (s == size) return b;
   Batches b;
@@ -177,7 +187,7 @@ double processCpuSeconds() {
 }
 
 double timeTrace(benchmark::State& state, RayBackend& backend, const RayPass& pass, RayKind kind,
-                 int size, std::vector<Hit>& hits) {
+                 ImageSize size, std::vector<Hit>& hits) {
   hits.assign(pass.rays.size(), Hit{});
   const double cpu0 = processCpuSeconds();
   for (auto _ : state) {

@@ -23,11 +23,18 @@
 
 namespace cr::bench {
 
-// Every batch comes from standard view 6 (the +x+y+z diagonal) of the model at size x size.
+// Every batch comes from standard view 6 (the +x+y+z diagonal) of the model at an image size.
 inline constexpr int kView = 6;
-Camera benchCamera(const Mesh& mesh, int size);
+struct ImageSize {
+  int width = 0;
+  int height = 0;
+  // "512" for a square image, "1920x1080" otherwise: the size field of the benchmark names.
+  std::string name() const;
+  bool operator==(const ImageSize&) const = default;
+};
+Camera benchCamera(const Mesh& mesh, ImageSize size);
 // The hints the integrator gives each kind (primary batches are the camera's whole image).
-BatchHints hintsFor(RayKind kind, int size);
+BatchHints hintsFor(RayKind kind, ImageSize size);
 
 // Primary rays of the view, and the secondary rays spawned from the reference's (Embree's) hits,
 // compacted to the rays that exist, as tracePass hands them to a backend: every backend traces
@@ -43,19 +50,21 @@ class Model {
   const std::string& name() const { return name_; }
   const Mesh& mesh() const { return mesh_; }
   EmbreeBackend& embree();
-  const Batches& batches(int size);
+  const Batches& batches(ImageSize size);
   // Built at the default BuildOptions (grid auto, CPU sampler) on embreeDevice(), once.
   const Representation& representation();
-  // The representation on the GPU (glContext()), or null with `failure` saying why.
-  ReliefGpuBackend* reliefGpu(std::string& failure);
+  // The representation on the GPU (glContext()) for that search, or null with `failure` saying
+  // why.
+  ReliefGpuBackend* reliefGpu(ReliefSearch search, std::string& failure);
 
  private:
   std::string name_;
   Mesh mesh_;
   std::unique_ptr<EmbreeBackend> embree_;
   std::unique_ptr<Representation> representation_;
-  std::vector<std::pair<int, Batches>> batches_;
-  std::unique_ptr<ReliefGpuBackend> gpu_;  // last: released first, while the context is current
+  std::vector<std::pair<ImageSize, Batches>> batches_;
+  // Last: released first, while the context is current. Indexed by ReliefSearch.
+  std::unique_ptr<ReliefGpuBackend> gpu_[2];
   std::string gpu_failure_;
 };
 
@@ -83,7 +92,7 @@ double processCpuSeconds();
 // The timed loop: `backend` traces `pass` (of `kind`, from the size x size view) once per
 // iteration into `hits` (sized here). Returns the processCpuSeconds() the loop took.
 double timeTrace(benchmark::State& state, RayBackend& backend, const RayPass& pass, RayKind kind,
-                 int size, std::vector<Hit>& hits);
+                 ImageSize size, std::vector<Hit>& hits);
 
 // Marks the benchmark failed with the reason (SkipWithError) and counts it, so that the run ends
 // with a non-zero exit (bench_main.cpp).
@@ -107,15 +116,20 @@ auto guarded(Body body) {
 // construction and memory figures for the models in `construction_models`.
 struct Matrix {
   std::vector<std::string> models;
-  std::vector<int> sizes;
+  std::vector<ImageSize> sizes;
   bool all_embree_calls = true;  // every call; else only the best one per kind (--quick)
   bool relief_cpu = true;        // the CPU relief search, at 512 x 512
+  bool linear_rows = true;       // the linear search beside the skip search, at 512 x 512
+  bool sample_rows = true;       // sample/: ns per sample per projection kind
   std::vector<std::string> construction_models;
   double min_time = 0.3;  // seconds per benchmark
 };
 
-void registerEmbree(const Matrix& matrix, const std::string& model, int size);
-void registerRelief(const Matrix& matrix, const std::string& model, int size);
+void registerEmbree(const Matrix& matrix, const std::string& model, ImageSize size);
+void registerRelief(const Matrix& matrix, const std::string& model, ImageSize size);
+// ns per sample of the skip search's sample (skipSampleCell) in cells of each projection kind, on
+// the CPU (one core) and the GPU.
+void registerSample(const Matrix& matrix, const std::string& model);
 void registerConstruction(const Matrix& matrix, const std::string& model);
 void registerMemory(const Matrix& matrix, const std::string& model);
 

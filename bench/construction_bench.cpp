@@ -7,6 +7,7 @@
 // - embree_scene: the Embree BVH of the mesh, which the CPU sampler traces;
 // - total/cpu and total/gpu: the whole --grid auto build (every N tried) with either sampler,
 //   what `cuberelief build` takes less loading and saving;
+// - skip_tables: the skip search's tables (skip_grid.h), built when a relief backend loads a model;
 // - memory: bytes of the representation against the mesh's vertices and indices and Embree's
 //   (device memory monitor callback, EmbreeDevice::bytesInUse).
 //
@@ -23,6 +24,7 @@
 #include "embree_scene.h"
 #include "error.h"
 #include "gpu_sampler.h"
+#include "skip_grid.h"
 
 namespace cr::bench {
 
@@ -117,6 +119,23 @@ void sceneBench(benchmark::State& state, const std::string& name) {
   addContext(state, name);
 }
 
+// The skip search's tables (skip_grid.h), which a relief backend builds when it loads the model.
+void skipTablesBench(benchmark::State& state, const std::string& name) {
+  const Representation& rep = model(name).representation();
+  double occupied = 0.0;
+  size_t bytes = 0;
+  for (auto _ : state) {
+    const SkipGrid grid = buildSkipGrid(rep);
+    occupied = grid.occupiedFraction();
+    bytes = grid.bytes();
+    benchmark::DoNotOptimize(grid.codes.data());
+  }
+  addContext(state, name);
+  state.counters["subcells"] = double(kDefaultSubcells);
+  state.counters["occupied_fraction"] = occupied;
+  state.counters["bytes"] = double(bytes);
+}
+
 void totalBench(benchmark::State& state, const std::string& name, bool gpu) {
   const Mesh& mesh = model(name).mesh();
   BuildOptions options;
@@ -155,7 +174,7 @@ void memoryBench(benchmark::State& state, const std::string& name) {
   const Representation& rep = m.representation();
   const EmbreeScene& scene = m.embree().scene();
   std::string failure;
-  ReliefGpuBackend* gpu = m.reliefGpu(failure);
+  ReliefGpuBackend* gpu = m.reliefGpu(ReliefSearch::Skip, failure);
   for (auto _ : state) benchmark::DoNotOptimize(scene.bytes());
   const Mesh& mesh = m.mesh();
   // EmbreeScene copies positions, normals and colors (float3 each per vertex) and the indices into
@@ -169,6 +188,7 @@ void memoryBench(benchmark::State& state, const std::string& name) {
   state.counters["map_bytes"] = double(rep.mapBytes());
   state.counters["representation_bytes"] = representationBytes(rep);
   state.counters["relief_gpu_bytes"] = gpu ? double(gpu->representationBytes()) : 0.0;
+  state.counters["skip_table_bytes"] = gpu ? double(gpu->skipGridBytes()) : 0.0;
   state.counters["embree_bytes"] = double(scene.bytes());
   state.counters["embree_bvh_bytes"] = double(scene.bytes()) - buffers;
   state.counters["representation_over_mesh"] = representationBytes(rep) / mesh_bytes;
@@ -188,6 +208,7 @@ void registerConstruction(const Matrix& matrix, const std::string& name) {
   add("sampling/" + name + "/cpu", [name](benchmark::State& s) { samplingCpuBench(s, name); });
   add("sampling/" + name + "/gpu", [name](benchmark::State& s) { samplingGpuBench(s, name); });
   add("embree_scene/" + name, [name](benchmark::State& s) { sceneBench(s, name); });
+  add("skip_tables/" + name, [name](benchmark::State& s) { skipTablesBench(s, name); });
   add("total/" + name + "/cpu", [name](benchmark::State& s) { totalBench(s, name, false); });
   add("total/" + name + "/gpu", [name](benchmark::State& s) { totalBench(s, name, true); });
 }

@@ -15,7 +15,7 @@ namespace cr::bench {
 namespace {
 
 void embreeBench(benchmark::State& state, const std::string& model_name, RayKind kind,
-                 EmbreeCall call, int size) {
+                 EmbreeCall call, ImageSize size) {
   Model& m = model(model_name);
   const RayPass& pass = m.batches(size).pass(kind);
   EmbreeBackend& backend = m.embree();
@@ -32,12 +32,12 @@ EmbreeCall bestKnownCall(RayKind kind) {
 
 }  // namespace
 
-void registerEmbree(const Matrix& matrix, const std::string& name, int size) {
+void registerEmbree(const Matrix& matrix, const std::string& name, ImageSize size) {
   for (RayKind kind : {RayKind::Primary, RayKind::Reflected, RayKind::Refracted})
     for (EmbreeCall call : {EmbreeCall::Single, EmbreeCall::Packet16, EmbreeCall::Stream}) {
       if (!matrix.all_embree_calls && call != bestKnownCall(kind)) continue;
       const std::string bench_name = "embree/" + name + "/" + rayKindName(kind) + "/" +
-                                     embreeCallName(call) + "/" + std::to_string(size);
+                                     embreeCallName(call) + "/" + size.name();
       benchmark::RegisterBenchmark(bench_name.c_str(), guarded([=](benchmark::State& s) {
                                      embreeBench(s, name, kind, call, size);
                                    }))

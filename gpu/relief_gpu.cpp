@@ -468,6 +468,33 @@ void ReliefGpuBackend::traceCompute(std::span<const Ray> rays, std::span<Hit> hi
   total_.add(timing);
 }
 
+double ReliefGpuBackend::timeSamples(std::span<const SampleProbe> probes, int samples_per_probe) {
+  static_assert(sizeof(SampleProbe) == sizeof(glsl::ReliefGpuRay));
+  if (options_.search != ReliefSearch::Skip)
+    throw Error(ExitCode::Usage, "The sample benchmark times the skip search's sample.");
+  if (sample_bench_.id() == 0) {
+    std::vector<std::string> files = kSearchFiles;
+    files.push_back("relief_sample_bench.comp");
+    sample_bench_ = buildComputeProgram(files, shaderDefines());
+    setSearchUniforms(sample_bench_);
+  }
+  if (probes.empty()) return 0.0;
+  ensureRayBuffer(probes.size());
+  ensureHitBuffer(probes.size());
+  rays_.upload(probes.data(), probes.size_bytes());
+  sample_bench_.use();
+  sample_bench_.setUniform("uProbeCount", unsigned(probes.size()));
+  sample_bench_.setUniform("uSamplesPerProbe", samples_per_probe);
+  bindRepresentation();
+  rays_.bindBase(GL_SHADER_STORAGE_BUFFER, GLuint(glsl::kReliefRayBinding));
+  hits_.bindBase(GL_SHADER_STORAGE_BUFFER, GLuint(glsl::kReliefHitBinding));
+  const Clock::time_point t0 = Clock::now();
+  dispatchCompute(workGroupsFor(glm::uvec3(unsigned(probes.size()), 1, 1), glm::uvec3(kLocalSize, 1, 1)));
+  glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT);
+  GlFence().wait("the sample benchmark's dispatch");
+  return secondsSince(t0);
+}
+
 bool ReliefGpuBackend::startsOutsideGrid(std::span<const Ray> rays) const {
   // Outside the grid's box by a margin, from t = 0 or before: the search's own test
   // (reliefBoxInterval's entry after tmin) then holds whatever its rounding.
@@ -583,17 +610,21 @@ void ReliefGpuBackend::traceFragment(const Camera& camera, std::span<const Ray> 
                     " image is more rays than the fragment path can read in one storage block "
                     "on this GPU (GL_MAX_SHADER_STORAGE_BLOCK_SIZE " +
                     std::to_string(maxBlock) + " bytes); use the compute path.");
-  if (fragment_.id() == 0) {
+  // An eye outside the grid is outside every cell's box: the program without the start rule.
+  const bool outside = options_.search == ReliefSearch::Skip && !two_sided_ &&
+                       startsOutsideGrid(rays);
+  GlProgram& program = outside ? fragment_outside_ : fragment_;
+  if (program.id() == 0) {
     // Built on first use: a compute-only run (secondary rays, tests) never pays for it.
     std::vector<ShaderFile> vertex = {embeddedShaderFile("relief_layout.glsl"),
                                       embeddedShaderFile("relief_cells.vert")};
     std::vector<ShaderFile> fragment;
     for (const std::string& f : kSearchFiles) fragment.push_back(embeddedShaderFile(f));
     fragment.push_back(embeddedShaderFile("relief_cells.frag"));
-    fragment_ =
+    program =
         buildProgram("relief cells", {{GL_VERTEX_SHADER, vertex}, {GL_FRAGMENT_SHADER, fragment}},
-                     shaderDefines());
-    setSearchUniforms(fragment_);
+                     shaderDefines(outside));
+    setSearchUniforms(program);
   }
   const Clock::time_point t0 = Clock::now();
   ReliefGpuTiming timing;
@@ -620,10 +651,10 @@ void ReliefGpuBackend::traceFragment(const Camera& camera, std::span<const Ray> 
   glEnable(GL_CULL_FACE);
   glFrontFace(GL_CW);
   glCullFace(GL_FRONT);
-  fragment_.use();
-  fragment_.setUniform("uViewProjection", viewProjection);
-  fragment_.setUniform("uImageWidth", w);
-  fragment_.setUniform("uDepthScale", 1.0f / far);
+  program.use();
+  program.setUniform("uViewProjection", viewProjection);
+  program.setUniform("uImageWidth", w);
+  program.setUniform("uDepthScale", 1.0f / far);
   bindRepresentation();
   rays_.bindBase(GL_SHADER_STORAGE_BUFFER, GLuint(glsl::kReliefRayBinding));
   samples_image_.bindImage(GLuint(glsl::kReliefSamplesImageUnit), GL_READ_WRITE);

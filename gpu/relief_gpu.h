@@ -121,6 +121,18 @@ class ReliefGpuBackend final : public RayBackend {
 
   // The compute path, whatever the batch.
   void traceCompute(std::span<const Ray> rays, std::span<Hit> hits);
+
+  // For the bench (shaders/relief_sample_bench.comp): the skip search's sample alone. Each probe
+  // is a point of G cell `g` (inside its box), a unit direction and a spacing; the GPU takes
+  // `samples_per_probe` samples along it, after one cell set-up. Returns the fenced device
+  // seconds of the dispatches. Throws cr::Error(Usage) for the linear search.
+  struct SampleProbe {
+    glm::vec3 point{0.0f};
+    int32_t g = 0;
+    glm::vec3 direction{1.0f, 0.0f, 0.0f};
+    float spacing = 0.0f;
+  };
+  double timeSamples(std::span<const SampleProbe> probes, int samples_per_probe);
   // The fragment path: `rays` are camera.generateRays() (row-major, camera.width x camera.height);
   // the camera rasterizes the cells, the rays are what each fragment searches. `samples` of a hit
   // is the sum over every cell searched on its pixel. Throws cr::Error(Failure) when the batch is
@@ -203,7 +215,8 @@ class ReliefGpuBackend final : public RayBackend {
   GlProgram compute_, fragment_;
   // The skip search's program for batches whose rays all start outside the grid (a camera's from
   // outside it): no start rule (relief_skip.glsl, raysFromOutside). Solid models only.
-  GlProgram compute_outside_;
+  GlProgram compute_outside_, fragment_outside_;
+  GlProgram sample_bench_;  // relief_sample_bench.comp, built on first use
   bool startsOutsideGrid(std::span<const Ray> rays) const;
 
   GlBuffer rays_, hits_;

@@ -199,5 +199,19 @@ TEST(CompareCliGLTest, TheProjectGateFailsOnADegradedBuild) {
   EXPECT_TRUE(contains(r.err, "max_position_p99")) << r.err;
 }
 
+// The gate guards the search's speed too: the linear search (the one the skip search replaced)
+// finds the same surface, so it passes every accuracy check, and fails every samples-per-ray one.
+TEST(CompareCliGLTest, TheProjectGateFailsOnTheLinearSearchsSamplesAlone) {
+  const std::string gate = std::string(CUBERELIEF_SOURCE_DIR) + "/results/gate.json";
+  ASSERT_TRUE(fs::exists(std::string(CUBERELIEF_SOURCE_DIR) + "/data/meshes/bunny00.off"))
+      << "run scripts/fetch-data.sh first";
+  TempDir dir;
+  const test::CommandResult r = runCommand(cli() + " gate " + shellQuote(gate) + " --search linear", dir);
+  EXPECT_EQ(r.exit_code, int(ExitCode::GateFailed)) << r.out << r.err;
+  EXPECT_TRUE(contains(r.err, "9 of 30 gate checks failed")) << r.err;
+  for (const char* kind : {"primary", "reflected_same_rays", "refracted_same_rays"})
+    EXPECT_TRUE(contains(r.err, std::string(kind) + " max_samples_per_ray")) << kind << "\n" << r.err;
+}
+
 }  // namespace
 }  // namespace cr
