@@ -6,7 +6,8 @@
 
 Writes OUT/rays_vs_faces.png and OUT/rays_per_kind.png (matplotlib), and the tables (rays/s per
 backend, ray kind, model and size with the relief/Embree ratio per row; the issue's aims as
-measured ratios; relief time three ways; construction; memory) between the markers
+measured figures; the linear search against the skip search; ns per sample per projection kind;
+relief time three ways; construction; memory) between the markers
 <!-- bench_report:begin --> and <!-- bench_report:end --> of OUT/README.md, leaving the text around
 them as it is (the markers are appended when missing). --stdout prints the tables instead.
 """
@@ -25,12 +26,18 @@ BEGIN = "<!-- bench_report:begin -->"
 END = "<!-- bench_report:end -->"
 KINDS = ["primary", "reflected", "refracted"]
 MODEL_ORDER = ["bunny00", "bunny00_sub1", "bunny00_sub2", "bunny00_sub3"]
-# The issue's aims (issue 6), as ratios of one run.
+# Issue 13's aims, as figures of one run.
 AIM_OUTPUT_SENSITIVITY = 0.9  # relief rays/s on the largest model / on bunny00
-AIM_SECONDARY = 0.8  # relief reflected or refracted rays/s / its primary rays/s
-AIM_PARITY = 1.0  # relief / Embree for secondary rays on the 1.2M-face model
-AIM_BUILD_SECONDS = 1.0  # construction of the 1.2M-face model
+AIM_SAMPLES_PER_HIT = {"primary": 8.0, "reflected": 10.0, "refracted": 10.0}
+# Relief GPU compute / Embree's best call: (models, sizes, kinds, aim).
+AIM_RATIOS = [(["bunny00"], ["512", "1024"], ["primary"], 0.25),
+              (["bunny00"], ["512", "1024"], ["reflected", "refracted"], 0.5),
+              (["bunny00_sub2", "bunny00_sub3"], ["512", "1024"], ["reflected", "refracted"], 1.0)]
+AIM_SAMPLES_PER_SECOND = 3.0  # the search's samples/s, after / before
+AIM_BUILD_SECONDS = 1.5  # the whole build command of the 1.2M-face model (results/construction)
 PARITY_MODEL = "bunny00_sub2"
+BEFORE_SIZE = "512"  # the linear search's rows (-linear) run at this size
+PROJECTIONS = ["perspective", "axial", "planar", "parallel"]
 # Rates: rays per second of wall time (the headline), and per second of the process's CPU time
 # (all its threads), which the other work on a shared machine slows far less.
 WALL = "rays_per_second"
@@ -44,8 +51,8 @@ def load(path):
     for b in data.get("benchmarks", []):
         if b.get("run_type", "iteration") != "iteration":
             continue
-        # Drop Google Benchmark's suffixes (min_time:..., real_time, iterations:...).
-        parts = [p for p in b["name"].split("/") if ":" not in p and p != "real_time"]
+        # Drop Google Benchmark's suffixes (min_time:..., real_time, manual_time, iterations:...).
+        parts = [p for p in b["name"].split("/") if ":" not in p and p not in ("real_time", "manual_time")]
         name = "/".join(parts)
         # With --benchmark_repetitions, the fastest repetition: on a machine shared with other
         # work, interference only ever slows a run down.
@@ -76,8 +83,15 @@ def models_in(rows):
     return ordered + sorted(found - set(ordered))
 
 
+def pixels(size):
+    w, _, h = size.partition("x")
+    return int(w) * int(h or w)
+
+
 def sizes_in(rows):
-    return sorted({int(k.split("/")[-1]) for k in rows if k.startswith(("relief/", "embree/"))})
+    """The image sizes of the ray rows, as their names give them ("512", "1920x1080")."""
+    return sorted({k.split("/")[-1] for k in rows if k.startswith(("relief/", "embree/"))},
+                  key=lambda s: (pixels(s), s))
 
 
 def faces_of(rows, model):
@@ -186,13 +200,29 @@ def embree_calls_table(rows):
 
 
 def aims(rows, key):
-    """The issue's aims as measured ratios, one line per aim and size."""
+    """Issue 13's aims as measured figures, one line per aim, model and size."""
     models = models_in(rows)
     out = []
     if not models:
         return out
     small, large = models[0], models[-1]
-    out += [f"Output-sensitivity: rays/s on {large} ({fmt_faces(faces_of(rows, large))} faces) /"
+    out += [f"Relief GPU compute / Embree's best call; aims: " + "; ".join(
+        f"{', '.join(m)} {', '.join(k)} >= {aim}" for m, _, k, aim in AIM_RATIOS) + ".", "",
+        "| model | ray kind | size | relief | Embree best | relief/Embree | aim |",
+        "|---|---|---|---|---|---|---|"]
+    for model in models:
+        for kind in KINDS:
+            for size in sizes_in(rows):
+                r = rate(relief(rows, model, kind, "gpu-compute", size), key)
+                e, call, _ = embree_best(rows, model, kind, size, key)
+                if not r and not e:
+                    continue
+                aim = next((a for ms, ss, ks, a in AIM_RATIOS
+                            if model in ms and size in ss and kind in ks), None)
+                verdict = pass_fail(r / e if r and e else None, aim) if aim else "-"
+                out.append(f"| {model} | {kind} | {size} | {fmt_rate(r)} | {fmt_rate(e)} ({call}) |"
+                           f" {fmt_ratio(r, e)} | {verdict} |")
+    out += ["", f"Output-sensitivity: rays/s on {large} ({fmt_faces(faces_of(rows, large))} faces) /"
             f" on {small} ({fmt_faces(faces_of(rows, small))} faces); aim: relief >="
             f" {AIM_OUTPUT_SENSITIVITY}.", "",
             "| ray kind | size | relief | Embree best | relief aim |", "|---|---|---|---|---|"]
@@ -205,38 +235,64 @@ def aims(rows, key):
             rr = r[0] / r[1] if all(r) else None
             out.append(f"| {kind} | {size} | {fmt_ratio(*r)} | {fmt_ratio(*e)} |"
                        f" {pass_fail(rr, AIM_OUTPUT_SENSITIVITY)} |")
-    out += ["", f"Secondary rays: rays/s of the kind / primary rays/s of the same backend, model and"
-            f" size; aim: relief >= {AIM_SECONDARY}. The last two columns are the same ratio for"
-            " the relief search's samples per second (rays/s x samples per ray).", "",
-            "| model | size | relief reflected | relief refracted | Embree reflected |"
-            " Embree refracted | relief aim | relief samples/s, reflected | relief samples/s,"
-            " refracted |", "|---|---|---|---|---|---|---|---|---|"]
-    for model in models:
-        for size in sizes_in(rows):
-            bs = [relief(rows, model, k, "gpu-compute", size) for k in KINDS]
-            r = [rate(b, key) for b in bs]
-            # Samples per second: the search's own rate, whatever the samples per ray.
-            sps = [rate(b, key) * b["samples_per_ray"] if b else 0.0 for b in bs]
-            ep = embree_best(rows, model, "primary", size, key)[0]
-            es = [embree_best(rows, model, k, size, key)[0] for k in KINDS[1:]]
-            worst = min(r[1:]) / r[0] if all(r) else None
-            out.append(f"| {model} | {size} | {fmt_ratio(r[1], r[0])} | {fmt_ratio(r[2], r[0])} |"
-                       f" {fmt_ratio(es[0], ep)} | {fmt_ratio(es[1], ep)} |"
-                       f" {pass_fail(worst, AIM_SECONDARY)} | {fmt_ratio(sps[1], sps[0])} |"
-                       f" {fmt_ratio(sps[2], sps[0])} |")
-    if PARITY_MODEL in models:
-        out += ["", f"Against Embree on {PARITY_MODEL} ({fmt_faces(faces_of(rows, PARITY_MODEL))}"
-                f" faces): relief GPU compute / Embree's best call; aim on llvmpipe: >= {AIM_PARITY}"
-                " for reflected and refracted rays.", "",
-                "| ray kind | size | relief | Embree best | relief/Embree | aim |",
-                "|---|---|---|---|---|---|"]
+    return out
+
+
+def samples_aims(rows):
+    """Samples per hitting ray against the aims, per model, kind and size (the relief GPU compute
+    path; the same search on the CPU takes the same samples)."""
+    out = ["| model | ray kind | size | samples per ray | per hitting ray | per missing ray | aim |",
+           "|---|---|---|---|---|---|---|"]
+    for model in models_in(rows):
         for kind in KINDS:
             for size in sizes_in(rows):
-                r = rate(relief(rows, PARITY_MODEL, kind, "gpu-compute", size), key)
-                e, call, _ = embree_best(rows, PARITY_MODEL, kind, size, key)
-                aim = "-" if kind == "primary" else pass_fail(r / e if r and e else None, AIM_PARITY)
-                out.append(f"| {kind} | {size} | {fmt_rate(r)} | {fmt_rate(e)} ({call}) |"
-                           f" {fmt_ratio(r, e)} | {aim} |")
+                b = relief(rows, model, kind, "gpu-compute", size)
+                if not b:
+                    continue
+                aim = AIM_SAMPLES_PER_HIT[kind]
+                out.append(f"| {model} | {kind} | {size} | {b['samples_per_ray']:.2f} |"
+                           f" {b['samples_per_hit']:.2f} | {b['samples_per_miss']:.2f} |"
+                           f" <= {aim:g}: {pass_fail(b['samples_per_hit'], aim, above=False)} |")
+    return out
+
+
+def before_after_table(rows):
+    """The linear search (before) and the skip search (after) on the same rays, same run."""
+    out = ["| model | ray kind | backend | before: rays/s | after: rays/s | after / before |"
+           " samples per ray | samples per hitting ray | search samples/s, before -> after |",
+           "|---|---|---|---|---|---|---|---|---|"]
+    for model in models_in(rows):
+        for kind in KINDS:
+            for path in ["gpu-compute", "gpu-fragment", "cpu"]:
+                old = relief(rows, model, kind, path + "-linear", BEFORE_SIZE)
+                new = relief(rows, model, kind, path, BEFORE_SIZE)
+                if not old or not new:
+                    continue
+                sps = [rate(b) * b["samples_per_ray"] for b in (old, new)]
+                out.append(
+                    f"| {model} | {kind} | {path} | {fmt_rate(rate(old))} | {fmt_rate(rate(new))} |"
+                    f" {fmt_ratio(rate(new), rate(old))} |"
+                    f" {old['samples_per_ray']:.1f} -> {new['samples_per_ray']:.2f} |"
+                    f" {old['samples_per_hit']:.1f} -> {new['samples_per_hit']:.2f} |"
+                    f" {fmt_rate(sps[0])} -> {fmt_rate(sps[1])} |")
+    return out
+
+
+def sample_table(rows):
+    """ns per sample of the skip search's sample alone, per projection kind."""
+    out = ["| model | projection | G cells of the kind | CPU, one core | GPU |"
+           " samples/s, CPU core | samples/s, GPU |", "|---|---|---|---|---|---|---|"]
+    for model in models_in(rows):
+        for kind in PROJECTIONS:
+            cpu = rows.get(f"sample/{model}/{kind}/cpu")
+            gpu = rows.get(f"sample/{model}/{kind}/gpu")
+            if not ok(cpu) and not ok(gpu):
+                continue
+            ns = [b["ns_per_sample"] if ok(b) else None for b in (cpu, gpu)]
+            cells = int((cpu if ok(cpu) else gpu)["cells_of_kind"])
+            out.append(f"| {model} | {kind} | {cells} |" +
+                       "".join(f" {v:.1f} ns |" if v else " - |" for v in ns) +
+                       "".join(f" {fmt_rate(1e9 / v)} |" if v else " - |" for v in ns))
     return out
 
 
@@ -245,8 +301,9 @@ def construction_aim(rows):
     if not ok(b):
         return []
     return [f"Construction of {PARITY_MODEL} (whole --grid auto build, CPU sampler, fastest"
-            f" repetition): {seconds(b):.2f} s; aim < {AIM_BUILD_SECONDS} s:"
-            f" {pass_fail(seconds(b), AIM_BUILD_SECONDS, above=False)}."]
+            f" repetition, the mesh in memory): {seconds(b):.2f} s. The whole `cuberelief build`"
+            f" command, reading and checking the file included: results/construction/README.md"
+            f" (aim {AIM_BUILD_SECONDS} s)."]
 
 
 def timing_table(rows):
@@ -271,8 +328,9 @@ def timing_table(rows):
 
 def construction_table(rows):
     out = ["| model | faces | N | G cells | domain faces | cells | sampling, CPU (K = 3) |"
-           " sampling, GPU (K = 1) | Embree BVH | total, CPU sampler | total, GPU sampler |",
-           "|---|---|---|---|---|---|---|---|---|---|---|"]
+           " sampling, GPU (K = 1) | Embree BVH | total, CPU sampler | total, GPU sampler |"
+           " skip tables (at load) |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     names = sorted({k.split("/")[2] for k in rows if k.startswith("construction/cells/")},
                    key=lambda m: (MODEL_ORDER.index(m) if m in MODEL_ORDER else 99, m))
     for m in names:
@@ -283,14 +341,15 @@ def construction_table(rows):
         out.append(f"| {m} | {fmt_faces(c['faces'])} | {int(c['N'])} | {int(c['G_cells'])} |"
                    f" {int(c['domain_faces'])} | {t(f'cells/{m}')} | {t(f'sampling/{m}/cpu')} |"
                    f" {t(f'sampling/{m}/gpu')} | {t(f'embree_scene/{m}')} | {t(f'total/{m}/cpu')} |"
-                   f" {t(f'total/{m}/gpu')} |")
+                   f" {t(f'total/{m}/gpu')} | {t(f'skip_tables/{m}')} |")
     return out
 
 
 def memory_table(rows):
     out = ["| model | faces | N | mesh (vertices + indices) | representation | representation/mesh |"
-           " relief on the GPU | Embree (buffers + BVH) | Embree BVH | BVH/mesh |",
-           "|---|---|---|---|---|---|---|---|---|---|"]
+           " relief on the GPU | of which skip tables | Embree (buffers + BVH) | Embree BVH |"
+           " BVH/mesh |",
+           "|---|---|---|---|---|---|---|---|---|---|---|"]
     names = [k.split("/")[1] for k in rows if k.startswith("memory/")]
     names.sort(key=lambda m: (MODEL_ORDER.index(m) if m in MODEL_ORDER else 99, m))
     for m in names:
@@ -299,7 +358,8 @@ def memory_table(rows):
             continue
         out.append(f"| {m} | {fmt_faces(b['faces'])} | {int(b['N'])} | {fmt_bytes(b['mesh_bytes'])} |"
                    f" {fmt_bytes(b['representation_bytes'])} | {b['representation_over_mesh']:.2f} |"
-                   f" {fmt_bytes(b['relief_gpu_bytes'])} | {fmt_bytes(b['embree_bytes'])} |"
+                   f" {fmt_bytes(b['relief_gpu_bytes'])} | {fmt_bytes(b.get('skip_table_bytes', 0))} |"
+                   f" {fmt_bytes(b['embree_bytes'])} |"
                    f" {fmt_bytes(b['embree_bvh_bytes'])} | {b['embree_bvh_over_mesh']:.2f} |")
     return out
 
@@ -352,7 +412,7 @@ def plot_vs_faces(rows, out_dir):
             ax.set_yscale("log")
             ax.set_xlabel("faces")
             ax.set_ylabel(label)
-            ax.set_title(f"{size} x {size}, {label}")
+            ax.set_title(f"{size}, {label}")
             ax.grid(True, which="both", alpha=0.3)
     axes[0][0].legend(fontsize=7)
     return save_figure(fig, "Rays/s against mesh size (bunny00 and its Loop subdivisions)",
@@ -384,7 +444,7 @@ def plot_per_kind(rows, out_dir, size):
                 ax.set_ylim(min(values) / 2, max(values) * 2)
         axes_row[0].set_ylabel(label)
     axes[0][0].legend(fontsize=8)
-    return save_figure(fig, f"Rays/s per ray kind, {size} x {size}",
+    return save_figure(fig, f"Rays/s per ray kind, {size}",
                        os.path.join(out_dir, "rays_per_kind.png"))
 
 
@@ -396,9 +456,13 @@ def report(context, rows, source):
     lines += context_lines(context, rows)
     lines += ["", "### Measured against the issue's aims, by wall time (the headline)", ""]
     lines += aims(rows, WALL)
+    lines += ["", "Samples per hitting ray (issue 13's aim) and per ray:", ""] + samples_aims(rows)
     lines += ["", "### The same ratios by CPU time of the process (rays per CPU-second)", ""]
     lines += aims(rows, CPU)
     lines += [""] + construction_aim(rows)
+    lines += ["", f"### Before and after: the linear search against the skip search, {BEFORE_SIZE}"
+              f" (same run, same rays)", ""] + before_after_table(rows)
+    lines += ["", "### One sample (skipSampleCell), per projection kind", ""] + sample_table(rows)
     lines += ["", "### Rays/s per backend, ray kind, model and size", ""] + throughput_table(rows)
     lines += ["", "![rays/s against faces](rays_vs_faces.png)",
               "![rays/s per ray kind](rays_per_kind.png)"]
@@ -432,7 +496,7 @@ def main():
     os.makedirs(args.out, exist_ok=True)
     plot_vs_faces(rows, args.out)
     sizes = sizes_in(rows)
-    plot_per_kind(rows, args.out, 512 if 512 in sizes else sizes[0])
+    plot_per_kind(rows, args.out, "512" if "512" in sizes else sizes[0])
     readme = os.path.join(args.out, "README.md")
     old = open(readme).read() if os.path.exists(readme) else "# Bench results\n"
     if BEGIN in old and END in old:
