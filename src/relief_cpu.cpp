@@ -18,6 +18,12 @@ std::vector<int32_t> buildCellEntryTable(const Representation& rep) {
 
 const char* reliefSearchName(ReliefSearch s) { return s == ReliefSearch::Skip ? "skip" : "linear"; }
 
+float reliefRefinementInterval(const ReliefSearchOptions& options, float cellSize, int mapSize) {
+  if (options.search == ReliefSearch::Linear)
+    return cellSize / float(options.linear_steps) / float(1 << options.binary_steps);
+  return 2.0f * glsl::ReliefCpuEnv{}.kReliefRefineTexels * cellSize / float(mapSize);
+}
+
 glsl::ReliefCpuEnv reliefCpuEnv(const Representation& rep, const int32_t* entries,
                                 const SkipGrid* skip) {
   glsl::ReliefCpuEnv env;

@@ -27,15 +27,16 @@ SphereModel buildSphere(int grid, int tex) { return test::buildSphereModel(grid,
 // Error bound of a relief hit on the sphere: the tessellation (icosphere level 6 lies within
 // 1.2e-4 of the sphere), plus the distance quantum (L / 65534 with L <= sqrt(3)/2 cell), plus
 // bilinear interpolation of the distance across a texel on a curved surface (the sagitta of a
-// texel-sized chord, ~ texel^2 / (8 r)), plus the bisection's final interval (step / 2^binary).
+// texel-sized chord, ~ texel^2 / (8 r)), plus the search's refinement interval
+// (reliefRefinementInterval).
 float hitTolerance(const Representation& rep, const ReliefSearchOptions& s) {
   const float cell = rep.cell_size;
   const float texel = cell / float(rep.texture_size);
   const float tess = 1.2e-4f * kRadius;
   const float quantum = 0.87f * cell / 65534.0f;
   const float bilinear = texel * texel / (8.0f * kRadius) + 0.5f * texel * 0.05f;
-  const float bisection = cell / float(s.linear_steps) / float(1 << s.binary_steps);
-  return tess + quantum + bilinear + bisection + 1e-5f;
+  const float refinement = reliefRefinementInterval(s, cell, rep.texture_size);
+  return tess + quantum + bilinear + refinement + 1e-5f;
 }
 
 TEST(ReliefCpu, SphereInOneCellHitsTheSphere) {

@@ -32,15 +32,15 @@ constexpr float kRadius = test::kSphereRadius;
 
 // GPU and CPU run the same text, but GLSL allows 2.5-ulp divisions, its own sqrt, and contracts
 // a * b + c into fused multiply-adds where C++ does not: a sample right at the stored surface can
-// come out on the other side, which moves the bisection's answer by up to one final interval
-// (step / 2^binary = 1/4096 cell at the defaults) and, once in a while, lets one path see a thin
-// sliver the other steps over. Both bounds are per ray; the tests count the rays outside them.
+// come out on the other side, which moves the refinement's answer by up to its final interval
+// (reliefRefinementInterval: 1/2048 cell at the defaults; the skip search sets its probes off the
+// crossing so that this is rare) and, once in a while, lets one path see a thin sliver the other
+// steps over. Both bounds are per ray; the tests count the rays outside them.
 constexpr double kMinHitAgreement = 0.999;
 constexpr float kPositionTolCells = 1e-4f;
 // Fraction of the rays hit by both whose positions may differ by more than kPositionTolCells:
-// those whose bisection went the other way at one sample. Measured on llvmpipe: none (the GPU's
-// hits equal the CPU's bit for bit on these models); one ray in 1200 differed by one final
-// interval on a T = 16 model (RenderCliGLTest), so drivers that round differently get 0.1%.
+// those whose refinement went the other way at one probe. Measured on llvmpipe with the skip
+// search: 1 to 4 rays in 2,300 to 4,200 (0.02% to 0.1%, worst 2.2e-4 cells), so 0.1%.
 constexpr double kMaxPositionOutliers = 0.001;
 
 using Model = test::MeshModel;
@@ -86,15 +86,15 @@ const Model& openSphereModel() {
 }
 
 // Same bound as relief_cpu_test.cpp's: tessellation, distance quantum, bilinear interpolation on a
-// curved surface, the bisection's final interval.
+// curved surface, the refinement's final interval.
 float sphereHitTolerance(const Representation& rep, const ReliefSearchOptions& s) {
   const float cell = rep.cell_size;
   const float texel = cell / float(rep.texture_size);
   const float tess = 1.2e-4f * kRadius;
   const float quantum = 0.87f * cell / 65534.0f;
   const float bilinear = texel * texel / (8.0f * kRadius) + 0.5f * texel * 0.05f;
-  const float bisection = cell / float(s.linear_steps) / float(1 << s.binary_steps);
-  return tess + quantum + bilinear + bisection + 1e-5f;
+  const float refinement = reliefRefinementInterval(s, cell, rep.texture_size);
+  return tess + quantum + bilinear + refinement + 1e-5f;
 }
 
 enum class Origin { OutsideGrid, WhiteCell, GreyCell, InsideObject };
@@ -440,19 +440,19 @@ TEST_F(ReliefGLTest, DispatchesAreBoundedByTheWorstCaseRay) {
 
 // The fragment path searches each G cell from its box entry (the paper's method); the compute
 // path the whole grid from the ray's start. Their samples fall at different places along the ray,
-// so the positions agree to the bisection's final interval, not bit for bit. On a sphere at N = 4
+// so the positions agree to the refinement's final interval, not bit for bit. On a sphere at N = 4
 // the maps are consistent from cell to cell and the two agree on every ray. Where they are not
 // (thin slivers of surface in a cell, faces whose points lie inside the solid: FINDINGS.md 1-3,
 // e.g. a torus at N = 8) the two paths err differently: 0.1% to 0.8% of the rays differ in hit or
-// miss there and 5% to 10% of the common hits by more than a bisection interval.
+// miss there and 5% to 10% of the common hits by more than a refinement interval.
 TEST_F(ReliefGLTest, FragmentPathAgreesWithTheComputePathOnPrimaryRays) {
   for (const Model* model : {&sphereModel(4, 64), &openSphereModel()}) {
     const Model& m = *model;
     SCOPED_TRACE(surfaceRuleName(m.rep.surface));
     for (MapStorage storage : {MapStorage::Buffers, MapStorage::Textures}) {
       ReliefGpuBackend gpu(context(), m.rep, {}, ReliefGpuOptions{storage});
-      const float bisection =
-          1.0f / float(gpu.options().linear_steps) / float(1 << gpu.options().binary_steps);
+      const float refinement =
+          reliefRefinementInterval(gpu.options(), 1.0f, m.rep.texture_size);
       for (int view : {0, 4, 6, 13}) {
         const Camera cam = standardView(view, m.mesh.bounds, 96, 96);
         const std::vector<Ray> rays = cam.generateRays();
@@ -469,18 +469,18 @@ TEST_F(ReliefGLTest, FragmentPathAgreesWithTheComputePathOnPrimaryRays) {
           if (!(compute[i].hit && fragment[i].hit)) continue;
           ++both;
           const double d = glm::length(compute[i].p - fragment[i].p) / m.rep.cell_size;
-          close += d <= 2.0 * bisection;
+          close += d <= 2.0 * refinement;
           worst = std::max(worst, d);
           // The same point has the same normal; the rare other point (two-sided: one pixel in 2000,
           // a sheet within the cell-exit nudge, sampled on one side of the boundary by one path
           // only) is counted by `close` below.
-          if (d <= 2.0 * bisection) {
+          if (d <= 2.0 * refinement) {
             EXPECT_GT(glm::dot(compute[i].n, fragment[i].n), 0.99f) << "view " << view << " pixel " << i;
           }
         }
         std::printf(
             "view %d: %zu of %zu rays agree; %zu of %zu common hits within %g cells, worst %.3g\n",
-            view, agree, rays.size(), close, both, 2.0 * bisection, worst);
+            view, agree, rays.size(), close, both, 2.0 * refinement, worst);
         EXPECT_GE(double(agree) / double(rays.size()), kMinHitAgreement) << "view " << view;
         EXPECT_GE(double(close) / double(both), kMinHitAgreement)
             << "view " << view << ", worst " << worst;
