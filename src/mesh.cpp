@@ -1,14 +1,6 @@
 // SPDX-License-Identifier: MIT
-// Mesh input and output through OpenMesh, with the checks its readers leave out
-// (DEPENDENCIES.md pitfall 8) and the coordinate limit Embree needs (pitfall 4).
-//
-// Loading is two passes. First our own scan of the file checks what OpenMesh would trust
-// blindly: the header counts against the file size (before OpenMesh reserves memory for them),
-// that the body holds the records the header promises, and that every coordinate written as
-// text is a finite number in range (OpenMesh's text readers turn "nan" or a short file into
-// invented vertices and repeated faces). Where the file is truncated or uses what OpenMesh cannot
-// parse (comments in OFF), the scan hands OpenMesh a corrected copy. Then OpenMesh reads, and we
-// triangulate, drop what cannot be rendered and count every drop in the LoadReport.
+// From a file's polygons to the validated Mesh (mesh_read.cpp reads the files), mesh output
+// through OpenMesh, Loop subdivision, normals and edge counts.
 #include "mesh.h"
 
 // OpenMesh's VectorT leaves its components uninitialized by design, and GCC 12 warns where its
@@ -18,32 +10,30 @@
 
 #include <algorithm>
 #include <array>
-#include <atomic>
-#include <charconv>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
-#include <iostream>
 #include <mutex>
-#include <numeric>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
-#include <string_view>
-
-#include <unistd.h>
 
 #include <OpenMesh/Core/IO/MeshIO.hh>
 #include <OpenMesh/Core/Mesh/PolyMesh_ArrayKernelT.hh>
 #include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
 #include <OpenMesh/Tools/Subdivider/Uniform/LoopT.hh>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
 #include <tbb/parallel_sort.h>
 
 #include "error.h"
 #include "fileutil.h"
+#include "mesh_read.h"
+#include "openmesh_support.h"
+#include "stopwatch.h"
 
 namespace cr {
 
@@ -51,33 +41,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// Float colors keep what a PLY or OFF file writes as floats; the importer scales 8-bit colors
-// to [0,1] when it casts them. Only for reading: OpenMesh's exporter cannot cast Vec3f colors.
-struct ReadTraits : OpenMesh::DefaultTraits {
-  using Color = OpenMesh::Vec3f;
-};
-using ReadMesh = OpenMesh::PolyMesh_ArrayKernelT<ReadTraits>;
 using WriteMesh = OpenMesh::PolyMesh_ArrayKernelT<>;  // 8-bit colors, what the writers support
 using LoopMesh = OpenMesh::TriMesh_ArrayKernelT<>;
-
-// Least bytes one record can take in a text file, for the header-count check: "0 0 0\n" for a
-// vertex (three one-digit numbers and their separators), "3 0 1 2\n" for a triangle. A header
-// that claims more records than the file could hold at this density is refused before OpenMesh
-// reserves memory for it.
-constexpr int64_t kMinTextVertexBytes = 6;
-constexpr int64_t kMinTextFaceBytes = 8;
-constexpr int64_t kMinTextPropertyBytes = 2;  // one digit and a separator, for PLY properties
-// The last record of a text file may lack its newline.
-constexpr int64_t kMissingLastNewline = 1;
-// Binary OFF: three float32 per vertex; a triangle is a count and three int32.
-constexpr int64_t kBinaryOffVertexBytes = 12;
-constexpr int64_t kBinaryOffFaceBytes = 16;
-// Binary STL: 80-byte header, uint32 triangle count, then 50 bytes per triangle.
-constexpr int64_t kStlHeaderBytes = 80;
-constexpr int64_t kStlPreambleBytes = 84;
-constexpr int64_t kStlTriangleBytes = 50;
-// A polygon has at least three corners; PLY face lists are sized for that in the bound.
-constexpr int64_t kMinPolygonCorners = 3;
 
 // A triangle is degenerate (zero area) when it is flat to within the precision of its own
 // coordinates: the sine of its largest corner angle is below this. Exactly collinear float
@@ -109,646 +74,10 @@ bool isKnownFormat(const std::string& ext) {
   return ext == "ply" || ext == "off" || ext == "obj" || ext == "stl";
 }
 
-// Double, so a product of an absurd count and a record size cannot overflow.
-std::string formatBytes(double bytes) {
-  char buf[64];
-  if (bytes < 1e4) std::snprintf(buf, sizeof buf, "%.0f bytes", bytes);
-  else if (bytes < 1e7) std::snprintf(buf, sizeof buf, "%.1f KB", bytes / 1e3);
-  else if (bytes < 1e10) std::snprintf(buf, sizeof buf, "%.1f MB", bytes / 1e6);
-  else std::snprintf(buf, sizeof buf, "%.3g GB", bytes / 1e9);
-  return buf;
-}
-
-// ---------------------------------------------------------------------------------------------
-// Text helpers for the scan
-
-bool isSpace(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
-
-std::string_view trim(std::string_view s) {
-  while (!s.empty() && isSpace(s.front())) s.remove_prefix(1);
-  while (!s.empty() && isSpace(s.back())) s.remove_suffix(1);
-  return s;
-}
-
-void splitTokens(std::string_view line, std::vector<std::string_view>& out) {
-  out.clear();
-  size_t i = 0;
-  while (i < line.size()) {
-    while (i < line.size() && isSpace(line[i])) ++i;
-    const size_t start = i;
-    while (i < line.size() && !isSpace(line[i])) ++i;
-    if (i > start) out.push_back(line.substr(start, i - start));
-  }
-}
-
-bool equalsNoCase(std::string_view a, std::string_view b) {
-  return a.size() == b.size() && std::equal(a.begin(), a.end(), b.begin(), [](char x, char y) {
-           return std::tolower(static_cast<unsigned char>(x)) == std::tolower(static_cast<unsigned char>(y));
-         });
-}
-
-class LineReader {
- public:
-  explicit LineReader(std::string_view text, size_t start = 0) : text_(text), pos_(start) {}
-  // The next line without its end-of-line characters; false at the end of the text.
-  bool next(std::string_view& line) {
-    if (pos_ >= text_.size()) return false;
-    const size_t end = text_.find('\n', pos_);
-    const size_t stop = end == std::string_view::npos ? text_.size() : end;
-    line = text_.substr(pos_, stop - pos_);
-    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-    pos_ = end == std::string_view::npos ? text_.size() : end + 1;
-    ++number_;
-    return true;
-  }
-  int64_t number() const { return number_; }
-  size_t offset() const { return pos_; }
-  bool atEnd() const { return pos_ >= text_.size(); }
-
- private:
-  std::string_view text_;
-  size_t pos_;
-  int64_t number_ = 0;
-};
-
-bool parseInt(std::string_view tok, int64_t& v) {
-  if (!tok.empty() && tok.front() == '+') tok.remove_prefix(1);
-  const auto [end, ec] = std::from_chars(tok.data(), tok.data() + tok.size(), v);
-  return ec == std::errc() && end == tok.data() + tok.size();
-}
-
-// Parses a whole token as a number, the way a C library would: "nan" and "inf" are numbers
-// (so they can be refused by name), overflow gives infinity and underflow zero.
-bool parseNumber(std::string_view tok, double& v) {
-  if (!tok.empty() && tok.front() == '+') tok.remove_prefix(1);
-  const auto [end, ec] = std::from_chars(tok.data(), tok.data() + tok.size(), v);
-  if (end != tok.data() + tok.size()) return false;
-  if (ec == std::errc::result_out_of_range) {
-    const std::string copy(tok);
-    v = std::strtod(copy.c_str(), nullptr);  // ±HUGE_VAL on overflow, 0 or subnormal on underflow
-    return true;
-  }
-  return ec == std::errc();
-}
-
-std::string vertexPlace(int64_t vertex, int64_t line) {
-  std::string s = "vertex " + std::to_string(vertex);
-  if (line > 0) s += " (line " + std::to_string(line) + ")";
-  return s;
-}
-
-// The single rule for coordinates, shared by the text scan and the check after loading.
-void checkCoordinate(const std::string& path, double v, std::string_view text, const std::string& place) {
-  if (!std::isfinite(v))
-    badInput(path, place + " has coordinate '" + std::string(text) + "', which is NaN or infinite");
-  if (std::abs(v) > double(kMaxCoordinate))
-    badInput(path, place + " has coordinate " + std::string(text) +
-                       ", beyond the limit of 1e18 in magnitude (Embree drops such vertices)");
-}
-
-void checkTextCoordinates(const std::string& path, const std::vector<std::string_view>& tokens,
-                          size_t first, int64_t vertex, int64_t line) {
-  for (size_t k = first; k < first + 3; ++k) {
-    double v = 0.0;
-    if (!parseNumber(tokens[k], v))
-      badInput(path, vertexPlace(vertex, line) + " has coordinate '" + std::string(tokens[k]) +
-                         "', which is not a number");
-    checkCoordinate(path, v, tokens[k], vertexPlace(vertex, line));
-  }
-}
-
-// A count in a header, the least bytes one of its records takes, and what it counts.
-struct HeaderCount {
-  int64_t count;
-  int64_t minBytes;
-  std::string what;  // "vertices", "face records", ...
-};
-
-// Refuses a header count that claims more records than the whole file could hold at the least
-// bytes per record: a corrupt header, which OpenMesh would reserve memory for. Each count is
-// checked on its own, so a file cut short in its faces still passes here and is reported as
-// truncated by the record walk that follows.
-void checkHeaderCounts(const std::string& path, int64_t available, const std::vector<HeaderCount>& counts) {
-  for (const HeaderCount& c : counts) {
-    if (c.count <= 0 || c.minBytes <= 0) continue;
-    if (c.count <= (available + kMissingLastNewline) / c.minBytes) continue;
-    badInput(path, "header says " + std::to_string(c.count) + " " + c.what + ", which need at least " +
-                       formatBytes(double(c.count) * double(c.minBytes)) + ", but the file holds only " +
-                       formatBytes(double(available)) + " (corrupt header or truncated file)");
-  }
-}
-
-// ---------------------------------------------------------------------------------------------
-// The scan: what the file says, checked against what it holds
-
-struct FileScan {
-  bool binary = false;
-  int64_t header_vertices = -1;
-  int64_t header_faces = -1;
-  int64_t truncated_faces = 0;
-  // Non-empty: OpenMesh reads this instead of the file (corrected counts, comments removed).
-  std::string replacement;
-};
-
-std::string readWholeFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) badInput(path, std::string("cannot be opened (") + std::strerror(errno) + ")");
-  std::string data;
-  in.seekg(0, std::ios::end);
-  const std::streamoff size = in.tellg();
-  if (size < 0) badInput(path, "cannot be read (cannot tell its size)");
-  data.resize(static_cast<size_t>(size));
-  in.seekg(0, std::ios::beg);
-  if (!in.read(data.data(), size)) badInput(path, std::string("cannot be read (") + std::strerror(errno) + ")");
-  return data;
-}
-
-std::string truncatedVertices(int64_t header, int64_t held) {
-  return "is truncated: the header says " + std::to_string(header) + " vertices, the file holds " +
-         std::to_string(held);
-}
-
-// OFF: "[ST][C][N]OFF [BINARY]", counts "nV nF nE", one vertex per line, one face per line
-// ("n i1 .. in [color]"), '#' comments. OpenMesh's reader takes the counts from the second line
-// only and knows no comments, so text OFF is always handed over rewritten.
-FileScan scanOff(const std::string& path, std::string_view data) {
-  FileScan scan;
-  LineReader lines(data);
-  std::string_view line;
-  std::vector<std::string_view> tok;
-  auto nextSignificant = [&](std::string_view& out) {
-    while (lines.next(out)) {
-      const size_t hash = out.find('#');
-      if (hash != std::string_view::npos) out = out.substr(0, hash);
-      out = trim(out);
-      if (!out.empty()) return true;
-    }
-    return false;
-  };
-  if (!nextSignificant(line)) badInput(path, "holds no OFF header (the file is blank)");
-  const bool magicOnFirstLine = lines.number() == 1;
-  splitTokens(line, tok);
-  std::string_view magic = tok[0];
-  const std::string magicText(magic);
-  std::string_view m = magic;
-  if (m.substr(0, 2) == "ST") m.remove_prefix(2);
-  const bool hasColors = !m.empty() && m.front() == 'C';
-  if (hasColors) m.remove_prefix(1);
-  if (!m.empty() && m.front() == 'N') m.remove_prefix(1);
-  if (!m.empty() && (m.front() == '4' || m.front() == 'n'))
-    badInput(path, "is '" + magicText + "': OFF files with other than 3 coordinates are not supported");
-  if (m != "OFF") badInput(path, "does not start with an OFF header (found '" + magicText + "')");
-
-  size_t next = 1;
-  if (tok.size() > 1 && tok[1] == "BINARY") {
-    scan.binary = true;
-    if (!magicOnFirstLine) badInput(path, "binary OFF must have its header on the first line");
-    const size_t countsAt = data.find('\n') + 1;
-    if (countsAt == 0 || data.size() < countsAt + 12)
-      badInput(path, "is truncated: binary OFF header without its counts");
-    uint32_t counts[2];
-    std::memcpy(counts, data.data() + countsAt, sizeof counts);  // little-endian, as OpenMesh reads
-    scan.header_vertices = counts[0];
-    scan.header_faces = counts[1];
-    checkHeaderCounts(path, int64_t(data.size() - countsAt - 12),
-                      {{scan.header_vertices, kBinaryOffVertexBytes, "vertices"},
-                       {scan.header_faces, kBinaryOffFaceBytes, "faces"}});
-    return scan;
-  }
-
-  if (tok.size() == next) {
-    if (!nextSignificant(line)) badInput(path, "is truncated: the OFF header has no vertex and face counts");
-    splitTokens(line, tok);
-    next = 0;
-  }
-  if (tok.size() < next + 2 || !parseInt(tok[next], scan.header_vertices) ||
-      !parseInt(tok[next + 1], scan.header_faces) || scan.header_vertices < 0 || scan.header_faces < 0)
-    badInput(path, "OFF header line '" + std::string(line) +
-                       "' does not hold a vertex and a face count (non-negative integers)");
-  checkHeaderCounts(path, int64_t(data.size() - lines.offset()),
-                    {{scan.header_vertices, kMinTextVertexBytes, "vertices"},
-                     {scan.header_faces, kMinTextFaceBytes, "faces"}});
-
-  std::string body;
-  body.reserve(data.size() - lines.offset());
-  auto appendRecord = [&] {
-    for (size_t k = 0; k < tok.size(); ++k) {
-      if (k) body += ' ';
-      body.append(tok[k]);
-    }
-    body += '\n';
-  };
-  for (int64_t v = 0; v < scan.header_vertices; ++v) {
-    if (!nextSignificant(line)) badInput(path, truncatedVertices(scan.header_vertices, v));
-    splitTokens(line, tok);
-    if (tok.size() < 3) {
-      if (lines.atEnd()) badInput(path, truncatedVertices(scan.header_vertices, v));
-      badInput(path, vertexPlace(v, lines.number()) + " has fewer than 3 coordinates");
-    }
-    checkTextCoordinates(path, tok, 0, v, lines.number());
-    appendRecord();
-  }
-  int64_t faces = 0;
-  for (; faces < scan.header_faces; ++faces) {
-    if (!nextSignificant(line)) break;
-    splitTokens(line, tok);
-    int64_t corners = 0;
-    if (!parseInt(tok[0], corners) || corners < 0)
-      badInput(path, "face " + std::to_string(faces) + " (line " + std::to_string(lines.number()) +
-                         ") does not start with its number of corners");
-    if (int64_t(tok.size()) < corners + 1) {
-      if (lines.atEnd()) break;  // the last record, cut short: the file is truncated
-      badInput(path, "face " + std::to_string(faces) + " (line " + std::to_string(lines.number()) +
-                         ") lists fewer than its " + std::to_string(corners) + " corners");
-    }
-    // OFF allows a color after any face; OpenMesh reads it only under a C header, and
-    // otherwise takes its numbers for the next face.
-    if (!hasColors) tok.resize(size_t(corners) + 1);
-    appendRecord();
-  }
-  scan.truncated_faces = scan.header_faces - faces;
-  scan.replacement = magicText + "\n" + std::to_string(scan.header_vertices) + " " +
-                     std::to_string(faces) + " 0\n" + body;
-  return scan;
-}
-
-// PLY: header of elements and their properties, then the elements in order, text (one record a
-// line) or binary. The scan walks every record, so a short file is found in either encoding.
-struct PlyProperty {
-  std::string name;
-  bool list = false;
-  int countBytes = 0;  // list length type
-  int itemBytes = 0;   // scalar type, or list item type
-  std::string itemType;
-};
-struct PlyElement {
-  std::string name;
-  int64_t count = 0;
-  std::vector<PlyProperty> props;
-  size_t headerLine = 0;  // index in the header's lines, to rewrite the count
-};
-
-int plyTypeBytes(std::string_view t) {
-  if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
-  if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
-  if (t == "int" || t == "uint" || t == "int32" || t == "uint32" || t == "float" || t == "float32") return 4;
-  if (t == "double" || t == "float64") return 8;
-  return 0;
-}
-
-bool isFaceIndexList(const PlyElement& e, const PlyProperty& p) {
-  return e.name == "face" && p.list && (p.name == "vertex_indices" || p.name == "vertex_index");
-}
-
-uint64_t readUnsigned(const char* p, int bytes, bool bigEndian) {
-  uint64_t v = 0;
-  for (int k = 0; k < bytes; ++k) {
-    const uint64_t b = static_cast<unsigned char>(p[bigEndian ? k : bytes - 1 - k]);
-    v = (v << 8) | b;
-  }
-  return v;
-}
-
-FileScan scanPly(const std::string& path, std::string_view data) {
-  FileScan scan;
-  LineReader lines(data);
-  std::string_view line;
-  std::vector<std::string_view> tok;
-  std::vector<std::string> header;
-  if (!lines.next(line) || trim(line) != "ply") badInput(path, "does not start with 'ply'");
-  header.emplace_back("ply");
-  std::string format;
-  std::vector<PlyElement> elements;
-  bool ended = false;
-  while (lines.next(line)) {
-    header.emplace_back(line);
-    splitTokens(line, tok);
-    if (tok.empty()) continue;
-    if (tok[0] == "end_header") {
-      ended = true;
-      break;
-    }
-    if (tok[0] == "format" && tok.size() >= 2) {
-      format = tok[1];
-    } else if (tok[0] == "element" && tok.size() >= 3) {
-      PlyElement e;
-      e.name = tok[1];
-      e.headerLine = header.size() - 1;
-      if (!parseInt(tok[2], e.count) || e.count < 0)
-        badInput(path, "PLY header line '" + std::string(line) + "' has no valid count");
-      elements.push_back(e);
-    } else if (tok[0] == "property" && !elements.empty()) {
-      PlyProperty p;
-      if (tok.size() >= 5 && tok[1] == "list") {
-        p.list = true;
-        p.countBytes = plyTypeBytes(tok[2]);
-        p.itemBytes = plyTypeBytes(tok[3]);
-        p.itemType = tok[3];
-        p.name = tok[4];
-        if (!p.countBytes || !p.itemBytes) badInput(path, "PLY header line '" + std::string(line) + "' has an unknown type");
-      } else if (tok.size() >= 3) {
-        p.itemBytes = plyTypeBytes(tok[1]);
-        p.itemType = tok[1];
-        p.name = tok[2];
-        if (!p.itemBytes) badInput(path, "PLY header line '" + std::string(line) + "' has an unknown type");
-      }
-      elements.back().props.push_back(p);
-    }
-  }
-  if (!ended) badInput(path, "is truncated: the PLY header has no end_header line");
-  const bool bigEndian = format == "binary_big_endian";
-  scan.binary = format == "binary_little_endian" || bigEndian;
-  if (!scan.binary && format != "ascii") badInput(path, "has unknown PLY format '" + format + "'");
-
-  const PlyElement* vertexElement = nullptr;
-  for (const PlyElement& e : elements) {
-    if (e.name == "vertex") {
-      vertexElement = &e;
-      scan.header_vertices = e.count;
-    }
-    if (e.name == "face") scan.header_faces = e.count;
-  }
-  if (!vertexElement) badInput(path, "has no 'element vertex' in its PLY header");
-
-  const size_t bodyStart = lines.offset();
-  const int64_t bodyBytes = int64_t(data.size() - bodyStart);
-  std::vector<HeaderCount> bound;
-  for (const PlyElement& e : elements) {
-    int64_t minBytes = 0;
-    for (const PlyProperty& p : e.props) {
-      const int64_t items = isFaceIndexList(e, p) ? kMinPolygonCorners : 0;
-      minBytes += scan.binary ? (p.list ? p.countBytes + items * p.itemBytes : p.itemBytes)
-                              : kMinTextPropertyBytes * (p.list ? 1 + items : 1);
-    }
-    bound.push_back({e.count, minBytes, e.name + " records"});
-  }
-  checkHeaderCounts(path, bodyBytes, bound);
-
-  // Walk the records. `complete` ends as the number of whole records of the first element that
-  // is short, if any; everything after it is missing.
-  int xyz[3] = {-1, -1, -1};
-  for (size_t k = 0; k < vertexElement->props.size(); ++k) {
-    const std::string& n = vertexElement->props[k].name;
-    if (n == "x") xyz[0] = int(k);
-    if (n == "y") xyz[1] = int(k);
-    if (n == "z") xyz[2] = int(k);
-  }
-  size_t shortElement = elements.size();
-  int64_t complete = 0;
-  size_t endOfComplete = bodyStart;
-  size_t pos = bodyStart;
-  LineReader body(data, bodyStart);
-  for (size_t ei = 0; ei < elements.size() && shortElement == elements.size(); ++ei) {
-    const PlyElement& e = elements[ei];
-    const bool isVertex = &e == vertexElement;
-    for (int64_t r = 0; r < e.count; ++r) {
-      bool whole = true;
-      if (scan.binary) {
-        for (const PlyProperty& p : e.props) {
-          if (!p.list) {
-            pos += p.itemBytes;
-            continue;
-          }
-          if (pos + p.countBytes > data.size()) {
-            whole = false;
-            break;
-          }
-          const uint64_t n = readUnsigned(data.data() + pos, p.countBytes, bigEndian);
-          if (n > data.size()) {  // more items than bytes left: short, and no overflow below
-            whole = false;
-            break;
-          }
-          pos += p.countBytes + n * p.itemBytes;
-        }
-        whole = whole && pos <= data.size();
-      } else {
-        do {
-          whole = body.next(line);
-          line = trim(line);
-        } while (whole && line.empty());
-        if (whole) {
-          splitTokens(line, tok);
-          size_t t = 0;
-          std::array<int64_t, 3> coordToken = {-1, -1, -1};
-          for (size_t k = 0; k < e.props.size() && whole; ++k) {
-            for (int c = 0; c < 3; ++c)
-              if (isVertex && xyz[c] == int(k)) coordToken[c] = int64_t(t);
-            if (!e.props[k].list) {
-              whole = t + 1 <= tok.size();
-              t += 1;
-              continue;
-            }
-            int64_t n = 0;
-            if (t >= tok.size() || !parseInt(tok[t], n) || n < 0) {
-              whole = false;
-              break;
-            }
-            t += 1 + size_t(n);
-            whole = t <= tok.size();
-          }
-          if (!whole && !body.atEnd())
-            badInput(path, e.name + " record " + std::to_string(r) + " (line " +
-                               std::to_string(body.number() + int64_t(header.size())) +
-                               ") has fewer values than its properties");
-          if (whole && isVertex && coordToken[0] >= 0 && coordToken[1] >= 0 && coordToken[2] >= 0) {
-            for (int c = 0; c < 3; ++c) {
-              double v = 0.0;
-              const std::string_view text = tok[size_t(coordToken[c])];
-              if (!parseNumber(text, v))
-                badInput(path, vertexPlace(r, body.number() + int64_t(header.size())) +
-                                   " has coordinate '" + std::string(text) + "', which is not a number");
-              checkCoordinate(path, v, text, vertexPlace(r, body.number() + int64_t(header.size())));
-            }
-          }
-          pos = body.offset();
-        }
-      }
-      if (!whole) {
-        shortElement = ei;
-        complete = r;
-        break;
-      }
-      endOfComplete = pos;
-    }
-  }
-  if (shortElement == elements.size()) return scan;
-
-  if (&elements[shortElement] == vertexElement)
-    badInput(path, truncatedVertices(scan.header_vertices, complete));
-  bool vertexAfterShort = false;
-  for (size_t ei = shortElement + 1; ei < elements.size(); ++ei)
-    vertexAfterShort = vertexAfterShort || &elements[ei] == vertexElement;
-  if (vertexAfterShort) badInput(path, truncatedVertices(scan.header_vertices, 0));
-
-  int64_t facesHeld = 0;
-  for (size_t ei = 0; ei < elements.size(); ++ei) {
-    int64_t held = ei < shortElement ? elements[ei].count : ei == shortElement ? complete : 0;
-    if (elements[ei].name == "face") facesHeld = held;
-    header[elements[ei].headerLine] = "element " + elements[ei].name + " " + std::to_string(held);
-  }
-  scan.truncated_faces = scan.header_faces - facesHeld;
-  for (const std::string& h : header) scan.replacement += h + "\n";
-  scan.replacement.append(data.substr(bodyStart, endOfComplete - bodyStart));
-  return scan;
-}
-
-// STL: binary when the size matches the count at byte 80, otherwise text starting with
-// "solid". OpenMesh reads truncated text STL correctly; we only count and check.
-FileScan scanStl(const std::string& path, std::string_view data) {
-  FileScan scan;
-  const std::string_view start = trim(data.substr(0, std::min<size_t>(data.size(), 80)));
-  const bool saysSolid = start.size() >= 5 && equalsNoCase(start.substr(0, 5), "solid");
-  if (int64_t(data.size()) >= kStlPreambleBytes) {
-    uint32_t count = 0;
-    std::memcpy(&count, data.data() + kStlHeaderBytes, sizeof count);  // little-endian
-    const int64_t expected = kStlPreambleBytes + int64_t(count) * kStlTriangleBytes;
-    if (expected == int64_t(data.size())) {
-      scan.binary = true;
-      scan.header_faces = count;
-      // OpenMesh's STL reader merges corners in a map, where a NaN corner vanishes with its
-      // faces: check the coordinates here, in the file.
-      constexpr int64_t kCornerOffset = 12;  // after the facet normal
-      for (int64_t t = 0; t < int64_t(count); ++t)
-        for (int64_t k = 0; k < 9; ++k) {
-          float v;
-          std::memcpy(&v, data.data() + kStlPreambleBytes + t * kStlTriangleBytes + kCornerOffset + 4 * k, sizeof v);
-          if (std::isfinite(v) && std::abs(v) <= kMaxCoordinate) continue;
-          char text[32];
-          std::snprintf(text, sizeof text, "%g", double(v));
-          checkCoordinate(path, double(v), text, "triangle " + std::to_string(t) + " corner " + std::to_string(k / 3));
-        }
-      return scan;
-    }
-    if (!saysSolid)
-      badInput(path, "header says " + std::to_string(count) + " triangles, which need " +
-                         formatBytes(double(expected)) + ", but the file holds " + formatBytes(double(data.size())) +
-                         " (truncated binary STL, or not an STL file)");
-  } else if (!saysSolid) {
-    badInput(path, "is neither text STL (no 'solid') nor binary STL (shorter than its 84-byte header)");
-  }
-  LineReader lines(data);
-  std::string_view line;
-  std::vector<std::string_view> tok;
-  int64_t facets = 0, complete = 0, corners = 0;
-  while (lines.next(line)) {
-    splitTokens(line, tok);
-    if (tok.empty()) continue;
-    if (equalsNoCase(tok[0], "facet")) {
-      ++facets;
-    } else if (equalsNoCase(tok[0], "endfacet")) {
-      ++complete;
-    } else if (equalsNoCase(tok[0], "vertex")) {
-      if (tok.size() < 4) {
-        if (lines.atEnd()) break;
-        badInput(path, vertexPlace(corners, lines.number()) + " has fewer than 3 coordinates");
-      }
-      checkTextCoordinates(path, tok, 1, corners, lines.number());
-      ++corners;
-    }
-  }
-  scan.header_faces = facets;
-  scan.truncated_faces = facets - complete;
-  return scan;
-}
-
-// OBJ: counts "v" and "f" lines (there is no header); checks the coordinates of every "v".
-FileScan scanObj(const std::string& path, std::string_view data) {
-  FileScan scan;
-  LineReader lines(data);
-  std::string_view line;
-  std::vector<std::string_view> tok;
-  int64_t vertices = 0, faces = 0;
-  while (lines.next(line)) {
-    splitTokens(line, tok);
-    if (tok.empty()) continue;
-    if (tok[0] == "v") {
-      if (tok.size() < 4) {
-        if (lines.atEnd()) badInput(path, "is truncated: its last vertex has fewer than 3 coordinates");
-        badInput(path, vertexPlace(vertices, lines.number()) + " has fewer than 3 coordinates");
-      }
-      checkTextCoordinates(path, tok, 1, vertices, lines.number());
-      ++vertices;
-    } else if (tok[0] == "f") {
-      ++faces;
-    }
-  }
-  scan.header_vertices = vertices;
-  scan.header_faces = faces;
-  return scan;
-}
-
-// ---------------------------------------------------------------------------------------------
-// OpenMesh calls
-
-// OpenMesh's readers and writers are singletons with state, and its log streams are global:
-// one call at a time.
-std::mutex& openMeshMutex() {
-  static std::mutex m;
-  return m;
-}
-
-// Collects what OpenMesh logs during one call instead of letting it reach the terminal; our own
-// report says what was dropped, and a failure quotes the log's first line.
-class OpenMeshLogCapture {
- public:
-  OpenMeshLogCapture() {
-    for (size_t k = 0; k < streams_.size(); ++k) {
-      for (size_t t = 0; t < targets_.size(); ++t) wasConnected_[k][t] = streams_[k]->disconnect(*targets_[t]);
-      streams_[k]->connect(log_);
-    }
-  }
-  ~OpenMeshLogCapture() {
-    for (size_t k = 0; k < streams_.size(); ++k) {
-      streams_[k]->flush();
-      streams_[k]->disconnect(log_);
-      for (size_t t = 0; t < targets_.size(); ++t)
-        if (wasConnected_[k][t]) streams_[k]->connect(*targets_[t]);
-    }
-  }
-  OpenMeshLogCapture(const OpenMeshLogCapture&) = delete;
-  OpenMeshLogCapture& operator=(const OpenMeshLogCapture&) = delete;
-
-  std::string firstLine() {
-    for (auto* s : streams_) s->flush();
-    const std::string text = log_.str();
-    return std::string(trim(std::string_view(text).substr(0, text.find('\n'))));
-  }
-
- private:
-  std::array<OpenMesh::mostream*, 3> streams_ = {&::omerr(), &::omlog(), &::omout()};
-  std::array<std::ostream*, 3> targets_ = {&std::cerr, &std::clog, &std::cout};
-  std::array<std::array<bool, 3>, 3> wasConnected_{};
-  std::ostringstream log_;
-};
-
-// A copy OpenMesh reads instead of the original; removed when done.
-class TemporaryCopy {
- public:
-  TemporaryCopy(const std::string& ext, const std::string& bytes) {
-    static std::atomic<unsigned> counter{0};
-    path_ = (fs::temp_directory_path() / ("cuberelief-" + std::to_string(::getpid()) + "-" +
-                                          std::to_string(counter++) + "." + ext))
-                .string();
-    std::ofstream out(path_, std::ios::binary);
-    if (!out.write(bytes.data(), std::streamsize(bytes.size())) || !out.flush())
-      throw Error(ExitCode::Failure, path_ + ": cannot write a temporary copy (" + std::strerror(errno) + ")");
-  }
-  ~TemporaryCopy() {
-    std::error_code ec;
-    fs::remove(path_, ec);
-  }
-  TemporaryCopy(const TemporaryCopy&) = delete;
-  TemporaryCopy& operator=(const TemporaryCopy&) = delete;
-  const std::string& path() const { return path_; }
-
- private:
-  std::string path_;
-};
-
 glm::vec3 toGlm(const OpenMesh::Vec3f& v) { return {v[0], v[1], v[2]}; }
 
 // ---------------------------------------------------------------------------------------------
-// From what OpenMesh read to a validated Mesh
+// From what the file holds to a validated Mesh
 
 // Position bits with -0 turned into +0, so the two zeros weld; NaN never gets here.
 uint32_t canonicalBits(float v) {
@@ -762,7 +91,8 @@ bool isDegenerate(const glm::vec3& a, const glm::vec3& b, const glm::vec3& c) {
   const glm::dvec3 p[3] = {glm::dvec3(a), glm::dvec3(b), glm::dvec3(c)};
   // Measure at the corner between the two shorter edges (opposite the longest): its angle is
   // the largest, so a needle (two long edges and a short one) is not mistaken for a flat
-  // triangle, and the cross product there is accurate to ~1e-16 of |e0| |e1|.
+  // triangle, and the cross product there is accurate to ~1e-16 of |e0| |e1|. Compared squared
+  // (|e| < 4e18, so the products stay far inside double's range).
   double longest = -1.0;
   int apex = 0;
   for (int k = 0; k < 3; ++k) {
@@ -771,7 +101,8 @@ bool isDegenerate(const glm::vec3& a, const glm::vec3& b, const glm::vec3& c) {
     if (l > longest) longest = l, apex = k;
   }
   const glm::dvec3 e0 = p[(apex + 1) % 3] - p[apex], e1 = p[(apex + 2) % 3] - p[apex];
-  return !(glm::length(glm::cross(e0, e1)) > kDegenerateSine * glm::length(e0) * glm::length(e1));
+  const glm::dvec3 n = glm::cross(e0, e1);
+  return !(glm::dot(n, n) > kDegenerateSine * kDegenerateSine * glm::dot(e0, e0) * glm::dot(e1, e1));
 }
 
 // Three 32-bit values and an index, ordered by the values then the index: sorting these finds
@@ -828,107 +159,113 @@ void angleWeightedNormals(Mesh& mesh, const std::vector<uint32_t>& weld) {
 }
 
 EdgeCounts edgeCounts(const Mesh& mesh, const std::vector<uint32_t>& weld) {
-  // An edge a->b with a < b goes in `forward`, b->a in `backward`, both keyed (min, max).
-  std::vector<uint64_t> forward, backward;
-  forward.reserve(mesh.triangles.size() * 3 / 2 + 1);
-  backward.reserve(mesh.triangles.size() * 3 / 2 + 1);
-  for (const glm::uvec3& t : mesh.triangles) {
+  // Each edge between welded vertices a < b is listed under a, as b and its direction (a to b,
+  // or b to a); then each vertex's short list is sorted and its runs of one b counted. Linear in
+  // the triangles, where sorting all edges together is not.
+  const size_t n = weld.size();
+  auto forEachEdge = [&](const glm::uvec3& t, auto&& visit) {
     const uint32_t w[3] = {weld[t.x], weld[t.y], weld[t.z]};
-    if (w[0] == w[1] || w[1] == w[2] || w[0] == w[2]) continue;
+    if (w[0] == w[1] || w[1] == w[2] || w[0] == w[2]) return;
     for (int k = 0; k < 3; ++k) {
-      const uint64_t a = w[k], b = w[(k + 1) % 3];
-      (a < b ? forward : backward).push_back(a < b ? (a << 32 | b) : (b << 32 | a));
+      const uint32_t a = w[k], b = w[(k + 1) % 3];
+      visit(std::min(a, b), std::max(a, b), a > b);
     }
+  };
+  std::vector<uint32_t> start(n + 1, 0);
+  for (const glm::uvec3& t : mesh.triangles) forEachEdge(t, [&](uint32_t a, uint32_t, bool) { ++start[a + 1]; });
+  for (size_t i = 0; i < n; ++i) start[i + 1] += start[i];
+  std::vector<uint64_t> other(start[n]);
+  {
+    std::vector<uint32_t> cursor(start.begin(), start.end() - 1);
+    for (const glm::uvec3& t : mesh.triangles)
+      forEachEdge(t, [&](uint32_t a, uint32_t b, bool backward) { other[cursor[a]++] = uint64_t(b) << 1 | (backward ? 1 : 0); });
   }
-  tbb::parallel_sort(forward.begin(), forward.end());
-  tbb::parallel_sort(backward.begin(), backward.end());
-  EdgeCounts counts;
-  size_t i = 0, j = 0;
-  while (i < forward.size() || j < backward.size()) {
-    const uint64_t key = j == backward.size() || (i < forward.size() && forward[i] < backward[j]) ? forward[i] : backward[j];
-    int64_t f = 0, b = 0;
-    while (i < forward.size() && forward[i] == key) ++f, ++i;
-    while (j < backward.size() && backward[j] == key) ++b, ++j;
-    if (f + b == 1) ++counts.boundary;
-    else if (f + b > 2) ++counts.nonmanifold;
-    else if (f == 2 || b == 2) ++counts.inconsistent;
-  }
-  return counts;
+  return tbb::parallel_reduce(
+      tbb::blocked_range<size_t>(0, n), EdgeCounts{},
+      [&](const tbb::blocked_range<size_t>& r, EdgeCounts counts) {
+        for (size_t a = r.begin(); a < r.end(); ++a) {
+          const auto first = other.begin() + start[a], last = other.begin() + start[a + 1];
+          std::sort(first, last);
+          for (auto it = first; it != last;) {
+            int64_t forward = 0, backward = 0;
+            const uint64_t b = *it >> 1;
+            for (; it != last && (*it >> 1) == b; ++it) ++((*it & 1) ? backward : forward);
+            if (forward + backward == 1) ++counts.boundary;
+            else if (forward + backward > 2) ++counts.nonmanifold;
+            else if (forward == 2 || backward == 2) ++counts.inconsistent;
+          }
+        }
+        return counts;
+      },
+      [](EdgeCounts x, const EdgeCounts& y) {
+        x.boundary += y.boundary;
+        x.inconsistent += y.inconsistent;
+        x.nonmanifold += y.nonmanifold;
+        return x;
+      });
 }
 
-void checkLoadedPositions(const std::string& path, const ReadMesh& om) {
-  for (auto v : om.vertices()) {
-    const auto& p = om.point(v);
-    for (int k = 0; k < 3; ++k) {
-      if (std::isfinite(p[k]) && std::abs(p[k]) <= kMaxCoordinate) continue;
-      char text[32];
-      std::snprintf(text, sizeof text, "%g", double(p[k]));
-      checkCoordinate(path, double(p[k]), text, vertexPlace(v.idx(), 0));
-    }
-  }
-}
-
-Mesh buildMesh(const std::string& path, const ReadMesh& om, const OpenMesh::IO::Options& opt,
-               LoadReport report) {
-  const size_t n = om.n_vertices();
-  std::vector<glm::vec3> points(n);
-  for (auto v : om.vertices()) points[size_t(v.idx())] = toGlm(om.point(v));
-  const std::vector<uint32_t> weld = weldByPosition(points);
-
-  // The reader's copies for non-manifold faces go back to the first file vertex at their
-  // position (never a copy itself: a copy repeats a point that already exists).
-  std::vector<uint32_t> source(n);
-  for (auto v : om.vertices()) {
-    const size_t i = size_t(v.idx());
-    const bool copy = om.status(v).fixed_nonmanifold();
-    report.duplicated_vertices += copy ? 1 : 0;
-    source[i] = copy ? weld[i] : uint32_t(i);
-  }
-  report.loaded_vertices = int64_t(n) - report.duplicated_vertices;
-  report.loaded_polygons = int64_t(om.n_faces());
-  if (report.header_faces >= 0) {
-    const int64_t refused = std::max<int64_t>(0, report.header_faces - report.truncated_faces - report.loaded_polygons);
-    // OpenMesh's STL reader merges corners by position, so a face it refuses is one whose
-    // corners coincide: degenerate. Elsewhere the reader refuses invalid or repeated indices.
-    (report.format == "stl" ? report.dropped_degenerate : report.dropped_invalid) += refused;
-  }
-
-  if (report.header_vertices > report.loaded_vertices)
-    badInput(path, truncatedVertices(report.header_vertices, report.loaded_vertices));
-  if (report.loaded_polygons == 0) {
+// Fan triangles of the polygons, the degenerate and repeated ones dropped, the vertices no
+// triangle uses left out, normals (the file's where they are usable, angle-weighted elsewhere),
+// bounds and edge counts; every drop counted in the report.
+Mesh buildMesh(PolygonSoup soup) {
+  LoadReport report = std::move(soup.report);
+  const std::string path = report.path;
+  if (soup.polygonCount() == 0) {
     if (report.header_faces > 0)
       badInput(path, "has no faces the reader could use: all " + std::to_string(report.header_faces) +
                          " in the file were refused or missing (invalid vertex index or truncated file)");
     badInput(path, "has no faces");
   }
-  checkLoadedPositions(path, om);
+  const std::vector<glm::vec3>& points = soup.positions;
+  const size_t n = points.size();
+  const std::vector<uint32_t> weld = weldByPosition(points);
 
-  std::vector<glm::uvec3> candidates;
-  candidates.reserve(om.n_faces() * 2);
-  std::vector<TripleKey> keys;
-  keys.reserve(om.n_faces() * 2);
-  std::vector<uint32_t> corners;
-  for (auto f : om.faces()) {
-    corners.clear();
-    for (auto v : om.fv_range(f)) corners.push_back(source[size_t(v.idx())]);
-    for (size_t k = 1; k + 1 < corners.size(); ++k) {
-      const glm::uvec3 t(corners[0], corners[k], corners[k + 1]);
-      std::array<uint32_t, 3> w = {weld[t.x], weld[t.y], weld[t.z]};
-      if (w[0] == w[1] || w[1] == w[2] || w[0] == w[2] || isDegenerate(points[t.x], points[t.y], points[t.z])) {
-        ++report.dropped_degenerate;
-        continue;
+  // Polygon k's fan starts at triangle starts[k] - 2 k. A triangle is dropped where two corners
+  // are one point or it has no area.
+  const size_t polygons = soup.polygonCount();
+  const size_t fan = soup.corners.size() - 2 * polygons;
+  std::vector<glm::uvec3> candidates(fan);
+  std::vector<uint8_t> usable(fan);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, polygons), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t k = r.begin(); k < r.end(); ++k) {
+      const uint32_t s = soup.starts[k], e = soup.starts[k + 1];
+      const size_t base = s - 2 * k;
+      for (uint32_t j = s + 1; j + 1 < e; ++j) {
+        const glm::uvec3 t(soup.corners[s], soup.corners[j], soup.corners[j + 1]);
+        const uint32_t w[3] = {weld[t.x], weld[t.y], weld[t.z]};
+        candidates[base + (j - s - 1)] = t;
+        usable[base + (j - s - 1)] = !(w[0] == w[1] || w[1] == w[2] || w[0] == w[2] ||
+                                        isDegenerate(points[t.x], points[t.y], points[t.z]));
       }
-      std::sort(w.begin(), w.end());  // the same three points in any order or orientation
-      keys.push_back(makeTripleKey(w[0], w[1], w[2], uint32_t(candidates.size())));
-      candidates.push_back(t);
     }
-  }
-  std::vector<uint32_t> firstSame(candidates.size());
+  });
+  soup.starts = {};
+  soup.corners = {};
+  size_t kept = 0;
+  for (size_t k = 0; k < fan; ++k)
+    if (usable[k]) candidates[kept++] = candidates[k];
+  report.dropped_degenerate += int64_t(fan - kept);
+  candidates.resize(kept);
+  usable = {};
+  // A triangle repeats another where it has the same three points, in any order or orientation.
+  std::vector<TripleKey> keys(kept);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, kept), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t k = r.begin(); k < r.end(); ++k) {
+      const glm::uvec3 t = candidates[k];
+      uint32_t w[3] = {weld[t.x], weld[t.y], weld[t.z]};
+      if (w[0] > w[1]) std::swap(w[0], w[1]);
+      if (w[1] > w[2]) std::swap(w[1], w[2]);
+      if (w[0] > w[1]) std::swap(w[0], w[1]);
+      keys[k] = makeTripleKey(w[0], w[1], w[2], uint32_t(k));
+    }
+  });
+  std::vector<uint32_t> firstSame(kept);
   firstOfEqualTriples(keys, firstSame);
   keys = {};
   std::vector<glm::uvec3> triangles;
-  triangles.reserve(candidates.size());
-  for (size_t k = 0; k < candidates.size(); ++k) {
+  triangles.reserve(kept);
+  for (size_t k = 0; k < kept; ++k) {
     if (firstSame[k] != k) {
       ++report.dropped_duplicate;
       continue;
@@ -944,51 +281,57 @@ Mesh buildMesh(const std::string& path, const ReadMesh& om, const OpenMesh::IO::
   std::vector<uint32_t> remap(n, UINT32_MAX);
   for (const glm::uvec3& t : triangles)
     for (int k = 0; k < 3; ++k) remap[t[k]] = 0;
-  Mesh mesh;
-  std::vector<uint32_t> kept;
+  std::vector<uint32_t> used;
+  used.reserve(n);
   for (size_t i = 0; i < n; ++i) {
     if (remap[i] == UINT32_MAX) continue;
-    remap[i] = uint32_t(kept.size());
-    kept.push_back(uint32_t(i));
+    remap[i] = uint32_t(used.size());
+    used.push_back(uint32_t(i));
   }
-  report.unreferenced_vertices = report.loaded_vertices - int64_t(kept.size());
+  report.unreferenced_vertices = report.loaded_vertices - int64_t(used.size());
   for (glm::uvec3& t : triangles) t = glm::uvec3(remap[t.x], remap[t.y], remap[t.z]);
+  Mesh mesh;
   mesh.triangles = std::move(triangles);
-  mesh.positions.reserve(kept.size());
-  for (uint32_t i : kept) mesh.positions.push_back(points[i]);
-  // The weld of the kept vertices: the first kept vertex of each position.
-  std::vector<uint32_t> keptWeld(kept.size());
+  mesh.positions.resize(used.size());
+  for (size_t k = 0; k < used.size(); ++k) mesh.positions[k] = points[used[k]];
+  // The weld of the used vertices: the first used vertex of each position.
+  std::vector<uint32_t> usedWeld(used.size());
   {
-    std::vector<uint32_t> firstKept(n, UINT32_MAX);
-    for (size_t k = 0; k < kept.size(); ++k) {
-      uint32_t& f = firstKept[weld[kept[k]]];
+    std::vector<uint32_t> firstUsed(n, UINT32_MAX);
+    for (size_t k = 0; k < used.size(); ++k) {
+      uint32_t& f = firstUsed[weld[used[k]]];
       if (f == UINT32_MAX) f = uint32_t(k);
-      keptWeld[k] = f;
+      usedWeld[k] = f;
     }
   }
 
-  // STL has no vertex attributes, whatever the reader leaves in the options.
-  const bool colorsInFile = report.format != "stl" && opt.check(OpenMesh::IO::Options::VertexColor);
-  const bool normalsInFile = report.format != "stl" && opt.check(OpenMesh::IO::Options::VertexNormal);
-  mesh.colors.assign(kept.size(), glm::vec3(1.0f));
-  if (colorsInFile) {
-    for (size_t k = 0; k < kept.size(); ++k)
-      mesh.colors[k] = glm::clamp(toGlm(om.color(OpenMesh::VertexHandle(int(kept[k])))), 0.0f, 1.0f);
-    report.file_colors = true;
-  }
-  angleWeightedNormals(mesh, keptWeld);
-  if (normalsInFile) {
-    for (size_t k = 0; k < kept.size(); ++k) {
-      const glm::vec3 fileNormal = toGlm(om.normal(OpenMesh::VertexHandle(int(kept[k]))));
+  mesh.colors.assign(used.size(), glm::vec3(1.0f));
+  report.file_colors = !soup.colors.empty();
+  if (report.file_colors)
+    for (size_t k = 0; k < used.size(); ++k) mesh.colors[k] = soup.colors[used[k]];
+  // The file's normals where they are usable; the angle-weighted normals are computed only where
+  // some vertex needs them.
+  mesh.normals.assign(used.size(), glm::vec3(0.0f));
+  size_t fromFile = 0;
+  if (!soup.normals.empty()) {
+    for (size_t k = 0; k < used.size(); ++k) {
+      const glm::vec3 fileNormal = soup.normals[used[k]];
       const float len = glm::length(fileNormal);
       if (std::isfinite(len) && len > kMinFileNormalLength) {
         mesh.normals[k] = fileNormal / len;
-        report.file_normals = true;
+        ++fromFile;
       }
     }
   }
+  report.file_normals = fromFile > 0;
+  if (fromFile < used.size()) {
+    const std::vector<glm::vec3> fileNormals = std::move(mesh.normals);
+    angleWeightedNormals(mesh, usedWeld);
+    for (size_t k = 0; k < used.size() && fromFile > 0; ++k)
+      if (fileNormals[k] != glm::vec3(0.0f)) mesh.normals[k] = fileNormals[k];
+  }
   computeBounds(mesh);
-  const EdgeCounts edges = edgeCounts(mesh, keptWeld);
+  const EdgeCounts edges = edgeCounts(mesh, usedWeld);
   report.boundary_edges = edges.boundary;
   report.inconsistent_edges = edges.inconsistent;
   report.nonmanifold_edges = edges.nonmanifold;
@@ -1034,55 +377,14 @@ void loopSubdivide(LoopMesh& om, int levels) {
 bool hasMeshExtension(const std::string& path) { return isKnownFormat(lowerExtension(path)); }
 
 Mesh loadMesh(const std::string& path) {
-  std::error_code ec;
-  const fs::file_status st = fs::status(path, ec);
-  if (ec && ec != std::errc::no_such_file_or_directory)
-    badInput(path, "cannot be accessed (" + ec.message() + ")");
-  if (!fs::exists(st)) badInput(path, "does not exist");
-  if (fs::is_directory(st)) badInput(path, "is a directory, not a mesh file (cannot be read as one)");
-  const std::string ext = lowerExtension(path);
-  {
-    std::ifstream probe(path, std::ios::binary);
-    if (!probe) badInput(path, std::string("cannot be opened (") + std::strerror(errno) + ")");
-  }
-  if (!isKnownFormat(ext))
-    badInput(path, (ext.empty() ? std::string("has no extension") : "has unknown format '." + ext + "'") +
-                       "; expected .ply, .off, .obj or .stl");
-
-  FileScan scan = [&] {  // the file's bytes are freed before OpenMesh reads it again
-    const std::string data = readWholeFile(path);
-    if (data.empty()) badInput(path, "is empty (0 bytes)");
-    return ext == "off"   ? scanOff(path, data)
-           : ext == "ply" ? scanPly(path, data)
-           : ext == "stl" ? scanStl(path, data)
-                          : scanObj(path, data);
-  }();
-
-  LoadReport report;
-  report.path = path;
-  report.format = ext;
-  report.header_vertices = scan.header_vertices;
-  report.header_faces = scan.header_faces;
-  report.truncated_faces = scan.truncated_faces;
-
-  ReadMesh om;
-  om.request_vertex_colors();
-  om.request_vertex_normals();
-  om.request_vertex_status();  // the importer marks the vertices it copies for non-manifold faces
-  OpenMesh::IO::Options opt = OpenMesh::IO::Options::VertexColor | OpenMesh::IO::Options::VertexNormal;
-  std::optional<TemporaryCopy> copy;
-  if (!scan.replacement.empty()) copy.emplace(ext, scan.replacement);
-  scan.replacement.clear();
-  {
-    std::lock_guard<std::mutex> lock(openMeshMutex());
-    OpenMeshLogCapture log;
-    if (!OpenMesh::IO::read_mesh(om, copy ? copy->path() : path, opt)) {
-      const std::string why = log.firstLine();
-      badInput(path, "OpenMesh could not read it as " + ext + (why.empty() ? "" : " (" + why + ")"));
-    }
-  }
-  copy.reset();
-  return buildMesh(path, om, opt, std::move(report));
+  const auto t0 = std::chrono::steady_clock::now();
+  PolygonSoup soup = readMeshFile(path);
+  const double read = secondsSince(t0);
+  const auto t1 = std::chrono::steady_clock::now();
+  Mesh mesh = buildMesh(std::move(soup));
+  mesh.report.read_seconds = read;
+  mesh.report.mesh_seconds = secondsSince(t1);
+  return mesh;
 }
 
 void saveMesh(const Mesh& mesh, const std::string& path) {
@@ -1225,10 +527,12 @@ void computeAngleWeightedNormals(Mesh& mesh) { angleWeightedNormals(mesh, weldBy
 
 std::vector<uint32_t> weldByPosition(const std::vector<glm::vec3>& positions) {
   std::vector<TripleKey> keys(positions.size());
-  for (size_t i = 0; i < positions.size(); ++i) {
-    const glm::vec3& p = positions[i];
-    keys[i] = makeTripleKey(canonicalBits(p.x), canonicalBits(p.y), canonicalBits(p.z), uint32_t(i));
-  }
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, positions.size()), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t i = r.begin(); i < r.end(); ++i) {
+      const glm::vec3& p = positions[i];
+      keys[i] = makeTripleKey(canonicalBits(p.x), canonicalBits(p.y), canonicalBits(p.z), uint32_t(i));
+    }
+  });
   std::vector<uint32_t> first(positions.size());
   firstOfEqualTriples(keys, first);
   return first;
@@ -1253,6 +557,12 @@ std::string formatLoadReport(const LoadReport& r) {
     << " polygons -> " << r.vertices << " vertices, " << r.triangles << " triangles; normals "
     << (r.file_normals ? "from the file" : "computed (angle-weighted)") << ", "
     << (r.file_colors ? "colors from the file" : "no colors (white)");
+  if (r.read_seconds > 0.0) {
+    char times[96];
+    std::snprintf(times, sizeof times, " (read and checked %.3f s, triangles and normals %.3f s)", r.read_seconds,
+                  r.mesh_seconds);
+    s << times;
+  }
   auto warn = [&](int64_t count, const std::string& what) {
     if (count > 0) s << "\n  warning: " << count << " " << what;
   };
@@ -1263,6 +573,7 @@ std::string formatLoadReport(const LoadReport& r) {
   warn(r.dropped_duplicate, "duplicate triangles dropped (same three points as an earlier one)");
   warn(r.duplicated_vertices, "vertices the reader duplicated for non-manifold faces (mapped back)");
   warn(r.unreferenced_vertices, "vertices no triangle uses (left out)");
+  warn(r.clamped_colors, "vertex colors outside [0,1] (or 0..255) clamped into it");
   warn(r.boundary_edges, "boundary edges: the mesh is open");
   warn(r.inconsistent_edges, "edges with inconsistent orientation (neighbours wound oppositely)");
   warn(r.nonmanifold_edges, "non-manifold edges (shared by more than two triangles)");

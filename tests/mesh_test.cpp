@@ -9,6 +9,7 @@
 #include <cstring>
 #include <initializer_list>
 #include <numbers>
+#include <tuple>
 
 #include <sys/stat.h>
 #include <unistd.h>
@@ -369,14 +370,21 @@ TEST(MeshLoad, CountsDegenerateAndDuplicateTriangles) {
 
 TEST(MeshLoad, NonManifoldFacesKeepTheFileVertices) {
   TempDir dir;
-  // Three triangles on the edge 0-1: OpenMesh re-adds the third with copied vertices.
+  // Three triangles on the edge 0-1. OpenMesh's reader (OBJ here) re-adds the third with copied
+  // vertices, which are mapped back; the OFF and PLY readers keep the file's indices as they are.
   const Soup s{{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}, {0, -1, 0}}, {{0, 1, 2}, {1, 0, 3}, {0, 1, 4}}};
-  const Mesh m = loadMesh(writeFile(dir.file("fin.off"), offText(s)));
-  EXPECT_EQ(m.faceCount(), 3u);
-  EXPECT_EQ(m.positions.size(), 5u);  // copies mapped back to the file's vertices
-  EXPECT_GT(m.report.duplicated_vertices, 0);
-  EXPECT_EQ(m.report.nonmanifold_edges, 1);
-  EXPECT_NE(formatLoadReport(m.report).find("non-manifold"), std::string::npos);
+  for (const auto& [name, text, copies] : {std::tuple{"fin.off", offText(s), false}, {"fin.ply", plyBinary(s), false},
+                                           {"fin.obj", objText(s), true}}) {
+    SCOPED_TRACE(name);
+    const Mesh m = loadMesh(writeFile(dir.file(name), text));
+    EXPECT_EQ(m.faceCount(), 3u);
+    EXPECT_EQ(m.positions.size(), 5u);
+    EXPECT_EQ(m.report.duplicated_vertices > 0, copies);
+    EXPECT_EQ(m.report.unreferenced_vertices, 0);
+    EXPECT_EQ(m.triangles[2], glm::uvec3(0, 1, 4));
+    EXPECT_EQ(m.report.nonmanifold_edges, 1);
+    EXPECT_NE(formatLoadReport(m.report).find("non-manifold"), std::string::npos);
+  }
 }
 
 TEST(MeshLoad, OpenAndInconsistentMeshesAreCounted) {
