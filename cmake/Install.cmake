@@ -6,7 +6,8 @@
 #   target_link_libraries(app PRIVATE cuberelief::core cuberelief::reference cuberelief::gpu)
 #
 # Layout: lib/libcuberelief_{core,reference,gpu}.a, include/cuberelief/*.h (and the .glsl files the
-# headers include), bin/cuberelief and bin/cuberelief_gl_probe, lib/cmake/cuberelief/. The headers
+# headers include), bin/cuberelief and bin/cuberelief_gl_probe, lib/cuberelief/libcuberelief_oiio.so
+# (the OpenImageIO module, src/image_io.h), lib/cmake/cuberelief/. The headers
 # include each other by bare name ("ray.h"), so they share one directory, which the targets put on
 # their include path. tests/consumer builds against this (ctest -L install).
 include(GNUInstallDirs)
@@ -21,6 +22,8 @@ install(TARGETS cuberelief_core cuberelief_reference cuberelief_gpu
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(TARGETS cuberelief cuberelief_gl_probe RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# The OpenImageIO module the libraries load for images (src/image_io.h).
+install(TARGETS cuberelief_oiio LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/cuberelief)
 # compare and sweep write index.html with it; an installed cuberelief looks in ../share/cuberelief.
 install(PROGRAMS ${PROJECT_SOURCE_DIR}/scripts/make_report.py
   DESTINATION ${CMAKE_INSTALL_DATADIR}/cuberelief)

@@ -1,6 +1,17 @@
 # SPDX-License-Identifier: MIT
 # cuberelief::core: mesh input, cells and projections, the representation and its file format,
 # camera and integrator, image outputs. No GL, no Embree in its interface.
+include(GNUInstallDirs)
+
+# The OpenImageIO module (src/oiio/oiio_module.cpp, loaded by image_io.cpp when an image is first
+# written or read): the only target that links OpenImageIO, whose 230 shared libraries cost every
+# process that links them 0.34 s at start. In the build tree beside the executables as installed:
+# bin/ and lib/cuberelief/.
+add_library(cuberelief_oiio MODULE oiio/oiio_module.cpp)
+target_link_libraries(cuberelief_oiio PRIVATE cuberelief_warnings OpenImageIO::OpenImageIO)
+set_target_properties(cuberelief_oiio PROPERTIES
+  LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/${CMAKE_INSTALL_LIBDIR}/cuberelief)
+
 file(GLOB CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_library(cuberelief_core ${CORE_SOURCES})
 add_library(cuberelief::core ALIAS cuberelief_core)
@@ -16,7 +27,14 @@ target_compile_features(cuberelief_core PUBLIC cxx_std_20)
 target_link_libraries(cuberelief_core
   PUBLIC glm::glm nlohmann_json::nlohmann_json
   PRIVATE $<BUILD_INTERFACE:cuberelief_warnings>
-          OpenMeshCore OpenMeshTools OpenImageIO::OpenImageIO TBB::tbb)
+          OpenMeshCore OpenMeshTools TBB::tbb ${CMAKE_DL_LIBS})
+# Where image_io.cpp looks for the module after CUBERELIEF_OIIO_MODULE: beside the executable (as
+# installed), then this build tree, then the install tree.
+add_dependencies(cuberelief_core cuberelief_oiio)
+target_compile_definitions(cuberelief_core PRIVATE
+  CUBERELIEF_INSTALL_LIBDIR="${CMAKE_INSTALL_LIBDIR}"
+  CUBERELIEF_OIIO_MODULE_BUILD_PATH="$<TARGET_FILE:cuberelief_oiio>"
+  CUBERELIEF_OIIO_MODULE_INSTALL_PATH="${CMAKE_INSTALL_FULL_LIBDIR}/cuberelief/$<TARGET_FILE_NAME:cuberelief_oiio>")
 # Construction traces projection lines with Embree (embree_scene.h exposes its types); the
 # reference backend adds the RayBackend on top of the same scene.
 target_link_libraries(cuberelief_core PUBLIC embree)

@@ -4,12 +4,10 @@
 #include <algorithm>
 #include <cmath>
 
-#include <OpenImageIO/imagebuf.h>
-#include <OpenImageIO/imageio.h>
 #include <nlohmann/json.hpp>
 
 #include "error.h"
-#include "fileutil.h"
+#include "image_io.h"
 
 namespace cr {
 
@@ -18,16 +16,6 @@ namespace {
 const std::vector<std::string> kChannels = {"hit",  "t",    "O.X",  "O.Y",  "O.Z",  "D.X",
                                             "D.Y",  "D.Z",  "P.X",  "P.Y",  "P.Z",  "N.X",
                                             "N.Y",  "N.Z",  "Ng.X", "Ng.Y", "Ng.Z", "prim"};
-
-void writeImage(const std::string& path, const OIIO::ImageSpec& spec, OIIO::TypeDesc type,
-                const void* pixels) {
-  writeFileAtomicWith(path, [&](const std::string& tmp) {
-    auto out = OIIO::ImageOutput::create(tmp);
-    if (!out) throw Error(ExitCode::OutputError, path + ": no image writer (" + OIIO::geterror() + ")");
-    if (!out->open(tmp, spec) || !out->write_image(type, pixels) || !out->close())
-      throw Error(ExitCode::OutputError, path + ": cannot write image (" + out->geterror() + ")");
-  });
-}
 
 }  // namespace
 
@@ -54,29 +42,27 @@ void writeRayPassExr(const RayPass& pass, int width, int height, const std::stri
     c[17] = (h.hit && h.prim != kNoPrim) ? float(h.prim) : -1.0f;
     if (with_samples) c[18] = h.samples;
   }
-  OIIO::ImageSpec spec(width, height, int(nc), OIIO::TypeDesc::FLOAT);
-  spec.channelnames = names;
-  spec.attribute("compression", "zip");
-  spec.attribute("Software", software_note);
-  writeImage(path, spec, OIIO::TypeDesc::FLOAT, px.data());
+  ImageDesc desc;
+  desc.width = width;
+  desc.height = height;
+  desc.channels = names;
+  desc.compression = "zip";
+  desc.software = software_note;
+  writeImage(path, desc, px.data());
 }
 
 RayPass readRayPassExr(const std::string& path, int& width, int& height) {
-  auto in = OIIO::ImageInput::open(path);
-  if (!in) throw Error(ExitCode::BadInput, path + ": cannot open EXR (" + OIIO::geterror() + ")");
-  const OIIO::ImageSpec& spec = in->spec();
-  width = spec.width;
-  height = spec.height;
+  const FloatImage image = readImage(path);
+  width = image.width;
+  height = image.height;
   std::vector<int> index(kChannels.size() + 1, -1);
   for (size_t k = 0; k < kChannels.size(); ++k) {
-    index[k] = spec.channelindex(kChannels[k]);
+    index[k] = image.channelIndex(kChannels[k]);
     if (index[k] < 0) throw Error(ExitCode::BadInput, path + ": missing channel '" + kChannels[k] + "'");
   }
-  index.back() = spec.channelindex("samples");
-  const size_t nc = size_t(spec.nchannels), n = size_t(width) * size_t(height);
-  std::vector<float> px(n * nc);
-  if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, px.data()))
-    throw Error(ExitCode::BadInput, path + ": cannot read EXR (" + in->geterror() + ")");
+  index.back() = image.channelIndex("samples");
+  const size_t nc = image.channels.size(), n = size_t(width) * size_t(height);
+  const std::vector<float>& px = image.pixels;
   RayPass pass;
   pass.rays.resize(n);
   pass.hits.resize(n);
@@ -158,8 +144,12 @@ Rgb8Image shadeImage(const RenderResult& result, float ior) {
 }
 
 void writeRgb8Image(const Rgb8Image& image, const std::string& path) {
-  OIIO::ImageSpec spec(image.width, image.height, 3, OIIO::TypeDesc::UINT8);
-  writeImage(path, spec, OIIO::TypeDesc::UINT8, image.rgb.data());
+  ImageDesc desc;
+  desc.width = image.width;
+  desc.height = image.height;
+  desc.channels = {"R", "G", "B"};
+  desc.type = PixelType::UInt8;
+  writeImage(path, desc, image.rgb.data());
 }
 
 void writeShadedPng(const RenderResult& result, float ior, const std::string& path) {

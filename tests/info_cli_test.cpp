@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // `cuberelief info` and `cuberelief export-maps` through the real binary, on a synthetic .ccr:
 // the JSON keys and values scripts rely on, the exit code on a corrupt file, and the exported
-// atlases as OpenImageIO reads them back.
+// atlases as OpenImageIO reads them back (through the module, src/image_io.h).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -11,7 +11,6 @@
 #include <memory>
 #include <string>
 
-#include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <sys/wait.h>
@@ -21,6 +20,7 @@
 #include "ccr_format.h"
 #include "cells.h"
 #include "error.h"
+#include "image_io.h"
 #include "projection.h"
 #include "sampling.h"
 #include "synthetic_representation.h"
@@ -40,10 +40,11 @@ struct CliResult {
   std::string output;
 };
 
-// Runs the cuberelief binary; stderr joins stdout only when asked, so JSON stays parseable.
-CliResult runCli(const std::string& args, bool with_stderr = false) {
-  const std::string command =
-      std::string(CUBERELIEF_CLI) + " " + args + (with_stderr ? " 2>&1" : " 2>/dev/null");
+// Runs the cuberelief binary, after `env` assignments where given; stderr joins stdout only when
+// asked, so JSON stays parseable.
+CliResult runCli(const std::string& args, bool with_stderr = false, const std::string& env = "") {
+  const std::string command = (env.empty() ? "" : "env " + env + " ") + std::string(CUBERELIEF_CLI) + " " +
+                              args + (with_stderr ? " 2>&1" : " 2>/dev/null");
   CliResult r;
   std::FILE* pipe = ::popen(command.c_str(), "r");
   if (!pipe) return r;
@@ -153,20 +154,18 @@ struct ImageRead {
   std::vector<float> pixels;
 };
 
-ImageRead readImage(const fs::path& p) {
+ImageRead readImageFile(const fs::path& p) {
   ImageRead r;
-  auto in = OIIO::ImageInput::open(p.string());
-  if (!in) {
-    ADD_FAILURE() << p << ": " << OIIO::geterror();
-    return r;
+  try {
+    FloatImage image = readImage(p.string());
+    r.width = image.width;
+    r.height = image.height;
+    r.channels = int(image.channels.size());
+    r.names = image.channels;
+    r.pixels = std::move(image.pixels);
+  } catch (const Error& e) {
+    ADD_FAILURE() << e.what();
   }
-  const OIIO::ImageSpec& spec = in->spec();
-  r.width = spec.width;
-  r.height = spec.height;
-  r.channels = spec.nchannels;
-  r.names = spec.channelnames;
-  r.pixels.resize(size_t(r.width) * size_t(r.height) * size_t(r.channels));
-  EXPECT_TRUE(in->read_image(0, 0, 0, r.channels, OIIO::TypeDesc::FLOAT, r.pixels.data())) << in->geterror();
   return r;
 }
 
@@ -181,7 +180,7 @@ TEST_F(CliOnCcr, ExportMapsWritesAtlasesThatOpen) {
   const int rows = int((rep_.layer_count + uint32_t(columns) - 1) / uint32_t(columns));
   for (const char* name : {"distance.exr", "normal.exr", "distance.png", "normal.png", "color.png"}) {
     SCOPED_TRACE(name);
-    const ImageRead img = readImage(out / name);
+    const ImageRead img = readImageFile(out / name);
     EXPECT_EQ(img.width, columns * T);
     EXPECT_EQ(img.height, rows * T);
   }
@@ -194,7 +193,7 @@ TEST_F(CliOnCcr, ExportMapsWritesAtlasesThatOpen) {
   EXPECT_EQ(index.at("columns"), columns);
 
   // Texel values: every texel of every layer against the representation.
-  const ImageRead d = readImage(out / "distance.exr");
+  const ImageRead d = readImageFile(out / "distance.exr");
   ASSERT_EQ(d.channels, 3);
   // OpenEXR keeps channels sorted by name, so they are looked up by name, not by position.
   auto channel = [&](const char* name) {
@@ -204,7 +203,7 @@ TEST_F(CliOnCcr, ExportMapsWritesAtlasesThatOpen) {
   };
   const size_t kd = channel("distance"), kn = channel("normalized"), ka = channel("A");
   ASSERT_TRUE(kd < 3 && kn < 3 && ka < 3);
-  const ImageRead c = readImage(out / "color.png");
+  const ImageRead c = readImageFile(out / "color.png");
   ASSERT_EQ(c.channels, 4);
   size_t empty = 0, full = 0;
   for (const GreyCellRecord& cell : rep_.cells) {
@@ -251,6 +250,28 @@ TEST_F(CliOnCcr, ExportMapsOfAMissingModelFails) {
       runCli("export-maps " + quoted(dir_ / "missing.ccr") + " -o " + quoted(dir_ / "x"), true);
   EXPECT_EQ(r.exit_code, int(ExitCode::BadInput)) << r.output;
   EXPECT_FALSE(fs::exists(dir_ / "x")) << "nothing is written for a model that does not load";
+}
+
+// Images go through a module loaded at run time (src/image_io.h); where it cannot be loaded, the
+// command says where it looked and stops before it writes anything.
+TEST_F(CliOnCcr, ExportMapsWithoutTheImageModuleFailsBeforeWriting) {
+  const fs::path module = dir_ / "no-such-module.so";
+  const fs::path out = dir_ / "maps";
+  const CliResult r = runCli("export-maps " + quoted(model_) + " -o " + quoted(out), true,
+                             "CUBERELIEF_OIIO_MODULE=" + quoted(module));
+  EXPECT_EQ(r.exit_code, int(ExitCode::Failure)) << r.output;
+  EXPECT_NE(r.output.find(module.string()), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("no such file"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out)) << "nothing is written where images cannot be";
+}
+
+// A file that is not the module (here the model itself) is refused with dlopen's reason.
+TEST_F(CliOnCcr, ExportMapsRefusesAFileThatIsNotTheModule) {
+  const CliResult r = runCli("export-maps " + quoted(model_) + " -o " + quoted(dir_ / "maps"), true,
+                             "CUBERELIEF_OIIO_MODULE=" + quoted(model_));
+  EXPECT_EQ(r.exit_code, int(ExitCode::Failure)) << r.output;
+  EXPECT_NE(r.output.find(model_.string() + " ("), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir_ / "maps"));
 }
 
 }  // namespace

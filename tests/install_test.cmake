@@ -42,3 +42,14 @@ if(NOT EXISTS "${consumer}")
   message(FATAL_ERROR "install test: no cuberelief_consumer under ${WORK_DIR}/build")
 endif()
 run("run ${consumer}" "${consumer}")
+
+# The installed cuberelief loads the image module installed beside it (lib/cuberelief/, found
+# from the executable's own path), not the build tree's that it would fall back to.
+set(cli "${prefix}/bin/cuberelief")
+execute_process(COMMAND "${cli}" --version RESULT_VARIABLE rc OUTPUT_VARIABLE version ERROR_VARIABLE version)
+file(REAL_PATH "${prefix}" real_prefix)
+string(FIND "${version}" "image module: ${real_prefix}/" at)
+if(NOT rc EQUAL 0 OR at EQUAL -1)
+  message(FATAL_ERROR "install test: ${cli} --version (${rc}) does not load the module under ${real_prefix}:\n${version}")
+endif()
+message(STATUS "install test: ${version}")

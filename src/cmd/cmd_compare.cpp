@@ -15,6 +15,7 @@
 #include "construction.h"
 #include "error.h"
 #include "fileutil.h"
+#include "image_io.h"
 #include "point_distance.h"
 #include "render_options.h"
 
@@ -51,6 +52,7 @@ std::string num(const nlohmann::json& v, const char* fmt) {
 }
 
 void runCompare(const CompareArgs& a) {
+  requireImageModule();  // its outputs include images
   CompareSettings s;
   GlOptions gl;
   applyReliefCliOptions(a.relief, s, gl);

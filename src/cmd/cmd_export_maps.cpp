@@ -32,7 +32,6 @@
 #include <string>
 #include <vector>
 
-#include <OpenImageIO/imageio.h>
 #include <nlohmann/json.hpp>
 
 #include "cases.h"
@@ -41,6 +40,7 @@
 #include "commands.h"
 #include "error.h"
 #include "fileutil.h"
+#include "image_io.h"
 #include "octahedral.h"
 #include "projection.h"
 #include "sampling.h"
@@ -100,24 +100,23 @@ std::vector<LayerOwner> layerOwners(const Representation& rep) {
   return owners;
 }
 
-void writeImage(const std::string& path, int width, int height, const std::vector<std::string>& channels,
-                OIIO::TypeDesc type, const void* pixels, int alpha_channel) {
-  OIIO::ImageSpec spec(width, height, int(channels.size()), type);
-  spec.channelnames = channels;
-  spec.alpha_channel = alpha_channel;
-  if (type == OIIO::TypeDesc::FLOAT) spec.attribute("compression", "zip");
-  spec.attribute("Software", "cuberelief export-maps");
-  writeFileAtomicWith(path, [&](const std::string& tmp) {
-    auto out = OIIO::ImageOutput::create(tmp);
-    if (!out) throw Error(ExitCode::OutputError, path + ": no image writer (" + OIIO::geterror() + ")");
-    if (!out->open(tmp, spec) || !out->write_image(type, pixels) || !out->close())
-      throw Error(ExitCode::OutputError, path + ": cannot write image (" + out->geterror() + ")");
-  });
+void writeMap(const std::string& path, int width, int height, const std::vector<std::string>& channels,
+              PixelType type, const void* pixels, int alpha_channel) {
+  ImageDesc desc;
+  desc.width = width;
+  desc.height = height;
+  desc.channels = channels;
+  desc.type = type;
+  desc.alphaChannel = alpha_channel;
+  if (type == PixelType::Float32) desc.compression = "zip";
+  desc.software = "cuberelief export-maps";
+  writeImage(path, desc, pixels);
 }
 
 uint8_t unitToByte(float x) { return uint8_t(std::lround(std::clamp(x, 0.0f, 1.0f) * float(kByteMax))); }
 
 void runExportMaps(const ExportArgs& a) {
+  requireImageModule();  // its outputs include images
   const Representation rep = loadRepresentation(a.model);
   if (rep.layer_count == 0)
     throw Error(ExitCode::BadInput, a.model + ": has no domain faces, so there are no maps to export");
@@ -171,15 +170,15 @@ void runExportMaps(const ExportArgs& a) {
 
   const int w = atlas.width(), h = atlas.height();
   const fs::path dir(a.out);
-  writeImage((dir / "distance.exr").string(), w, h, {"distance", "normalized", "A"}, OIIO::TypeDesc::FLOAT,
+  writeMap((dir / "distance.exr").string(), w, h, {"distance", "normalized", "A"}, PixelType::Float32,
              distance_exr.data(), 2);
-  writeImage((dir / "normal.exr").string(), w, h, {"N.X", "N.Y", "N.Z"}, OIIO::TypeDesc::FLOAT,
+  writeMap((dir / "normal.exr").string(), w, h, {"N.X", "N.Y", "N.Z"}, PixelType::Float32,
              normal_exr.data(), -1);
-  writeImage((dir / "distance.png").string(), w, h, {"R", "G", "B"}, OIIO::TypeDesc::UINT8,
+  writeMap((dir / "distance.png").string(), w, h, {"R", "G", "B"}, PixelType::UInt8,
              distance_png.data(), -1);
-  writeImage((dir / "normal.png").string(), w, h, {"R", "G", "B"}, OIIO::TypeDesc::UINT8, normal_png.data(),
+  writeMap((dir / "normal.png").string(), w, h, {"R", "G", "B"}, PixelType::UInt8, normal_png.data(),
              -1);
-  writeImage((dir / "color.png").string(), w, h, {"R", "G", "B", "A"}, OIIO::TypeDesc::UINT8,
+  writeMap((dir / "color.png").string(), w, h, {"R", "G", "B", "A"}, PixelType::UInt8,
              color_png.data(), 3);
 
   Grid grid;

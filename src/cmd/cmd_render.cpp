@@ -18,6 +18,7 @@
 #include "error.h"
 #include "fileutil.h"
 #include "gl_context.h"
+#include "image_io.h"
 #include "mesh.h"
 #include "mesh_raster.h"
 #include "relief_cpu.h"
@@ -106,6 +107,7 @@ double samplesPerRay(const RayPass& p) {
 }
 
 void runRender(const RenderArgs& a) {
+  requireImageModule();  // its outputs include images
   const ReliefChoice relief = resolveReliefCliOptions(a.relief);
   const PrimaryPath primary = relief.primary;
 

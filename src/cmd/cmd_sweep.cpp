@@ -16,6 +16,7 @@
 #include "construction.h"
 #include "error.h"
 #include "fileutil.h"
+#include "image_io.h"
 
 namespace cr::cmd {
 
@@ -45,6 +46,7 @@ std::vector<std::string> splitList(const std::string& s) {
 nlohmann::json nullable(const nlohmann::json& j) { return j.is_null() ? nlohmann::json() : j; }
 
 void runSweep(const SweepArgs& a) {
+  requireImageModule();  // its outputs include images
   CompareSettings s;
   GlOptions gl;
   applyReliefCliOptions(a.relief, s, gl);

@@ -12,6 +12,7 @@
 #include "embree_backend.h"
 #include "error.h"
 #include "fileutil.h"
+#include "image_io.h"
 #include "mesh.h"
 #include "render_options.h"
 
@@ -36,6 +37,7 @@ EmbreeCall parseEmbreeCall(const std::string& s) {
 }
 
 void runTraceRef(const TraceRefArgs& a) {
+  requireImageModule();  // its outputs include images
   Mesh mesh = loadMesh(a.mesh);
   std::printf("%s\n", formatLoadReport(mesh.report).c_str());
   const Camera camera = resolveCamera(a.render, mesh.bounds);
