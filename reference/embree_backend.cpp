@@ -49,15 +49,10 @@ void EmbreeBackend::fillHit(const Ray& ray, float t, unsigned prim, float u, flo
   hit.p = w * p0 + u * p1 + v * p2;
   const glm::vec3 ng = glm::cross(p1 - p0, p2 - p0);
   hit.ng = glm::normalize(ng);
-  float attr[3];
-  rtcInterpolate0(rtcGetGeometry(scene_.get(), 0), prim, u, v, RTC_BUFFER_TYPE_VERTEX_ATTRIBUTE, 0,
-                  attr, 3);
-  glm::vec3 n(attr[0], attr[1], attr[2]);
+  const glm::vec3 n = scene_.interpolate(m.normals, prim, u, v);
   const float len = glm::length(n);
   hit.n = len > 0.0f ? n / len : hit.ng;
-  rtcInterpolate0(rtcGetGeometry(scene_.get(), 0), prim, u, v, RTC_BUFFER_TYPE_VERTEX_ATTRIBUTE, 1,
-                  attr, 3);
-  hit.color = glm::vec3(attr[0], attr[1], attr[2]);
+  hit.color = scene_.interpolate(m.colors, prim, u, v);
   hit.samples = 0.0f;
   (void)ray;
 }

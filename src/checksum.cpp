@@ -19,17 +19,23 @@ constexpr uint64_t kFnv1a64Prime = 0x100000001b3ull;
 // Large enough that reading costs one system call per 1 MiB, small enough to sit in L2.
 constexpr size_t kHashChunkBytes = size_t(1) << 20;
 
-// Byte-at-a-time table: entry b is the CRC register after shifting b through eight steps.
-constexpr std::array<uint32_t, 256> makeCrcTable() {
-  std::array<uint32_t, 256> table{};
+// Slicing-by-8 tables: table[0][b] is the CRC register after shifting byte b through eight steps;
+// table[k][b] is that of b followed by k zero bytes, so eight bytes fold in with eight independent
+// lookups instead of a chain of eight (about 5x the byte-at-a-time speed; the .ccr maps are tens of
+// MiB).
+using CrcTables = std::array<std::array<uint32_t, 256>, 8>;
+constexpr CrcTables makeCrcTables() {
+  CrcTables t{};
   for (uint32_t b = 0; b < 256; ++b) {
     uint32_t r = b;
     for (int bit = 0; bit < 8; ++bit) r = (r & 1u) ? (r >> 1) ^ kCrc32Polynomial : r >> 1;
-    table[b] = r;
+    t[0][b] = r;
   }
-  return table;
+  for (size_t k = 1; k < 8; ++k)
+    for (uint32_t b = 0; b < 256; ++b) t[k][b] = (t[k - 1][b] >> 8) ^ t[0][t[k - 1][b] & 0xffu];
+  return t;
 }
-constexpr std::array<uint32_t, 256> kCrcTable = makeCrcTable();
+constexpr CrcTables kCrc = makeCrcTables();
 
 }  // namespace
 
@@ -37,7 +43,14 @@ uint32_t crc32(const void* data, size_t size, uint32_t crc) {
   const auto* p = static_cast<const unsigned char*>(data);
   // The stored value is the register complemented; undo that so pieces chain.
   uint32_t r = ~crc;
-  for (size_t i = 0; i < size; ++i) r = kCrcTable[(r ^ p[i]) & 0xffu] ^ (r >> 8);
+  for (; size >= 8; size -= 8, p += 8) {
+    // Little-endian order of the bytes, as the register consumes them (LSB first).
+    const uint32_t lo = r ^ (uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16 | uint32_t(p[3]) << 24);
+    const uint32_t hi = uint32_t(p[4]) | uint32_t(p[5]) << 8 | uint32_t(p[6]) << 16 | uint32_t(p[7]) << 24;
+    r = kCrc[7][lo & 0xffu] ^ kCrc[6][(lo >> 8) & 0xffu] ^ kCrc[5][(lo >> 16) & 0xffu] ^ kCrc[4][lo >> 24] ^
+        kCrc[3][hi & 0xffu] ^ kCrc[2][(hi >> 8) & 0xffu] ^ kCrc[1][(hi >> 16) & 0xffu] ^ kCrc[0][hi >> 24];
+  }
+  for (; size > 0; --size, ++p) r = kCrc[0][(r ^ *p) & 0xffu] ^ (r >> 8);
   return ~r;
 }
 

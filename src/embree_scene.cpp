@@ -67,16 +67,6 @@ EmbreeScene::EmbreeScene(EmbreeDevice& device, const Mesh& mesh) : mesh_(mesh) {
   device.throwIfError("cannot allocate the Embree buffers for " + mesh.report.path);
   std::memcpy(v, mesh.positions.data(), mesh.positions.size() * sizeof(glm::vec3));
   std::memcpy(idx, mesh.triangles.data(), mesh.triangles.size() * sizeof(glm::uvec3));
-  rtcSetGeometryVertexAttributeCount(geom, 2);
-  auto* n = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX_ATTRIBUTE, 0,
-                                                        RTC_FORMAT_FLOAT3, 3 * sizeof(float),
-                                                        mesh.normals.size()));
-  auto* c = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX_ATTRIBUTE, 1,
-                                                        RTC_FORMAT_FLOAT3, 3 * sizeof(float),
-                                                        mesh.colors.size()));
-  device.throwIfError("cannot allocate the Embree attribute buffers for " + mesh.report.path);
-  std::memcpy(n, mesh.normals.data(), mesh.normals.size() * sizeof(glm::vec3));
-  std::memcpy(c, mesh.colors.data(), mesh.colors.size() * sizeof(glm::vec3));
   rtcCommitGeometry(geom);
   rtcAttachGeometryByID(scene_, geom, 0);
   rtcReleaseGeometry(geom);

@@ -78,8 +78,8 @@ class EmbreeDevice {
   std::atomic<bool> failed_{false};
 };
 
-// A committed scene holding one triangle geometry (geometry id 0) with two vertex attributes:
-// slot 0 vertex normals, slot 1 vertex colors, for rtcInterpolate0.
+// A committed scene holding one triangle geometry (geometry id 0): the mesh's positions and
+// triangles. Its vertex normals and colors stay in the mesh (interpolate), not copied into Embree.
 class EmbreeScene {
  public:
   EmbreeScene(EmbreeDevice& device, const Mesh& mesh);
@@ -91,6 +91,13 @@ class EmbreeScene {
   const Mesh& mesh() const { return mesh_; }
   double buildSeconds() const { return build_seconds_; }
   int64_t bytes() const { return bytes_; }  // what the device gained while building this scene
+
+  // A per-vertex attribute of the mesh (normals, colors) at barycentrics (u, v) of triangle prim,
+  // as rtcInterpolate0 gives it: (1 - u - v) a0 + u a1 + v a2.
+  glm::vec3 interpolate(const std::vector<glm::vec3>& attribute, unsigned prim, float u, float v) const {
+    const glm::uvec3 t = mesh_.triangles[prim];
+    return (1.0f - u - v) * attribute[t.x] + u * attribute[t.y] + v * attribute[t.z];
+  }
 
  private:
   RTCScene scene_ = nullptr;

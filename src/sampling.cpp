@@ -303,13 +303,9 @@ void LineTracer::traceFacePackets(const DomainFace& face, int mapSize, FaceCross
 }
 
 SurfaceAttributes LineTracer::attributesAt(const Crossing& c) const {
-  RTCGeometry geom = rtcGetGeometry(scene_.get(), 0);
   SurfaceAttributes a;
-  rtcInterpolate0(geom, c.prim, c.u, c.v, RTC_BUFFER_TYPE_VERTEX_ATTRIBUTE, 0, &a.normal.x, 3);
-  if (uniform_color_)
-    a.color = color_;
-  else
-    rtcInterpolate0(geom, c.prim, c.u, c.v, RTC_BUFFER_TYPE_VERTEX_ATTRIBUTE, 1, &a.color.x, 3);
+  a.normal = scene_.interpolate(scene_.mesh().normals, c.prim, c.u, c.v);
+  a.color = uniform_color_ ? color_ : scene_.interpolate(scene_.mesh().colors, c.prim, c.u, c.v);
   const float len = glm::length(a.normal);
   if (len > 0.0f && std::isfinite(len)) {
     a.normal /= len;

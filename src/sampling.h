@@ -77,7 +77,7 @@ enum class TraceCall { Single, Packet16 };
 const char* traceCallName(TraceCall c);
 inline constexpr TraceCall kDefaultTraceCall = TraceCall::Packet16;
 
-// The surface attributes at a crossing, interpolated by Embree (rtcInterpolate0).
+// The surface attributes at a crossing, interpolated from the mesh's vertices.
 struct SurfaceAttributes {
   glm::vec3 normal;  // unit shading normal (the geometric one where the vertex normals cancel)
   glm::vec3 color;   // linear RGB

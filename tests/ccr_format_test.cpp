@@ -9,6 +9,7 @@
 #include <fstream>
 #include <limits>
 #include <sstream>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <sys/resource.h>
@@ -163,6 +164,25 @@ TEST(Checksum, PiecesChain) {
     EXPECT_EQ(crc32(b, crc32(a)), crc32(text)) << "cut " << cut;
     EXPECT_EQ(fnv1a64(b, fnv1a64(a)), fnv1a64(text)) << "cut " << cut;
   }
+}
+
+// The eight-byte folding against the definition, one bit at a time, on every length and alignment
+// around the eight-byte blocks (all byte values occur).
+TEST(Checksum, Crc32MatchesTheBitwiseDefinition) {
+  auto bitwise = [](const unsigned char* p, size_t n) {
+    uint32_t r = 0xffffffffu;
+    for (size_t i = 0; i < n; ++i) {
+      r ^= p[i];
+      for (int bit = 0; bit < 8; ++bit) r = (r & 1u) ? (r >> 1) ^ 0xEDB88320u : r >> 1;
+    }
+    return ~r;
+  };
+  std::vector<unsigned char> bytes(300);
+  for (size_t i = 0; i < bytes.size(); ++i) bytes[i] = (unsigned char)((i * 2654435761u) >> 11);
+  for (size_t offset = 0; offset < 8; ++offset)
+    for (size_t n = 0; n + offset <= bytes.size(); n += (n < 40 ? 1 : 37))
+      ASSERT_EQ(crc32(bytes.data() + offset, n), bitwise(bytes.data() + offset, n))
+          << "offset " << offset << ", " << n << " bytes";
 }
 
 TEST_F(CcrFile, Fnv1a64FileMatchesBytes) {
