@@ -293,8 +293,12 @@ SurfaceRule resolveSurfaceRule(SurfaceRule requested, const Mesh& mesh) {
 }
 
 void recordSourceFile(Representation& rep, const std::string& meshPath) {
+  recordSourceFile(rep, meshPath, fnv1a64File(meshPath));
+}
+
+void recordSourceFile(Representation& rep, const std::string& meshPath, uint64_t hash) {
   rep.source_name = std::filesystem::path(meshPath).filename().string();
-  rep.source_hash = fnv1a64File(meshPath);
+  rep.source_hash = hash;
 }
 
 Representation buildRepresentationFromFile(const std::string& meshPath, const BuildOptions& options,

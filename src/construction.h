@@ -142,6 +142,8 @@ SurfaceRule resolveSurfaceRule(SurfaceRule requested, const Mesh& mesh);
 // Records the source file's name (without folder) and FNV-1a 64 hash of its bytes in `rep`.
 // Throws cr::Error(BadInput) naming the file when it cannot be read.
 void recordSourceFile(Representation& rep, const std::string& meshPath);
+// The same with the hash already computed (a caller may hash the file while it builds).
+void recordSourceFile(Representation& rep, const std::string& meshPath, uint64_t hash);
 
 // The same from a mesh file: loads it, builds, and records the file (recordSourceFile).
 Representation buildRepresentationFromFile(const std::string& meshPath, const BuildOptions& options,

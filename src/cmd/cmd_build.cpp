@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <future>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -16,6 +17,7 @@
 
 #include "build_options.h"
 #include "ccr_format.h"
+#include "checksum.h"
 #include "commands.h"
 #include "construction.h"
 #include "embree_scene.h"
@@ -133,6 +135,9 @@ void runBuild(BuildArgs& a) {
     std::fflush(stdout);
   };
 
+  // FNV-1a is one serial chain of multiplies (0.1 s for a 74 MB file): it runs beside the load
+  // and the build, which leave a core idle part of the time, instead of after them.
+  std::future<uint64_t> sourceHash = std::async(std::launch::async, [&] { return fnv1a64File(a.mesh); });
   const Mesh mesh = loadMesh(a.mesh);
   std::printf("%s\n", formatLoadReport(mesh.report).c_str());
   // The GPU sampler settles an empty line's face point by its cell's CoP, which only case 6's
@@ -170,7 +175,7 @@ void runBuild(BuildArgs& a) {
   std::fflush(stdout);
   Representation rep = buildRepresentation(mesh, a.options, device, hooks, &report);
   bar.finish();
-  recordSourceFile(rep, a.mesh);
+  recordSourceFile(rep, a.mesh, sourceHash.get());
   saveRepresentation(rep, a.out);
 
   const GridTrial& t = report.trials.back();
