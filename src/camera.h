@@ -48,4 +48,7 @@ void writeCameraJson(const Camera& c, const std::string& path);
 inline constexpr int kMaxImageSide = 16384;
 void parseImageSize(const std::string& text, int& width, int& height);
 
+// Standard views: "0,6,13", "all" (0..13) or "0-3,6"; throws cr::Error(Usage) naming --views.
+std::vector<int> parseViewList(const std::string& s);
+
 }  // namespace cr

@@ -457,22 +457,7 @@ void saveRepresentation(const Representation& rep, const std::string& path) {
 }
 
 Representation loadRepresentation(const std::string& path) {
-  std::unique_ptr<std::FILE, int (*)(std::FILE*)> f(std::fopen(path.c_str(), "rb"), &std::fclose);
-  if (!f) throw Error(ExitCode::BadInput, path + ": cannot open (" + std::strerror(errno) + ")");
-  // Read to the end rather than trusting a size asked for first: the buffer only ever holds bytes
-  // the file really has, and a directory or a pipe fails here with a clear message.
-  std::string bytes;
-  constexpr size_t kReadChunk = size_t(1) << 20;
-  for (;;) {
-    const size_t old = bytes.size();
-    bytes.resize(old + kReadChunk);
-    const size_t n = std::fread(bytes.data() + old, 1, kReadChunk, f.get());
-    bytes.resize(old + n);
-    if (n < kReadChunk) break;
-  }
-  if (std::ferror(f.get()))
-    throw Error(ExitCode::BadInput, path + ": read failed (" + std::strerror(errno) + ")");
-  return decodeRepresentation(bytes, path);
+  return decodeRepresentation(readFileBytes(path), path);
 }
 
 }  // namespace cr

@@ -18,9 +18,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-static_assert(BuildOptions{}.overlap_threshold == kDefaultOverlapThreshold,
-              "representation.h's default must be the documented one");
-
 std::string percent(double ratio) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.2f%%", 100.0 * ratio);

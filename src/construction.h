@@ -54,8 +54,8 @@ inline constexpr uint64_t kMapBytesPerTexel = 10;
 // whose ratios at N = 8 are 3.7% and 6.1%). 5% would send armadillo and bunny00_sub2 to N = 16 for
 // about 2 points; 10% would stop bunny00 at N = 4, before its collapse. A lower ratio does not
 // remove the single-layer maps' ghost surfaces anyway (FINDINGS.md section 1: they stay at every
-// N); storing several crossings does.
-inline constexpr float kDefaultOverlapThreshold = 0.07f;
+// N); storing several crossings does. kDefaultOverlapThreshold (representation.h, where
+// BuildOptions takes it as its default) is this 7%.
 
 // kDefaultMaxLayers (representation.h), the default of BuildOptions::max_layers (K), from a sweep of K on the five real meshes at their
 // auto grid, T = 64, views 0, 3, 6, 11 at 128x128 (primary position error p99 as a fraction of the

@@ -8,6 +8,8 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <memory>
+#include <string>
 
 #include <unistd.h>
 
@@ -69,6 +71,23 @@ void writeFileAtomicWith(const std::string& path, const std::function<void(const
   if (!fs::exists(tmp, ec))
     throw Error(ExitCode::OutputError, path + ": the writer produced no file");
   renameInto(tmp, path);
+}
+
+std::string readFileBytes(const std::string& path) {
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> f(std::fopen(path.c_str(), "rb"), &std::fclose);
+  if (!f) throw Error(ExitCode::BadInput, path + ": cannot open (" + std::strerror(errno) + ")");
+  std::string bytes;
+  constexpr size_t kReadChunk = size_t(1) << 20;
+  for (;;) {
+    const size_t old = bytes.size();
+    bytes.resize(old + kReadChunk);
+    const size_t n = std::fread(bytes.data() + old, 1, kReadChunk, f.get());
+    bytes.resize(old + n);
+    if (n < kReadChunk) break;
+  }
+  if (std::ferror(f.get()))
+    throw Error(ExitCode::BadInput, path + ": read failed (" + std::strerror(errno) + ")");
+  return bytes;
 }
 
 void ensureDirectory(const std::string& path) {

@@ -15,6 +15,11 @@ void writeFileAtomic(const std::string& path, const std::string& bytes);
 void writeFileAtomicWith(const std::string& path, const std::function<void(const std::string&)>& write);
 // Creates the directory (and parents). Throws cr::Error(OutputError) when it cannot.
 void ensureDirectory(const std::string& path);
+
+// The whole file, read to its end rather than to a size asked for first: the buffer only holds
+// bytes the file really has, and a directory or a pipe fails with a clear message. Throws
+// cr::Error(BadInput) naming the file and the cause.
+std::string readFileBytes(const std::string& path);
 // Lower-case extension without the dot ("" when none).
 std::string lowerExtension(const std::string& path);
 

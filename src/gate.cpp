@@ -3,12 +3,15 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <limits>
 
-#include <nlohmann/json.hpp>
-
+#include "camera.h"
+#include "cells.h"
 #include "compare.h"
+#include "construction.h"
 #include "error.h"
+#include "fileutil.h"
 
 namespace cr {
 
@@ -84,8 +87,9 @@ std::vector<GateCheck> evaluateGate(const nlohmann::json& thresholds, const nloh
         if (v && v->is_number()) c.value = v->get<double>();
       }
       if (std::isnan(c.value)) {
+        // A kind the report lacks was not measured at all: a failure, not a pass.
         const bool hadRays = block && block->value("rays", 0) > 0;
-        c.pass = !hadRays && !rule->at_least;
+        c.pass = block && !hadRays && !rule->at_least;
       } else {
         c.pass = rule->at_least ? c.value >= c.threshold : c.value <= c.threshold;
       }
@@ -93,6 +97,99 @@ std::vector<GateCheck> evaluateGate(const nlohmann::json& thresholds, const nloh
     }
   }
   return out;
+}
+
+namespace {
+
+Error badGate(const std::string& where, const std::string& what) { return Error(ExitCode::BadInput, where + ": " + what); }
+
+std::string stringField(const nlohmann::json& j, const char* key, const std::string& where) {
+  if (!j.contains(key)) throw badGate(where, std::string("missing \"") + key + "\"");
+  if (!j.at(key).is_string()) throw badGate(where, std::string("\"") + key + "\" must be a string");
+  return j.at(key).get<std::string>();
+}
+
+// The model's value of key, else the file's, else `fallback`; a present value must be a string.
+std::string inherited(const nlohmann::json& model, const nlohmann::json& top, const char* key,
+                      const std::string& fallback, const std::string& where) {
+  for (const nlohmann::json* j : {&model, &top})
+    if (j->contains(key)) {
+      if (!j->at(key).is_string()) throw badGate(where, std::string("\"") + key + "\" must be a string");
+      return j->at(key).get<std::string>();
+    }
+  return fallback;
+}
+
+// A command-line style parser's Usage error, restated as the gate file's bad input.
+template <typename F>
+void asGateInput(const std::string& where, const char* key, F&& parse) {
+  try {
+    parse();
+  } catch (const Error& e) {
+    throw badGate(where, std::string("\"") + key + "\": " + e.what());
+  }
+}
+
+}  // namespace
+
+std::vector<GateModel> parseGateFile(std::string_view text, const std::string& path) {
+  nlohmann::json gate;
+  try {
+    gate = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::exception& e) {
+    throw badGate(path, std::string("not valid JSON (") + e.what() + ")");
+  }
+  if (!gate.is_object()) throw badGate(path, "must be a JSON object with a \"models\" array");
+  if (!gate.contains("models") || !gate["models"].is_array() || gate["models"].empty())
+    throw badGate(path, "needs a non-empty \"models\" array");
+  const std::filesystem::path base = std::filesystem::absolute(path).parent_path();
+  std::vector<GateModel> models;
+  for (size_t m = 0; m < gate["models"].size(); ++m) {
+    const nlohmann::json& j = gate["models"][m];
+    GateModel g;
+    g.where = path + ": models[" + std::to_string(m) + "]";
+    if (!j.is_object()) throw badGate(g.where, "must be an object");
+    g.name = stringField(j, "name", g.where);
+    g.mesh = (base / stringField(j, "mesh", g.where)).string();
+    if (j.contains("grid")) {
+      const nlohmann::json& grid = j["grid"];
+      if (grid.is_string() && grid.get<std::string>() == "auto")
+        g.grid = "auto";
+      else if (grid.is_number_integer() && grid.get<int64_t>() >= 1 && grid.get<int64_t>() <= kMaxGridSize)
+        g.grid = std::to_string(grid.get<int64_t>());
+      else
+        throw badGate(g.where, "\"grid\" must be \"auto\" or an integer in [1, " + std::to_string(kMaxGridSize) + "]");
+    }
+    if (j.contains("tex")) {
+      const nlohmann::json& tex = j["tex"];
+      if (!tex.is_number_integer() || tex.get<int64_t>() < kMinTextureSize || tex.get<int64_t>() > kMaxTextureSize)
+        throw badGate(g.where, "\"tex\" must be an integer in [" + std::to_string(kMinTextureSize) + ", " +
+                                   std::to_string(kMaxTextureSize) + "]");
+      g.texture_size = int(tex.get<int64_t>());
+    }
+    const std::string views = inherited(j, gate, "views", "all", g.where);
+    asGateInput(g.where, "views", [&] { g.views = parseViewList(views); });
+    const std::string size = inherited(j, gate, "size", "128x128", g.where);
+    asGateInput(g.where, "size", [&] { parseImageSize(size, g.width, g.height); });
+    for (const nlohmann::json* src : {static_cast<const nlohmann::json*>(&gate), &j})
+      if (src->contains("ior")) {
+        const nlohmann::json& ior = src->at("ior");
+        if (!ior.is_number() || !(ior.get<double>() >= 1.0 && ior.get<double>() <= 4.0))
+          throw badGate(g.where, "\"ior\" must be a number in [1, 4]");
+        g.ior = ior.get<float>();
+      }
+    if (!j.contains("thresholds")) throw badGate(g.where, "missing \"thresholds\"");
+    g.thresholds = j["thresholds"];
+    // Checks every kind, metric and limit: evaluating against an empty summary throws where
+    // evaluateGate would on the real one.
+    evaluateGate(g.thresholds, nlohmann::json::object(), g.name, g.where);
+    models.push_back(std::move(g));
+  }
+  return models;
+}
+
+std::vector<GateModel> readGateFile(const std::string& path) {
+  return parseGateFile(readFileBytes(path), path);
 }
 
 }  // namespace cr

@@ -10,11 +10,13 @@
 //   max_samples_per_ray     summary[kind].samples_per_ray.mean <=
 // A metric that is null (no rays hit in both backends, say) fails a max_ threshold only if the
 // kind had rays: nothing to measure is not a regression, nothing measured where rays exist is.
+// A kind missing from the summary fails every threshold it has.
 #pragma once
 #include <string>
+#include <string_view>
 #include <vector>
 
-#include <nlohmann/json_fwd.hpp>
+#include <nlohmann/json.hpp>
 
 namespace cr {
 
@@ -32,5 +34,27 @@ struct GateCheck {
 // cr::Error(BadInput) naming `where` for an unknown kind or metric, or a non-numeric threshold.
 std::vector<GateCheck> evaluateGate(const nlohmann::json& thresholds, const nlohmann::json& summary,
                                     const std::string& model, const std::string& where);
+
+// One model of a gate file (results/gate.json): the mesh, how to build and compare it, and its
+// thresholds. "views", "size" and "ior" may also stand at the top level, for every model.
+struct GateModel {
+  std::string name;
+  std::string mesh;           // relative paths are taken from the gate file's folder
+  std::string grid = "auto";  // "auto" or N
+  int texture_size = 64;
+  std::vector<int> views;
+  int width = 128;
+  int height = 128;
+  float ior = 1.5f;
+  nlohmann::json thresholds;  // checked: known ray kinds and metrics, numeric limits
+  std::string where;          // "gate.json: models[2]", for messages
+};
+
+// Every model of a gate file, checked in full before anything runs (so a typo in the last model
+// does not surface after the first has run for a minute). Throws cr::Error(BadInput) naming the
+// file, the model and the field.
+std::vector<GateModel> parseGateFile(std::string_view text, const std::string& path);
+// The same from the file; cr::Error(BadInput) where it cannot be read.
+std::vector<GateModel> readGateFile(const std::string& path);
 
 }  // namespace cr

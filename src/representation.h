@@ -51,6 +51,8 @@ inline constexpr int kMaxCrossingLayers = 15;
 // The default K: the largest within 1.5x the single-layer bytes on the five real meshes (the sweep
 // is in construction.h, beside kDefaultOverlapThreshold's).
 inline constexpr int kDefaultMaxLayers = 3;
+// The default overlap ratio below which --grid auto stops doubling N (why 7%: construction.h).
+inline constexpr float kDefaultOverlapThreshold = 0.07f;
 inline constexpr uint32_t packFaceLayers(uint32_t extraFirst, uint32_t crossingLayers) {
   return extraFirst << 4 | crossingLayers;
 }
@@ -84,8 +86,8 @@ struct BuildOptions {
   int grid = 0;                      // 0 = auto (section 3.3.3), else the fixed N
   int texture_size = 64;             // T
   int max_grid = 64;                 // largest N auto may choose
-  float overlap_threshold = 0.07f;   // auto doubles N while the overlap ratio is above this
-                                     // (why 7%: kDefaultOverlapThreshold in construction.h)
+  float overlap_threshold = kDefaultOverlapThreshold;  // auto doubles N while the overlap ratio is above this
+                                                       // (why 7%: construction.h)
   std::string cop = "center";        // "center" (the paper) or "centroid" (fitted, future work)
   int max_layers = kDefaultMaxLayers;  // K: crossings stored per texel line, 1 = the paper
   SurfaceRule surface = SurfaceRule::Auto;

@@ -4,10 +4,13 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "camera.h"
 #include "compare.h"
 #include "error.h"
 #include "gate.h"
@@ -219,6 +222,15 @@ TEST(Gate, AMissingMeasurementFailsOnlyWhereThereWereRays) {
       evaluateGate(thresholds, {{"primary", summaryBlock(1.0, nullptr, 0)}}, "m", "g")[0].pass);
 }
 
+TEST(Gate, AKindMissingFromTheSummaryFailsEveryThreshold) {
+  const nlohmann::json thresholds = {
+      {"refracted_same_rays", {{"max_position_p99", 0.005}, {"min_hit_agreement", 0.99}}}};
+  const std::vector<GateCheck> checks =
+      evaluateGate(thresholds, {{"primary", summaryBlock(1.0, 0.0)}}, "m", "g");
+  ASSERT_EQ(checks.size(), 2u);
+  for (const GateCheck& c : checks) EXPECT_FALSE(c.pass) << c.describe();
+}
+
 TEST(Gate, UnknownKindsMetricsAndValuesAreBadInput) {
   const nlohmann::json summary = {{"primary", summaryBlock(1.0, 0.0)}};
   auto code = [&](const nlohmann::json& t) {
@@ -234,6 +246,77 @@ TEST(Gate, UnknownKindsMetricsAndValuesAreBadInput) {
   EXPECT_EQ(code({{"primary", {{"min_agreement", 0.9}}}}), ExitCode::BadInput);
   EXPECT_EQ(code({{"primary", {{"min_hit_agreement", "high"}}}}), ExitCode::BadInput);
   EXPECT_EQ(code(nlohmann::json::array()), ExitCode::BadInput);
+}
+
+TEST(GateFile, ReadsEveryFieldWithTheFileWideDefaults) {
+  const std::vector<GateModel> models = parseGateFile(R"({
+    "views": "0,3", "size": "64x32", "ior": 1.33,
+    "models": [
+      {"name": "a", "mesh": "m/a.off", "thresholds": {"primary": {"min_hit_agreement": 0.99}}},
+      {"name": "b", "mesh": "/abs/b.ply", "grid": 4, "tex": 32, "views": "all", "size": "16x16",
+       "ior": 2, "thresholds": {}}]})",
+                                                      "/gates/g.json");
+  ASSERT_EQ(models.size(), 2u);
+  EXPECT_EQ(models[0].name, "a");
+  EXPECT_EQ(models[0].mesh, "/gates/m/a.off") << "relative to the gate file's folder";
+  EXPECT_EQ(models[0].grid, "auto");
+  EXPECT_EQ(models[0].texture_size, 64);
+  EXPECT_EQ(models[0].views, (std::vector<int>{0, 3}));
+  EXPECT_EQ(models[0].width, 64);
+  EXPECT_EQ(models[0].height, 32);
+  EXPECT_FLOAT_EQ(models[0].ior, 1.33f);
+  EXPECT_EQ(models[1].mesh, "/abs/b.ply");
+  EXPECT_EQ(models[1].grid, "4");
+  EXPECT_EQ(models[1].texture_size, 32);
+  EXPECT_EQ(models[1].views.size(), size_t(kStandardViewCount));
+  EXPECT_EQ(models[1].width, 16);
+  EXPECT_FLOAT_EQ(models[1].ior, 2.0f);
+}
+
+// Every field of every model is checked before any model runs; the message names the model.
+TEST(GateFile, RefusesABadFieldInAnyModelNamingIt) {
+  const std::string ok = R"({"name": "a", "mesh": "a.off", "thresholds": {}})";
+  auto message = [&](const std::string& second) {
+    try {
+      parseGateFile("{\"models\": [" + ok + ", " + second + "]}", "g.json");
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), ExitCode::BadInput) << e.what();
+      return std::string(e.what());
+    }
+    return std::string("(accepted)");
+  };
+  const std::string base = R"("name": "b", "mesh": "b.off")";
+  for (const std::string& bad :
+       {"{" + base + "}",                                                    // no thresholds
+        "{" + base + R"(, "thresholds": {"primry": {}}})",                   // unknown kind
+        "{" + base + R"(, "thresholds": {"primary": {"max_p99": 1}}})",      // unknown metric
+        "{" + base + R"(, "grid": 0, "thresholds": {}})",                    // grid out of range
+        "{" + base + R"(, "grid": "8", "thresholds": {}})",                  // grid as a string
+        "{" + base + R"(, "tex": 4, "thresholds": {}})",                     // tex out of range
+        "{" + base + R"(, "views": "0-99", "thresholds": {}})",              // views out of range
+        "{" + base + R"(, "size": "0x5", "thresholds": {}})",                // size out of range
+        "{" + base + R"(, "ior": "glass", "thresholds": {}})",               // ior not a number
+        std::string(R"({"name": 3, "mesh": "b.off", "thresholds": {}})"),    // name not a string
+        std::string(R"("b")")}) {                                            // not an object
+    const std::string m = message(bad);
+    EXPECT_NE(m.find("g.json: models[1]"), std::string::npos) << bad << " -> " << m;
+  }
+  EXPECT_EQ(message("{" + base + ", \"thresholds\": {}}"), "(accepted)") << "the same model, well formed";
+  for (const char* bad : {"", "[]", "{}", R"({"models": []})", R"({"models": 3})", "{\"models\": [{"}) {
+    try {
+      parseGateFile(bad, "g.json");
+      ADD_FAILURE() << "accepted: " << bad;
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), ExitCode::BadInput);
+      EXPECT_NE(std::string(e.what()).find("g.json"), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST(GateFile, TheProjectsGateParses) {
+  const std::vector<GateModel> models = readGateFile(std::string(CUBERELIEF_SOURCE_DIR) + "/results/gate.json");
+  EXPECT_GE(models.size(), 3u);
+  for (const GateModel& m : models) EXPECT_FALSE(m.thresholds.empty()) << m.name;
 }
 
 }  // namespace

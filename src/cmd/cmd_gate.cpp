@@ -3,9 +3,7 @@
 // (exit 6) naming every metric past its threshold. The file's format is in README ("The gate").
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <memory>
-#include <sstream>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -30,59 +28,26 @@ struct GateArgs {
   ReliefCliOptions relief;
 };
 
-nlohmann::json readJsonFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(ExitCode::BadInput, path + ": cannot open the gate file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  try {
-    return nlohmann::json::parse(ss.str());
-  } catch (const nlohmann::json::exception& e) {
-    throw Error(ExitCode::BadInput, path + ": not valid JSON (" + e.what() + ")");
-  }
-}
-
-template <typename T>
-T field(const nlohmann::json& j, const char* key, const std::string& where) {
-  if (!j.contains(key)) throw Error(ExitCode::BadInput, where + ": missing \"" + key + "\"");
-  try {
-    return j.at(key).get<T>();
-  } catch (const nlohmann::json::exception&) {
-    throw Error(ExitCode::BadInput, where + ": \"" + key + "\" has the wrong type");
-  }
-}
-
 void runGate(const GateArgs& a) {
   namespace fs = std::filesystem;
-  const nlohmann::json gate = readJsonFile(a.gate);
-  if (!gate.contains("models") || !gate["models"].is_array() || gate["models"].empty())
-    throw Error(ExitCode::BadInput, a.gate + ": needs a non-empty \"models\" array");
-  // Mesh paths are relative to the gate file, so the gate runs from any directory.
-  const fs::path base = fs::absolute(a.gate).parent_path();
-
+  const std::vector<GateModel> models = readGateFile(a.gate);
   std::vector<GateCheck> checks;
-  for (size_t m = 0; m < gate["models"].size(); ++m) {
-    const nlohmann::json& model = gate["models"][m];
-    const std::string where = a.gate + ": models[" + std::to_string(m) + "]";
-    const std::string name = field<std::string>(model, "name", where);
-    const fs::path mesh = base / field<std::string>(model, "mesh", where);
+  for (const GateModel& model : models) {
+    const std::string& name = model.name;
+    const fs::path mesh = model.mesh;
     BuildCliOptions build;
-    build.grid = model.value("grid", std::string("auto"));
-    build.options.texture_size = model.value("tex", 64);
-    if (a.texture_size > 0) build.options.texture_size = a.texture_size;
-    if (!a.grid.empty()) build.grid = a.grid;
+    build.grid = a.grid.empty() ? model.grid : a.grid;
+    build.options.texture_size = a.texture_size > 0 ? a.texture_size : model.texture_size;
     CompareSettings s;
     GlOptions gl;
     applyReliefCliOptions(a.relief, s, gl);
-    s.views = parseViewList(model.value("views", gate.value("views", std::string("all"))));
-    parseImageSize(model.value("size", gate.value("size", std::string("128x128"))), s.width,
-                   s.height);
-    s.ior = model.value("ior", gate.value("ior", 1.5f));
+    s.views = model.views;
+    s.width = model.width;
+    s.height = model.height;
+    s.ior = model.ior;
     s.write_images = !a.out.empty();
     s.quiet = true;
     const BuildOptions options = resolveBuildOptions(build);
-    if (!model.contains("thresholds"))
-      throw Error(ExitCode::BadInput, where + ": missing \"thresholds\"");
 
     std::printf("gate %s: %s, grid %s, T = %d, %zu views at %dx%d\n", name.c_str(),
                 mesh.string().c_str(), build.grid.c_str(), options.texture_size, s.views.size(),
@@ -96,7 +61,7 @@ void runGate(const GateArgs& a) {
     const nlohmann::json report = cmp.run(rep, "", s, dir, false);
     if (!dir.empty())
       writeFileAtomic((fs::path(dir) / "report.json").string(), report.dump(2) + "\n");
-    for (GateCheck& c : evaluateGate(model["thresholds"], report["summary"], name, where)) {
+    for (GateCheck& c : evaluateGate(model.thresholds, report["summary"], name, model.where)) {
       std::printf("  %s\n", c.describe().c_str());
       checks.push_back(std::move(c));
     }

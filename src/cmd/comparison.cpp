@@ -55,39 +55,6 @@ std::vector<int> parseIntList(const std::string& s, const std::string& what) {
   return out;
 }
 
-std::vector<int> parseViewList(const std::string& s) {
-  std::vector<int> views;
-  if (s == "all") {
-    for (int v = 0; v < kStandardViewCount; ++v) views.push_back(v);
-    return views;
-  }
-  std::stringstream ss(s);
-  std::string item;
-  auto bad = [&](const std::string& why) {
-    return Error(ExitCode::Usage, "--views '" + s + "': " + why + " (views are 0.." +
-                                      std::to_string(kStandardViewCount - 1) + ", or all)");
-  };
-  while (std::getline(ss, item, ',')) {
-    int a = 0, b = 0;
-    char dash = 0;
-    std::istringstream is(item);
-    if (is >> a) {
-      if (is >> dash) {
-        if (dash != '-' || !(is >> b)) throw bad("'" + item + "' is not a view or range");
-      } else {
-        b = a;
-      }
-    } else {
-      throw bad("'" + item + "' is not a view or range");
-    }
-    if (!is.eof() && is.peek() != EOF) throw bad("'" + item + "' is not a view or range");
-    if (a < 0 || b >= kStandardViewCount || a > b) throw bad("'" + item + "' is out of range");
-    for (int v = a; v <= b; ++v) views.push_back(v);
-  }
-  if (views.empty()) throw bad("no views");
-  return views;
-}
-
 Comparison::Comparison(const std::string& mesh_path, const GlOptions& gl, bool need_gl)
     : mesh_path_(mesh_path), mesh_(loadMesh(mesh_path)) {
   diagonal_ = double(mesh_.bounds.diagonal());

@@ -47,8 +47,6 @@ struct CompareSettings {
 // cr::Error(Usage) on a bad value.
 void applyReliefCliOptions(const ReliefCliOptions& o, CompareSettings& s, GlOptions& gl);
 
-// "0,6,13", "all" (0..13) or "0-3,6".
-std::vector<int> parseViewList(const std::string& s);
 // "16,32,64" -> ints >= 1; `what` names the option in errors.
 std::vector<int> parseIntList(const std::string& s, const std::string& what);
 
