@@ -9,14 +9,16 @@
 // pass counts each chunk's lines and records (so that each record's index, and so whether it is a
 // vertex or a face, and its line number are known), a second parses the chunks in parallel, the
 // vertices into their place, the faces into each chunk's own list, joined in file order. The first
-// error in file order is the one reported. Binary PLY is decoded in one pass. OBJ, STL and binary
-// OFF are read by OpenMesh after a scan that checks their numbers and counts.
+// error in file order is the one reported. Binary PLY, binary OFF and OBJ are read in one pass.
+// STL is read by OpenMesh after a scan that checks its numbers and counts.
 #include "mesh_read.h"
 
 // OpenMesh's VectorT leaves its components uninitialized by design, and GCC 12 warns where its
 // property vectors copy a default-constructed one (Property.hh:120); the warning is about
 // OpenMesh, not this file, and would break -Werror builds.
+#if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 
 #include <algorithm>
 #include <array>
@@ -678,6 +680,51 @@ PolygonSoup readOffText(const std::string& path, std::string_view data, const Of
   return soup;
 }
 
+// Binary OFF ("OFF BINARY" on the first line), in the layout OpenMesh writes: int32 vertex, face
+// and edge counts, three float32 per vertex, then per face an int32 corner count and that many
+// int32 indices, all little-endian. Read here rather than by OpenMesh, whose reader trusts each
+// face's count (a count of two billion grew one vector to 2 GiB: tests/fuzz/regressions/off).
+PolygonSoup readOffBinary(const std::string& path, std::string_view data, const OffHeader& h) {
+  if (h.colors || h.normals || h.texcoords)
+    badInput(path, "is binary '" + h.magic + "': binary OFF with colors, normals or texture coordinates is not "
+                   "supported (write it as text OFF or PLY)");
+  checkIndexRange(path, h.vertices, "vertices");
+  PolygonSoup soup;
+  soup.report.header_vertices = h.vertices;
+  soup.report.header_faces = h.faces;
+  size_t at = h.bodyStart + 12;  // after the three counts
+  auto i32 = [&](size_t offset) {
+    int32_t v;
+    std::memcpy(&v, data.data() + offset, sizeof v);
+    return v;
+  };
+  if (uint64_t(data.size() - at) < uint64_t(h.vertices) * uint64_t(kBinaryOffVertexBytes))
+    badInput(path, truncatedVertices(h.vertices, int64_t((data.size() - at) / size_t(kBinaryOffVertexBytes))));
+  soup.positions.resize(size_t(h.vertices));
+  for (int64_t v = 0; v < h.vertices; ++v, at += size_t(kBinaryOffVertexBytes)) {
+    float p[3];
+    std::memcpy(p, data.data() + at, sizeof p);
+    for (int k = 0; k < 3; ++k) checkBinaryCoordinate(path, double(p[k]), vertexPlace(v, 0));
+    soup.positions[size_t(v)] = glm::vec3(p[0], p[1], p[2]);
+  }
+  soup.report.loaded_vertices = h.vertices;
+  std::vector<FaceList> faces(1);
+  FaceList& list = faces[0];
+  for (int64_t f = 0; f < h.faces; ++f) {
+    if (data.size() - at < 4) break;  // truncated: the faces not held are counted below
+    const int32_t corners = i32(at);
+    if (corners < 0) badInput(path, facePlace(f, 0) + " has a negative number of corners (" + std::to_string(corners) + ")");
+    if (uint64_t(data.size() - at - 4) < uint64_t(corners) * 4u) break;  // a last record cut short
+    at += 4;
+    list.index.clear();
+    for (int32_t k = 0; k < corners; ++k, at += 4) list.index.push_back(i32(at));
+    list.add(h.vertices);
+  }
+  soup.report.truncated_faces = h.faces - list.records;
+  joinFaces(path, faces, soup);
+  return soup;
+}
+
 // ---------------------------------------------------------------------------------------------
 // PLY: a header of elements and their properties, then the elements in order, as text (one
 // record a line) or binary. Read: the vertex element's x, y, z, nx, ny, nz, red, green, blue
@@ -1089,7 +1136,7 @@ PolygonSoup readPlyBinary(const std::string& path, std::string_view data, const 
 }
 
 // ---------------------------------------------------------------------------------------------
-// What OpenMesh reads (OBJ, STL, binary OFF), after our scan
+// What OpenMesh reads (STL), after our scan
 
 struct FileScan {
   int64_t header_vertices = -1;
@@ -1157,30 +1204,127 @@ FileScan scanStl(const std::string& path, std::string_view data) {
   return scan;
 }
 
-// OBJ: counts "v" and "f" lines (there is no header); checks the coordinates of every "v".
-FileScan scanObj(const std::string& path, std::string_view data) {
-  FileScan scan;
-  LineReader lines(data);
-  std::string_view line;
+// ---------------------------------------------------------------------------------------------
+// OBJ: "v x y z [r g b]", "vn x y z", "vt ...", "f c1 c2 c3 ..." with each corner "v", "v/vt",
+// "v//vn" or "v/vt/vn" (1-based, or negative: counted back from the line); everything else
+// (groups, materials, smoothing, lines) is not read. Read here rather than by OpenMesh, whose
+// reader asserts on a corner without a vertex index and writes a normal through an out-of-range
+// vertex index (both found by the fuzz target: tests/fuzz/regressions/obj).
+
+// Index k of one corner part (0 vertex, 1 texture coordinate, 2 normal) as a 0-based index: a
+// non-zero integer, negative ones counted back from the `defined` so far. A texture coordinate or
+// normal must be defined before the line (as OBJ requires); a vertex index out of range is the
+// face's problem (refused with it, and counted), as in the other formats.
+int64_t objIndex(const std::string& path, std::string_view corner, std::string_view part, int k,
+                 int64_t defined, int64_t line) {
+  static constexpr const char* kWhat[3] = {"vertex", "texture coordinate", "normal"};
+  auto bad = [&](const std::string& why) {
+    badInput(path, "face (line " + std::to_string(line) + ") has corner '" + std::string(corner) + "', " + why);
+  };
+  int64_t i = 0;
+  if (!parseInt(part, i) || i == 0) bad("whose " + std::string(kWhat[k]) + " index is not a non-zero integer");
+  const int64_t index = i > 0 ? i - 1 : defined + i;
+  if (k > 0 && (index < 0 || index >= defined))
+    bad("which names " + std::string(kWhat[k]) + " " + std::to_string(i) + " where " + std::to_string(defined) +
+        " are defined before it");
+  return index < 0 ? -1 : index;  // -1: before the first vertex, refused with its face
+}
+
+PolygonSoup readObjText(const std::string& path, std::string_view data) {
+  // First pass: how many vertices, so that faces can be checked against them as they come.
+  int64_t vertices = 0;
   std::vector<std::string_view> tok;
-  int64_t vertices = 0, faces = 0;
-  while (lines.next(line)) {
-    splitTokens(line, tok);
-    if (tok.empty()) continue;
-    if (tok[0] == "v") {
-      if (tok.size() < 4) {
-        if (lines.atEnd()) badInput(path, "is truncated: its last vertex has fewer than 3 coordinates");
-        badInput(path, vertexPlace(vertices, lines.number()) + " has fewer than 3 coordinates");
-      }
-      checkTextCoordinates(path, tok, 1, vertices, lines.number());
-      ++vertices;
-    } else if (tok[0] == "f") {
-      ++faces;
+  {
+    LineReader lines(data);
+    std::string_view line;
+    while (lines.next(line)) {
+      splitTokens(line, tok);
+      if (!tok.empty() && tok[0] == "v") ++vertices;
     }
   }
-  scan.header_vertices = vertices;
-  scan.header_faces = faces;
-  return scan;
+  checkIndexRange(path, vertices, "vertices");
+  PolygonSoup soup;
+  soup.positions.reserve(size_t(vertices));
+  std::vector<glm::vec3> colors, normals, fileNormals;
+  bool anyColor = false, anyNormal = false;
+  std::vector<FaceList> faces(1);
+  FaceList& list = faces[0];
+  LineReader lines(data);
+  std::string_view line;
+  std::array<int64_t, 3> defined{};  // v, vt, vn so far
+  while (lines.next(line)) {
+    splitTokens(line, tok);
+    if (tok.empty() || tok[0].front() == '#') continue;
+    const int64_t number = lines.number();
+    if (tok[0] == "v") {
+      const int64_t v = defined[0];
+      if (tok.size() < 4) {
+        if (lines.atEnd()) badInput(path, "is truncated: its last vertex has fewer than 3 coordinates");
+        badInput(path, vertexPlace(v, number) + " has fewer than 3 coordinates");
+      }
+      glm::vec3 p;
+      for (int k = 0; k < 3; ++k) p[k] = textCoordinate(path, tok[size_t(k) + 1], v, number);
+      soup.positions.push_back(p);
+      glm::vec3 c(1.0f);
+      const bool colored = tok.size() >= 7;
+      if (colored) {
+        bool clamped = false;
+        for (int k = 0; k < 3; ++k)
+          c[k] = colorComponent(textValue(path, tok[size_t(k) + 4], "color", v, number), false, clamped);
+        soup.report.clamped_colors += clamped ? 1 : 0;
+        anyColor = true;
+      }
+      colors.push_back(c);
+      ++defined[0];
+    } else if (tok[0] == "vt") {
+      ++defined[1];
+    } else if (tok[0] == "vn") {
+      if (tok.size() < 4) badInput(path, "normal " + std::to_string(defined[2]) + " (line " + std::to_string(number) + ") has fewer than 3 components");
+      glm::vec3 n;
+      for (int k = 0; k < 3; ++k) n[k] = float(textValue(path, tok[size_t(k) + 1], "normal component", defined[0], number));
+      normals.push_back(n);
+      ++defined[2];
+    } else if (tok[0] == "f") {
+      if (tok.size() < 4) badInput(path, "face (line " + std::to_string(number) + ") has fewer than 3 corners");
+      list.index.clear();
+      for (size_t k = 1; k < tok.size(); ++k) {
+        const std::string_view corner = tok[k];
+        if (std::count(corner.begin(), corner.end(), '/') > 2)
+          badInput(path, "face (line " + std::to_string(number) + ") has corner '" + std::string(corner) +
+                             "', which has more than three indices");
+        std::array<std::string_view, 3> part{};
+        std::string_view rest = corner;
+        for (int j = 0; j < 3; ++j) {
+          const size_t slash = rest.find('/');
+          part[size_t(j)] = rest.substr(0, slash);
+          if (slash == std::string_view::npos) break;
+          rest.remove_prefix(slash + 1);
+        }
+        if (part[0].empty())
+          badInput(path, "face (line " + std::to_string(number) + ") has corner '" + std::string(corner) +
+                             "', which has no vertex index");
+        const int64_t v = objIndex(path, corner, part[0], 0, defined[0], number);
+        if (!part[1].empty()) (void)objIndex(path, corner, part[1], 1, defined[1], number);
+        if (!part[2].empty()) {
+          const int64_t n = objIndex(path, corner, part[2], 2, defined[2], number);
+          if (v >= 0 && v < vertices) {  // the corner's normal becomes its vertex's (the last one named)
+            if (fileNormals.empty()) fileNormals.assign(size_t(vertices), glm::vec3(0.0f));
+            fileNormals[size_t(v)] = normals[size_t(n)];
+            anyNormal = true;
+          }
+        }
+        list.index.push_back(v);
+      }
+      list.add(vertices);
+    }
+  }
+  soup.report.header_vertices = vertices;
+  soup.report.loaded_vertices = vertices;
+  soup.report.header_faces = list.records;
+  if (anyColor) soup.colors = std::move(colors);
+  if (anyNormal) soup.normals = std::move(fileNormals);
+  joinFaces(path, faces, soup);
+  return soup;
 }
 
 glm::vec3 toGlm(const OpenMesh::Vec3f& v) { return {v[0], v[1], v[2]}; }
@@ -1301,18 +1445,14 @@ PolygonSoup readMeshFile(const std::string& path) {
     if (data.empty()) badInput(path, "is empty (0 bytes)");
     if (ext == "off") {
       const OffHeader h = readOffHeader(path, data);
-      if (h.binary) {
-        scan.emplace();
-        scan->header_vertices = h.vertices;
-        scan->header_faces = h.faces;
-      } else {
-        soup = readOffText(path, data, h);
-      }
+      soup = h.binary ? readOffBinary(path, data, h) : readOffText(path, data, h);
     } else if (ext == "ply") {
       const PlyHeader h = readPlyHeader(path, data);
       soup = h.binary ? readPlyBinary(path, data, h) : readPlyText(path, data, h);
+    } else if (ext == "obj") {
+      soup = readObjText(path, data);
     } else {
-      scan = ext == "stl" ? scanStl(path, data) : scanObj(path, data);
+      scan = scanStl(path, data);
     }
   }
   if (scan) soup = readWithOpenMesh(path, ext, *scan);

@@ -21,29 +21,27 @@ inline std::mutex& openMeshMutex() {
 }
 
 // Collects what OpenMesh logs during one call instead of letting it reach the terminal; our own
-// report says what was dropped, and a failure quotes the log's first line.
+// report says what was dropped, and a failure quotes the log's first line. Taken with
+// openMeshMutex held.
+//
+// OpenMesh's log streams are moved off the terminal once per process, onto one buffer that each
+// capture empties: mostream::disconnect forgets its wrapper of the target without deleting it
+// (16 bytes a call, found by LeakSanitizer in the fuzz targets), so connecting and disconnecting
+// per call leaked on every load. The first redirection's three forgotten wrappers of std::cerr,
+// std::clog and std::cout are the one leak left, suppressed by name (tests/lsan.supp).
 class OpenMeshLogCapture {
  public:
-  OpenMeshLogCapture() {
-    for (size_t k = 0; k < streams_.size(); ++k) {
-      for (size_t t = 0; t < targets_.size(); ++t) wasConnected_[k][t] = streams_[k]->disconnect(*targets_[t]);
-      streams_[k]->connect(log_);
-    }
-  }
+  OpenMeshLogCapture() { reset(); }
   ~OpenMeshLogCapture() {
-    for (size_t k = 0; k < streams_.size(); ++k) {
-      streams_[k]->flush();
-      streams_[k]->disconnect(log_);
-      for (size_t t = 0; t < targets_.size(); ++t)
-        if (wasConnected_[k][t]) streams_[k]->connect(*targets_[t]);
-    }
+    for (auto* s : streams()) s->flush();
+    reset();
   }
   OpenMeshLogCapture(const OpenMeshLogCapture&) = delete;
   OpenMeshLogCapture& operator=(const OpenMeshLogCapture&) = delete;
 
   std::string firstLine() {
-    for (auto* s : streams_) s->flush();
-    const std::string text = log_.str();
+    for (auto* s : streams()) s->flush();
+    const std::string text = sink().str();
     std::string_view line = std::string_view(text).substr(0, text.find('\n'));
     while (!line.empty() && std::isspace(static_cast<unsigned char>(line.front()))) line.remove_prefix(1);
     while (!line.empty() && std::isspace(static_cast<unsigned char>(line.back()))) line.remove_suffix(1);
@@ -51,10 +49,23 @@ class OpenMeshLogCapture {
   }
 
  private:
-  std::array<OpenMesh::mostream*, 3> streams_ = {&::omerr(), &::omlog(), &::omout()};
-  std::array<std::ostream*, 3> targets_ = {&std::cerr, &std::clog, &std::cout};
-  std::array<std::array<bool, 3>, 3> wasConnected_{};
-  std::ostringstream log_;
+  static std::array<OpenMesh::mostream*, 3> streams() { return {&::omerr(), &::omlog(), &::omout()}; }
+  static std::ostringstream& sink() {
+    static std::ostringstream log;
+    static const bool redirected = [] {
+      for (OpenMesh::mostream* s : streams()) {
+        for (std::ostream* target : {&std::cerr, &std::clog, &std::cout}) s->disconnect(*target);
+        s->connect(log);
+      }
+      return true;
+    }();
+    (void)redirected;
+    return log;
+  }
+  static void reset() {
+    sink().str("");
+    sink().clear();
+  }
 };
 
 }  // namespace cr

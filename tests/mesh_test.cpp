@@ -125,6 +125,22 @@ std::string plyBinary(const Soup& s) {
   return t;
 }
 
+// Binary OFF in OpenMesh's layout: int32 counts, float32 vertices, int32 count and indices per face.
+std::string offBinary(const Soup& s) {
+  std::string t = "OFF BINARY\n";
+  for (int32_t c : {int32_t(s.v.size()), int32_t(s.f.size()), 0}) appendBytes(t, c);
+  for (const glm::vec3& p : s.v) {
+    appendBytes(t, p.x);
+    appendBytes(t, p.y);
+    appendBytes(t, p.z);
+  }
+  for (const auto& f : s.f) {
+    appendBytes(t, int32_t(f.size()));
+    for (int i : f) appendBytes(t, int32_t(i));
+  }
+  return t;
+}
+
 std::string stlBinary(const Soup& s, uint32_t claimedCount) {
   std::string t(80, ' ');
   appendBytes(t, claimedCount);
@@ -264,6 +280,59 @@ TEST(MeshLoad, AbsurdHeaderCountsAreRefusedBeforeReading) {
   EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 1.0);
 }
 
+TEST(MeshLoad, BinaryOff) {
+  TempDir dir;
+  const Soup s = soupOf(makeIcosphere(2));
+  const std::string bin = offBinary(s);
+  const Mesh m = loadMesh(writeFile(dir.file("ico.off"), bin));
+  EXPECT_EQ(m.faceCount(), 320u);
+  EXPECT_EQ(m.positions.size(), 162u);
+  EXPECT_EQ(m.report.boundary_edges, 0);
+  EXPECT_EQ(m.positions[5], s.v[5]);
+
+  // Cut in its last face record: that face is missing, the rest kept.
+  const Mesh cut = loadMesh(writeFile(dir.file("cut.off"), bin.substr(0, bin.size() - 6)));
+  EXPECT_EQ(cut.report.truncated_faces, 1);
+  EXPECT_EQ(cut.faceCount(), 319u);
+  // A face claiming two billion corners (a fuzzer's find: OpenMesh's reader grew a vector to
+  // 2 GiB for it) is a record the file does not hold: truncated, not read.
+  std::string huge = bin;
+  const size_t lastFace = bin.size() - 16;
+  std::memcpy(huge.data() + lastFace, "\xf8\xff\xff\x75", 4);
+  const Mesh h = loadMesh(writeFile(dir.file("huge.off"), huge));
+  EXPECT_EQ(h.report.truncated_faces, 1);
+  EXPECT_EQ(h.faceCount(), 319u);
+  std::string negative = bin;
+  std::memcpy(negative.data() + lastFace, "\xff\xff\xff\xff", 4);
+  expectLoadError(writeFile(dir.file("negative.off"), negative), {"face 319", "negative number of corners"});
+  // An index past the vertices refuses that face, counted.
+  std::string bad = bin;
+  const int32_t past = 162;
+  std::memcpy(bad.data() + lastFace + 4, &past, 4);
+  const Mesh b = loadMesh(writeFile(dir.file("bad.off"), bad));
+  EXPECT_EQ(b.report.dropped_invalid, 1);
+  EXPECT_EQ(b.faceCount(), 319u);
+  expectLoadError(writeFile(dir.file("c.off"), "C" + bin), {"binary OFF with colors"});
+  expectLoadError(writeFile(dir.file("short.off"), bin.substr(0, 11 + 12 + 100)), {"truncated", "162 vertices"});
+}
+
+// OBJ corners are checked before OpenMesh reads the file: its reader asserts on a corner without
+// a vertex index (a fuzzer's find) and does not check texture coordinate and normal indices.
+TEST(MeshLoad, ObjCornersAreChecked) {
+  TempDir dir;
+  const std::string v = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nvn 0 0 1\n";
+  const Mesh ok = loadMesh(writeFile(dir.file("ok.obj"), v + "f 1//1 2//1 3//1\nf -4 -3 -1\n"));
+  EXPECT_EQ(ok.faceCount(), 2u);
+  expectLoadError(writeFile(dir.file("a.obj"), v + "f /1/1 2 3\n"), {"line 6", "'/1/1'", "no vertex index"});
+  // A vertex index out of range is OpenMesh's to refuse with its face (CountsFacesWithInvalidIndices).
+  EXPECT_EQ(loadMesh(writeFile(dir.file("b.obj"), v + "f 1 2 5\nf 1 2 4\n")).report.dropped_invalid, 1);
+  expectLoadError(writeFile(dir.file("d.obj"), v + "f 1 0 2\n"), {"'0'", "non-zero"});
+  expectLoadError(writeFile(dir.file("e.obj"), v + "f 1//2 2//1 3//1\n"), {"normal 2", "1 are defined"});
+  expectLoadError(writeFile(dir.file("f.obj"), v + "f 1/1 2 3\n"), {"texture coordinate 1", "0 are defined"});
+  expectLoadError(writeFile(dir.file("g.obj"), v + "f 1 2\n"), {"fewer than 3 corners"});
+  expectLoadError(writeFile(dir.file("h.obj"), v + "f 1/1/1/1 2 3\n"), {"more than three indices"});
+}
+
 TEST(MeshLoad, TruncatedVerticesAreAnError) {
   TempDir dir;
   const Soup s = soupOf(makeIcosphere(2));  // 162 vertices, 320 faces: enough bytes for the bound
@@ -370,11 +439,11 @@ TEST(MeshLoad, CountsDegenerateAndDuplicateTriangles) {
 
 TEST(MeshLoad, NonManifoldFacesKeepTheFileVertices) {
   TempDir dir;
-  // Three triangles on the edge 0-1. OpenMesh's reader (OBJ here) re-adds the third with copied
-  // vertices, which are mapped back; the OFF and PLY readers keep the file's indices as they are.
+  // Three triangles on the edge 0-1. The readers keep the file's indices as they are (OpenMesh's
+  // re-added the third with copied vertices, which were mapped back).
   const Soup s{{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}, {0, -1, 0}}, {{0, 1, 2}, {1, 0, 3}, {0, 1, 4}}};
   for (const auto& [name, text, copies] : {std::tuple{"fin.off", offText(s), false}, {"fin.ply", plyBinary(s), false},
-                                           {"fin.obj", objText(s), true}}) {
+                                           {"fin.obj", objText(s), false}}) {
     SCOPED_TRACE(name);
     const Mesh m = loadMesh(writeFile(dir.file(name), text));
     EXPECT_EQ(m.faceCount(), 3u);
