@@ -21,6 +21,7 @@ target_compile_options(cuberelief_warnings INTERFACE
   -Wall -Wextra -Wpedantic $<$<BOOL:${CUBERELIEF_WERROR}>:-Werror>)
 
 include(cmake/Dependencies.cmake)
+include(cmake/Sanitizers.cmake)
 
 add_subdirectory(src)
 add_subdirectory(reference)

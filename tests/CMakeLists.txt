@@ -15,6 +15,7 @@ add_dependencies(cuberelief_tests cuberelief)
 gtest_discover_tests(cuberelief_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
 add_subdirectory(gl)
+add_subdirectory(fuzz)
 
 # The installed package: `cmake --install` of this build into a prefix under the build folder, then
 # tests/consumer configured against it with find_package, built, and run (it traces rays with the
