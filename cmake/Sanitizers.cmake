@@ -22,4 +22,13 @@ if(CUBERELIEF_SANITIZE)
   add_compile_options(-fsanitize=${CUBERELIEF_SANITIZE} -fno-sanitize-recover=all
                       -fno-omit-frame-pointer -g)
   add_link_options(-fsanitize=${CUBERELIEF_SANITIZE})
+  add_compile_definitions(CUBERELIEF_SANITIZED)  # gpu/gl_context.cpp keeps the GL driver loaded
+endif()
+
+# The tests' environment under sanitizers: LeakSanitizer reads the third-party suppressions
+# (tests/lsan.supp, each with its reason); empty otherwise. The gtest_discover_tests calls and the
+# fuzz replays pass it on.
+set(CUBERELIEF_TEST_ENVIRONMENT "")
+if(CUBERELIEF_SANITIZE)
+  set(CUBERELIEF_TEST_ENVIRONMENT "LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/tests/lsan.supp")
 endif()

@@ -9,6 +9,11 @@
 #include <stdexcept>
 #include <string_view>
 
+#ifdef CUBERELIEF_SANITIZED
+#include <dlfcn.h>
+#include <link.h>
+#endif
+
 #include "error.h"
 
 namespace cr {
@@ -69,9 +74,27 @@ const char* clientExtensions() {
 std::mutex gDisplayMutex;
 std::map<EGLDisplay, int> gDisplayUsers;
 
+#ifdef CUBERELIEF_SANITIZED
+// Under the sanitizers only (cmake/Sanitizers.cmake): every shared library loaded so far, the GL
+// driver that eglInitialize brought in among them, stays loaded to the end of the process.
+// eglTerminate unloads the driver, and LeakSanitizer, which checks at exit, then cannot name the
+// module of the driver's own leaks, so tests/lsan.supp could not suppress them by name.
+void pinLoadedLibraries() {
+  dl_iterate_phdr(
+      [](dl_phdr_info* info, size_t, void*) {
+        if (info->dlpi_name && *info->dlpi_name) (void)dlopen(info->dlpi_name, RTLD_NOW | RTLD_NOLOAD | RTLD_NODELETE);
+        return 0;
+      },
+      nullptr);
+}
+#endif
+
 bool acquireDisplay(EGLDisplay display, EGLint& major, EGLint& minor) {
   std::lock_guard<std::mutex> lock(gDisplayMutex);
   if (!eglInitialize(display, &major, &minor)) return false;
+#ifdef CUBERELIEF_SANITIZED
+  pinLoadedLibraries();
+#endif
   ++gDisplayUsers[display];
   return true;
 }

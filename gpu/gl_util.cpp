@@ -2,7 +2,9 @@
 #include "gl_util.h"
 
 #include <algorithm>
+#include <array>
 #include <cstdio>
+#include <cstring>
 #include <thread>
 #include <utility>
 
@@ -184,9 +186,17 @@ GlBuffer::GlBuffer(std::size_t bytes, const void* data, GLbitfield flags, std::s
     : size_(bytes) {
   glGetError();  // so allocationError sees this allocation's error, not an older one
   glCreateBuffers(1, &id_);
-  // GL refuses zero-sized storage; a few bytes let an empty array still be bound.
-  glNamedBufferStorage(id_, static_cast<GLsizeiptr>(std::max<std::size_t>(bytes, 16)),
-                       bytes > 0 ? data : nullptr, flags);
+  // GL refuses zero-sized storage; a few bytes let an empty array still be bound. GL reads the
+  // whole storage size from `data`, so a smaller array is copied into zeros of that size first
+  // (AddressSanitizer caught GL reading past an 8-byte array).
+  constexpr std::size_t kMinBytes = 16;
+  std::array<unsigned char, kMinBytes> padded{};
+  if (data && bytes > 0 && bytes < kMinBytes) {
+    std::memcpy(padded.data(), data, bytes);
+    data = padded.data();
+  }
+  glNamedBufferStorage(id_, static_cast<GLsizeiptr>(std::max(bytes, kMinBytes)), bytes > 0 ? data : nullptr,
+                       flags);
   std::string what = "a buffer of " + std::to_string(bytes) + " bytes" +
                      (label.empty() ? std::string() : " (" + std::string(label) + ")");
   if (std::optional<Error> error = allocationError(what)) {

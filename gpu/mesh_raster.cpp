@@ -37,9 +37,9 @@ uint32_t packNormal10(const glm::vec3& n) {
 
 }  // namespace
 
-MeshRasterBackend::MeshRasterBackend(GlContext& context, const Representation& rep,
-                                     ReliefGpuBackend& relief, int lod)
-    : context_(context), relief_(relief) {
+MeshRasterBackend::MeshRasterBackend(GlContext& /*context: current, as the constructor needs*/,
+                                     const Representation& rep, ReliefGpuBackend& relief, int lod)
+    : relief_(relief) {
   const int levels = maxDistanceLevels(rep);
   if (lod < 0 || lod >= levels)
     throw Error(ExitCode::Usage,

@@ -87,7 +87,6 @@ class MeshRasterBackend final : public RayBackend {
   void ensureFramebuffer(int width, int height);
   void uploadGroups();
 
-  GlContext& context_;
   ReliefGpuBackend& relief_;
   std::optional<Camera> camera_;
   glm::vec3 grid_lo_{0.0f};

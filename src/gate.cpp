@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "gate.h"
 
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -151,14 +152,23 @@ std::vector<GateModel> parseGateFile(std::string_view text, const std::string& p
     if (!j.is_object()) throw badGate(g.where, "must be an object");
     g.name = stringField(j, "name", g.where);
     g.mesh = (base / stringField(j, "mesh", g.where)).string();
-    if (j.contains("grid")) {
+    if (j.contains("grid")) {  // "auto", N, or N as a string ("8"), as --grid takes it
       const nlohmann::json& grid = j["grid"];
-      if (grid.is_string() && grid.get<std::string>() == "auto")
+      if (grid.is_string() && grid.get<std::string>() == "auto") {
         g.grid = "auto";
-      else if (grid.is_number_integer() && grid.get<int64_t>() >= 1 && grid.get<int64_t>() <= kMaxGridSize)
-        g.grid = std::to_string(grid.get<int64_t>());
-      else
-        throw badGate(g.where, "\"grid\" must be \"auto\" or an integer in [1, " + std::to_string(kMaxGridSize) + "]");
+      } else {
+        int64_t n = 0;
+        if (grid.is_number_integer()) {
+          n = grid.get<int64_t>();
+        } else if (grid.is_string()) {
+          const std::string t = grid.get<std::string>();
+          const auto [end, ec] = std::from_chars(t.data(), t.data() + t.size(), n);
+          if (ec != std::errc() || end != t.data() + t.size()) n = 0;
+        }
+        if (n < 1 || n > kMaxGridSize)
+          throw badGate(g.where, "\"grid\" must be \"auto\" or an integer in [1, " + std::to_string(kMaxGridSize) + "]");
+        g.grid = std::to_string(n);
+      }
     }
     if (j.contains("tex")) {
       const nlohmann::json& tex = j["tex"];

@@ -6,7 +6,9 @@
 // OpenMesh's VectorT leaves its components uninitialized by design, and GCC 12 warns where its
 // property vectors copy a default-constructed one (Property.hh:120); the warning is about
 // OpenMesh, not this file, and would break -Werror builds.
+#if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 
 #include <algorithm>
 #include <array>

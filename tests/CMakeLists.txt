@@ -12,7 +12,8 @@ target_compile_definitions(cuberelief_tests PRIVATE
   CUBERELIEF_CLI="$<TARGET_FILE:cuberelief>"
   CUBERELIEF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(cuberelief_tests cuberelief)
-gtest_discover_tests(cuberelief_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+gtest_discover_tests(cuberelief_tests DISCOVERY_TIMEOUT 60
+  PROPERTIES TIMEOUT 300 ENVIRONMENT "${CUBERELIEF_TEST_ENVIRONMENT}")
 
 add_subdirectory(gl)
 add_subdirectory(fuzz)
@@ -22,6 +23,10 @@ add_subdirectory(fuzz)
 # Embree and relief backends and compares them). It needs a GL context like the GL tests, hence the
 # name; CUBERELIEF_GL_OPTIONAL=1 lets it run without one. It takes about 10 s on two cores
 # (configure, one source file to compile, a second to run).
+set(CUBERELIEF_CONSUMER_LINK_FLAGS "")
+if(CUBERELIEF_SANITIZE)
+  set(CUBERELIEF_CONSUMER_LINK_FLAGS "-fsanitize=${CUBERELIEF_SANITIZE}")
+endif()
 add_test(NAME InstallConsumerGL
   COMMAND ${CMAKE_COMMAND}
     -DBUILD_DIR=${PROJECT_BINARY_DIR}
@@ -31,6 +36,15 @@ add_test(NAME InstallConsumerGL
     -DGENERATOR=${CMAKE_GENERATOR}
     -DCXX_COMPILER=${CMAKE_CXX_COMPILER}
     -DWERROR=${CUBERELIEF_WERROR}
+    "-DLINK_FLAGS=${CUBERELIEF_CONSUMER_LINK_FLAGS}"
     -P ${CMAKE_CURRENT_SOURCE_DIR}/install_test.cmake)
-set_tests_properties(InstallConsumerGL PROPERTIES LABELS "install;gl" TIMEOUT 300)
+set_tests_properties(InstallConsumerGL PROPERTIES LABELS "install;gl" TIMEOUT 300
+  ENVIRONMENT "${CUBERELIEF_TEST_ENVIRONMENT}")
 add_subdirectory(report)
+
+# The accuracy regression gate (results/gate.json, README "The regression gate") as a test, so
+# that ctest alone checks accuracy: relief against Embree on the default models, every threshold.
+# About a minute and a half on two cores; it needs GL and the fetched meshes.
+add_test(NAME AccuracyGateGL COMMAND $<TARGET_FILE:cuberelief> gate ${PROJECT_SOURCE_DIR}/results/gate.json)
+set_tests_properties(AccuracyGateGL PROPERTIES LABELS "gate;gl" TIMEOUT 900
+  ENVIRONMENT "${CUBERELIEF_TEST_ENVIRONMENT}")

@@ -253,7 +253,7 @@ TEST(GateFile, ReadsEveryFieldWithTheFileWideDefaults) {
     "views": "0,3", "size": "64x32", "ior": 1.33,
     "models": [
       {"name": "a", "mesh": "m/a.off", "thresholds": {"primary": {"min_hit_agreement": 0.99}}},
-      {"name": "b", "mesh": "/abs/b.ply", "grid": 4, "tex": 32, "views": "all", "size": "16x16",
+      {"name": "b", "mesh": "/abs/b.ply", "grid": "4", "tex": 32, "views": "all", "size": "16x16",
        "ior": 2, "thresholds": {}}]})",
                                                       "/gates/g.json");
   ASSERT_EQ(models.size(), 2u);
@@ -291,7 +291,7 @@ TEST(GateFile, RefusesABadFieldInAnyModelNamingIt) {
         "{" + base + R"(, "thresholds": {"primry": {}}})",                   // unknown kind
         "{" + base + R"(, "thresholds": {"primary": {"max_p99": 1}}})",      // unknown metric
         "{" + base + R"(, "grid": 0, "thresholds": {}})",                    // grid out of range
-        "{" + base + R"(, "grid": "8", "thresholds": {}})",                  // grid as a string
+        "{" + base + R"(, "grid": "8x", "thresholds": {}})",                 // grid not a number
         "{" + base + R"(, "tex": 4, "thresholds": {}})",                     // tex out of range
         "{" + base + R"(, "views": "0-99", "thresholds": {}})",              // views out of range
         "{" + base + R"(, "size": "0x5", "thresholds": {}})",                // size out of range

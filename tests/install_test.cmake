@@ -2,7 +2,7 @@
 # ctest's InstallConsumerGL (tests/CMakeLists.txt), run as `cmake -P`: installs BUILD_DIR into
 # WORK_DIR/prefix, configures and builds CONSUMER_SOURCE_DIR against it with find_package only
 # (CMAKE_PREFIX_PATH, no path into the source or build tree), and runs the consumer. Any step that
-# fails fails the test with its output.
+# fails fails the test with its output. LINK_FLAGS (optional) are the consumer's linker flags.
 cmake_minimum_required(VERSION 3.20)
 foreach(v BUILD_DIR CONSUMER_SOURCE_DIR WORK_DIR GENERATOR CXX_COMPILER)
   if(NOT ${v})
@@ -30,7 +30,9 @@ run("install ${BUILD_DIR} into ${prefix}"
 run("configure the consumer"
   "${CMAKE_COMMAND}" -S "${CONSUMER_SOURCE_DIR}" -B "${WORK_DIR}/build" -G "${GENERATOR}"
   "-DCMAKE_PREFIX_PATH=${prefix}" "-DCMAKE_BUILD_TYPE=${CONFIG}"
-  "-DCMAKE_CXX_COMPILER=${CXX_COMPILER}" "-DCONSUMER_WERROR=${WERROR}")
+  "-DCMAKE_CXX_COMPILER=${CXX_COMPILER}" "-DCONSUMER_WERROR=${WERROR}"
+  # A sanitizer build's libraries need the sanitizers' runtime in the program that links them.
+  "-DCMAKE_EXE_LINKER_FLAGS=${LINK_FLAGS}")
 run("build the consumer" "${CMAKE_COMMAND}" --build "${WORK_DIR}/build" --config "${CONFIG}")
 
 # Single-config generators put the executable in the build folder, multi-config ones below it.

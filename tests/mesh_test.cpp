@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <initializer_list>
 #include <numbers>
@@ -756,9 +757,13 @@ TEST(MeshSubdivide, RejectsNegativeLevels) { EXPECT_THROW(subdivideLoop(makeIcos
 
 // --- real meshes ------------------------------------------------------------------------------
 
+// The demo mesh as scripts/fetch-data.sh puts it in data/meshes (CUBERELIEF_DATA elsewhere); a
+// missing file fails, as CI always fetches it.
 TEST(MeshLoad, CgalBunny) {
-  const std::string path = "/tmp/cgal/data/meshes/bunny00.off";
-  if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " is not installed (libcgal-demo data)";
+  const char* data = std::getenv("CUBERELIEF_DATA");
+  const std::string path =
+      (data && *data ? std::string(data) : std::string(CUBERELIEF_SOURCE_DIR) + "/data") + "/meshes/bunny00.off";
+  ASSERT_TRUE(std::filesystem::exists(path)) << path << " is missing: run scripts/fetch-data.sh";
   const Mesh m = loadMesh(path);
   EXPECT_EQ(m.faceCount(), 75408u);
   EXPECT_GT(signedVolume(m), 0.0);

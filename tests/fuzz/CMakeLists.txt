@@ -18,7 +18,8 @@ foreach(t IN LISTS CUBERELIEF_FUZZ_TARGETS)
     list(APPEND paths ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${t})
   endif()
   add_test(NAME FuzzReplay.${t} COMMAND cuberelief_fuzz_replay ${t} ${paths})
-  set_tests_properties(FuzzReplay.${t} PROPERTIES LABELS fuzz TIMEOUT 300)
+  set_tests_properties(FuzzReplay.${t} PROPERTIES LABELS fuzz TIMEOUT 300
+    ENVIRONMENT "${CUBERELIEF_TEST_ENVIRONMENT}")
 endforeach()
 
 if(CUBERELIEF_FUZZ)

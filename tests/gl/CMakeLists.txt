@@ -16,4 +16,5 @@ target_compile_definitions(cuberelief_gl_tests PRIVATE
 add_dependencies(cuberelief_gl_tests cuberelief_gl_probe cuberelief)
 # llvmpipe has no watchdog (DEPENDENCIES.md pitfall 10): a hung shader must end as a failed test.
 # The slowest test here takes a few seconds on two cores.
-gtest_discover_tests(cuberelief_gl_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS gl)
+gtest_discover_tests(cuberelief_gl_tests DISCOVERY_TIMEOUT 60
+  PROPERTIES TIMEOUT 120 LABELS gl ENVIRONMENT "${CUBERELIEF_TEST_ENVIRONMENT}")

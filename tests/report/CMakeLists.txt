@@ -55,9 +55,9 @@ add_test(NAME report_make_multi COMMAND ${PY} ${REPORT_SCRIPT}
 set_tests_properties(report_make_multi PROPERTIES FIXTURES_SETUP report_multi_page)
 add_test(NAME report_make_sweep COMMAND ${PY} ${REPORT_SCRIPT} ${FIXTURE}/sweep)
 # The broken fixture lacks one image: the page is still written, with a warning naming it.
-add_test(NAME report_make_broken COMMAND ${PY} ${REPORT_SCRIPT} ${FIXTURE}/broken)
-set_tests_properties(report_make_broken PROPERTIES FIXTURES_SETUP report_broken_page
-  PASS_REGULAR_EXPRESSION "warning: [^\n]*view_06/relief/shaded.png: no such image")
+add_test(NAME report_make_broken COMMAND ${PY} ${HERE}/expect_exit.py --rc 0
+  --output "warning: [^\n]*view_06/relief/shaded.png: no such image" -- ${PY} ${REPORT_SCRIPT} ${FIXTURE}/broken)
+set_tests_properties(report_make_broken PROPERTIES FIXTURES_SETUP report_broken_page)
 
 # Files written before multi-layer maps (no max_layers, single_layer_bytes, by_cell_class) still
 # make a page: read as K = 1.
@@ -98,7 +98,7 @@ add_test(NAME report_text_old COMMAND ${TEXT} ${FIXTURE}/old_page/index.html
 set_tests_properties(report_text_old PROPERTIES FIXTURES_REQUIRED report_old_page)
 
 # Bad input: exit status 3, a message naming the file and the key, and no index.html.
-set(EXPECT ${PY} ${HERE}/expect_failure.py --rc 3)
+set(EXPECT ${PY} ${HERE}/expect_exit.py --rc 3)
 add_test(NAME report_bad_malformed COMMAND ${EXPECT}
   --output "bad_malformed/report.json: not valid JSON" --absent ${FIXTURE}/bad_malformed/index.html
   -- ${PY} ${REPORT_SCRIPT} ${FIXTURE}/bad_malformed)
@@ -139,7 +139,7 @@ add_test(NAME report_chromium_old COMMAND ${CHECK}
   ${FIXTURE}/old_page/index.html ${FIXTURE}/screenshots/old.png)
 set_tests_properties(report_chromium_old PROPERTIES FIXTURES_REQUIRED report_old_page)
 # The check must be able to fail: on the page with a missing image it has to name that image.
-add_test(NAME report_chromium_broken_image COMMAND ${PY} ${HERE}/expect_failure.py --rc 1
+add_test(NAME report_chromium_broken_image COMMAND ${PY} ${HERE}/expect_exit.py --rc 1
   --output "images did not load: [^\n]*view_06/relief/shaded.png"
   -- ${CHECK} ${FIXTURE}/broken/index.html ${FIXTURE}/screenshots/broken.png)
 set_tests_properties(report_chromium_broken_image PROPERTIES
@@ -147,11 +147,12 @@ set_tests_properties(report_chromium_broken_image PROPERTIES
 
 # The real pipeline: `cuberelief compare` on bunny00 (two views, small images) writes its
 # index.html through make_report.py, and that page must load whole in Chromium too.
-add_test(NAME report_compare_bunny00 COMMAND $<TARGET_FILE:cuberelief> compare
+add_test(NAME report_compare_bunny00 COMMAND ${PY} ${HERE}/expect_exit.py --rc 0
+  --output "report: [^\n]*index.html" -- $<TARGET_FILE:cuberelief> compare
   ${PROJECT_SOURCE_DIR}/data/meshes/bunny00.off -o ${CMAKE_CURRENT_BINARY_DIR}/compare_bunny00
   --views 0,6 --size 96x96)
 set_tests_properties(report_compare_bunny00 PROPERTIES FIXTURES_SETUP report_compare_page
-  LABELS "report;gl" TIMEOUT 300 PASS_REGULAR_EXPRESSION "report: [^\n]*index.html")
+  LABELS "report;gl" TIMEOUT 300)
 add_test(NAME report_chromium_compare COMMAND ${CHECK}
   ${CMAKE_CURRENT_BINARY_DIR}/compare_bunny00/index.html ${FIXTURE}/screenshots/compare.png)
 set_tests_properties(report_chromium_compare PROPERTIES FIXTURES_REQUIRED report_compare_page)

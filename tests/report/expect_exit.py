@@ -1,11 +1,11 @@
 #!/usr/bin/python3
 # SPDX-License-Identifier: MIT
-"""Runs a command that must fail in one particular way: passes only when the command exits with
+"""Runs a command that must end in one particular way: passes only when the command exits with
 the expected status, its output matches a regular expression and the given files do not exist.
 A plain WILL_FAIL would also pass when the command fails for an unrelated reason (a missing
-tool, a crash).
+tool, a crash), and ctest's PASS_REGULAR_EXPRESSION ignores the exit status.
 
-    expect_failure.py --rc N --output REGEX [--absent PATH ...] -- COMMAND [ARG ...]
+    expect_exit.py --rc N --output REGEX [--absent PATH ...] -- COMMAND [ARG ...]
 """
 import argparse
 import os
@@ -41,9 +41,9 @@ def main():
         problems.append(f"output does not match /{args.output}/")
     problems += [f"{p} was written" for p in args.absent if os.path.exists(p)]
     for p in problems:
-        print(f"expect_failure: {p}", file=sys.stderr)
+        print(f"expect_exit: {p}", file=sys.stderr)
     if not problems:
-        print(f"expect_failure: failed as expected (exit {run.returncode})")
+        print(f"expect_exit: exited as expected (status {run.returncode})")
     return 1 if problems else 0
 
 
