@@ -1,10 +1,24 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: MIT
 # Installs what the tests need, builds with warnings as errors, fetches the data, runs ctest (the
-# accuracy regression gate on the default models among its tests: AccuracyGateGL).
+# accuracy regression gate on the default models among its tests: AccuracyGateGL), then the tests
+# that need no GL again under the sanitizers and each fuzz target for a few seconds.
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 install_packages "${BUILD_PACKAGES[@]}"
 "$ROOT/scripts/fetch-data.sh"
 configure_and_build -DCUBERELIEF_WERROR=ON
 cd "$BUILD"
 ctest --output-on-failure -j"$(nproc)" --timeout 900
+
+# The sanitizer pass (README "Robustness"): clang with AddressSanitizer, UndefinedBehaviorSanitizer
+# and libFuzzer's coverage, in build-fuzz/: the tests that need no GL under the sanitizers, then
+# each fuzz target for a few seconds on its corpus. (The GL tests pass under the sanitizers too,
+# `ctest` in build-fuzz, but take minutes more on llvmpipe.)
+install_packages "${FUZZ_PACKAGES[@]}"
+SAN_BUILD="${CUBERELIEF_FUZZ_BUILD_DIR:-$ROOT/build-fuzz}"
+cmake -S "$ROOT" -B "$SAN_BUILD" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
+  -DCUBERELIEF_FUZZ=ON -DCUBERELIEF_BUILD_BENCH=OFF >/dev/null
+cmake --build "$SAN_BUILD" -j"$(nproc)" --target cuberelief_tests cuberelief_fuzz_replay
+(cd "$SAN_BUILD" && ctest --output-on-failure -j"$(nproc)" --timeout 900 \
+  -E 'GL|gl_tests|^report_|AccuracyGate')
+"$ROOT/scripts/fuzz.sh" "${CUBERELIEF_CI_FUZZ_SECONDS:-10}"

@@ -31,11 +31,13 @@ using namespace cr;
 // interpolation between texels 1/64 of a cell apart on a curved surface, the distance code's
 // quantum and the refinement's tolerance (1/4096 of a cell), together well under a hundredth
 // of a cell. Rays grazing the silhouette may go either way, hence a fraction, not all.
-// Measured on llvmpipe and the CPU (sphere, N = 4, T = 64, 96 x 96 rays, 1992 hits): 100% same hit
-// or miss, largest position difference 0.0008 cells on either relief backend.
-constexpr double kMinHitAgreement = 0.99;
-constexpr float kPositionTolCells = 0.02f;
-constexpr double kMinPositionAgreement = 0.99;
+// Measured on llvmpipe and the CPU (sphere, N = 4, T = 64, 96 x 96 rays, 1992 hits, 2026-12-18):
+// 100% same hit or miss, largest position difference 0.0008 cells on every relief backend. The
+// bounds: 2.5x that distance (room for another GL's rounding, which moves the refinement's answer
+// by at most its 1/4096-cell interval), and one ray in a thousand on the silhouette.
+constexpr double kMinHitAgreement = 0.999;
+constexpr float kPositionTolCells = 0.002f;
+constexpr double kMinPositionAgreement = 0.999;
 
 // GPU against CPU relief: the same relief_skip.glsl text on both, which differ only by GLSL's
 // rounding latitude (fused multiply-adds, 2.5-ulp divisions). Where that moves a refinement probe
