@@ -1111,7 +1111,10 @@ PolygonSoup readPlyBinary(const std::string& path, std::string_view data, const 
           out.index.resize(n);
           for (size_t j = 0; j < n; ++j) {
             const double i = plyValue(data.data() + pos + j * itemBytes, p.type, h.bigEndian);
-            out.index[j] = plyIsFloat(p.type) && i != std::floor(i) ? -1 : int64_t(i);  // a fraction is no index
+            // A fraction, or a value no 32-bit index reaches (a float or double list can hold
+            // 1e275, whose conversion would be undefined: found by the fuzz target), is no index.
+            const bool index = i == std::floor(i) && i >= 0.0 && i <= double(kMaxIndexCount);
+            out.index[j] = index ? int64_t(i) : -1;
           }
         }
         hasCorners = hasCorners || corners;
