@@ -50,16 +50,19 @@ EmbreeDevice& embreeDevice() {
 // triangles are 2.5 texels across). The tests also hold all texels, edges included, to
 // kMinAgreementAll.
 constexpr double kEdgeBandTexels = 1.0 / 32.0;
-// The issue's requirement: at least this fraction of the texels away from edges agree (both empty,
-// or distance codes within one quantization step).
-constexpr double kMinAgreement = 0.99;
-// All texels, edges included: measured 99.99% or more on every mesh here (the edges cost little
-// because a texel center on an edge gets one triangle or the other, continuing the same surface).
-constexpr double kMinAgreementAll = 0.99;
+// The fraction of the texels away from edges that must agree (both empty, or distance codes within
+// one quantization step). Measured on llvmpipe (2026-12-18): 100% on every mesh here, edges
+// included (16K to 806K texels each); the bound leaves one texel in 10^4 for another rasterizer's
+// rounding, where the issue asked 99%.
+constexpr double kMinAgreement = 0.9999;
+// All texels, edges included (a texel center on an edge gets one triangle or the other, continuing
+// the same surface): measured 100% too, the same margin.
+constexpr double kMinAgreementAll = 0.9999;
 // Normals where distances agree: the CPU's and GPU's interpolations of the same vertex normals at
 // points a distance code apart, octahedral-encoded (kOctahedralMaxAngle, 1e-4 degrees) by the same
-// code. 2 degrees is far above that and far below what a wrong triangle gives on these meshes.
-constexpr double kMaxNormalDegrees = 2.0;
+// code. Measured worst: 0.048 degrees; 0.5 degrees is ten times that and still far below what a
+// wrong triangle gives on these meshes.
+constexpr double kMaxNormalDegrees = 0.5;
 // Fraction of the compared normals allowed over kMaxNormalDegrees: those of texels whose two
 // points, a code apart, lie on either side of a crease at the edge band's border.
 constexpr double kMaxNormalOutliers = 0.002;
