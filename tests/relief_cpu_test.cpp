@@ -1,8 +1,11 @@
 // SPDX-License-Identifier: MIT
 // The relief search (shaders/relief_trace.glsl) on the CPU, against analytic spheres and Embree.
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <string>
+#include <vector>
 #include <functional>
 #include <random>
 
@@ -151,8 +154,16 @@ TEST(ReliefCpu, AgreesWithEmbreeOnABumpySphereWhereTheSurfaceIsInBorderCells) {
 // refracted rays, which cross B and interior G cells).
 struct RayAgreement {
   size_t rays = 0, agree = 0, both = 0, close = 0;
+  std::vector<float> errors;  // |relief - Embree| / diagonal where both hit
   double agreement() const { return rays ? double(agree) / double(rays) : 1.0; }
   double closeFraction() const { return both ? double(close) / double(both) : 1.0; }
+  double quantile(double q) const {
+    if (errors.empty()) return 0.0;
+    std::vector<float> e = errors;
+    const size_t k = std::min(e.size() - 1, size_t(q * double(e.size())));
+    std::nth_element(e.begin(), e.begin() + std::ptrdiff_t(k), e.end());
+    return double(e[k]);
+  }
 };
 
 // `select` picks the rays to count by the reference hit (all when empty).
@@ -178,10 +189,15 @@ RayAgreement agreeWithEmbree(const Mesh& mesh, const Representation& rep, RayKin
       r.agree += pass.hits[i].hit == truth.hits[i].hit;
       if (pass.hits[i].hit && truth.hits[i].hit) {
         ++r.both;
-        r.close += glm::length(pass.hits[i].p - truth.hits[i].p) < 0.005f * mesh.bounds.diagonal();
+        const float e = glm::length(pass.hits[i].p - truth.hits[i].p) / mesh.bounds.diagonal();
+        r.close += e < 0.005f;
+        r.errors.push_back(e);
       }
     }
   }
+  std::printf("%s rays: %zu, agreement %.5f, close %.5f, error p50 %.2e p90 %.2e p99 %.2e\n",
+              rayKindName(kind), r.rays, r.agreement(), r.closeFraction(), r.quantile(0.5), r.quantile(0.9),
+              r.quantile(0.99));
   return r;
 }
 
@@ -210,8 +226,11 @@ TEST(ReliefCpu, InteriorGreyCellsAreDecidedByTheFacePointStatus) {
   };
   const RayAgreement with = agreeWithEmbree(mesh, rep, RayKind::RefractedInside, inInteriorCell);
   ASSERT_GT(with.rays, 200u);
-  EXPECT_GE(with.agreement(), 0.99);
-  EXPECT_GE(with.closeFraction(), 0.98);
+  // Measured (2026-12-18): 228 rays, all agree, error p99 3.4e-4 of the diagonal; bounds: one
+  // ray, and 3x the p99.
+  EXPECT_GE(with.agreement(), 0.995);
+  EXPECT_GE(with.closeFraction(), 0.995);
+  EXPECT_LE(with.quantile(0.99), 1e-3);
   for (uint32_t& c : rep.color) c = withFacePointStatus(c, false);
   const RayAgreement without = agreeWithEmbree(mesh, rep, RayKind::RefractedInside, inInteriorCell);
   EXPECT_LT(without.closeFraction(), 0.8) << "the status must be what decides these rays";
@@ -236,8 +255,11 @@ TEST(ReliefCpu, SeveralCrossingsPerTexelRemoveGhostSurfaces) {
   const RayAgreement one = agreeWithEmbree(mesh, single, RayKind::Primary);
   const RayAgreement four = agreeWithEmbree(mesh, multi, RayKind::Primary);
   EXPECT_LT(one.closeFraction(), 0.97) << "the single-layer maps must show the ghosts";
-  EXPECT_GE(four.agreement(), 0.995);
-  EXPECT_GE(four.closeFraction(), 0.995);
+  // Measured: agreement 0.99976, close 0.99913, p99 2.5e-3 of the diagonal (the torus at N = 2,
+  // T = 64: bilinear patches across a coarse grid); bounds: about 4 rays in 16K each, 2x the p99.
+  EXPECT_GE(four.agreement(), 0.9995);
+  EXPECT_GE(four.closeFraction(), 0.998);
+  EXPECT_LE(four.quantile(0.99), 5e-3);
 }
 
 // A closed sphere with one triangle taken out: a hole far smaller than a cell. The flood fill
@@ -257,14 +279,17 @@ TEST(ReliefCpu, ASmallHoleDoesNotSpoilTheSolid) {
     o.surface = surface;
     const Representation rep = buildRepresentation(mesh, o, device);
     EXPECT_EQ(rep.surface, surface == SurfaceRule::Auto ? SurfaceRule::TwoSided : SurfaceRule::Solid);
+    // Measured with both rules: every ray agrees, error p99 5.0e-5 (primary) and 2.1e-5 (inside
+    // legs) of the diagonal. Bounds: one ray in a thousand (inside legs may leave through the hole
+    // in the mesh but never through the relief's solid), 4x the p99.
     const RayAgreement primary = agreeWithEmbree(mesh, rep, RayKind::Primary);
-    EXPECT_GE(primary.agreement(), 0.995);
-    EXPECT_GE(primary.closeFraction(), 0.99);
-    // Inside legs may leave through the hole in the mesh but never through the relief's solid:
-    // those few differ, the rest must agree.
+    EXPECT_GE(primary.agreement(), 0.999);
+    EXPECT_GE(primary.closeFraction(), 0.999);
+    EXPECT_LE(primary.quantile(0.99), 2e-4);
     const RayAgreement inside = agreeWithEmbree(mesh, rep, RayKind::RefractedInside);
-    EXPECT_GE(inside.agreement(), 0.99);
-    EXPECT_GE(inside.closeFraction(), 0.98);
+    EXPECT_GE(inside.agreement(), 0.999);
+    EXPECT_GE(inside.closeFraction(), 0.999);
+    EXPECT_LE(inside.quantile(0.99), 1e-4);
   }
 }
 
@@ -293,14 +318,17 @@ TEST(ReliefCpu, AnOpenSurfaceIsSeenFromBothSidesWhenTwoSided) {
   const RayAgreement primary = agreeWithEmbree(mesh, twoSided, RayKind::Primary);
   RecordProperty("solid_close", std::to_string(solidPrimary.closeFraction()));
   RecordProperty("two_sided_close", std::to_string(primary.closeFraction()));
-  EXPECT_GE(primary.agreement(), 0.99);
-  EXPECT_GE(primary.closeFraction(), 0.99);
+  EXPECT_GE(primary.agreement(), 0.996);
+  EXPECT_GE(primary.closeFraction(), 0.993);
+  EXPECT_LE(primary.quantile(0.99), 1e-3);
   EXPECT_LT(solidPrimary.closeFraction(), primary.closeFraction() - 0.02)
       << "the solid rule must fail where the inside shows";
   const RayAgreement mirror = agreeWithEmbree(mesh, twoSided, RayKind::Reflected);
-  // Measured 0.9979 / 0.9949 primary (solid: close 0.80) and 0.9991 / 0.9938 mirror rays.
-  EXPECT_GE(mirror.agreement(), 0.99);
-  EXPECT_GE(mirror.closeFraction(), 0.99);
+  // Measured 0.9979 / 0.9949 primary (solid: close 0.80), error p99 3.1e-4 of the diagonal, and
+  // 0.9991 / 0.9938 mirror rays, p99 5.7e-5. Bounds: a few rays in a thousand below, 3x the p99s.
+  EXPECT_GE(mirror.agreement(), 0.998);
+  EXPECT_GE(mirror.closeFraction(), 0.992);
+  EXPECT_LE(mirror.quantile(0.99), 2e-4);
 }
 
 // Secondary rays start on the mesh, within the representation's own error of its surface: the
@@ -318,9 +346,16 @@ TEST(ReliefCpu, SecondaryRaysLeaveTheSurfaceTheyStartOn) {
   const RayAgreement mirror = agreeWithEmbree(mesh, rep, RayKind::Reflected);
   const RayAgreement inside = agreeWithEmbree(mesh, rep, RayKind::RefractedInside);
   ASSERT_GT(mirror.rays, 2000u);
-  EXPECT_GE(mirror.agreement(), 0.995);
-  EXPECT_GE(inside.agreement(), 0.995);
-  EXPECT_GE(inside.closeFraction(), 0.99);
+  // Measured (bunny00, defaults, 4 views at 64 x 64): mirror rays agree 0.99854, 92.2% within 0.5%
+  // of the diagonal, error p90 2.0e-3 (the rest are the hits near creases and grazing starts that
+  // issue 14 is about: p99 0.14); inside legs agree 1.0, all close, p99 7.4e-4. Bounds a few rays
+  // below the measured fractions and 2.5x the p90 and p99 where the error is the representation's.
+  EXPECT_GE(mirror.agreement(), 0.997);
+  EXPECT_GE(mirror.closeFraction(), 0.90);
+  EXPECT_LE(mirror.quantile(0.9), 5e-3);
+  EXPECT_GE(inside.agreement(), 0.999);
+  EXPECT_GE(inside.closeFraction(), 0.998);
+  EXPECT_LE(inside.quantile(0.99), 2e-3);
 }
 
 }  // namespace
