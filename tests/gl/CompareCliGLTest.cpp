@@ -199,6 +199,20 @@ TEST(CompareCliGLTest, TheProjectGateFailsOnADegradedBuild) {
   EXPECT_TRUE(contains(r.err, "max_position_p99")) << r.err;
 }
 
+// A mild degradation fails too: maps of 56^2 texels instead of 64^2. With the thresholds at the
+// measured values plus their margins (results/gate.json) this fails 7 checks, among them bunny00's
+// refracted rays' p99 (15% over) that the earlier, looser thresholds let pass (they failed 1).
+TEST(CompareCliGLTest, TheProjectGateFailsOnAMildDegradation) {
+  const std::string gate = std::string(CUBERELIEF_SOURCE_DIR) + "/results/gate.json";
+  ASSERT_TRUE(fs::exists(std::string(CUBERELIEF_SOURCE_DIR) + "/data/meshes/bunny00.off"))
+      << "run scripts/fetch-data.sh first";
+  TempDir dir;
+  const test::CommandResult r = runCommand(cli() + " gate " + shellQuote(gate) + " --tex 56", dir);
+  EXPECT_EQ(r.exit_code, int(ExitCode::GateFailed)) << r.out << r.err;
+  EXPECT_TRUE(contains(r.err, "bunny00 refracted_same_rays max_position_p99")) << r.err;
+  EXPECT_TRUE(contains(r.err, "bunny00 reflected_same_rays max_position_p99")) << r.err;
+}
+
 // The gate guards the search's speed too: the linear search (the one the skip search replaced)
 // finds the same surface, so it passes every accuracy check, and fails every samples-per-ray one.
 TEST(CompareCliGLTest, TheProjectGateFailsOnTheLinearSearchsSamplesAlone) {
