@@ -42,6 +42,17 @@ constexpr float kPositionTolCells = 1e-4f;
 // those whose refinement went the other way at one probe. Measured on llvmpipe with the skip
 // search: 1 to 4 rays in 2,300 to 4,200 (0.02% to 0.1%, worst 2.2e-4 cells), so 0.1%.
 constexpr double kMaxPositionOutliers = 0.001;
+// GPU against CPU on random rays (checkAgainstCpu), measured on llvmpipe (2026-12-18), both map
+// storages: every ray agrees (15,000 on three models), every common hit within 4e-6 cells, t
+// within 4e-6 cells, normals within 0.034 degrees, colors equal, 7999 of 8000 rays with the same
+// sample count. The bounds leave another GL implementation's rounding one ray in 10^4 (hit or
+// miss), 5 in 10^4 (position), 1e-4 cells in t (25x), 0.1 degrees (3x), one color code.
+constexpr double kMinRandomRayAgreement = 0.9999;
+constexpr double kMaxRandomRayPositionOutliers = 0.0005;
+constexpr float kMaxTDifferenceCells = 1e-4f;
+constexpr float kMaxNormalDifferenceDeg = 0.1f;
+constexpr float kMaxColorDifference = 1.0f / 255.0f;
+constexpr double kMinSameSamples = 0.999;
 
 using Model = test::MeshModel;
 
@@ -275,11 +286,32 @@ void checkAgainstCpu(GlContext& context, const Representation& rep, const Inside
   std::printf(
       "%s: %zu of %zu rays agree; %zu of %zu common hits within %g cells, worst %.3g cells\n",
       what.c_str(), all.agree, all.rays, all.close, all.both, double(kPositionTolCells), all.worst);
-  expectAgreement(all, kMinHitAgreement, kMaxPositionOutliers, (what + details.str()).c_str());
+  expectAgreement(all, kMinRandomRayAgreement, kMaxRandomRayPositionOutliers, (what + details.str()).c_str());
+  // Where both hit the same point, the rest of the hit must be the same too: t, and the shading
+  // normal and color both paths read from the maps (the texture path through its own sampler
+  // code, which the positions alone would not check).
+  const float tolWorld = kPositionTolCells * rep.cell_size;
+  float worstT = 0.0f, worstNormalDeg = 0.0f, worstColor = 0.0f;
+  size_t compared = 0;
+  for (size_t i = 0; i < rays.size(); ++i) {
+    if (!a[i].hit || !b[i].hit || glm::length(a[i].p - b[i].p) > tolWorld) continue;
+    ++compared;
+    worstT = std::max(worstT, std::abs(a[i].t - b[i].t));
+    const float cosine = std::clamp(glm::dot(glm::normalize(a[i].n), glm::normalize(b[i].n)), -1.0f, 1.0f);
+    worstNormalDeg = std::max(worstNormalDeg, glm::degrees(std::acos(cosine)));
+    const glm::vec3 dc = glm::abs(a[i].color - b[i].color);
+    worstColor = std::max(worstColor, std::max(dc.x, std::max(dc.y, dc.z)));
+  }
+  std::printf("%s: of %zu hits at one point: worst t difference %.3g cells, normal %.3g deg, color %.3g\n",
+              what.c_str(), compared, double(worstT / rep.cell_size), double(worstNormalDeg), double(worstColor));
+  EXPECT_LE(worstT, kMaxTDifferenceCells * rep.cell_size) << what;
+  EXPECT_LE(worstNormalDeg, kMaxNormalDifferenceDeg) << what;
+  EXPECT_LE(worstColor, kMaxColorDifference) << what;
   // Samples: the same search, so the same count wherever both took the same path.
   size_t same_samples = 0;
   for (size_t i = 0; i < rays.size(); ++i) same_samples += a[i].samples == b[i].samples;
-  EXPECT_GE(double(same_samples) / double(rays.size()), 0.99) << what;
+  std::printf("%s: %zu of %zu rays take the same number of samples\n", what.c_str(), same_samples, rays.size());
+  EXPECT_GE(double(same_samples) / double(rays.size()), kMinSameSamples) << what;
 }
 
 TEST_F(ReliefGLTest, AgreesWithTheCpuOracleOnRandomRays) {
