@@ -4,12 +4,14 @@
 // crossings and their orientation along lines through vertices; the encodings (octahedral normals,
 // distances, sRGB colors); packets against single rays.
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <fstream>
 #include <numbers>
 #include <random>
 #include <regex>
 #include <sstream>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -17,6 +19,7 @@
 #include "cells.h"
 #include "construction.h"
 #include "embree_scene.h"
+#include "mesh.h"
 #include "octahedral.h"
 #include "procedural.h"
 #include "representation.h"
@@ -226,6 +229,93 @@ TEST(SampleSphere, SingleCellPerspectiveMatchesClosedForm) {
   RecordProperty("worst_distance_cells", std::to_string(worstDist));
   RecordProperty("tessellation_bound_cells", std::to_string(tessellation));
   RecordProperty("worst_normal_angle_rad", std::to_string(worstAngle));
+}
+
+// Two boxes stacked with a gap: every line of the single cell's perspective projection runs from
+// outside the bounds to the cell's center, which lies in the gap, so it crosses each box it meets
+// twice, entering and leaving, at distances the slab method gives exactly. With K = 4 layers every
+// crossing must be stored, in order, each within half a distance code; K = 1 must keep the first.
+TEST(SampleMultiLayer, StackedBoxesMatchClosedForm) {
+  const std::array<std::pair<glm::vec3, glm::vec3>, 2> boxes = {
+      std::pair{glm::vec3(0.0f, 0.0f, 0.0f), glm::vec3(1.0f, 1.0f, 0.3f)},
+      std::pair{glm::vec3(0.0f, 0.0f, 0.6f), glm::vec3(1.0f, 1.0f, 1.0f)}};
+  Mesh mesh;
+  for (const auto& [lo, hi] : boxes) {
+    const Mesh b = makeBox(lo, hi, 1);
+    const uint32_t base = uint32_t(mesh.positions.size());
+    mesh.positions.insert(mesh.positions.end(), b.positions.begin(), b.positions.end());
+    mesh.normals.insert(mesh.normals.end(), b.normals.begin(), b.normals.end());
+    mesh.colors.insert(mesh.colors.end(), b.colors.begin(), b.colors.end());
+    for (const glm::uvec3& t : b.triangles) mesh.triangles.push_back(t + glm::uvec3(base));
+  }
+  computeBounds(mesh);
+
+  static EmbreeDevice device;
+  EmbreeScene scene(device, mesh);
+  const ClassifiedGrid grid = classifyGrid(mesh, 1, ProjectionFit::Paper);
+  ASSERT_EQ(grid.cells.greyCount(), 1u);
+  ASSERT_EQ(grid.faces.size(), 6u);
+  const Grid& g = grid.cells.grid;
+  const glm::dvec3 center = glm::dvec3(g.lo) + 0.5 * double(g.cellSize);
+  ASSERT_GT(center.z, 0.3);
+  ASSERT_LT(center.z, 0.6);  // the projection's center is in the gap, outside the solid
+  LineTracer tracer(scene, g, kDefaultTraceCall);
+  const int T = 16;
+  for (int K : {1, 4}) {
+    SCOPED_TRACE("K = " + std::to_string(K));
+    const SampledMaps m = sampleMaps(tracer, grid.faces, 1, T, K, {}, SurfaceRule::Solid);
+    const size_t faces = grid.faces.size(), texels = size_t(T) * size_t(T);
+    EXPECT_EQ(m.crossings_beyond_layers > 0, K == 1);
+    EXPECT_EQ(m.orientation_breaks, 0u);
+    size_t lines = 0, second = 0;  // second: crossings of rank >= 1 checked
+    for (const DomainFace& f : grid.faces) {
+      const uint32_t packed = m.face_layers.empty() ? 1u : m.face_layers[f.layer];
+      const uint32_t extraFirst = packed >> 4, stored = packed & 0xfu;
+      for (int j = 0; j < T; ++j)
+        for (int i = 0; i < T; ++i) {
+          const glsl::ProjectionLine line = glsl::projectionLine(f.projection, f.face, glsl::texelCenterUV({i, j}, T));
+          // The line in world units: cell-local coordinates are in cells from the cell's corner.
+          const glm::dvec3 o = glm::dvec3(g.lo) + double(g.cellSize) * glm::dvec3(line.start);
+          const glm::dvec3 d = double(g.cellSize) * glm::dvec3(line.dir);
+          std::vector<double> expected;  // crossing distances along the line, in cells
+          for (const auto& [lo, hi] : boxes) {
+            double t0 = -1e30, t1 = 1e30;
+            for (int a = 0; a < 3; ++a) {
+              double u = (double(lo[a]) - o[a]) / d[a], v = (double(hi[a]) - o[a]) / d[a];
+              if (u > v) std::swap(u, v);
+              t0 = std::max(t0, u);
+              t1 = std::min(t1, v);
+            }
+            if (t0 < t1 && t0 > 0.0 && t1 < double(line.length)) {
+              expected.push_back(t0);
+              expected.push_back(t1);
+            }
+          }
+          std::sort(expected.begin(), expected.end());
+          ++lines;
+          const size_t t = size_t(j) * size_t(T) + size_t(i);
+          for (size_t k = 0; k < std::max<size_t>(stored, 1); ++k) {
+            const size_t layer = k == 0 ? f.layer : faces + extraFirst + k - 1;
+            const uint16_t code = m.distance[layer * texels + t];
+            if (k >= expected.size()) {
+              EXPECT_EQ(code, kDistanceEmpty) << "face " << f.face << " texel " << i << "," << j << " rank " << k;
+              continue;
+            }
+            ASSERT_NE(code, kDistanceEmpty) << "face " << f.face << " texel " << i << "," << j << " rank " << k;
+            EXPECT_NEAR(decodeDistance(code, line.length), expected[k], halfCode(line.length) + kFloatSlackCells)
+                << "face " << f.face << " texel " << i << "," << j << " rank " << k;
+            second += k >= 1 ? 1 : 0;
+          }
+          if (K == 4) {
+            EXPECT_GE(stored, std::min<uint32_t>(uint32_t(expected.size()), 4u)) << "face " << f.face;
+          }
+        }
+    }
+    EXPECT_EQ(lines, faces * texels);
+    // The top and bottom faces' lines all leave a box behind their first crossing.
+    EXPECT_GE(second, K == 4 ? 2 * texels : 0u);
+    EXPECT_LE(second, K == 4 ? faces * texels : 0u);
+  }
 }
 
 TEST(SampleBox, PlanesOfCaseFiveCellsMatchClosedForm) {
