@@ -184,15 +184,19 @@ TEST(CompareCliGLTest, GatePassesWithinItsThresholdsAndNamesEveryFailure) {
   EXPECT_TRUE(contains(r.err, "min_agreement")) << r.err;
 }
 
+// `cuberelief gate results/gate.json OPTIONS`, the project's own gate on the fetched meshes.
+test::CommandResult runProjectGate(const std::string& options) {
+  const std::string gate = std::string(CUBERELIEF_SOURCE_DIR) + "/results/gate.json";
+  EXPECT_TRUE(fs::exists(std::string(CUBERELIEF_SOURCE_DIR) + "/data/meshes/bunny00.off"))
+      << "run scripts/fetch-data.sh first";
+  TempDir dir;
+  return runCommand(cli() + " gate " + shellQuote(gate) + " " + options, dir);
+}
+
 // The real gate file on a deliberately degraded build (the coarsest maps, T = 8, on a 2^3 grid)
 // must fail, naming the failing metrics: a gate that cannot fail would guard nothing.
 TEST(CompareCliGLTest, TheProjectGateFailsOnADegradedBuild) {
-  const std::string gate = std::string(CUBERELIEF_SOURCE_DIR) + "/results/gate.json";
-  ASSERT_TRUE(fs::exists(std::string(CUBERELIEF_SOURCE_DIR) + "/data/meshes/bunny00.off"))
-      << "run scripts/fetch-data.sh first";
-  TempDir dir;
-  const test::CommandResult r =
-      runCommand(cli() + " gate " + shellQuote(gate) + " --tex 8 --grid 2", dir);
+  const test::CommandResult r = runProjectGate("--tex 8 --grid 2");
   EXPECT_EQ(r.exit_code, int(ExitCode::GateFailed)) << r.out << r.err;
   EXPECT_TRUE(contains(r.err, "gate checks failed")) << r.err;
   EXPECT_TRUE(contains(r.err, "primary min_hit_agreement")) << r.err;
@@ -203,11 +207,7 @@ TEST(CompareCliGLTest, TheProjectGateFailsOnADegradedBuild) {
 // measured values plus their margins (results/gate.json) this fails 7 checks, among them bunny00's
 // refracted rays' p99 (15% over) that the earlier, looser thresholds let pass (they failed 1).
 TEST(CompareCliGLTest, TheProjectGateFailsOnAMildDegradation) {
-  const std::string gate = std::string(CUBERELIEF_SOURCE_DIR) + "/results/gate.json";
-  ASSERT_TRUE(fs::exists(std::string(CUBERELIEF_SOURCE_DIR) + "/data/meshes/bunny00.off"))
-      << "run scripts/fetch-data.sh first";
-  TempDir dir;
-  const test::CommandResult r = runCommand(cli() + " gate " + shellQuote(gate) + " --tex 56", dir);
+  const test::CommandResult r = runProjectGate("--tex 56");
   EXPECT_EQ(r.exit_code, int(ExitCode::GateFailed)) << r.out << r.err;
   EXPECT_TRUE(contains(r.err, "bunny00 refracted_same_rays max_position_p99")) << r.err;
   EXPECT_TRUE(contains(r.err, "bunny00 reflected_same_rays max_position_p99")) << r.err;
@@ -216,11 +216,7 @@ TEST(CompareCliGLTest, TheProjectGateFailsOnAMildDegradation) {
 // The gate guards the search's speed too: the linear search (the one the skip search replaced)
 // finds the same surface, so it passes every accuracy check, and fails every samples-per-ray one.
 TEST(CompareCliGLTest, TheProjectGateFailsOnTheLinearSearchsSamplesAlone) {
-  const std::string gate = std::string(CUBERELIEF_SOURCE_DIR) + "/results/gate.json";
-  ASSERT_TRUE(fs::exists(std::string(CUBERELIEF_SOURCE_DIR) + "/data/meshes/bunny00.off"))
-      << "run scripts/fetch-data.sh first";
-  TempDir dir;
-  const test::CommandResult r = runCommand(cli() + " gate " + shellQuote(gate) + " --search linear", dir);
+  const test::CommandResult r = runProjectGate("--search linear");
   EXPECT_EQ(r.exit_code, int(ExitCode::GateFailed)) << r.out << r.err;
   EXPECT_TRUE(contains(r.err, "9 of 30 gate checks failed")) << r.err;
   for (const char* kind : {"primary", "reflected_same_rays", "refracted_same_rays"})
