@@ -956,12 +956,19 @@ void finishPly(const std::string& path, const PlyHeader& h, const std::vector<in
   soup.report.file_colors = h.colors;
 }
 
-PolygonSoup readPlyText(const std::string& path, std::string_view data, const PlyHeader& h) {
+// A soup with room for the header's vertices and the attributes it declares.
+PolygonSoup plySoupFor(const PlyHeader& h) {
   PolygonSoup soup;
+  const size_t vertices = size_t(h.elements[size_t(h.vertexElement)].count);
+  soup.positions.resize(vertices);
+  if (h.normals) soup.normals.resize(vertices);
+  if (h.colors) soup.colors.resize(vertices);
+  return soup;
+}
+
+PolygonSoup readPlyText(const std::string& path, std::string_view data, const PlyHeader& h) {
+  PolygonSoup soup = plySoupFor(h);
   const int64_t vertices = h.elements[size_t(h.vertexElement)].count;
-  soup.positions.resize(size_t(vertices));
-  if (h.normals) soup.normals.resize(size_t(vertices));
-  if (h.colors) soup.colors.resize(size_t(vertices));
   const PlyLayout layout(h);
   const std::vector<TextChunk> chunks = textChunks(data, h.bodyStart, h.bodyLine, trim);
   std::vector<FaceList> faces(chunks.size());
@@ -1061,11 +1068,8 @@ double plyValue(const char* p, PlyType t, bool bigEndian) {
 }
 
 PolygonSoup readPlyBinary(const std::string& path, std::string_view data, const PlyHeader& h) {
-  PolygonSoup soup;
+  PolygonSoup soup = plySoupFor(h);
   const int64_t vertices = h.elements[size_t(h.vertexElement)].count;
-  soup.positions.resize(size_t(vertices));
-  if (h.normals) soup.normals.resize(size_t(vertices));
-  if (h.colors) soup.colors.resize(size_t(vertices));
   std::vector<FaceList> faces(1);
   FaceList& out = faces[0];
   std::vector<int64_t> held(h.elements.size(), 0);
@@ -1230,7 +1234,7 @@ int64_t objIndex(const std::string& path, std::string_view corner, std::string_v
   if (k > 0 && (index < 0 || index >= defined))
     bad("which names " + std::string(kWhat[k]) + " " + std::to_string(i) + " where " + std::to_string(defined) +
         " are defined before it");
-  return index < 0 ? -1 : index;  // -1: before the first vertex, refused with its face
+  return index;  // a vertex index before the first vertex stays negative: refused with its face
 }
 
 PolygonSoup readObjText(const std::string& path, std::string_view data) {
@@ -1282,9 +1286,15 @@ PolygonSoup readObjText(const std::string& path, std::string_view data) {
     } else if (tok[0] == "vt") {
       ++defined[1];
     } else if (tok[0] == "vn") {
-      if (tok.size() < 4) badInput(path, "normal " + std::to_string(defined[2]) + " (line " + std::to_string(number) + ") has fewer than 3 components");
+      const std::string place = "normal " + std::to_string(defined[2]) + " (line " + std::to_string(number) + ")";
+      if (tok.size() < 4) badInput(path, place + " has fewer than 3 components");
       glm::vec3 n;
-      for (int k = 0; k < 3; ++k) n[k] = float(textValue(path, tok[size_t(k) + 1], "normal component", defined[0], number));
+      for (int k = 0; k < 3; ++k) {
+        double c = 0.0;
+        if (!parseNumber(tok[size_t(k) + 1], c))
+          badInput(path, place + " has component '" + std::string(tok[size_t(k) + 1]) + "', which is not a number");
+        n[k] = float(c);
+      }
       normals.push_back(n);
       ++defined[2];
     } else if (tok[0] == "f") {

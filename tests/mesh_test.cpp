@@ -110,15 +110,20 @@ void appendBytes(std::string& out, T value) {
   out.append(b, sizeof(T));
 }
 
-std::string plyBinary(const Soup& s) {
-  std::string t = "ply\nformat binary_little_endian 1.0\nelement vertex " + std::to_string(s.v.size()) +
-                  "\nproperty float x\nproperty float y\nproperty float z\nelement face " +
-                  std::to_string(s.f.size()) + "\nproperty list uchar int vertex_indices\nend_header\n";
+// Three little-endian float32 per vertex, as binary PLY and binary OFF store them.
+void appendPositions(std::string& t, const Soup& s) {
   for (const glm::vec3& p : s.v) {
     appendBytes(t, p.x);
     appendBytes(t, p.y);
     appendBytes(t, p.z);
   }
+}
+
+std::string plyBinary(const Soup& s) {
+  std::string t = "ply\nformat binary_little_endian 1.0\nelement vertex " + std::to_string(s.v.size()) +
+                  "\nproperty float x\nproperty float y\nproperty float z\nelement face " +
+                  std::to_string(s.f.size()) + "\nproperty list uchar int vertex_indices\nend_header\n";
+  appendPositions(t, s);
   for (const auto& f : s.f) {
     appendBytes(t, uint8_t(f.size()));
     for (int i : f) appendBytes(t, int32_t(i));
@@ -130,11 +135,7 @@ std::string plyBinary(const Soup& s) {
 std::string offBinary(const Soup& s) {
   std::string t = "OFF BINARY\n";
   for (int32_t c : {int32_t(s.v.size()), int32_t(s.f.size()), 0}) appendBytes(t, c);
-  for (const glm::vec3& p : s.v) {
-    appendBytes(t, p.x);
-    appendBytes(t, p.y);
-    appendBytes(t, p.z);
-  }
+  appendPositions(t, s);
   for (const auto& f : s.f) {
     appendBytes(t, int32_t(f.size()));
     for (int i : f) appendBytes(t, int32_t(i));
@@ -332,6 +333,7 @@ TEST(MeshLoad, ObjCornersAreChecked) {
   expectLoadError(writeFile(dir.file("f.obj"), v + "f 1/1 2 3\n"), {"texture coordinate 1", "0 are defined"});
   expectLoadError(writeFile(dir.file("g.obj"), v + "f 1 2\n"), {"fewer than 3 corners"});
   expectLoadError(writeFile(dir.file("h.obj"), v + "f 1/1/1/1 2 3\n"), {"more than three indices"});
+  expectLoadError(writeFile(dir.file("i.obj"), v + "vn 0 up 1\nf 1 2 3\n"), {"normal 1 (line 6)", "'up'", "not a number"});
 }
 
 TEST(MeshLoad, TruncatedVerticesAreAnError) {
