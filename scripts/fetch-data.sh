@@ -5,7 +5,12 @@
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 DEST="$ROOT/data/meshes"
-WANTED=(bunny00 armadillo refined_elephant knot1 fandisk)
+# The five default models, then the corpus of scripts/corpus.sh (issue 14): 22 closed, 9 open.
+WANTED=(bunny00 armadillo refined_elephant knot1 fandisk
+  bear bull cheese dino elephant elk femur hand man fandisk_large knot2 rotor_small anchor_dense
+  couplingdown retinal blobby bones cow handle cactus eight sphere966
+  mannequin-devil mushroom head elephant-with-holes lion holes cylinder_locally_refined
+  oblong-shuffled blobby_3cc)
 
 have_all() { for m in "${WANTED[@]}"; do [ -s "$DEST/$m.off" ] || return 1; done; }
 if have_all; then exit 0; fi
@@ -23,5 +28,5 @@ tarball="$(find "$work/x" -name data.tar.gz | head -n 1)"
 mkdir -p "$DEST"
 tar -xzf "$tarball" -C "$work" --wildcards 'data/meshes/*.off'
 cp "$work"/data/meshes/*.off "$DEST/"
-have_all || { echo "fetch-data: a default mesh is missing from libcgal-demo" >&2; exit 1; }
+have_all || { echo "fetch-data: a default or corpus mesh is missing from libcgal-demo" >&2; exit 1; }
 echo "meshes in $DEST: $(ls "$DEST" | wc -l) files"

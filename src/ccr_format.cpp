@@ -23,7 +23,8 @@ namespace {
 
 constexpr int kProjectionKindCount = 4;  // kProjectionPerspective .. kProjectionParallel
 constexpr uint32_t kRotationCount = 24;
-constexpr size_t kCcrMaxHeaderBytes = kCcrHeaderFixedBytes + 2 * size_t(kCcrMaxStringBytes);
+constexpr size_t kCcrMaxHeaderBytes =
+    kCcrHeaderFixedBytes + 4 * size_t(kCcrMaxStringBytes) + kCcrMaxTrials * kCcrTrialRecordBytes;
 
 // Appends fields in little-endian order, whatever the host's.
 class ByteWriter {
@@ -157,6 +158,74 @@ std::string implausibleCount(const Counts& c) {
   return "";
 }
 
+void writeError(ByteWriter& w, const MeasuredError& e) {
+  w.u64(e.rays);
+  w.u64(e.hit_rays);
+  w.u64(e.relief_only);
+  w.u64(e.reference_only);
+  w.f32(e.p50);
+  w.f32(e.p90);
+  w.f32(e.p99);
+  w.f32(e.max);
+}
+
+MeasuredError readError(ByteReader& r) {
+  MeasuredError e;
+  e.rays = r.u64();
+  e.hit_rays = r.u64();
+  e.relief_only = r.u64();
+  e.reference_only = r.u64();
+  e.p50 = r.f32();
+  e.p90 = r.f32();
+  e.p99 = r.f32();
+  e.max = r.f32();
+  return e;
+}
+
+void writeTrial(ByteWriter& w, const GridTrialRecord& t) {
+  w.i32(t.n);
+  w.u32(uint32_t(t.surface));
+  w.i32(t.rules_tried);
+  w.u32(t.grey_cells);
+  w.u32(t.interior_grey_cells);
+  w.u32(t.domain_faces);
+  w.u64(t.map_bytes);
+  w.u64(t.truncated_lines);
+  w.f32(t.overlap_ratio);
+  writeError(w, t.error);
+  w.u32(t.has_other_rule ? 1u : 0u);
+  writeError(w, t.other_rule_error);
+}
+
+GridTrialRecord readTrial(ByteReader& r) {
+  GridTrialRecord t;
+  t.n = r.i32();
+  t.surface = SurfaceRule(r.u32());
+  t.rules_tried = r.i32();
+  t.grey_cells = r.u32();
+  t.interior_grey_cells = r.u32();
+  t.domain_faces = r.u32();
+  t.map_bytes = r.u64();
+  t.truncated_lines = r.u64();
+  t.overlap_ratio = r.f32();
+  t.error = readError(r);
+  const uint32_t other = r.u32();
+  t.has_other_rule = other != 0;
+  t.other_rule_error = readError(r);
+  return t;
+}
+
+std::string errorProblem(const MeasuredError& e) {
+  if (e.hit_rays > e.rays || e.relief_only + e.reference_only > e.hit_rays)
+    return "ray counts inconsistent (" + std::to_string(e.rays) + " rays, " +
+           std::to_string(e.hit_rays) + " hitting, " + std::to_string(e.relief_only) + " + " +
+           std::to_string(e.reference_only) + " disagreeing)";
+  for (float v : {e.p50, e.p90, e.p99, e.max})
+    if (!std::isfinite(v) || v < 0.0f) return "an error percentile is negative or not finite";
+  if (!(e.p50 <= e.p90 && e.p90 <= e.p99 && e.p99 <= e.max)) return "error percentiles out of order";
+  return "";
+}
+
 }  // namespace
 
 std::string findRepresentationProblem(const Representation& rep) {
@@ -169,8 +238,31 @@ std::string findRepresentationProblem(const Representation& rep) {
     return "grid corner or cell size is not finite and positive";
   if (rep.surface != SurfaceRule::Solid && rep.surface != SurfaceRule::TwoSided)
     return "surface rule " + std::to_string(int(rep.surface)) + " is neither solid (1) nor two-sided (2)";
-  if (rep.source_name.size() > kCcrMaxStringBytes || rep.options.cop.size() > kCcrMaxStringBytes)
-    return "source name or cop option longer than " + std::to_string(kCcrMaxStringBytes) + " bytes";
+  if (rep.source_name.size() > kCcrMaxStringBytes || rep.options.cop.size() > kCcrMaxStringBytes ||
+      rep.grid_reason.size() > kCcrMaxStringBytes || rep.surface_reason.size() > kCcrMaxStringBytes)
+    return "source name, cop option or a reason longer than " + std::to_string(kCcrMaxStringBytes) + " bytes";
+  if (!rep.source_bounds.empty() &&
+      (!finite(rep.source_bounds.lo) || !finite(rep.source_bounds.hi) ||
+       glm::any(glm::greaterThan(rep.source_bounds.lo, rep.source_bounds.hi))))
+    return "source bounds are neither empty nor a finite box";
+  if (rep.grid_trials.size() > kCcrMaxTrials)
+    return std::to_string(rep.grid_trials.size()) + " grid trials (at most " +
+           std::to_string(kCcrMaxTrials) + ")";
+  for (size_t i = 0; i < rep.grid_trials.size(); ++i) {
+    const GridTrialRecord& t = rep.grid_trials[i];
+    const std::string at = "grid trial #" + std::to_string(i) + ": ";
+    if (t.n < 1 || t.n > kMaxGridSize) return at + "grid size " + std::to_string(t.n) + " out of range";
+    if (t.surface != SurfaceRule::Solid && t.surface != SurfaceRule::TwoSided)
+      return at + "surface rule " + std::to_string(int(t.surface)) + " is neither solid nor two-sided";
+    if (t.rules_tried < 1 || t.rules_tried > 2 || t.has_other_rule != (t.rules_tried == 2))
+      return at + std::to_string(t.rules_tried) + " rules tried, " +
+             (t.has_other_rule ? "with" : "without") + " the other rule's error";
+    if (!std::isfinite(t.overlap_ratio) || t.overlap_ratio < 0.0f || t.overlap_ratio > 1.0f)
+      return at + "overlap ratio outside [0, 1]";
+    std::string e = errorProblem(t.error);
+    if (e.empty() && t.has_other_rule) e = errorProblem(t.other_rule_error);
+    if (!e.empty()) return at + e;
+  }
   const uint64_t texels = uint64_t(rep.layer_count) * rep.texelsPerLayer();
   const uint64_t stored = uint64_t(rep.distanceLayerCount()) * rep.texelsPerLayer();
   if (rep.distance.size() != stored || rep.normal.size() != stored || rep.color.size() != texels)
@@ -275,7 +367,9 @@ std::string encodeRepresentation(const Representation& rep) {
     throw std::invalid_argument("encodeRepresentation: inconsistent representation: " + problem);
 
   std::string out;
-  const size_t header_body = kCcrHeaderFixedBytes + rep.options.cop.size() + rep.source_name.size();
+  const size_t header_body = kCcrHeaderFixedBytes + rep.options.cop.size() + rep.source_name.size() +
+                             rep.grid_reason.size() + rep.surface_reason.size() +
+                             rep.grid_trials.size() * kCcrTrialRecordBytes;
   out.reserve(kCcrPrefixBytes + header_body + 2 * kCcrChecksumBytes + rep.cells.size() * kCcrCellRecordBytes +
               rep.black_cells.size() * kCcrBlackCellBytes + rep.face_layers.size() * kCcrFaceLayersBytes +
               rep.distance.size() * kCcrCrossingTexelBytes + rep.color.size() * kCcrColorTexelBytes);
@@ -293,7 +387,7 @@ std::string encodeRepresentation(const Representation& rep) {
   w.i32(rep.options.grid);
   w.i32(rep.options.texture_size);
   w.i32(rep.options.max_grid);
-  w.f32(rep.options.overlap_threshold);
+  w.f32(rep.options.error_p99);
   w.u64(rep.stats.source_faces);
   w.u64(rep.stats.crossings);
   w.u64(rep.stats.hidden_crossings);
@@ -303,8 +397,15 @@ std::string encodeRepresentation(const Representation& rep) {
   w.u64(rep.stats.crossings_beyond_layers);
   w.u64(rep.stats.orientation_breaks);
   w.u32(uint32_t(rep.surface));
+  w.f32(rep.options.error_disagreement);
+  w.vec3(rep.source_bounds.lo);
+  w.vec3(rep.source_bounds.hi);
+  w.u32(uint32_t(rep.grid_trials.size()));
   w.str(rep.options.cop);
   w.str(rep.source_name);
+  w.str(rep.grid_reason);
+  w.str(rep.surface_reason);
+  for (const GridTrialRecord& t : rep.grid_trials) writeTrial(w, t);
   w.u32(crc32(out));
 
   const size_t payload = out.size();
@@ -348,6 +449,7 @@ Representation decodeRepresentation(std::string_view bytes, const std::string& n
   if (version < kCcrVersion) {
     const char* lacks = version == 1   ? ": version 1 has one crossing per texel and no face point status"
                         : version == 2 ? ": version 2 does not record the surface rule (solid or two-sided)"
+                        : version == 3 ? ": version 3 does not record the source mesh's bounds or the error each grid size measured"
                                        : "";
     throw fail("format version " + std::to_string(version) + " is older than this cuberelief reads (" +
                std::to_string(kCcrVersion) + lacks + "); rebuild the representation with `cuberelief build`");
@@ -381,7 +483,7 @@ Representation decodeRepresentation(std::string_view bytes, const std::string& n
   rep.options.grid = h.i32();
   rep.options.texture_size = h.i32();
   rep.options.max_grid = h.i32();
-  rep.options.overlap_threshold = h.f32();
+  rep.options.error_p99 = h.f32();
   rep.stats.source_faces = h.u64();
   rep.stats.crossings = h.u64();
   rep.stats.hidden_crossings = h.u64();
@@ -392,8 +494,19 @@ Representation decodeRepresentation(std::string_view bytes, const std::string& n
   rep.stats.orientation_breaks = h.u64();
   rep.surface = SurfaceRule(h.u32());
   rep.options.surface = rep.surface;  // the request that gives the same rule
+  rep.options.error_disagreement = h.f32();
+  rep.source_bounds.lo = h.vec3();
+  rep.source_bounds.hi = h.vec3();
+  const uint32_t trials = h.u32();
   rep.options.cop = h.str("cop option");
   rep.source_name = h.str("source name");
+  rep.grid_reason = h.str("grid reason");
+  rep.surface_reason = h.str("surface reason");
+  if (trials > kCcrMaxTrials)
+    throw fail("implausible header: " + std::to_string(trials) + " grid trials (at most " +
+               std::to_string(kCcrMaxTrials) + "): the file is corrupt");
+  rep.grid_trials.reserve(trials);
+  for (uint32_t i = 0; i < trials; ++i) rep.grid_trials.push_back(readTrial(h));
   if (h.pos() != header_end)
     throw fail("malformed header: " + std::to_string(header_end - h.pos()) +
                " bytes after its last field: the file is corrupt");

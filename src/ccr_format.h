@@ -5,7 +5,7 @@
 // stored. That is why BuildStats' timings (cells_seconds, sampling_seconds) are NOT in the file;
 // a loaded Representation has them at 0.
 //
-// LAYOUT, format version 3 (offsets in bytes; u32/u64/i32 little-endian, f32 IEEE-754 binary32
+// LAYOUT, format version 4 (offsets in bytes; u32/u64/i32 little-endian, f32 IEEE-754 binary32
 // little-endian, strings as a u32 byte count then that many UTF-8 bytes, no terminator)
 //
 //   offset       size        field
@@ -24,7 +24,7 @@
 //     +36        4             i32 options.grid (0 = auto)
 //     +40        4             i32 options.texture_size
 //     +44        4             i32 options.max_grid
-//     +48        4             f32 options.overlap_threshold
+//     +48        4             f32 options.error_p99
 //     +52        8             u64 stats.source_faces
 //     +60        8             u64 stats.crossings
 //     +68        8             u64 stats.hidden_crossings
@@ -35,9 +35,23 @@
 //     +100       8             u64 stats.orientation_breaks
 //     +108       4             u32 surface (representation.h SurfaceRule: 1 solid, 2 two-sided;
 //                              never 0, auto)
-//     +112       4 + n         string options.cop
-//     +116 + n   4 + m         string source_name
-//                              (so H = 120 + n + m exactly)
+//     +112       4             f32 options.error_disagreement
+//     +116       24            f32[3] source_bounds.lo, f32[3] source_bounds.hi (world; an empty
+//                              box, lo +inf and hi -inf, when unknown)
+//     +140       4             u32 G: grid trials (at most kCcrMaxTrials)
+//     +144       4 + n         string options.cop
+//                4 + m         string source_name
+//                4 + a         string grid_reason
+//                4 + b         string surface_reason
+//                144 G         grid trials (representation.h GridTrialRecord), in the order tried:
+//                                +0 i32 n  +4 u32 surface  +8 i32 rules_tried  +12 u32 grey_cells
+//                                +16 u32 interior_grey_cells  +20 u32 domain_faces
+//                                +24 u64 map_bytes  +32 u64 truncated_lines  +40 f32 overlap_ratio
+//                                +44 error (48 bytes: u64 rays, hit_rays, relief_only,
+//                                    reference_only; f32 p50, p90, p99, max)
+//                                +92 u32 has_other_rule  +96 other_rule_error (48 bytes, zero when
+//                                    there is none)
+//                              (so H = 160 + n + m + a + b + 144 G exactly)
 //   16 + H       4           u32 CRC-32 (checksum.h) of bytes [0, 16 + H)
 //   P = 20 + H               payload:
 //     P          48 C          G-cell table, ascending cell index; record of 48 bytes:
@@ -56,8 +70,8 @@
 //   S - 4        4           u32 CRC-32 of the payload, bytes [P, S - 4)
 //   file size S = 24 + H + 48 C + 4 B + 4 L + 6 (L + E) T^2 + 4 L T^2
 //
-// Versions 1 (one crossing per texel, no face point status) and 2 (no surface rule) are refused with
-// a message to rebuild.
+// Versions 1 (one crossing per texel, no face point status), 2 (no surface rule) and 3 (no source
+// bounds, no grid trials) are refused with a message to rebuild.
 //
 // Loading checks, in this order, each failure a cr::Error(BadInput) naming the file and the
 // cause: the magic; the version (newer and older each said so); the header's size and presence;
@@ -74,12 +88,15 @@
 
 namespace cr {
 
-inline constexpr uint32_t kCcrVersion = 3;
+inline constexpr uint32_t kCcrVersion = 4;
 inline constexpr unsigned char kCcrMagic[8] = {0x89, 'C', 'C', 'R', '\r', '\n', 0x1a, '\n'};
 
 // Section sizes and offsets of the layout above, for code (and tests) that look inside a file.
 inline constexpr size_t kCcrPrefixBytes = 16;            // magic, version, H
-inline constexpr size_t kCcrHeaderFixedBytes = 120;      // H without the two strings' bytes
+inline constexpr size_t kCcrHeaderFixedBytes = 160;      // H without the strings' bytes and trials
+inline constexpr size_t kCcrTrialRecordBytes = 144;
+// Grid trials a header may hold: auto tries the powers of two up to kMaxGridSize, 11 of them.
+inline constexpr size_t kCcrMaxTrials = 16;
 inline constexpr size_t kCcrChecksumBytes = 4;
 inline constexpr size_t kCcrCellRecordBytes = 48;
 inline constexpr size_t kCcrBlackCellBytes = 4;
@@ -97,7 +114,8 @@ inline constexpr size_t kCcrOffsetLayerCount = kCcrPrefixBytes + 28;
 inline constexpr size_t kCcrOffsetBlackCount = kCcrPrefixBytes + 32;
 inline constexpr size_t kCcrOffsetExtraLayers = kCcrPrefixBytes + 84;
 inline constexpr size_t kCcrOffsetSurface = kCcrPrefixBytes + 108;
-inline constexpr size_t kCcrOffsetCopString = kCcrPrefixBytes + 112;  // its u32 length
+inline constexpr size_t kCcrOffsetTrialCount = kCcrPrefixBytes + 140;
+inline constexpr size_t kCcrOffsetCopString = kCcrPrefixBytes + 144;  // its u32 length
 // Offsets of cell record fields from the start of the record.
 inline constexpr size_t kCcrRecordCell = 0;
 inline constexpr size_t kCcrRecordKind = 7;

@@ -47,7 +47,8 @@ struct GridResult {
 // *refusal) instead of throwing, so auto selection can keep the previous grid.
 std::optional<GridResult> buildOneGrid(const Mesh& mesh, const EmbreeScene* scene, int n,
                                        const BuildOptions& options, const BuildHooks& hooks,
-                                       bool soft, std::string* refusal) {
+                                       const ProbeReference& probes, bool soft,
+                                       std::string* refusal) {
   const std::string what = mesh.report.path.empty() ? std::string("mesh") : mesh.report.path;
   try {
     checkCellTableMemory(n, what);
@@ -62,9 +63,9 @@ std::optional<GridResult> buildOneGrid(const Mesh& mesh, const EmbreeScene* scen
   const auto t0 = Clock::now();
   ClassifiedGrid grid = classifyGrid(mesh, n, projectionFitFromName(options.cop));
   trial.cells_seconds = secondsSince(t0);
-  trial.grey_cells = grid.cells.greyCount();
-  trial.interior_grey_cells = grid.cells.interiorGreyCount();
-  trial.domain_faces = grid.faces.size();
+  trial.grey_cells = uint32_t(grid.cells.greyCount());
+  trial.interior_grey_cells = uint32_t(grid.cells.interiorGreyCount());
+  trial.domain_faces = uint32_t(grid.faces.size());
   trial.map_bytes = estimateMapBytes(grid.faces.size(), options.texture_size);
   try {
     checkMapMemory(grid, options.texture_size, what);
@@ -92,16 +93,39 @@ std::optional<GridResult> buildOneGrid(const Mesh& mesh, const EmbreeScene* scen
       maps.cell_hidden.size() != grid.cells.greyCount())
     throw Error(ExitCode::Failure, "The map sampler returned maps of the wrong size for grid N = " +
                                        std::to_string(n) + ".");
-  trial.overlap_ratio = maps.overlapRatio();
+  trial.overlap_ratio = float(maps.overlapRatio());
   trial.truncated_lines = maps.truncated_lines;
   GridResult r;
   r.rep = assembleRepresentation(grid, std::move(maps), options.texture_size);
   trial.sampling_seconds = secondsSince(t1);
   r.rep.stats.cells_seconds = trial.cells_seconds;
   r.rep.stats.sampling_seconds = trial.sampling_seconds;
+  r.rep.surface = options.surface;
+  trial.surface = options.surface;
+  const auto t2 = Clock::now();
+  trial.error = measureError(r.rep, probes);
+  trial.probe_seconds = secondsSince(t2);
   r.trial = trial;
   if (hooks.onGridDone) hooks.onGridDone(trial);
   return r;
+}
+
+std::string surfaceReason(SurfaceRule requested, const Mesh& mesh, const GridTrial& chosen,
+                          bool mapSampler, glm::vec2 budget) {
+  if (requested != SurfaceRule::Auto)
+    return std::string("requested (--surface ") + surfaceRuleName(requested) + ")";
+  if (mesh.report.boundary_edges == 0) return "closed mesh (no boundary edges)";
+  const std::string open = "open mesh (" + std::to_string(mesh.report.boundary_edges) + " boundary edges)";
+  if (mapSampler) return open + ", built solid: the map sampler has no two-sided rule";
+  if (!chosen.has_other_rule) return open;
+  const SurfaceRule other =
+      chosen.surface == SurfaceRule::Solid ? SurfaceRule::TwoSided : SurfaceRule::Solid;
+  const char* why = chosen.surface == SurfaceRule::TwoSided ? " measured better at N = "
+                    : chosen.error.score(budget.x, budget.y) <= 1.0 ? " meets the budget at N = "
+                                                                    : " measured no worse at N = ";
+  return open + ": " + surfaceRuleName(chosen.surface) + why + std::to_string(chosen.n) + " (" +
+         chosen.error.describe() + "; " + surfaceRuleName(other) + ": " +
+         chosen.other_rule_error.describe() + ")";
 }
 
 }  // namespace
@@ -148,9 +172,11 @@ void checkBuildOptions(const BuildOptions& o) {
   if (o.max_grid < 1 || o.max_grid > kMaxGridSize)
     throw Error(ExitCode::Usage, "--max-grid " + std::to_string(o.max_grid) + " is outside [1, " +
                                      std::to_string(kMaxGridSize) + "].");
-  if (!(o.overlap_threshold >= 0.0f && o.overlap_threshold <= 1.0f))
-    throw Error(ExitCode::Usage, "--overlap-threshold " + std::to_string(o.overlap_threshold) +
-                                     " is outside [0, 1].");
+  if (!(o.error_p99 > 0.0f && o.error_p99 <= 1.0f) ||
+      !(o.error_disagreement > 0.0f && o.error_disagreement <= 1.0f))
+    throw Error(ExitCode::Usage, "--error-budget " + std::to_string(o.error_p99) + "," +
+                                     std::to_string(o.error_disagreement) +
+                                     ": each figure must be in (0, 1].");
   if (o.max_layers < 1 || o.max_layers > kMaxCrossingLayers)
     throw Error(ExitCode::Usage, "--max-layers " + std::to_string(o.max_layers) +
                                      " is outside [1, " + std::to_string(kMaxCrossingLayers) + "].");
@@ -227,11 +253,16 @@ Representation buildRepresentation(const Mesh& mesh, const BuildOptions& options
                                    EmbreeDevice& device, const BuildHooks& hooks,
                                    BuildReport* report) {
   checkBuildOptions(options);
-  // The grids are built with the surface rule resolved (never Auto); rep.options keeps the request.
-  BuildOptions resolved = options;
-  resolved.surface = resolveSurfaceRule(options.surface, mesh);
-  // A MapSampler (the GPU sampler) decides an external face's empty lines as a solid's.
-  if (hooks.sampler && resolved.surface == SurfaceRule::TwoSided)
+  // The rules to try: the one asked for; for auto on an open mesh, both (a MapSampler, the GPU
+  // sampler, has no two-sided rule: it decides an external face's empty lines as a solid's).
+  std::vector<SurfaceRule> rules;
+  if (options.surface != SurfaceRule::Auto)
+    rules = {options.surface};
+  else if (mesh.report.boundary_edges > 0 && !hooks.sampler)
+    rules = {SurfaceRule::Solid, SurfaceRule::TwoSided};
+  else
+    rules = {SurfaceRule::Solid};
+  if (hooks.sampler && rules.front() == SurfaceRule::TwoSided)
     throw Error(ExitCode::Usage,
                 "The map sampler has no two-sided rule: build this open mesh with the Embree "
                 "sampler, or as a solid (surface rule solid).");
@@ -239,54 +270,98 @@ Representation buildRepresentation(const Mesh& mesh, const BuildOptions& options
   BuildReport local;
   BuildReport& rp = report ? *report : local;
   rp = BuildReport{};
-  std::optional<EmbreeScene> scene;
-  if (!hooks.sampler) {
-    scene.emplace(device, mesh);
-    rp.scene_seconds = scene->buildSeconds();
-  }
-  const EmbreeScene* tracedScene = scene ? &*scene : nullptr;
+  // The scene serves the Embree sampler and the probe rays the error is measured on.
+  const EmbreeScene scene(device, mesh);
+  rp.scene_seconds = scene.buildSeconds();
+  const EmbreeScene* tracedScene = hooks.sampler ? nullptr : &scene;
+  const auto tp = Clock::now();
+  const ProbeReference probes = traceProbeReference(scene);
+  rp.probe_seconds = secondsSince(tp);
+
+  // One grid size under every rule tried. Of the two, solid (the paper's model, the one that
+  // holds inside and outside along a whole ray, as refracted rays need) is kept when it meets the
+  // budget or measures no worse; two-sided only when it measures better and solid is over budget.
+  const float p99Budget = options.error_p99, disBudget = options.error_disagreement;
+  auto buildAt = [&](int n, bool soft, std::string* refusal) -> std::optional<GridResult> {
+    std::vector<GridResult> built;
+    for (SurfaceRule rule : rules) {
+      BuildOptions o = options;
+      o.surface = rule;
+      std::optional<GridResult> r =
+          buildOneGrid(mesh, tracedScene, n, o, hooks, probes, soft, refusal);
+      if (!r) return std::nullopt;
+      built.push_back(std::move(*r));
+    }
+    if (built.size() == 1) return std::move(built.front());
+    const double solid = built[0].trial.error.score(p99Budget, disBudget);
+    const double twoSided = built[1].trial.error.score(p99Budget, disBudget);
+    const size_t keep = solid <= 1.0 || solid <= twoSided ? 0 : 1;
+    GridResult won = std::move(built[keep]);
+    won.trial.rules_tried = 2;
+    won.trial.has_other_rule = true;
+    won.trial.other_rule_error = built[1 - keep].trial.error;
+    return won;
+  };
 
   std::optional<GridResult> best;
   if (options.grid > 0) {
-    best = buildOneGrid(mesh, tracedScene, options.grid, resolved, hooks, false, nullptr);
+    best = buildAt(options.grid, false, nullptr);
     rp.trials.push_back(best->trial);
     rp.stop_reason = "fixed grid";
   } else {
+    // Doubling N from 1 until the measured error meets the budget. Past the budget's reach (an
+    // open mesh, a budget below the maps' quantisation) the error stops falling: two doublings
+    // without a lower score end the search at the best grid seen.
+    int worse = 0;
     for (int n = 1;; n *= 2) {
       std::string refusal;
-      std::optional<GridResult> r =
-          buildOneGrid(mesh, tracedScene, n, resolved, hooks, best.has_value(), &refusal);
+      std::optional<GridResult> r = buildAt(n, best.has_value(), &refusal);
       if (!r) {
         rp.stop_reason = "stopped at N = " + std::to_string(best->trial.n) + ": " + refusal;
         break;
       }
       rp.trials.push_back(r->trial);
-      best = std::move(r);
-      const double ratio = best->trial.overlap_ratio;
-      if (ratio <= double(options.overlap_threshold)) {
-        rp.stop_reason =
-            "overlap " + percent(ratio) + " <= threshold " + percent(options.overlap_threshold);
+      const double score = r->trial.error.score(options.error_p99, options.error_disagreement);
+      if (!best || score < best->trial.error.score(options.error_p99, options.error_disagreement)) {
+        best = std::move(r);
+        worse = 0;
+      } else {
+        ++worse;
+      }
+      if (score <= 1.0) {
+        rp.stop_reason = "N = " + std::to_string(n) + " meets the error budget (" +
+                         best->trial.error.describe() + "; budget p99 " +
+                         percent(options.error_p99) + ", " + percent(options.error_disagreement) +
+                         " of rays)";
+        break;
+      }
+      if (worse >= 2) {
+        rp.stop_reason = "the error stopped falling after N = " + std::to_string(best->trial.n) +
+                         " (" + best->trial.error.describe() + "), over the budget (p99 " +
+                         percent(options.error_p99) + ", " + percent(options.error_disagreement) +
+                         " of rays)";
         break;
       }
       if (2 * n > options.max_grid) {
-        rp.stop_reason = "reached --max-grid " + std::to_string(options.max_grid) +
-                         " with overlap " + percent(ratio) + " still above " +
-                         percent(options.overlap_threshold);
+        rp.stop_reason = "reached --max-grid " + std::to_string(options.max_grid) + " at " +
+                         best->trial.error.describe() + ", over the budget (p99 " +
+                         percent(options.error_p99) + ", " + percent(options.error_disagreement) +
+                         " of rays)";
         break;
       }
     }
   }
   Representation rep = std::move(best->rep);
   rep.options = options;
-  rep.surface = resolved.surface;
   rep.stats.source_faces = mesh.faceCount();
+  rep.source_bounds = mesh.bounds;
+  for (const GridTrial& t : rp.trials) rep.grid_trials.push_back(t);
+  rep.grid_reason = rp.stop_reason;
+  rep.surface_reason = surfaceReason(options.surface, mesh, best->trial, hooks.sampler != nullptr,
+                                     glm::vec2(p99Budget, disBudget));
+  rp.chosen = best->trial;
   rp.total_seconds = secondsSince(t0);
   return rep;
-}
-
-SurfaceRule resolveSurfaceRule(SurfaceRule requested, const Mesh& mesh) {
-  if (requested != SurfaceRule::Auto) return requested;
-  return mesh.report.boundary_edges > 0 ? SurfaceRule::TwoSided : SurfaceRule::Solid;
 }
 
 void recordSourceFile(Representation& rep, const std::string& meshPath) {

@@ -6,12 +6,14 @@
 #pragma once
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "cases.h"
 #include "cells.h"
 #include "mesh.h"
+#include "probe_error.h"
 #include "representation.h"
 #include "sampling.h"
 
@@ -37,26 +39,31 @@ inline constexpr uint64_t kCellTableBytesPerCell = 10;
 // Bytes per texel of the three maps (representation.h: 2 distance, 4 normal, 4 color).
 inline constexpr uint64_t kMapBytesPerTexel = 10;
 
-// The overlap threshold's default (BuildOptions::overlap_threshold), from the ratio against N on
-// the five real meshes (default T = 64, --cop center):
+// --grid auto (issue 14): the smallest power of two N whose stored surface meets the error budget
+// on the probe rays (probe_error.h: 2^17 random lines through the bounding sphere, traced through
+// the mesh by Embree and through the maps by the CPU relief search). The budget's defaults
+// (kDefaultErrorP99, kDefaultErrorDisagreement: p99 0.05% of the diagonal, 0.05% of the rays hit by
+// one surface only) are the issue's aims for `compare`, whose hit agreement is over the pixels of
+// views that frame the same sphere; the probe p99 follows compare's (fandisk at N = 4: 0.300%
+// on probes, 0.316% on views 0, 3, 6, 11). Measured on the default T = 64, K = 3 (p99 and
+// disagreement per N; the N chosen in brackets):
 //
-//   N                    1       2       4       8      16      32
-//   bunny00           10.6%   10.6%    7.6%    3.7%    0.5%    0.1%
-//   bunny00_sub2      10.5%   10.5%    7.5%    6.1%    0.5%       -   (bunny00 Loop-subdivided
-//   twice) armadillo         19.8%   19.7%   16.9%    5.6%    3.7%    1.4% refined_elephant  54.4%
-//   54.4%   25.2%   11.6%    2.8%    0.4% knot1             57.0%   57.0%   40.4%    1.4%    0.1%
-//   0.1% fandisk           10.7%   11.0%    1.7%    1.2%    0.6%    0.2%
+//   N                  4               8               16              32
+//   bunny00         0.227% 0.105%   0.063% 0.023%   0.029% 0.008% [16]
+//   armadillo       1.688% 0.296%   0.165% 0.102%   0.049% 0.041% [16]
+//   refined_elephant 0.579% 0.159%  0.139% 0.043%   0.043% 0.014% [16]
+//   knot1           0.213% 0.123%   0.133% 0.059%   0.025% 0.025% [16]
+//   fandisk         0.300% 0.423%   0.095% 0.195%   0.029% 0.101%   0.009% 0.053% [32, over]
+//   bull            1.036% 0.399%   0.258% 0.175%   0.054% 0.072%   0.018% 0.034% [32]
 //
-// Each mesh has one doubling where the ratio collapses (the grid starts to separate the sheets of
-// its thin parts); past it, another doubling buys a point or two for four times the G cells. 7%
-// stops every mesh just past its collapse: bunny00 8, armadillo 8, refined_elephant 16, knot1 8,
-// fandisk 4; and a mesh and its subdivision, the same shape, get the same N (8 for both bunnies,
-// whose ratios at N = 8 are 3.7% and 6.1%). 5% would send armadillo and bunny00_sub2 to N = 16 for
-// about 2 points; 10% would stop bunny00 at N = 4, before its collapse. A lower ratio does not
-// remove the single-layer maps' ghost surfaces anyway (FINDINGS.md section 1: they stay at every
-// N); storing several crossings does. kDefaultOverlapThreshold (representation.h, where
-// BuildOptions takes it as its default) is this 7%.
-
+// The overlap ratio of the paper's rule (section 3.3.3; the former default stopped at 7%) is still
+// measured and reported, but it does not predict the error: fandisk's is 1.7% at N = 4, where 0.42%
+// of the rays disagree. The p99 falls about 3x per doubling (the maps' texels shrink), the
+// disagreement about 2x (it is mostly silhouettes and sharp edges, a band about a texel wide), so
+// a mesh with long creases needs the finest grid. Past the budget's reach the search stops when
+// two doublings in a row did not lower the error (MeasuredError::score), or at --max-grid
+// (default 32: N = 64 takes GiB of maps, 1.9 GB resident for fandisk, and a minute).
+//
 // kDefaultMaxLayers (representation.h), the default of BuildOptions::max_layers (K), from a sweep of K on the five real meshes at their
 // auto grid, T = 64, views 0, 3, 6, 11 at 128x128 (primary position error p99 as a fraction of the
 // diagonal; map bytes against the single-layer maps of the same faces):
@@ -82,24 +89,20 @@ std::string formatBytes(uint64_t bytes);  // "336 KiB", "1.5 GiB"
 void checkBuildOptions(const BuildOptions& options);
 ProjectionFit projectionFitFromName(const std::string& cop);
 
-// One grid size tried (all of them for --grid auto, one for a fixed N).
-struct GridTrial {
-  int n = 0;
-  size_t grey_cells = 0;
-  size_t interior_grey_cells = 0;  // case 6
-  size_t domain_faces = 0;
-  uint64_t map_bytes = 0;
-  double overlap_ratio = 0.0;
+// One grid size tried: what the file keeps (representation.h), and its timings.
+struct GridTrial : GridTrialRecord {
   double cells_seconds = 0.0;     // classification and projections
   double sampling_seconds = 0.0;  // tracing and encoding the maps
-  uint64_t truncated_lines = 0;   // texel lines cut at kMaxCrossingsPerLine
+  double probe_seconds = 0.0;     // the probe rays through the maps (measureError)
 };
 
 // What a build did beyond the Representation it returns.
 struct BuildReport {
   std::vector<GridTrial> trials;  // in the order tried; the last one is the representation's
   std::string stop_reason;        // why auto selection stopped where it did
+  GridTrial chosen;               // the trial whose representation was returned
   double scene_seconds = 0.0;     // Embree BVH of the mesh (once, shared by all trials)
+  double probe_seconds = 0.0;     // the probe rays traced through the mesh (once)
   double total_seconds = 0.0;     // wall time of the whole build
 };
 
@@ -135,9 +138,6 @@ Representation buildRepresentation(const Mesh& mesh, const BuildOptions& options
                                    EmbreeDevice& device, const BuildHooks& hooks = {},
                                    BuildReport* report = nullptr);
 
-// The rule a build uses (representation.h SurfaceRule): `requested`, or for Auto, two-sided when the
-// mesh has boundary edges (FINDINGS.md section 5; measured in results/open_meshes/).
-SurfaceRule resolveSurfaceRule(SurfaceRule requested, const Mesh& mesh);
 
 // Records the source file's name (without folder) and FNV-1a 64 hash of its bytes in `rep`.
 // Throws cr::Error(BadInput) naming the file when it cannot be read.

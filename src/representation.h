@@ -13,6 +13,7 @@
 
 #include <glm/glm.hpp>
 
+#include "bounds.h"
 #include "projection.h"
 
 namespace cr {
@@ -51,8 +52,11 @@ inline constexpr int kMaxCrossingLayers = 15;
 // The default K: the largest within 1.5x the single-layer bytes on the five real meshes (the sweep
 // is in construction.h, beside kDefaultOverlapThreshold's).
 inline constexpr int kDefaultMaxLayers = 3;
-// The default overlap ratio below which --grid auto stops doubling N (why 7%: construction.h).
-inline constexpr float kDefaultOverlapThreshold = 0.07f;
+// The default error budget of --grid auto (BuildOptions::error_p99, error_disagreement; why:
+// construction.h).
+inline constexpr float kDefaultErrorP99 = 5e-4f;
+inline constexpr float kDefaultErrorDisagreement = 5e-4f;
+inline constexpr int kDefaultMaxGrid = 32;
 inline constexpr uint32_t packFaceLayers(uint32_t extraFirst, uint32_t crossingLayers) {
   return extraFirst << 4 | crossingLayers;
 }
@@ -74,8 +78,10 @@ struct GreyCellRecord {
 // How the surface bounds space (FINDINGS.md section 5). Solid: a closed surface, inside and outside
 // hold along the whole ray (the paper). TwoSided: an open surface, a sheet a ray hits from either
 // side: the search's inside/outside state is local to each G cell (relief_trace.glsl). Auto (build
-// only): TwoSided when the mesh has boundary edges, else Solid; a built representation stores the
-// rule it was given or chose.
+// only): Solid on a closed mesh; on an open one, each grid size is built under both rules and
+// the one with the smaller error on the probe rays is kept (a few-edge hole in a closed shape
+// stays solid, a real sheet goes two-sided; construction.h). A built representation stores the
+// rule it was given or chose, and why (Representation::surface_reason).
 enum class SurfaceRule : uint8_t { Auto = 0, Solid = 1, TwoSided = 2 };
 inline constexpr const char* surfaceRuleName(SurfaceRule r) {
   return r == SurfaceRule::Solid ? "solid" : r == SurfaceRule::TwoSided ? "two-sided" : "auto";
@@ -85,12 +91,54 @@ inline constexpr const char* surfaceRuleName(SurfaceRule r) {
 struct BuildOptions {
   int grid = 0;                      // 0 = auto (section 3.3.3), else the fixed N
   int texture_size = 64;             // T
-  int max_grid = 64;                 // largest N auto may choose
-  float overlap_threshold = kDefaultOverlapThreshold;  // auto doubles N while the overlap ratio is above this
-                                                       // (why 7%: construction.h)
+  // Largest N auto may choose. 32 bounds an auto build's maps to about half a GiB on meshes that
+  // need it (knot1's 12K domain faces at N = 32); N = 64 would be GiB (construction.h).
+  int max_grid = kDefaultMaxGrid;
+  // --grid auto doubles N until the error measured on probe rays (probe_error.h) meets both:
+  // the p99 position error, a fraction of the bounding-box diagonal, and the fraction of the rays
+  // hitting either surface that only one of them hits.
+  float error_p99 = kDefaultErrorP99;
+  float error_disagreement = kDefaultErrorDisagreement;
   std::string cop = "center";        // "center" (the paper) or "centroid" (fitted, future work)
   int max_layers = kDefaultMaxLayers;  // K: crossings stored per texel line, 1 = the paper
   SurfaceRule surface = SurfaceRule::Auto;
+};
+
+// The stored surface's error against the mesh on the build's probe rays (probe_error.h): the rays
+// only one of the two hits, the position error where both hit (a fraction of the mesh's
+// bounding-box diagonal).
+struct MeasuredError {
+  uint64_t rays = 0;            // probe rays traced (the disagreement's denominator)
+  uint64_t hit_rays = 0;        // rays that either surface hits
+  uint64_t relief_only = 0;     // the stored surface is hit, the mesh is not
+  uint64_t reference_only = 0;  // the mesh is hit, the stored surface is not
+  float p50 = 0, p90 = 0, p99 = 0, max = 0;
+
+  // The fraction of the rays only one surface hits: `compare`'s hit agreement is 1 minus this over
+  // the pixels of views that frame the same bounding sphere.
+  double disagreement() const {
+    return rays ? double(relief_only + reference_only) / double(rays) : 0.0;
+  }
+  // The larger of the two figures over its budget: at most 1 meets the budget.
+  double score(float p99Budget, float disagreementBudget) const;
+  // "p99 0.031%, 0.021% of rays disagree"
+  std::string describe() const;
+};
+
+// One grid size a build tried (all of them for --grid auto, one for a fixed N), as the file keeps it.
+struct GridTrialRecord {
+  int n = 0;
+  SurfaceRule surface = SurfaceRule::Solid;  // the rule of this trial's maps
+  int rules_tried = 1;   // 2: --surface auto on an open mesh built this N under both rules
+  uint32_t grey_cells = 0;
+  uint32_t interior_grey_cells = 0;  // case 6
+  uint32_t domain_faces = 0;
+  uint64_t map_bytes = 0;
+  uint64_t truncated_lines = 0;  // texel lines cut at kMaxCrossingsPerLine
+  float overlap_ratio = 0.0f;
+  MeasuredError error;
+  bool has_other_rule = false;   // rules_tried == 2: the losing rule's error
+  MeasuredError other_rule_error;
 };
 
 // What construction measured; stored so `info` reports it without the mesh.
@@ -133,6 +181,13 @@ struct Representation {
   BuildOptions options;
   BuildStats stats;
   SurfaceRule surface = SurfaceRule::Solid;  // never Auto: the rule the build chose
+  // How the grid and the surface rule were chosen: every grid size tried, in order (the last is
+  // this representation's unless the search kept an earlier, better one), and why each choice.
+  std::vector<GridTrialRecord> grid_trials;
+  std::string grid_reason;
+  std::string surface_reason;
+  // The source mesh's bounding box (the cameras of the standard views frame it, camera.h).
+  Bounds3 source_bounds;
   std::string source_name;    // file name of the source mesh (no directory)
   uint64_t source_hash = 0;   // FNV-1a 64 of the source mesh file's bytes
 

@@ -65,7 +65,39 @@ void expectSameRepresentation(const Representation& a, const Representation& b) 
   EXPECT_EQ(a.options.grid, b.options.grid);
   EXPECT_EQ(a.options.texture_size, b.options.texture_size);
   EXPECT_EQ(a.options.max_grid, b.options.max_grid);
-  EXPECT_EQ(bits(a.options.overlap_threshold), bits(b.options.overlap_threshold));
+  EXPECT_EQ(bits(a.options.error_p99), bits(b.options.error_p99));
+  EXPECT_EQ(bits(a.options.error_disagreement), bits(b.options.error_disagreement));
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_EQ(bits(a.source_bounds.lo[k]), bits(b.source_bounds.lo[k]));
+    EXPECT_EQ(bits(a.source_bounds.hi[k]), bits(b.source_bounds.hi[k]));
+  }
+  EXPECT_EQ(a.grid_reason, b.grid_reason);
+  EXPECT_EQ(a.surface_reason, b.surface_reason);
+  ASSERT_EQ(a.grid_trials.size(), b.grid_trials.size());
+  for (size_t i = 0; i < a.grid_trials.size(); ++i) {
+    const GridTrialRecord& x = a.grid_trials[i];
+    const GridTrialRecord& y = b.grid_trials[i];
+    EXPECT_EQ(x.n, y.n);
+    EXPECT_EQ(x.surface, y.surface);
+    EXPECT_EQ(x.rules_tried, y.rules_tried);
+    EXPECT_EQ(x.grey_cells, y.grey_cells);
+    EXPECT_EQ(x.interior_grey_cells, y.interior_grey_cells);
+    EXPECT_EQ(x.domain_faces, y.domain_faces);
+    EXPECT_EQ(x.map_bytes, y.map_bytes);
+    EXPECT_EQ(x.truncated_lines, y.truncated_lines);
+    EXPECT_EQ(bits(x.overlap_ratio), bits(y.overlap_ratio));
+    EXPECT_EQ(x.has_other_rule, y.has_other_rule);
+    for (const auto& [e, f] : {std::pair{x.error, y.error}, std::pair{x.other_rule_error, y.other_rule_error}}) {
+      EXPECT_EQ(e.rays, f.rays);
+      EXPECT_EQ(e.hit_rays, f.hit_rays);
+      EXPECT_EQ(e.relief_only, f.relief_only);
+      EXPECT_EQ(e.reference_only, f.reference_only);
+      EXPECT_EQ(bits(e.p50), bits(f.p50));
+      EXPECT_EQ(bits(e.p90), bits(f.p90));
+      EXPECT_EQ(bits(e.p99), bits(f.p99));
+      EXPECT_EQ(bits(e.max), bits(f.max));
+    }
+  }
   EXPECT_EQ(a.options.cop, b.options.cop);
   EXPECT_EQ(a.options.max_layers, b.options.max_layers);
   EXPECT_EQ(a.surface, b.surface);
@@ -238,7 +270,12 @@ TEST_F(CcrFile, LayoutMatchesTheDocumentedSizes) {
   EXPECT_EQ(std::memcmp(b.data(), kCcrMagic, sizeof kCcrMagic), 0);
   EXPECT_EQ(getU32(b, kCcrOffsetVersion), kCcrVersion);
   const size_t h = getU32(b, kCcrOffsetHeaderSize);
-  EXPECT_EQ(h, kCcrHeaderFixedBytes + rep.options.cop.size() + rep.source_name.size());
+  EXPECT_EQ(h, kCcrHeaderFixedBytes + rep.options.cop.size() + rep.source_name.size() +
+                   rep.grid_reason.size() + rep.surface_reason.size() +
+                   kCcrTrialRecordBytes * rep.grid_trials.size());
+  ASSERT_FALSE(rep.grid_trials.empty());
+  EXPECT_EQ(getU32(b, kCcrOffsetTrialCount), rep.grid_trials.size());
+  EXPECT_EQ(getU32(b, kCcrOffsetCopString), rep.options.cop.size());
   EXPECT_EQ(getU32(b, kCcrOffsetGridN), uint32_t(rep.grid_n));
   EXPECT_EQ(getU32(b, kCcrOffsetTextureSize), uint32_t(rep.texture_size));
   EXPECT_EQ(getU32(b, kCcrOffsetCellCount), rep.cells.size());
@@ -281,6 +318,8 @@ TEST(CcrDecode, NewerAndOlderVersions) {
   putU32(b, kCcrOffsetVersion, kCcrVersion - 1);
   EXPECT_CONTAINS(decodeError(b), "older");
   EXPECT_CONTAINS(decodeError(b), "rebuild");
+  putU32(b, kCcrOffsetVersion, 3);
+  EXPECT_CONTAINS(decodeError(b), "does not record the source mesh's bounds");
   putU32(b, kCcrOffsetVersion, 2);
   EXPECT_CONTAINS(decodeError(b), "does not record the surface rule");
   putU32(b, kCcrOffsetVersion, 1);
@@ -289,7 +328,7 @@ TEST(CcrDecode, NewerAndOlderVersions) {
 
 TEST(CcrDecode, EveryTruncationIsRejected) {
   const std::string b = encodeRepresentation(smallRep());
-  ASSERT_LT(b.size(), 1500u) << "keep this file small";
+  ASSERT_LT(b.size(), 2000u) << "keep this file small";
   ASSERT_FALSE(smallRep().black_cells.empty()) << "every section present";
   for (size_t n = 0; n < b.size(); ++n) {
     SCOPED_TRACE("prefix of " + std::to_string(n) + " of " + std::to_string(b.size()) + " bytes");

@@ -55,43 +55,104 @@ void expectUsageError(F f, const std::string& needle, double seconds = 2.0) {
   EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), seconds);
 }
 
-TEST(GridSelection, StopsAtTheFirstPowerOfTwoUnderTheThreshold) {
-  // A torus in one cell is crossed up to four times by a line towards the center; finer grids
-  // separate the sheets, so the ratio falls with N and auto has to double a few times.
+TEST(GridSelection, StopsAtTheFirstPowerOfTwoMeetingTheBudget) {
+  // A torus: one cell cannot hold its hole (error at N = 1 is a tenth of the diagonal), finer
+  // grids store its surface to a texel, so the error falls with N and auto doubles a few times.
   const Mesh mesh = makeTorus(1.0f, 0.3f, 64, 32);
-  for (float threshold : {0.2f, 0.05f}) {
-    BuildOptions o = smallOptions(0);
-    o.overlap_threshold = threshold;
+  for (float budget : {0.01f, 0.002f}) {
+    BuildOptions o = smallOptions(0, 32);
+    o.error_p99 = budget;
+    o.error_disagreement = budget;
     BuildReport report;
     const Representation rep = buildRepresentation(mesh, o, device(), {}, &report);
-    ASSERT_GE(report.trials.size(), 2u) << "threshold " << threshold;
+    ASSERT_GE(report.trials.size(), 2u) << "budget " << budget;
     for (size_t k = 0; k < report.trials.size(); ++k) {
       EXPECT_EQ(report.trials[k].n, 1 << k);
+      EXPECT_EQ(report.trials[k].error.rays, kProbeRayCount);
       if (k + 1 < report.trials.size()) {
-        EXPECT_GT(report.trials[k].overlap_ratio, threshold) << "N " << report.trials[k].n;
+        EXPECT_GT(report.trials[k].error.score(budget, budget), 1.0) << "N " << report.trials[k].n;
       }
     }
-    EXPECT_LE(report.trials.back().overlap_ratio, threshold);
+    EXPECT_LE(report.trials.back().error.score(budget, budget), 1.0);
     EXPECT_EQ(rep.grid_n, report.trials.back().n);
-    EXPECT_DOUBLE_EQ(rep.stats.overlapRatio(), report.trials.back().overlap_ratio);
-    // The trial before the chosen one, built on its own, is above the threshold too.
+    EXPECT_NE(report.stop_reason.find("meets the error budget"), std::string::npos) << report.stop_reason;
+    // The file keeps the trials and the reason.
+    ASSERT_EQ(rep.grid_trials.size(), report.trials.size());
+    EXPECT_EQ(rep.grid_trials.back().error.p99, report.trials.back().error.p99);
+    EXPECT_EQ(rep.grid_reason, report.stop_reason);
+    // The trial before the chosen one, built on its own, measures the same error: over budget.
     const int previous = rep.grid_n / 2;
-    const Representation prev = buildRepresentation(mesh, smallOptions(previous), device());
-    EXPECT_GT(prev.stats.overlapRatio(), threshold) << "N " << previous;
-    RecordProperty("chosen_n_at_" + std::to_string(threshold), std::to_string(rep.grid_n));
+    BuildReport fixed;
+    buildRepresentation(mesh, smallOptions(previous, 32), device(), {}, &fixed);
+    EXPECT_EQ(fixed.trials.back().error.p99, report.trials[report.trials.size() - 2].error.p99);
+    EXPECT_GT(fixed.trials.back().error.score(budget, budget), 1.0) << "N " << previous;
+    RecordProperty("chosen_n_at_" + std::to_string(budget), std::to_string(rep.grid_n));
   }
 }
 
 TEST(GridSelection, StopsAtMaxGrid) {
   const Mesh mesh = makeTorus(1.0f, 0.3f, 64, 32);
   BuildOptions o = smallOptions(0);
-  o.overlap_threshold = 0.0f;  // a torus overlaps itself at N = 1, 2 and 4
-  o.max_grid = 6;              // not a power of two: the last N tried is 4
+  o.error_p99 = 1e-7f;  // below the maps' 16-bit quantum: never met
+  o.error_disagreement = 1e-7f;
+  o.max_grid = 6;       // not a power of two: the last N tried is 4
   BuildReport report;
   const Representation rep = buildRepresentation(mesh, o, device(), {}, &report);
   ASSERT_EQ(report.trials.size(), 3u);
   EXPECT_EQ(rep.grid_n, 4);
   EXPECT_NE(report.stop_reason.find("--max-grid"), std::string::npos) << report.stop_reason;
+}
+
+// Removes the triangles whose centroid lies within `radius` of `at`: a hole in a closed mesh.
+Mesh withHole(Mesh mesh, glm::vec3 at, float radius) {
+  std::vector<glm::uvec3> kept;
+  for (const glm::uvec3& t : mesh.triangles) {
+    const glm::vec3 c = (mesh.positions[t.x] + mesh.positions[t.y] + mesh.positions[t.z]) / 3.0f;
+    if (glm::length(c - at) > radius) kept.push_back(t);
+  }
+  mesh.triangles = std::move(kept);
+  mesh.report.boundary_edges = countEdges(mesh).boundary;
+  return mesh;
+}
+
+TEST(SurfaceRule, AutoKeepsASmallHoleSolidAndASheetTwoSided) {
+  // A sphere with a hole of a few triangles is still a solid to every ray but the few through
+  // the hole; half a sphere (a bowl) is a sheet, seen from inside through its opening.
+  const Mesh sphere = makeIcosphere(4);
+  const Mesh holed = withHole(sphere, glm::vec3(0.0f, 0.0f, 1.0f), 0.08f);
+  const Mesh bowl = withHole(sphere, glm::vec3(0.0f, 0.0f, 1.0f), 1.0f);
+  ASSERT_GT(holed.report.boundary_edges, 0);
+  ASSERT_LT(holed.report.boundary_edges, 30);
+  ASSERT_GT(bowl.report.boundary_edges, 60);
+  BuildOptions o = smallOptions(4, 32);
+  BuildReport a, b;
+  const Representation solid = buildRepresentation(holed, o, device(), {}, &a);
+  const Representation sheet = buildRepresentation(bowl, o, device(), {}, &b);
+  EXPECT_EQ(solid.surface, SurfaceRule::Solid) << solid.surface_reason;
+  EXPECT_EQ(sheet.surface, SurfaceRule::TwoSided) << sheet.surface_reason;
+  for (const BuildReport* r : {&a, &b}) {
+    EXPECT_EQ(r->chosen.rules_tried, 2);
+    ASSERT_TRUE(r->chosen.has_other_rule);
+  }
+  // The holed sphere meets the budget solid (two-sided measures about the same there). The bowl
+  // built solid is filled in where its inside is seen (p99 22% of the diagonal at N = 4, T = 32);
+  // two-sided it is ten times closer (2.2%: the sheet's rim, results/open_meshes).
+  EXPECT_LE(a.chosen.error.score(o.error_p99, o.error_disagreement), 1.0) << solid.surface_reason;
+  EXPECT_GT(b.chosen.other_rule_error.p99, 5.0f * b.chosen.error.p99) << sheet.surface_reason;
+  EXPECT_NE(solid.surface_reason.find("solid meets the budget"), std::string::npos) << solid.surface_reason;
+  EXPECT_NE(sheet.surface_reason.find("two-sided measured better"), std::string::npos) << sheet.surface_reason;
+  // Forced, the rule is the one asked for, one rule tried.
+  o.surface = SurfaceRule::TwoSided;
+  BuildReport c;
+  EXPECT_EQ(buildRepresentation(holed, o, device(), {}, &c).surface, SurfaceRule::TwoSided);
+  EXPECT_EQ(c.chosen.rules_tried, 1);
+  // A closed mesh is built solid without trying the other rule.
+  o.surface = SurfaceRule::Auto;
+  BuildReport d;
+  const Representation closed = buildRepresentation(sphere, o, device(), {}, &d);
+  EXPECT_EQ(closed.surface, SurfaceRule::Solid);
+  EXPECT_EQ(d.chosen.rules_tried, 1);
+  EXPECT_EQ(closed.surface_reason, "closed mesh (no boundary edges)");
 }
 
 TEST(Refusal, BadOptions) {
@@ -101,8 +162,11 @@ TEST(Refusal, BadOptions) {
                    "--tex 2048");
   expectUsageError([&] { buildRepresentation(mesh, smallOptions(-1), device()); }, "--grid -1");
   BuildOptions o = smallOptions(1);
-  o.overlap_threshold = 1.5f;
-  expectUsageError([&] { buildRepresentation(mesh, o, device()); }, "--overlap-threshold");
+  o.error_p99 = 1.5f;
+  expectUsageError([&] { buildRepresentation(mesh, o, device()); }, "--error-budget");
+  o = smallOptions(1);
+  o.error_disagreement = 0.0f;
+  expectUsageError([&] { buildRepresentation(mesh, o, device()); }, "--error-budget");
   o = smallOptions(1);
   o.cop = "median";
   expectUsageError([&] { buildRepresentation(mesh, o, device()); }, "--cop 'median'");

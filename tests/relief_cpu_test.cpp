@@ -265,20 +265,20 @@ TEST(ReliefCpu, SeveralCrossingsPerTexelRemoveGhostSurfaces) {
 // A closed sphere with one triangle taken out: a hole far smaller than a cell. The flood fill
 // cannot leak through it, the cells around it stay G, and the status of their face points comes
 // from the orientation of the crossings, not from parity (FINDINGS.md section 4), so the relief
-// still agrees with Embree everywhere but through the hole itself, built as a solid (and as
-// `--surface auto` builds it, two-sided, since the mesh has boundary edges).
+// still agrees with Embree everywhere but through the hole itself, built as a solid, two-sided,
+// and as `--surface auto` builds it: solid, which meets the error budget (construction.h).
 TEST(ReliefCpu, ASmallHoleDoesNotSpoilTheSolid) {
   static EmbreeDevice device;
   Mesh mesh = makeIcosphere(5, 1.0f);
   mesh.triangles.erase(mesh.triangles.begin() + 100);
   mesh.report.boundary_edges = 3;  // as loadMesh counts them
-  for (SurfaceRule surface : {SurfaceRule::Solid, SurfaceRule::Auto}) {
+  for (SurfaceRule surface : {SurfaceRule::Solid, SurfaceRule::TwoSided, SurfaceRule::Auto}) {
     SCOPED_TRACE(surfaceRuleName(surface));
     BuildOptions o;
     o.grid = 4;
     o.surface = surface;
     const Representation rep = buildRepresentation(mesh, o, device);
-    EXPECT_EQ(rep.surface, surface == SurfaceRule::Auto ? SurfaceRule::TwoSided : SurfaceRule::Solid);
+    EXPECT_EQ(rep.surface, surface == SurfaceRule::Auto ? SurfaceRule::Solid : surface) << rep.surface_reason;
     // Measured with both rules: every ray agrees, error p99 5.0e-5 (primary) and 2.1e-5 (inside
     // legs) of the diagonal. Bounds: one ray in a thousand (inside legs may leave through the hole
     // in the mesh but never through the relief's solid), 4x the p99.

@@ -79,7 +79,8 @@ inline Representation makeSyntheticRepresentation(uint32_t seed, int grid_n, int
   rep.options.grid = 0;
   rep.options.texture_size = texture_size;
   rep.options.max_grid = 32;
-  rep.options.overlap_threshold = 0.0625f;
+  rep.options.error_p99 = 0.0625f;
+  rep.options.error_disagreement = 0.03125f;
   rep.options.cop = "centroid";
   rep.options.max_layers = 3;
   rep.stats.source_faces = 16500;
@@ -91,6 +92,26 @@ inline Representation makeSyntheticRepresentation(uint32_t seed, int grid_n, int
   rep.stats.sampling_seconds = 1.5;
   rep.source_name = "synthetic mesh.ply";
   rep.source_hash = 0x0123456789abcdefull ^ seed;
+  rep.source_bounds.lo = glm::vec3(-1.0f, -0.5f, -0.25f);
+  rep.source_bounds.hi = glm::vec3(1.0f, 0.5f + 0.001f * float(seed), 0.25f);
+  rep.grid_reason = "N = 2 meets the error budget (synthetic)";
+  rep.surface_reason = "open mesh (6 boundary edges): solid measured better";
+  for (int n : {1, 2}) {
+    GridTrialRecord t;
+    t.n = n;
+    t.surface = n == 1 ? SurfaceRule::TwoSided : SurfaceRule::Solid;
+    t.rules_tried = 2;
+    t.grey_cells = uint32_t(n * n);
+    t.interior_grey_cells = uint32_t(n - 1);
+    t.domain_faces = uint32_t(3 * n);
+    t.map_bytes = 40960ull * uint64_t(n);
+    t.truncated_lines = uint64_t(n) + seed;
+    t.overlap_ratio = 0.125f / float(n);
+    t.error = {131072, 50000 + seed, 17, uint64_t(n), 1e-5f, 2e-4f, 6e-4f / float(n), 0.5f};
+    t.has_other_rule = true;
+    t.other_rule_error = {131072, 51000, 400, 3, 2e-5f, 3e-4f, 9e-3f, 0.75f};
+    rep.grid_trials.push_back(t);
+  }
   return rep;
 }
 

@@ -126,12 +126,11 @@ void runBuild(BuildArgs& a) {
   hooks.onSampling = [&](size_t done, size_t total) { bar.update(done, total); };
   hooks.onGridDone = [&](const GridTrial& t) {
     bar.finish();
-    if (!autoGrid) return;
     std::printf(
-        "  N = %-4d %7zu G cells %8zu domain faces  overlap %6.2f%%  (cells %.3f s, "
-        "sampling %.3f s)\n",
-        t.n, t.grey_cells, t.domain_faces, 100.0 * t.overlap_ratio, t.cells_seconds,
-        t.sampling_seconds);
+        "  N = %-4d %-9s %7u G cells %8u domain faces  %-40s  overlap %6.2f%%  (cells %.3f s, "
+        "sampling %.3f s, probes %.3f s)\n",
+        t.n, surfaceRuleName(t.surface), t.grey_cells, t.domain_faces, t.error.describe().c_str(),
+        100.0 * double(t.overlap_ratio), t.cells_seconds, t.sampling_seconds, t.probe_seconds);
     std::fflush(stdout);
   };
 
@@ -142,13 +141,11 @@ void runBuild(BuildArgs& a) {
   std::printf("%s\n", formatLoadReport(mesh.report).c_str());
   // The GPU sampler settles an empty line's face point by its cell's CoP, which only case 6's
   // lines all reach: it has no two-sided rule for external faces (sampling.h sampleMaps).
-  if (onGpu && resolveSurfaceRule(a.options.surface, mesh) == SurfaceRule::TwoSided) {
-    if (a.options.surface == SurfaceRule::TwoSided)
-      throw Error(ExitCode::Usage, "--sampler gpu has no two-sided rule; use --sampler cpu for --surface two-sided.");
-    std::printf("--sampler gpu has no two-sided rule: the open mesh is built --surface solid "
-                "(--sampler cpu builds it two-sided)\n");
-    a.options.surface = SurfaceRule::Solid;
-  }
+  if (onGpu && a.options.surface == SurfaceRule::TwoSided)
+    throw Error(ExitCode::Usage, "--sampler gpu has no two-sided rule; use --sampler cpu for --surface two-sided.");
+  if (onGpu && a.options.surface == SurfaceRule::Auto && mesh.report.boundary_edges > 0)
+    std::printf("--sampler gpu has no two-sided rule: the open mesh is built solid "
+                "(--sampler cpu tries both rules)\n");
   std::optional<GlContext> context;
   std::optional<GpuSampler> gpu;
   if (onGpu) {
@@ -169,16 +166,18 @@ void runBuild(BuildArgs& a) {
   BuildReport report;
   if (autoGrid)
     std::printf(
-        "choosing the grid size: doubling N while the overlap ratio is above %.2f%% "
-        "(up to N = %d)\n",
-        100.0 * a.options.overlap_threshold, a.options.max_grid);
+        "choosing the grid size: doubling N until the stored surface meets the error budget on "
+        "%zu probe rays: p99 position error <= %.3f%% of the diagonal, <= %.3f%% of rays hitting "
+        "only one surface (up to N = %d)\n",
+        kProbeRayCount, 100.0 * double(a.options.error_p99), 100.0 * double(a.options.error_disagreement),
+        a.options.max_grid);
   std::fflush(stdout);
   Representation rep = buildRepresentation(mesh, a.options, device, hooks, &report);
   bar.finish();
   recordSourceFile(rep, a.mesh, sourceHash.get());
   saveRepresentation(rep, a.out);
 
-  const GridTrial& t = report.trials.back();
+  const GridTrial& t = report.chosen;
   const std::string tex = std::to_string(rep.texture_size) + "x" + std::to_string(rep.texture_size);
   std::printf("\n%-22s %8s %5s %8s %8s %9s %10s %10s %9s %9s %8s\n", "model", "faces", "N",
               "G cells", "domain", "texture", "distance", "all maps", "cells", "sampling",
@@ -188,7 +187,7 @@ void runBuild(BuildArgs& a) {
               rep.cells.size(), rep.layer_count, tex.c_str(),
               formatBytes(rep.distanceBytes()).c_str(), formatBytes(rep.mapBytes()).c_str(),
               t.cells_seconds, t.sampling_seconds, 100.0 * rep.stats.overlapRatio());
-  std::printf("\ngrid: %s (%zu of the G cells interior, case 6); projections: --cop %s\n",
+  std::printf("\ngrid: %s (%u of the G cells interior, case 6); projections: --cop %s\n",
               report.stop_reason.c_str(), t.interior_grey_cells, rep.options.cop.c_str());
   // The layers per face (README "The representation"): how many faces needed each count.
   std::vector<uint64_t> faces(size_t(kMaxCrossingLayers) + 1, 0);
@@ -222,20 +221,19 @@ void runBuild(BuildArgs& a) {
                 report.scene_seconds, device.describe().c_str(), traceCallName(hooks.call),
                 report.total_seconds);
   }
+  std::printf("probe rays through the mesh %.3f s (once), through the maps %.3f s (every N tried)\n",
+              report.probe_seconds, [&] {
+                double s = 0;
+                for (const GridTrial& g : report.trials) s += g.probe_seconds;
+                return s;
+              }());
   if (t.truncated_lines > 0)
     std::printf(
         "warning: %llu texel lines cross the surface more than %d times; only the "
         "first %d crossings were counted\n",
         static_cast<unsigned long long>(t.truncated_lines), kMaxCrossingsPerLine,
         kMaxCrossingsPerLine);
-  if (mesh.report.boundary_edges > 0 && rep.surface == SurfaceRule::Solid)
-    std::printf(
-        "warning: the mesh is open (%lld boundary edges) but built --surface solid, so "
-        "surfaces seen from their back side will be wrong\n",
-        static_cast<long long>(mesh.report.boundary_edges));
-  else if (mesh.report.boundary_edges > 0)
-    std::printf("the mesh is open (%lld boundary edges): surface two-sided (a sheet hit from either side)\n",
-                static_cast<long long>(mesh.report.boundary_edges));
+  std::printf("surface %s: %s\n", surfaceRuleName(rep.surface), rep.surface_reason.c_str());
   std::error_code ec;
   const auto size = std::filesystem::file_size(a.out, ec);
   std::printf("wrote %s (%s)\n", a.out.c_str(), ec ? "?" : formatBytes(size).c_str());

@@ -72,6 +72,34 @@ std::array<bool, kFaceCount> faceFlags(uint32_t mask) {
 
 nlohmann::json vecJson(const glm::vec3& v) { return nlohmann::json::array({v.x, v.y, v.z}); }
 
+nlohmann::json errorJson(const MeasuredError& e) {
+  return {{"rays", e.rays},           {"hit_rays", e.hit_rays},     {"relief_only", e.relief_only},
+          {"reference_only", e.reference_only}, {"disagreement", e.disagreement()},
+          {"p50", e.p50},             {"p90", e.p90},               {"p99", e.p99},
+          {"max", e.max}};
+}
+
+nlohmann::json trialsJson(const Representation& rep) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const GridTrialRecord& t : rep.grid_trials) {
+    nlohmann::json j = {{"n", t.n},
+                        {"surface", surfaceRuleName(t.surface)},
+                        {"rules_tried", t.rules_tried},
+                        {"grey_cells", t.grey_cells},
+                        {"interior_grey_cells", t.interior_grey_cells},
+                        {"domain_faces", t.domain_faces},
+                        {"map_bytes", t.map_bytes},
+                        {"overlap_ratio", t.overlap_ratio},
+                        {"truncated_lines", t.truncated_lines},
+                        {"error", errorJson(t.error)},
+                        {"score", t.error.score(rep.options.error_p99, rep.options.error_disagreement)}};
+    if (t.has_other_rule) j["other_rule_error"] = errorJson(t.other_rule_error);
+    out.push_back(std::move(j));
+  }
+  return out;
+}
+
+
 struct Summary {
   uint64_t file_bytes = 0;
   uint64_t distance_bytes = 0;    // the paper's "Total size": 2 bytes per distance texel
@@ -148,12 +176,18 @@ nlohmann::json infoJson(const Representation& rep, const Summary& s, const std::
       {"bbox_max", vecJson(s.bbox_max)},
       {"cell_size", rep.cell_size},
       {"cases", cases},
-      {"source", {{"name", rep.source_name}, {"fnv1a64", hex64(rep.source_hash)}}},
+      {"source",
+       {{"name", rep.source_name},
+        {"fnv1a64", hex64(rep.source_hash)},
+        {"bounds_min", vecJson(rep.source_bounds.lo)},
+        {"bounds_max", vecJson(rep.source_bounds.hi)}}},
+      {"grid_choice", {{"reason", rep.grid_reason}, {"trials", trialsJson(rep)}}},
+      {"surface_choice", {{"rule", surfaceRuleName(rep.surface)}, {"reason", rep.surface_reason}}},
       {"options",
        {{"grid", rep.options.grid},
         {"texture_size", rep.options.texture_size},
         {"max_grid", rep.options.max_grid},
-        {"overlap_threshold", rep.options.overlap_threshold},
+        {"error_budget", {{"p99", rep.options.error_p99}, {"disagreement", rep.options.error_disagreement}}},
         {"max_layers", rep.options.max_layers},
         {"cop", rep.options.cop},
         {"surface", surfaceRuleName(rep.surface)}}},
@@ -239,10 +273,17 @@ void printText(const Representation& rep, const Summary& s, const std::string& p
               static_cast<unsigned long long>(s.status_rules[2]),
               static_cast<unsigned long long>(s.status_rules[3]));
   const std::string grid = rep.options.grid == 0 ? "auto" : std::to_string(rep.options.grid);
-  std::printf("options        --grid %s --tex %d --max-grid %d --overlap-threshold %g --max-layers %d "
+  std::printf("options        --grid %s --tex %d --max-grid %d --error-budget %g,%g --max-layers %d "
               "--cop %s --surface %s\n",
-              grid.c_str(), rep.options.texture_size, rep.options.max_grid, rep.options.overlap_threshold,
-              rep.options.max_layers, rep.options.cop.c_str(), surfaceRuleName(rep.surface));
+              grid.c_str(), rep.options.texture_size, rep.options.max_grid, double(rep.options.error_p99),
+              double(rep.options.error_disagreement), rep.options.max_layers, rep.options.cop.c_str(),
+              surfaceRuleName(rep.surface));
+  std::printf("grid choice    %s\n", rep.grid_reason.c_str());
+  for (const GridTrialRecord& t : rep.grid_trials)
+    std::printf("               N = %-4d %-9s %7u G cells  %s%s\n", t.n, surfaceRuleName(t.surface),
+                t.grey_cells, t.error.describe().c_str(),
+                t.has_other_rule ? ("; the other rule " + t.other_rule_error.describe()).c_str() : "");
+  std::printf("surface        %s: %s\n", surfaceRuleName(rep.surface), rep.surface_reason.c_str());
   std::printf(
       "build timings  not stored (they vary between runs; the file is byte-identical for the same input)\n");
   if (!with_cells) return;

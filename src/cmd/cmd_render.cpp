@@ -51,12 +51,12 @@ struct RenderArgs {
   std::string maps = "buffers";
 };
 
-// Frames standard views like trace-ref does: on the source mesh's bounds when the mesh is given,
-// else on the G cells' boxes (the .ccr file does not store the mesh's bounds; the G cells hold
-// the surface, so their union is within a cell of them). For pixel-exact comparisons pass
-// trace-ref's camera.json with --camera.
+// Frames standard views exactly as trace-ref does: on the source mesh's bounds, which the model
+// stores (format 4); --mesh gives them for a model built from another file. A representation
+// made in memory without them (tests) falls back to its G cells' boxes.
 Bounds3 viewBounds(const RenderArgs& a, const Representation& rep) {
   if (!a.mesh.empty()) return loadMesh(a.mesh).bounds;
+  if (!rep.source_bounds.empty()) return rep.source_bounds;
   Bounds3 b;
   const uint32_t n = uint32_t(rep.grid_n);
   for (const GreyCellRecord& c : rep.cells) {
@@ -286,8 +286,8 @@ void registerRender(CLI::App& app) {
   sub->add_option("-o,--output", args->out, "Output folder")->required();
   addRenderOptions(*sub, args->render);
   sub->add_option("--mesh", args->mesh,
-                  "Source mesh: frame --view on its bounds exactly as trace-ref does (without it, "
-                  "on the G cells' boxes)");
+                  "Frame --view on this mesh's bounds instead of the source bounds the model "
+                  "stores (for a model built from another file)");
   addReliefCliOptions(*sub, args->relief);
   sub->add_option("--gpu-maps", args->maps,
                   "Where the GPU keeps the maps: buffers (faster on llvmpipe) or textures")

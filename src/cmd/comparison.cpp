@@ -100,6 +100,7 @@ nlohmann::json meshJson(const Comparison& c) {
           {"faces", c.mesh().faceCount()},
           {"bbox_diagonal", c.diagonal()},
           {"boundary_edges", c.mesh().report.boundary_edges},
+          {"geometry_bytes", c.mesh().geometryBytes()},
           {"inconsistent_edges", c.mesh().report.inconsistent_edges}};
 }
 
@@ -116,6 +117,8 @@ nlohmann::json modelJson(const Representation& rep, const std::string& model_pat
           {"distance_bytes", rep.distanceBytes()},
           {"max_layers", rep.options.max_layers},
           {"surface", surfaceRuleName(rep.surface)},
+          {"surface_reason", rep.surface_reason},
+          {"grid_reason", rep.grid_reason},
           {"extra_layers", rep.extra_layers},
           {"crossings_beyond_layers", rep.stats.crossings_beyond_layers},
           {"orientation_breaks", rep.stats.orientation_breaks},

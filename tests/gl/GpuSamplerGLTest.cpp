@@ -350,11 +350,14 @@ TEST_F(GpuSamplerGLTest, AgreesWithTheCpuSamplerOnFandisk) {
   expectAgreement(compareOnGrid(context(), mesh, 4, 64), "fandisk N = 4");
 }
 
-// The overlap ratio drives --grid auto; with the GPU sampler it comes from the stencil counts.
+// The error measured on probe rays drives --grid auto (Embree traces the probes through the mesh
+// whoever samples the maps); the GPU sampler's maps measure as the CPU sampler's, so auto stops at
+// the same N. The overlap ratio, still reported, comes from the stencil counts.
 TEST_F(GpuSamplerGLTest, AutoGridChoosesTheSameSize) {
   const Mesh mesh = makeTorus(1.0f, 0.2f, 64, 32);
   BuildOptions o;
   o.texture_size = 16;
+  o.max_layers = 1;  // the GPU sampler's single layer (the paper's maps)
   BuildReport cpuReport, gpuReport;
   const Representation cpu = buildRepresentation(mesh, o, embreeDevice(), {}, &cpuReport);
   GpuSampler sampler(context(), mesh);
@@ -365,21 +368,30 @@ TEST_F(GpuSamplerGLTest, AutoGridChoosesTheSameSize) {
   const Representation gpu = buildRepresentation(mesh, o, embreeDevice(), hooks, &gpuReport);
   EXPECT_EQ(gpu.grid_n, cpu.grid_n);
   ASSERT_EQ(gpuReport.trials.size(), cpuReport.trials.size());
-  for (size_t i = 0; i < cpuReport.trials.size(); ++i)
+  for (size_t i = 0; i < cpuReport.trials.size(); ++i) {
     EXPECT_NEAR(gpuReport.trials[i].overlap_ratio, cpuReport.trials[i].overlap_ratio, 0.01)
         << "N = " << cpuReport.trials[i].n;
-  EXPECT_EQ(gpuReport.scene_seconds, 0.0) << "no Embree scene with another sampler";
+    // The two samplers' maps differ on about 0.01% of the texels (results/sampler/): the p99
+    // within a quarter, the disagreeing rays within a tenth of a point.
+    EXPECT_NEAR(gpuReport.trials[i].error.p99, cpuReport.trials[i].error.p99,
+                0.25 * cpuReport.trials[i].error.p99) << "N = " << cpuReport.trials[i].n;
+    EXPECT_NEAR(gpuReport.trials[i].error.disagreement(), cpuReport.trials[i].error.disagreement(), 1e-3)
+        << "N = " << cpuReport.trials[i].n;
+  }
   EXPECT_EQ(gpu.layer_count, cpu.layer_count);
   ASSERT_EQ(gpu.cells.size(), cpu.cells.size());
   uint64_t crossings = 0;
   for (const GreyCellRecord& c : gpu.cells) crossings += c.crossings;
   EXPECT_EQ(crossings, gpu.stats.crossings);
-  // The GPU sampler has no two-sided rule: an open mesh is refused unless built as a solid.
+  // The GPU sampler has no two-sided rule: an open mesh is built solid by auto (and says why),
+  // refused when two-sided is asked for.
   Mesh open = mesh;
   open.report.boundary_edges = 4;
+  const Representation autoOpen = buildRepresentation(open, o, embreeDevice(), hooks);
+  EXPECT_EQ(autoOpen.surface, SurfaceRule::Solid);
+  EXPECT_NE(autoOpen.surface_reason.find("no two-sided rule"), std::string::npos) << autoOpen.surface_reason;
+  o.surface = SurfaceRule::TwoSided;
   EXPECT_THROW(buildRepresentation(open, o, embreeDevice(), hooks), Error);
-  o.surface = SurfaceRule::Solid;
-  EXPECT_EQ(buildRepresentation(open, o, embreeDevice(), hooks).surface, SurfaceRule::Solid);
 }
 
 // Several draws (a small framebuffer budget) give the same maps as one.

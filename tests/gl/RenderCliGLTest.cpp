@@ -124,5 +124,27 @@ TEST(RenderCliGLTest, BadArgumentsAreUsageOrInputErrors) {
   }
 }
 
+TEST(RenderCliGLTest, AStandardViewFramesTheSourceBoundsAsTraceRefDoes) {
+  // An elongated box: its grid's cube, and the G cells' boxes, reach far past its bounds in y and
+  // z, so framing anything but the mesh's own bounds gives another camera.
+  TempDir dir;
+  saveMesh(makeBox(glm::vec3(-1.0f, -0.2f, -0.1f), glm::vec3(1.0f, 0.2f, 0.1f), 4), dir.file("bar.off"));
+  const std::string mesh = shellQuote(dir.file("bar.off"));
+  const std::string model = shellQuote(dir.file("bar.ccr"));
+  test::CommandResult r = runCommand(cli() + " build " + mesh + " -o " + model + " --grid 2 --tex 16", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  auto camera = [&](const std::string& out) {
+    return nlohmann::json::parse(test::readFile((std::filesystem::path(dir.file(out)) / "camera.json").string()));
+  };
+  for (int view : {3, 11}) {
+    const std::string v = " --view " + std::to_string(view) + " --size 16x12";
+    r = runCommand(cli() + " trace-ref " + mesh + " -o " + shellQuote(dir.file("ref")) + v, dir);
+    ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+    r = runCommand(cli() + " render " + model + " -o " + shellQuote(dir.file("relief")) + v, dir);
+    ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+    EXPECT_EQ(camera("ref"), camera("relief")) << "view " << view;
+  }
+}
+
 }  // namespace
 }  // namespace cr
