@@ -270,6 +270,16 @@ CR_CPU_GPU bool skipOnSurface(ReliefParams P, SkipSample s, float band) {
   return g * abs(dot(n, s.dir)) / len < band;
 }
 
+// relief_trace.glsl's reliefOnStartSheet for a skip sample: on the stored surface and not on a
+// sheet that faces the ray.
+CR_CPU_GPU bool skipOnStartSheet(ReliefParams P, SkipSample s, float band, vec3 d, float leaving) {
+  if (!skipOnSurface(P, s, band)) {
+    return false;
+  }
+  vec3 n = reliefStoredNormal(s.crossingLayer, s.uv, P.mapSize);
+  return leaving * dot(d, n) >= 0.0f;
+}
+
 CR_CPU_GPU SkipSample skipNoSample() {
   SkipSample s;
   s.inside = false;
@@ -411,6 +421,7 @@ CR_CPU_GPU ReliefHit traceReliefSkip(ReliefParams P, vec3 o, vec3 d, float tmin,
       inStartBand = true;
     }
     maySelfHit = !fromOutside && cur.mapped && !inStartBand;
+    float leaving = state ? -1.0f : 1.0f;
 
     // The start band: samples at the lattice points while they lie on the surface the ray
     // leaves. The first point off it is compared in the search below (`pending`).
@@ -434,7 +445,7 @@ CR_CPU_GPU ReliefHit traceReliefSkip(ReliefParams P, vec3 o, vec3 d, float tmin,
         next.inside = next.s.inside;
       }
       h.samples += next.mapped ? 1.0f : 0.0f;
-      bool on = next.mapped && skipOnSurface(P, next.s, band);
+      bool on = next.mapped && skipOnStartSheet(P, next.s, band, d, leaving);
       if (P.twoSided && next.cell != cur.cell) {
         // Two-sided, the state starts afresh in each cell (relief_trace.glsl).
         if (on) {

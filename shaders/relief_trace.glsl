@@ -226,6 +226,24 @@ CR_CPU_GPU bool reliefOnSurface(ReliefParams P, ReliefSample s, float band) {
   return g * abs(dot(n, s.lineDir)) < band;
 }
 
+// A start-band sample on the sheet the ray leaves: on the stored surface (reliefOnSurface), its
+// nearest stored crossing not facing the ray. The band is there for the surface the ray leaves;
+// another sheet within the band of the ray (a crevice, a crease, the far side of a thin part) faces
+// the ray where the ray goes to meet it, and the band ends there so that the search sees it (it
+// walked through it before: 2/3 of the misses and late hits of reflected rays that Embree hits
+// farther than 0.26% of the diagonal away, armadillo). On the sheet the ray leaves, the ray's
+// cosine with the stored normal is its leaving cosine, >= 0 by the start rule; a tolerance for the
+// stored normal's error along the sheet measured no better (0.05 and -0.05 on six meshes: the same
+// disagreements within 5%; 0.1 and 0.2 worse). `leaving` is +1 where the ray leaves to the
+// outside, -1 to the inside.
+CR_CPU_GPU bool reliefOnStartSheet(ReliefParams P, ReliefSample s, float band, vec3 d, float leaving) {
+  if (!reliefOnSurface(P, s, band)) {
+    return false;
+  }
+  vec3 n = reliefStoredNormal(s.crossingLayer, s.uv, P.mapSize);
+  return leaving * dot(d, n) >= 0.0f;
+}
+
 CR_CPU_GPU ReliefHit reliefMiss() {
   ReliefHit h;
   h.hit = false;
@@ -276,6 +294,8 @@ CR_CPU_GPU ReliefHit traceRelief(ReliefParams P, vec3 o, vec3 d, float tmin, flo
     state = dot(d, reliefStoredNormal(s.crossingLayer, s.uv, P.mapSize)) < 0.0f;
     inStartBand = true;
   }
+  // The side the ray leaves to, as the sign of its direction against a sheet's outward normal.
+  float leaving = state ? -1.0f : 1.0f;
   // A ray that starts in a G cell off the stored surface by its own line's measure may still start
   // on the surface (a secondary ray whose origin's line does not see the sheet it leaves): a first
   // crossing within the band of the origin is then that surface, and the search goes on past it
@@ -308,7 +328,7 @@ CR_CPU_GPU ReliefHit traceRelief(ReliefParams P, vec3 o, vec3 d, float tmin, flo
       // Two-sided (an open surface): inside and outside are only the two sides of the sheets in
       // one cell, so the state starts afresh in every cell the ray enters, from its first sample
       // there (or from the stored normal, where the ray is still leaving the surface it started on).
-      if (inStartBand && reliefOnSurface(P, sn, band)) {
+      if (inStartBand && reliefOnStartSheet(P, sn, band, d, leaving)) {
         state = dot(d, reliefStoredNormal(sn.crossingLayer, sn.uv, P.mapSize)) < 0.0f;
       } else {
         inStartBand = false;
@@ -319,7 +339,7 @@ CR_CPU_GPU ReliefHit traceRelief(ReliefParams P, vec3 o, vec3 d, float tmin, flo
       continue;
     }
     if (inStartBand) {
-      if (reliefOnSurface(P, sn, band)) {
+      if (reliefOnStartSheet(P, sn, band, d, leaving)) {
         tPrev = tNext;
         s = sn;
         continue;

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 #include <functional>
+#include <limits>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -356,6 +357,74 @@ TEST(ReliefCpu, SecondaryRaysLeaveTheSurfaceTheyStartOn) {
   EXPECT_GE(inside.agreement(), 0.999);
   EXPECT_GE(inside.closeFraction(), 0.998);
   EXPECT_LE(inside.quantile(0.99), 2e-3);
+}
+
+// A sheet within the start band of a secondary ray is no part of the surface the ray leaves: two
+// slabs with a gap of 0.6 of the band (relief_trace.glsl kReliefStartBandTexels), rays from the
+// lower slab's top face across the gap at 20 to 70 degrees of elevation must hit the upper slab's
+// bottom face where the slab method says. The origins keep a quarter of the slabs' width from
+// their side walls, so that the sheet met is the one across the gap. A band that takes every
+// sample near a stored crossing as the surface left (the rule before reliefOnStartSheet) walks
+// through that face: measured, both searches then hit up to 1.65 gaps past it; with the rule,
+// 0.010 (skip) and 0.013 (linear) gaps off at most.
+TEST(ReliefCpu, SecondaryRaysMeetASheetWithinTheirStartBand) {
+  BuildOptions options;
+  options.grid = 2;
+  const int T = options.texture_size;
+  const float cell = 0.5f;  // the two slabs' bounds are the unit cube
+  const float band = 2.0f * cell / float(T);
+  const float gap = 0.6f * band, top = 0.45f;
+  Mesh mesh;
+  for (const auto& [lo, hi] : {std::pair{glm::vec3(0.0f), glm::vec3(1.0f, 1.0f, top)},
+                               std::pair{glm::vec3(0.0f, 0.0f, top + gap), glm::vec3(1.0f)}}) {
+    const Mesh b = makeBox(lo, hi, 4);
+    const uint32_t base = uint32_t(mesh.positions.size());
+    mesh.positions.insert(mesh.positions.end(), b.positions.begin(), b.positions.end());
+    mesh.normals.insert(mesh.normals.end(), b.normals.begin(), b.normals.end());
+    mesh.colors.insert(mesh.colors.end(), b.colors.begin(), b.colors.end());
+    for (const glm::uvec3& t : b.triangles) mesh.triangles.push_back(t + glm::uvec3(base));
+  }
+  computeBounds(mesh);
+  static EmbreeDevice device;
+  const Representation rep = buildRepresentation(mesh, options, device);
+  ASSERT_EQ(rep.grid_n, 2);
+  ASSERT_NEAR(rep.cell_size, cell, 0.05f * cell);
+  std::vector<Ray> rays;
+  std::mt19937 rng(14);
+  std::uniform_real_distribution<float> pos(0.25f, 0.75f), azimuth(0.0f, 6.2831853f),
+      elevation(0.35f, 1.22f);
+  for (int i = 0; i < 400; ++i) {
+    const float phi = azimuth(rng), el = elevation(rng);
+    Ray r;
+    r.o = offsetRayOrigin(glm::vec3(pos(rng), pos(rng), top), glm::vec3(0.0f, 0.0f, 1.0f));
+    r.d = glm::vec3(std::cos(el) * std::cos(phi), std::cos(el) * std::sin(phi), std::sin(el));
+    r.tmin = 0.0f;
+    r.tmax = std::numeric_limits<float>::infinity();
+    rays.push_back(r);
+  }
+  for (ReliefSearch search : {ReliefSearch::Skip, ReliefSearch::Linear}) {
+    SCOPED_TRACE(reliefSearchName(search));
+    ReliefSearchOptions so;
+    so.search = search;
+    ReliefCpuBackend relief(rep, so);
+    std::vector<Hit> hits(rays.size());
+    relief.trace(rays, hits, BatchHints{});
+    float worst = 0.0f;
+    size_t missed = 0;
+    for (size_t i = 0; i < rays.size(); ++i) {
+      if (!hits[i].hit) {
+        ++missed;
+        continue;
+      }
+      const float expected = (top + gap - rays[i].o.z) / rays[i].d.z;
+      worst = std::max(worst, std::abs(hits[i].t - expected) * rays[i].d.z / gap);
+    }
+    RecordProperty(std::string(reliefSearchName(search)) + "_worst_gaps", std::to_string(worst));
+    EXPECT_EQ(missed, 0u);
+    // The hit's height within 5% of the gap (0.03 of the band, 0.06 texels): the distance
+    // quantum and the refinement are far below it, a face walked through far above it.
+    EXPECT_LE(worst, 0.05f);
+  }
 }
 
 }  // namespace

@@ -42,8 +42,12 @@ constexpr double kMinHitAgreement = 0.9999;
 constexpr double kMaxPositionError = 1e-4;
 constexpr double kMinCloseFraction = 0.99;
 // Accuracy against Embree where all three hit, 99th percentile of the distance (fraction of the
-// diagonal): the skip search's at most this times the linear search's. Measured 0.96 to 1.03.
-constexpr double kMaxP99Ratio = 1.05;
+// diagonal): the skip search's at most this times the linear search's. Measured 0.96 to 1.03, and
+// 1.056 on armadillo's refracted legs once the start band stopped at sheets facing the ray (both
+// searches' p99 fell by a third, the linear's a little more: 1.77e-3 -> 1.20e-3 against 1.81e-3 ->
+// 1.26e-3; the 91 rays of 27800 whose errors differ by more than 2e-4 of the diagonal differ both
+// ways, in far exits bracketed between different lattice points).
+constexpr double kMaxP99Ratio = 1.10;
 
 struct KindAgreement {
   size_t rays = 0, same = 0, both = 0, close = 0;

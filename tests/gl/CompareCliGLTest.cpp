@@ -205,12 +205,15 @@ TEST(CompareCliGLTest, TheProjectGateFailsOnADegradedBuild) {
 
 // A mild degradation fails too: maps of 56^2 texels instead of 64^2. With the thresholds at the
 // measured values plus their margins (results/gate.json) this fails 7 checks, among them bunny00's
-// refracted rays' p99 (15% over) that the earlier, looser thresholds let pass (they failed 1).
+// refracted rays' p99 that the earlier, looser thresholds let pass (they failed 1), and since the
+// start band stops at sheets facing the ray (issue 14), the same-rays reflections' agreement on
+// bunny00 and p99 on refined_elephant (31% over).
 TEST(CompareCliGLTest, TheProjectGateFailsOnAMildDegradation) {
   const test::CommandResult r = runProjectGate("--tex 56");
   EXPECT_EQ(r.exit_code, int(ExitCode::GateFailed)) << r.out << r.err;
   EXPECT_TRUE(contains(r.err, "bunny00 refracted_same_rays max_position_p99")) << r.err;
-  EXPECT_TRUE(contains(r.err, "bunny00 reflected_same_rays max_position_p99")) << r.err;
+  EXPECT_TRUE(contains(r.err, "bunny00 reflected_same_rays min_hit_agreement")) << r.err;
+  EXPECT_TRUE(contains(r.err, "refined_elephant reflected_same_rays max_position_p99")) << r.err;
 }
 
 // The gate guards the search's speed too: the linear search (the one the skip search replaced)
