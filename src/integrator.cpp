@@ -23,6 +23,19 @@ glm::vec3 reflectDirection(const glm::vec3& d, const glm::vec3& n) {
   return d - 2.0f * glm::dot(d, n) * n;
 }
 
+glm::vec3 validReflection(const glm::vec3& d, const glm::vec3& ng, const glm::vec3& ns) {
+  const glm::vec3 r = glm::normalize(reflectDirection(d, ns));
+  const float floor = std::min(0.9f * -glm::dot(d, ng), kMinReflectionCosine);
+  const float c = glm::dot(r, ng);
+  if (c >= floor) return r;
+  // Into the tangent plane, then lifted to the floor's cosine: the reflection closest to the
+  // mirror one that leaves the triangle it starts on.
+  const glm::vec3 tangent = r - c * ng;
+  const float len = glm::length(tangent);
+  if (!(len > 1e-6f)) return ng;
+  return glm::normalize(tangent / len * std::sqrt(std::max(0.0f, 1.0f - floor * floor)) + floor * ng);
+}
+
 bool refractDirection(const glm::vec3& d, const glm::vec3& n, float eta, glm::vec3& out) {
   const float cos_i = -glm::dot(d, n);
   const float sin2_t = eta * eta * std::max(0.0f, 1.0f - cos_i * cos_i);
@@ -117,7 +130,7 @@ std::vector<Ray> spawnReflected(const RayPass& from) {
     if (!h.hit) continue;
     glm::vec3 ng, ns;
     facingNormals(h, from.rays[i].d, ng, ns);
-    out[i] = spawn(h.p, ng, glm::normalize(reflectDirection(from.rays[i].d, ns)));
+    out[i] = spawn(h.p, ng, validReflection(from.rays[i].d, ng, ns));
   }
   return out;
 }
@@ -137,7 +150,7 @@ std::vector<Ray> spawnRefracted(const RayPass& from, float ior) {
     if (refractDirection(d, ns, eta, t))
       out[i] = spawn(h.p, -ng, t);  // transmitted: offset through the surface
     else
-      out[i] = spawn(h.p, ng, glm::normalize(reflectDirection(d, ns)));
+      out[i] = spawn(h.p, ng, validReflection(d, ng, ns));
   }
   return out;
 }

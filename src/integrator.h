@@ -45,14 +45,24 @@ RenderResult renderAll(RayBackend& backend, const Camera& camera, const Integrat
 // hits and counters. `hints` describe the full, uncompacted batch.
 void tracePass(RayBackend& backend, RayPass& pass, const BatchHints& hints);
 
-// The secondary rays for each slot of a pass that hit: mirror about the shading normal, and
-// Snell refraction through the surface (total internal reflection reflects instead).
+// The secondary rays for each slot of a pass that hit: mirror about the shading normal (kept
+// above the geometric surface, validReflection), and Snell refraction through the surface (total
+// internal reflection reflects instead).
 std::vector<Ray> spawnReflected(const RayPass& from);
 std::vector<Ray> spawnRefracted(const RayPass& from, float ior);
 
 // Building blocks, exposed for tests.
 // Mirror of unit d about unit n (either orientation of n).
 glm::vec3 reflectDirection(const glm::vec3& d, const glm::vec3& n);
+// The reflection of unit d about the shading normal ns, kept above the triangle it leaves (unit
+// geometric normal ng facing against d): mirroring about an interpolated normal sends a ray
+// grazing a smooth mesh below its own triangle's plane, where the mesh is hit again at t ~ 0 while
+// the smooth surface it approximates (and any representation of it) lets the ray go. As
+// production tracers do (Blender Cycles' ensure_valid_reflection), such a ray is bent to the
+// nearest direction whose cosine with ng is min(0.9 cos_i, kMinReflectionCosine); others are the
+// mirror direction.
+inline constexpr float kMinReflectionCosine = 0.01f;
+glm::vec3 validReflection(const glm::vec3& d, const glm::vec3& ng, const glm::vec3& ns);
 // Refraction of unit d through a surface with unit normal n facing against d (dot(d, n) < 0),
 // eta = n_incident / n_transmitted. Returns false on total internal reflection.
 bool refractDirection(const glm::vec3& d, const glm::vec3& n, float eta, glm::vec3& out);

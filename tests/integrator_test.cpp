@@ -37,6 +37,36 @@ TEST(Integrator, ReflectionObeysMirrorLaw) {
   }
 }
 
+TEST(Integrator, ValidReflectionLeavesTheGeometricSurface) {
+  // Shading normals tilted up to 60 degrees from the geometric one, incoming directions from the
+  // whole hemisphere: the mirror direction where it leaves the triangle, else the closest
+  // direction at the floor's cosine, coplanar with the mirror direction and ng.
+  int bent = 0;
+  for (int i = 0; i < 4000; ++i) {
+    std::mt19937 rng(i);
+    const glm::vec3 ng = randomUnit(rng);
+    glm::vec3 ns = randomUnit(rng);
+    if (glm::dot(ns, ng) < 0.5f) ns = glm::normalize(ns + 2.0f * ng);
+    if (glm::dot(ns, ng) < 0.5f) continue;
+    glm::vec3 d = randomUnit(rng);
+    if (glm::dot(d, ng) > 0.0f) d = -d;
+    const glm::vec3 mirror = glm::normalize(reflectDirection(d, ns));
+    const glm::vec3 r = validReflection(d, ng, ns);
+    const float floor = std::min(0.9f * -glm::dot(d, ng), kMinReflectionCosine);
+    EXPECT_NEAR(glm::length(r), 1.0f, kDirTol) << "seed " << i;
+    EXPECT_GE(glm::dot(r, ng), floor - kDirTol) << "seed " << i;
+    if (glm::dot(mirror, ng) >= floor) {
+      EXPECT_LT(glm::length(r - mirror), kDirTol) << "seed " << i;
+    } else {
+      ++bent;
+      EXPECT_NEAR(glm::dot(r, ng), floor, kDirTol) << "seed " << i;
+      EXPECT_NEAR(glm::dot(glm::cross(mirror, ng), r), 0.0f, 1e-4f) << "seed " << i;
+      EXPECT_GT(glm::dot(r, mirror - glm::dot(mirror, ng) * ng), 0.0f) << "seed " << i;
+    }
+  }
+  EXPECT_GT(bent, 100) << "the inputs must include reflections below the triangle";
+}
+
 TEST(Integrator, RefractionObeysSnellsLaw) {
   for (int i = 0; i < 1000; ++i) {
     std::mt19937 rng(i);
