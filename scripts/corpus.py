@@ -89,16 +89,16 @@ def mib(b):
 
 
 def pct(v, d=3):
-    return ("%." + str(d) + "f%%") % (100.0 * v)
+    return "-" if v is None else ("%." + str(d) + "f%%") % (100.0 * v)
 
 
 def meets(r):
     p, rf, rr = r["primary"], r["reflected_same_rays"], r["refracted_same_rays"]
     return {
-        "primary": p["hit_agreement"] >= TARGET["primary_agreement"] and p["position_p99"] <= TARGET["primary_p99"]
+        "primary": p["hit_agreement"] >= TARGET["primary_agreement"] and (p["position_p99"] or 0) <= TARGET["primary_p99"]
         and (p["normal_p90_deg"] or 0) <= TARGET["normal_p90"],
-        "reflected": rf["hit_agreement"] >= TARGET["secondary_agreement"] and rf["position_p99"] <= TARGET["secondary_p99"],
-        "refracted": rr["hit_agreement"] >= TARGET["secondary_agreement"] and rr["position_p99"] <= TARGET["secondary_p99"],
+        "reflected": rf["hit_agreement"] >= TARGET["secondary_agreement"] and (rf["position_p99"] or 0) <= TARGET["secondary_p99"],
+        "refracted": rr["hit_agreement"] >= TARGET["secondary_agreement"] and (rr["position_p99"] or 0) <= TARGET["secondary_p99"],
     }
 
 

@@ -74,6 +74,11 @@ std::optional<GridResult> buildOneGrid(const Mesh& mesh, const EmbreeScene* scen
     *refusal = e.what();
     return std::nullopt;
   }
+  if (soft && trial.map_bytes > options.auto_max_map_bytes) {
+    *refusal = "N = " + std::to_string(n) + " needs " + formatBytes(trial.map_bytes) +
+               " of maps, over --max-map-mib " + std::to_string(options.auto_max_map_bytes >> 20);
+    return std::nullopt;
+  }
   const auto t1 = Clock::now();
   SingleLayerMaps maps;
   if (hooks.sampler) {
@@ -169,6 +174,9 @@ void checkBuildOptions(const BuildOptions& o) {
   if (o.grid < 0 || o.grid > kMaxGridSize)
     throw Error(ExitCode::Usage, "--grid " + std::to_string(o.grid) + " is outside [1, " +
                                      std::to_string(kMaxGridSize) + "] (or auto).");
+  if (o.auto_max_map_bytes < (uint64_t(1) << 20) || o.auto_max_map_bytes > kMaxMapBytes)
+    throw Error(ExitCode::Usage, "--max-map-mib " + std::to_string(o.auto_max_map_bytes >> 20) +
+                                     " is outside [1, " + std::to_string(kMaxMapBytes >> 20) + "].");
   if (o.max_grid < 1 || o.max_grid > kMaxGridSize)
     throw Error(ExitCode::Usage, "--max-grid " + std::to_string(o.max_grid) + " is outside [1, " +
                                      std::to_string(kMaxGridSize) + "].");
@@ -317,7 +325,8 @@ Representation buildRepresentation(const Mesh& mesh, const BuildOptions& options
       std::string refusal;
       std::optional<GridResult> r = buildAt(n, best.has_value(), &refusal);
       if (!r) {
-        rp.stop_reason = "stopped at N = " + std::to_string(best->trial.n) + ": " + refusal;
+        rp.stop_reason = "stopped at N = " + std::to_string(best->trial.n) + " (" +
+                         best->trial.error.describe() + "): " + refusal;
         break;
       }
       rp.trials.push_back(r->trial);

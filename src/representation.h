@@ -57,6 +57,11 @@ inline constexpr int kDefaultMaxLayers = 3;
 inline constexpr float kDefaultErrorP99 = 5e-4f;
 inline constexpr float kDefaultErrorDisagreement = 5e-4f;
 inline constexpr int kDefaultMaxGrid = 32;
+// The largest maps --grid auto builds (estimateMapBytes: 10 bytes per texel of every domain face):
+// 512 MiB keeps a model within what the GPU backend can bind (2^27 texels per buffer texture on
+// llvmpipe and NVIDIA alike, GL_MAX_TEXTURE_BUFFER_SIZE) and within a laptop's memory; a mesh
+// that needs more for the budget stops at the N before (construction.h).
+inline constexpr uint64_t kDefaultAutoMaxMapBytes = uint64_t(512) << 20;
 inline constexpr uint32_t packFaceLayers(uint32_t extraFirst, uint32_t crossingLayers) {
   return extraFirst << 4 | crossingLayers;
 }
@@ -94,6 +99,7 @@ struct BuildOptions {
   // Largest N auto may choose. 32 bounds an auto build's maps to about half a GiB on meshes that
   // need it (knot1's 12K domain faces at N = 32); N = 64 would be GiB (construction.h).
   int max_grid = kDefaultMaxGrid;
+  uint64_t auto_max_map_bytes = kDefaultAutoMaxMapBytes;  // not stored in the file
   // --grid auto doubles N until the error measured on probe rays (probe_error.h) meets both:
   // the p99 position error, a fraction of the bounding-box diagonal, and the fraction of the rays
   // hitting either surface that only one of them hits.

@@ -103,6 +103,25 @@ TEST(GridSelection, StopsAtMaxGrid) {
   EXPECT_NE(report.stop_reason.find("--max-grid"), std::string::npos) << report.stop_reason;
 }
 
+TEST(GridSelection, StopsBeforeMapsOverTheAutoLimit) {
+  // An unreachable budget and a 1 MiB limit: at T = 32 a domain face is 10 KiB, so the doubling
+  // stops at the last N whose faces fit, before sampling the next one.
+  const Mesh mesh = makeTorus(1.0f, 0.3f, 64, 32);
+  BuildOptions o = smallOptions(0, 32);
+  o.error_p99 = 1e-7f;
+  o.error_disagreement = 1e-7f;
+  o.auto_max_map_bytes = uint64_t(1) << 20;
+  BuildReport report;
+  const Representation rep = buildRepresentation(mesh, o, device(), {}, &report);
+  ASSERT_GE(report.trials.size(), 2u);
+  EXPECT_LE(report.trials.back().map_bytes, o.auto_max_map_bytes);
+  EXPECT_EQ(rep.grid_n, report.trials.back().n);
+  EXPECT_NE(report.stop_reason.find("--max-map-mib 1"), std::string::npos) << report.stop_reason;
+  // The next N, classified alone, is over the limit.
+  const ClassifiedGrid next = classifyGrid(mesh, 2 * rep.grid_n, ProjectionFit::Paper);
+  EXPECT_GT(estimateMapBytes(next.faces.size(), 32), o.auto_max_map_bytes);
+}
+
 // Removes the triangles whose centroid lies within `radius` of `at`: a hole in a closed mesh.
 Mesh withHole(Mesh mesh, glm::vec3 at, float radius) {
   std::vector<glm::uvec3> kept;
@@ -167,6 +186,9 @@ TEST(Refusal, BadOptions) {
   o = smallOptions(1);
   o.error_disagreement = 0.0f;
   expectUsageError([&] { buildRepresentation(mesh, o, device()); }, "--error-budget");
+  o = smallOptions(1);
+  o.auto_max_map_bytes = 0;
+  expectUsageError([&] { buildRepresentation(mesh, o, device()); }, "--max-map-mib 0");
   o = smallOptions(1);
   o.cop = "median";
   expectUsageError([&] { buildRepresentation(mesh, o, device()); }, "--cop 'median'");

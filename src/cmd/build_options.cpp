@@ -56,6 +56,11 @@ void addBuildCliOptions(CLI::App& sub, BuildCliOptions& o) {
                  "Largest N --grid auto may choose (it tries the powers of two up to it)")
       ->default_val(kDefaultMaxGrid)
       ->check(CLI::Range(1, kMaxGridSize));
+  sub.add_option("--max-map-mib", o.max_map_mib,
+                 "Largest maps --grid auto builds, in MiB: it stops at the N before one that needs "
+                 "more (a fixed --grid is limited only by 4 GiB)")
+      ->default_val(kDefaultAutoMaxMapBytes >> 20)
+      ->check(CLI::Range(uint64_t(1), kMaxMapBytes >> 20));
   sub.add_option("--error-budget", o.error_budget,
                  "What --grid auto stops at, P99[,DISAGREE]: the p99 position error as a fraction "
                  "of the bounding-box diagonal, and the fraction of probe rays that hit only one of "
@@ -83,6 +88,7 @@ BuildOptions resolveBuildOptions(const BuildCliOptions& o) {
   BuildOptions b = o.options;
   b.grid = parseGrid(o.grid);
   if (!o.error_budget.empty()) parseErrorBudget(o.error_budget, b);
+  b.auto_max_map_bytes = o.max_map_mib << 20;
   b.surface = o.surface == "solid"       ? SurfaceRule::Solid
               : o.surface == "two-sided" ? SurfaceRule::TwoSided
                                          : SurfaceRule::Auto;

@@ -15,10 +15,11 @@ struct BuildCliOptions {
   std::string grid = "auto";
   std::string surface = "auto";
   std::string error_budget;  // empty: the defaults
+  uint64_t max_map_mib = kDefaultAutoMaxMapBytes >> 20;
   BuildOptions options;
 };
 
-// Adds --grid, --tex, --max-grid, --error-budget, --max-layers, --cop and --surface.
+// Adds --grid, --tex, --max-grid, --max-map-mib, --error-budget, --max-layers, --cop and --surface.
 void addBuildCliOptions(CLI::App& sub, BuildCliOptions& o);
 // "auto" -> 0, else N >= 1; throws cr::Error(Usage).
 int parseGrid(const std::string& s);

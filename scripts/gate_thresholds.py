@@ -1,0 +1,78 @@
+#!/usr/bin/env python3
+# SPDX-License-Identifier: MIT
+"""Re-derives the regression gate's thresholds from a measured run, by the rule its description
+states, and rewrites the gate file (results/gate.json) keeping everything else:
+
+    cuberelief gate results/gate.json -o OUT      # writes OUT/MODEL/report.json
+    scripts/gate_thresholds.py results/gate.json OUT [--note TEXT]
+
+Rule: positions and normals 25% above the measured value, rounded up to two significant digits;
+hit agreement with 50% more disagreeing rays than measured, rounded down to five decimals
+(0.9999 where all agreed); samples per ray 15% above, rounded up to two significant digits."""
+import argparse
+import json
+import math
+import os
+import sys
+
+KINDS = ["primary", "reflected_same_rays", "refracted_same_rays"]
+
+
+def up2(v):
+    if v <= 0:
+        return 0.0
+    e = math.floor(math.log10(v)) - 1
+    return round(math.ceil(v / 10**e - 1e-9) * 10**e, 12)
+
+
+def agreement(a):
+    if a >= 1.0:
+        return 0.9999
+    return math.floor((1.0 - 1.5 * (1.0 - a)) * 1e5) / 1e5
+
+
+def thresholds(summary, kind):
+    b = summary[kind]
+    t = {"min_hit_agreement": agreement(b["hit_agreement"]),
+         "max_position_p99": up2(1.25 * b["position_error"]["p99"])}
+    if kind == "primary":
+        t["max_normal_p90_deg"] = up2(1.25 * b["normal_error_deg"]["p90"])
+    t["max_samples_per_ray"] = up2(1.15 * b["samples_per_ray"]["mean"])
+    return t
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("gate")
+    ap.add_argument("measured", help="the folder `cuberelief gate GATE -o FOLDER` wrote")
+    ap.add_argument("--note", default="", help="appended to the description")
+    a = ap.parse_args()
+    with open(a.gate) as f:
+        gate = json.load(f)
+    for m in gate["models"]:
+        path = os.path.join(a.measured, m["name"], "report.json")
+        if not os.path.exists(path):
+            sys.exit("gate_thresholds: %s: no measured report (run cuberelief gate -o %s first)" % (path, a.measured))
+        with open(path) as f:
+            summary = json.load(f)["summary"]
+        m["thresholds"] = {k: thresholds(summary, k) for k in KINDS}
+    if a.note:
+        gate["description"] = gate["description"].rstrip() + " " + a.note
+    # One model per line block, as the file is written by hand.
+    lines = ["{"]
+    for k in gate:
+        if k != "models":
+            lines.append("  %s: %s," % (json.dumps(k), json.dumps(gate[k])))
+    lines.append('  "models": [')
+    for i, m in enumerate(gate["models"]):
+        head = {k: v for k, v in m.items() if k != "thresholds"}
+        body = ",\n".join("       %s: %s" % (json.dumps(k), json.dumps(v)) for k, v in m["thresholds"].items())
+        lines.append("    " + json.dumps(head)[:-1] + ',\n     "thresholds": {\n' + body + "}}" +
+                     ("," if i + 1 < len(gate["models"]) else ""))
+    lines += ["  ]", "}"]
+    with open(a.gate, "w") as f:
+        f.write("\n".join(lines) + "\n")
+
+
+if __name__ == "__main__":
+    main()
