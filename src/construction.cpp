@@ -317,26 +317,22 @@ Representation buildRepresentation(const Mesh& mesh, const BuildOptions& options
     rp.trials.push_back(best->trial);
     rp.stop_reason = "fixed grid";
   } else {
-    // Doubling N from 1 until the measured error meets the budget. Past the budget's reach (an
-    // open mesh, a budget below the maps' quantisation) the error stops falling: two doublings
-    // without a lower score end the search at the best grid seen.
-    int worse = 0;
+    // Doubling N from 1 until the measured error meets the budget. Where it never does (an open
+    // mesh, a budget below the maps' quantisation), every N up to --max-grid or the map limit is
+    // tried and the one that measured best is kept: the error need not fall with N there (head,
+    // two-sided: p99 0.38%, 1.1%, 0.88% at N = 2, 4, 8), so no trend is trusted to stop early.
     for (int n = 1;; n *= 2) {
       std::string refusal;
       std::optional<GridResult> r = buildAt(n, best.has_value(), &refusal);
       if (!r) {
-        rp.stop_reason = "stopped at N = " + std::to_string(best->trial.n) + " (" +
-                         best->trial.error.describe() + "): " + refusal;
+        rp.stop_reason = "kept N = " + std::to_string(best->trial.n) + ", the best measured (" +
+                         best->trial.error.describe() + "), over the budget: " + refusal;
         break;
       }
       rp.trials.push_back(r->trial);
       const double score = r->trial.error.score(options.error_p99, options.error_disagreement);
-      if (!best || score < best->trial.error.score(options.error_p99, options.error_disagreement)) {
+      if (!best || score < best->trial.error.score(options.error_p99, options.error_disagreement))
         best = std::move(r);
-        worse = 0;
-      } else {
-        ++worse;
-      }
       if (score <= 1.0) {
         rp.stop_reason = "N = " + std::to_string(n) + " meets the error budget (" +
                          best->trial.error.describe() + "; budget p99 " +
@@ -344,18 +340,12 @@ Representation buildRepresentation(const Mesh& mesh, const BuildOptions& options
                          " of rays)";
         break;
       }
-      if (worse >= 2) {
-        rp.stop_reason = "the error stopped falling after N = " + std::to_string(best->trial.n) +
-                         " (" + best->trial.error.describe() + "), over the budget (p99 " +
-                         percent(options.error_p99) + ", " + percent(options.error_disagreement) +
-                         " of rays)";
-        break;
-      }
       if (2 * n > options.max_grid) {
-        rp.stop_reason = "reached --max-grid " + std::to_string(options.max_grid) + " at " +
-                         best->trial.error.describe() + ", over the budget (p99 " +
-                         percent(options.error_p99) + ", " + percent(options.error_disagreement) +
-                         " of rays)";
+        rp.stop_reason = "reached --max-grid " + std::to_string(options.max_grid) +
+                         " without meeting the budget (p99 " + percent(options.error_p99) + ", " +
+                         percent(options.error_disagreement) + " of rays); kept N = " +
+                         std::to_string(best->trial.n) + ", the best measured (" +
+                         best->trial.error.describe() + ")";
         break;
       }
     }

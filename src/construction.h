@@ -60,9 +60,9 @@ inline constexpr uint64_t kMapBytesPerTexel = 10;
 // measured and reported, but it does not predict the error: fandisk's is 1.7% at N = 4, where 0.42%
 // of the rays disagree. The p99 falls about 3x per doubling (the maps' texels shrink), the
 // disagreement about 2x (it is mostly silhouettes and sharp edges, a band about a texel wide), so
-// a mesh with long creases needs the finest grid. Past the budget's reach the search stops when
-// two doublings in a row did not lower the error (MeasuredError::score), or at --max-grid
-// (default 32: N = 64 takes GiB of maps, 1.9 GB resident for fandisk, and a minute).
+// a mesh with long creases needs the finest grid. Past the budget's reach every N is tried up to
+// --max-grid (default 32: N = 64 takes GiB of maps, 1.9 GB resident for fandisk, and a minute) or
+// --max-map-mib, and the N with the lowest MeasuredError::score is kept.
 //
 // kDefaultMaxLayers (representation.h), the default of BuildOptions::max_layers (K), from a sweep of K on the five real meshes at their
 // auto grid, T = 64, views 0, 3, 6, 11 at 128x128 (primary position error p99 as a fraction of the
