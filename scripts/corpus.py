@@ -145,9 +145,10 @@ def main():
     ap.add_argument("--meshes", required=True)
     ap.add_argument("--work", required=True)
     ap.add_argument("--out", required=True)
+    ap.add_argument("--table-only", action="store_true", help="rewrite README.md from the JSONs, run nothing")
     ap.add_argument("names", nargs="*", help="meshes to run (default: all)")
     a = ap.parse_args()
-    names = a.names or DEFAULTS + CLOSED + OPEN
+    names = [] if a.table_only else a.names or DEFAULTS + CLOSED + OPEN
     os.makedirs(a.out, exist_ok=True)
     failed = False
     for i, name in enumerate(names):

@@ -204,26 +204,29 @@ TEST(CompareCliGLTest, TheProjectGateFailsOnADegradedBuild) {
 }
 
 // A mild degradation fails too: maps of 56^2 texels instead of 64^2. With the thresholds at the
-// measured values plus their margins (results/gate.json) this fails 7 checks, among them bunny00's
-// refracted rays' p99 that the earlier, looser thresholds let pass (they failed 1), and since the
-// start band stops at sheets facing the ray (issue 14), the same-rays reflections' agreement on
-// bunny00 and p99 on refined_elephant (31% over).
+// measured values plus their margins (results/gate.json, re-derived for issue 14's defaults by
+// scripts/gate_thresholds.py) this fails 7 of 60 checks, among them bunny00's reflected p99 (29%
+// over) and primary agreement, and normals on bunny00, hand and bones.
 TEST(CompareCliGLTest, TheProjectGateFailsOnAMildDegradation) {
   const test::CommandResult r = runProjectGate("--tex 56");
   EXPECT_EQ(r.exit_code, int(ExitCode::GateFailed)) << r.out << r.err;
-  EXPECT_TRUE(contains(r.err, "bunny00 refracted_same_rays max_position_p99")) << r.err;
-  EXPECT_TRUE(contains(r.err, "bunny00 reflected_same_rays min_hit_agreement")) << r.err;
-  EXPECT_TRUE(contains(r.err, "refined_elephant reflected_same_rays max_position_p99")) << r.err;
+  EXPECT_TRUE(contains(r.err, "bunny00 reflected_same_rays max_position_p99")) << r.err;
+  EXPECT_TRUE(contains(r.err, "bunny00 primary min_hit_agreement")) << r.err;
+  EXPECT_TRUE(contains(r.err, "bones primary max_normal_p90_deg")) << r.err;
 }
 
 // The gate guards the search's speed too: the linear search (the one the skip search replaced)
-// finds the same surface, so it passes every accuracy check, and fails every samples-per-ray one.
+// finds the same surface, so it passes the accuracy checks (all but bunny00's reflected p99, 27%
+// over: its refinement ends elsewhere on a few rays), and fails every samples-per-ray one, of
+// every model and ray kind.
 TEST(CompareCliGLTest, TheProjectGateFailsOnTheLinearSearchsSamplesAlone) {
   const test::CommandResult r = runProjectGate("--search linear");
   EXPECT_EQ(r.exit_code, int(ExitCode::GateFailed)) << r.out << r.err;
-  EXPECT_TRUE(contains(r.err, "9 of 30 gate checks failed")) << r.err;
-  for (const char* kind : {"primary", "reflected_same_rays", "refracted_same_rays"})
-    EXPECT_TRUE(contains(r.err, std::string(kind) + " max_samples_per_ray")) << kind << "\n" << r.err;
+  EXPECT_TRUE(contains(r.err, "19 of 60 gate checks failed")) << r.err;
+  for (const char* model : {"bunny00", "armadillo", "refined_elephant", "hand", "bones", "holes"})
+    for (const char* kind : {"primary", "reflected_same_rays", "refracted_same_rays"})
+      EXPECT_TRUE(contains(r.err, std::string(model) + " " + kind + " max_samples_per_ray"))
+          << model << " " << kind << "\n" << r.err;
 }
 
 }  // namespace
