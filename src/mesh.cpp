@@ -207,6 +207,98 @@ EdgeCounts edgeCounts(const Mesh& mesh, const std::vector<uint32_t>& weld) {
       });
 }
 
+// Re-winds triangles so that every manifold edge is used once in each direction (FINDINGS.md
+// section 4: the solid's inside and outside come from the winding). A breadth-first walk over the
+// edges shared by exactly two triangles gives each connected piece one consistent winding; a
+// closed piece is then turned outward (positive signed volume), an open one the way most of its
+// triangles already were. Returns how many triangles were re-wound. Called only where the edge
+// count found inconsistent edges, so a consistent mesh costs nothing.
+int64_t orientConsistently(Mesh& mesh, const std::vector<uint32_t>& weld) {
+  const size_t f = mesh.triangles.size();
+  struct EdgeUse {
+    uint64_t key;   // welded end points, smaller first
+    uint32_t tri;
+    uint32_t backward;  // the triangle runs the edge from the larger to the smaller point
+    bool operator<(const EdgeUse& o) const { return key < o.key || (key == o.key && tri < o.tri); }
+  };
+  std::vector<EdgeUse> uses;
+  uses.reserve(3 * f);
+  for (size_t t = 0; t < f; ++t) {
+    const glm::uvec3 tri = mesh.triangles[t];
+    const uint32_t w[3] = {weld[tri.x], weld[tri.y], weld[tri.z]};
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t a = w[k], b = w[(k + 1) % 3];
+      uses.push_back({uint64_t(std::min(a, b)) << 32 | std::max(a, b), uint32_t(t), a > b ? 1u : 0u});
+    }
+  }
+  tbb::parallel_sort(uses.begin(), uses.end());
+  // Up to three neighbours per triangle across its manifold edges; bit 31: same direction there
+  // (one of the two must be re-wound).
+  constexpr uint32_t kNone = UINT32_MAX, kSame = 1u << 31;
+  std::vector<std::array<uint32_t, 3>> next(f, {kNone, kNone, kNone});
+  std::vector<uint8_t> open(f, 0);
+  auto link = [&](uint32_t t, uint32_t v) {
+    for (uint32_t& slot : next[t])
+      if (slot == kNone) {
+        slot = v;
+        return;
+      }
+  };
+  for (size_t i = 0; i < uses.size();) {
+    size_t j = i;
+    while (j < uses.size() && uses[j].key == uses[i].key) ++j;
+    if (j - i == 1) open[uses[i].tri] = 1;
+    if (j - i == 2) {
+      const uint32_t same = uses[i].backward == uses[i + 1].backward ? kSame : 0u;
+      link(uses[i].tri, uses[i + 1].tri | same);
+      link(uses[i + 1].tri, uses[i].tri | same);
+    }
+    i = j;
+  }
+  uses = {};
+  std::vector<int8_t> flip(f, -1);
+  std::vector<uint32_t> piece;
+  int64_t rewound = 0;
+  for (size_t seed = 0; seed < f; ++seed) {
+    if (flip[seed] >= 0) continue;
+    piece.assign(1, uint32_t(seed));
+    flip[seed] = 0;
+    bool isOpen = false;
+    for (size_t q = 0; q < piece.size(); ++q) {
+      const uint32_t t = piece[q];
+      isOpen |= open[t] != 0;
+      for (uint32_t v : next[t]) {
+        if (v == kNone) continue;
+        const uint32_t u = v & ~kSame;
+        if (flip[u] >= 0) continue;  // seen (a non-orientable piece keeps the first choice)
+        flip[u] = int8_t(flip[t] ^ ((v & kSame) ? 1 : 0));
+        piece.push_back(u);
+      }
+    }
+    // Outward for a closed piece; the majority's winding for an open one.
+    bool invert = false;
+    if (!isOpen) {
+      double sixTimes = 0.0;
+      for (uint32_t t : piece) {
+        const glm::uvec3 tri = mesh.triangles[t];
+        const glm::dvec3 a(mesh.positions[tri.x]), b(mesh.positions[tri.y]), c(mesh.positions[tri.z]);
+        sixTimes += (flip[t] ? -1.0 : 1.0) * glm::dot(a, glm::cross(b, c));
+      }
+      invert = sixTimes < 0.0;
+    } else {
+      size_t flipped = 0;
+      for (uint32_t t : piece) flipped += size_t(flip[t]);
+      invert = 2 * flipped > piece.size();
+    }
+    for (uint32_t t : piece) {
+      if ((flip[t] != 0) == invert) continue;
+      std::swap(mesh.triangles[t].y, mesh.triangles[t].z);
+      ++rewound;
+    }
+  }
+  return rewound;
+}
+
 // Fan triangles of the polygons, the degenerate and repeated ones dropped, the vertices no
 // triangle uses left out, normals (the file's where they are usable, angle-weighted elsewhere),
 // bounds and edge counts; every drop counted in the report.
@@ -307,6 +399,13 @@ Mesh buildMesh(PolygonSoup soup) {
     }
   }
 
+  // Windings made consistent before the normals are computed from them.
+  EdgeCounts edges = edgeCounts(mesh, usedWeld);
+  if (edges.inconsistent > 0) {
+    report.rewound_triangles = orientConsistently(mesh, usedWeld);
+    edges = edgeCounts(mesh, usedWeld);
+  }
+
   mesh.colors.assign(used.size(), glm::vec3(1.0f));
   report.file_colors = !soup.colors.empty();
   if (report.file_colors)
@@ -333,7 +432,6 @@ Mesh buildMesh(PolygonSoup soup) {
       if (fileNormals[k] != glm::vec3(0.0f)) mesh.normals[k] = fileNormals[k];
   }
   computeBounds(mesh);
-  const EdgeCounts edges = edgeCounts(mesh, usedWeld);
   report.boundary_edges = edges.boundary;
   report.inconsistent_edges = edges.inconsistent;
   report.nonmanifold_edges = edges.nonmanifold;
@@ -577,6 +675,8 @@ std::string formatLoadReport(const LoadReport& r) {
   warn(r.unreferenced_vertices, "vertices no triangle uses (left out)");
   warn(r.clamped_colors, "vertex colors outside [0,1] (or 0..255) clamped into it");
   warn(r.boundary_edges, "boundary edges: the mesh is open");
+  warn(r.rewound_triangles, "triangles re-wound to agree with their neighbours (the file's winding "
+                            "was inconsistent; closed pieces now face outward)");
   warn(r.inconsistent_edges, "edges with inconsistent orientation (neighbours wound oppositely)");
   warn(r.nonmanifold_edges, "non-manifold edges (shared by more than two triangles)");
   return s.str();

@@ -30,7 +30,9 @@ struct LoadReport {
                                      // duplicated for non-manifold faces
   int64_t unreferenced_vertices = 0; // file vertices no kept triangle uses (left out of the Mesh)
   int64_t boundary_edges = 0;        // edges used by one triangle only (open mesh)
-  int64_t inconsistent_edges = 0;    // edges used twice in the same direction
+  int64_t inconsistent_edges = 0;    // edges used twice in the same direction (after re-winding)
+  int64_t rewound_triangles = 0;     // triangles whose winding loadMesh reversed to agree with
+                                     // their neighbours (closed pieces outward)
   int64_t nonmanifold_edges = 0;     // edges used by more than two triangles
   int64_t clamped_colors = 0;        // vertex colors outside [0,1] (or 0..255) clamped into it
   bool file_normals = false;         // vertex normals came from the file
@@ -54,8 +56,9 @@ struct Mesh {
   }
 };
 
-// Reads PLY, OFF, OBJ or STL (by extension), triangulates, validates and fills normals and
-// colors (mesh_read.h reads the file, in parallel for text OFF and PLY). Throws cr::Error(ExitCode::BadInput) naming the file and the cause for: a missing or
+// Reads PLY, OFF, OBJ or STL (by extension), triangulates, validates, makes the windings
+// consistent where neighbouring triangles disagree (LoadReport::rewound_triangles) and fills
+// normals and colors (mesh_read.h reads the file, in parallel for text OFF and PLY). Throws cr::Error(ExitCode::BadInput) naming the file and the cause for: a missing or
 // unreadable file, an unknown format, a header count the file cannot back, no faces,
 // a NaN/Inf or |coordinate| > kMaxCoordinate, and no non-degenerate face. Vertices the reader
 // duplicated for non-manifold faces are mapped back to the file's vertex at that position;

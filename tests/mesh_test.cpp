@@ -19,6 +19,7 @@
 #include "fileutil.h"
 #include "mesh.h"
 #include "procedural.h"
+#include <random>
 #include "test_util.h"
 
 namespace cr {
@@ -470,7 +471,66 @@ TEST(MeshLoad, OpenAndInconsistentMeshesAreCounted) {
   Soup flipped = cube();
   std::swap(flipped.f[2][1], flipped.f[2][2]);
   const Mesh f = loadMesh(writeFile(dir.file("flipped.off"), offText(flipped)));
-  EXPECT_EQ(f.report.inconsistent_edges, 3);
+  // The one triangle wound against its three neighbours is re-wound, and said so.
+  EXPECT_EQ(f.report.rewound_triangles, 1);
+  EXPECT_EQ(f.report.inconsistent_edges, 0);
+  EXPECT_GT(signedVolume(f), 0.0);
+  EXPECT_NE(formatLoadReport(f.report).find("1 triangles re-wound"), std::string::npos);
+}
+
+TEST(MeshLoad, ShuffledWindingsAreMadeConsistentAndOutward) {
+  // A sphere with a third of its triangles wound the other way, and a second, smaller sphere
+  // beside it wound entirely inside out but for one triangle: each closed piece ends consistent
+  // and outward, an open piece the way most of it was.
+  TempDir dir;
+  Mesh a = makeIcosphere(2, 1.0f);
+  Mesh b = makeIcosphere(1, 0.5f, glm::vec3(3.0f, 0.0f, 0.0f));
+  std::mt19937 rng(7);
+  Soup soup;
+  for (const glm::vec3& p : a.positions) soup.v.push_back(p);
+  for (const glm::vec3& p : b.positions) soup.v.push_back(p);
+  int wrong = 0;
+  for (const glm::uvec3& t : a.triangles) {
+    const bool flip = rng() % 3 == 0;
+    wrong += flip ? 1 : 0;
+    soup.f.push_back(flip ? std::vector<int>{int(t.x), int(t.z), int(t.y)}
+                          : std::vector<int>{int(t.x), int(t.y), int(t.z)});
+  }
+  const int base = int(a.positions.size());
+  for (size_t k = 0; k < b.triangles.size(); ++k) {
+    const glm::uvec3 t = b.triangles[k] + glm::uvec3(uint32_t(base));
+    soup.f.push_back(k == 0 ? std::vector<int>{int(t.x), int(t.y), int(t.z)}
+                            : std::vector<int>{int(t.x), int(t.z), int(t.y)});
+  }
+  const Mesh m = loadMesh(writeFile(dir.file("shuffled.off"), offText(soup)));
+  EXPECT_EQ(m.report.inconsistent_edges, 0);
+  EXPECT_EQ(m.report.rewound_triangles, int64_t(wrong) + int64_t(b.triangles.size()) - 1);
+  const double expected = 4.0 / 3.0 * M_PI * (1.0 + 0.125);
+  EXPECT_NEAR(signedVolume(m), expected, 0.1 * expected);  // the icospheres are a little smaller
+  for (size_t k = 0; k < m.triangles.size(); ++k) {
+    // Every normal points away from its sphere's center.
+    const glm::uvec3 t = m.triangles[k];
+    const glm::vec3 p0 = m.positions[t.x], p1 = m.positions[t.y], p2 = m.positions[t.z];
+    const glm::vec3 c = p0.x > 2.0f ? glm::vec3(3.0f, 0.0f, 0.0f) : glm::vec3(0.0f);
+    EXPECT_GT(glm::dot(glm::cross(p1 - p0, p2 - p0), (p0 + p1 + p2) / 3.0f - c), 0.0f) << k;
+  }
+  // An open piece (the first sphere's top cap) keeps the winding most of it had.
+  Soup cap;
+  cap.v = soup.v;
+  int capWrong = 0, capFaces = 0;
+  for (size_t k = 0; k < a.triangles.size(); ++k) {
+    const glm::uvec3 t = a.triangles[k];
+    if ((a.positions[t.x].z + a.positions[t.y].z + a.positions[t.z].z) / 3.0f < 0.3f) continue;
+    const bool flip = capFaces % 4 == 1;
+    capWrong += flip ? 1 : 0;
+    ++capFaces;
+    cap.f.push_back(flip ? std::vector<int>{int(t.x), int(t.z), int(t.y)}
+                         : std::vector<int>{int(t.x), int(t.y), int(t.z)});
+  }
+  const Mesh c = loadMesh(writeFile(dir.file("cap.off"), offText(cap)));
+  EXPECT_GT(c.report.boundary_edges, 0);
+  EXPECT_EQ(c.report.inconsistent_edges, 0);
+  EXPECT_EQ(c.report.rewound_triangles, capWrong);
 }
 
 TEST(MeshLoad, PolygonsAreFanTriangulated) {

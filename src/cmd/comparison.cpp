@@ -101,7 +101,8 @@ nlohmann::json meshJson(const Comparison& c) {
           {"bbox_diagonal", c.diagonal()},
           {"boundary_edges", c.mesh().report.boundary_edges},
           {"geometry_bytes", c.mesh().geometryBytes()},
-          {"inconsistent_edges", c.mesh().report.inconsistent_edges}};
+          {"inconsistent_edges", c.mesh().report.inconsistent_edges},
+          {"rewound_triangles", c.mesh().report.rewound_triangles}};
 }
 
 nlohmann::json modelJson(const Representation& rep, const std::string& model_path) {
