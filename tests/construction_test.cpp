@@ -322,12 +322,28 @@ TEST(BuildCommand, WritesAModelAndTheSummary) {
   saveMesh(makeTorus(1.0f, 0.3f, 48, 24), mesh);
   std::string out;
   ASSERT_EQ(runCli("build '" + mesh + "' -o '" + model + "' --tex 16", &out), 0) << out;
-  for (const char* field : {"faces", "G cells", "domain", "overlap", "N = 1 ", "wrote"})
+  for (const char* field : {"faces", "G cells", "domain", "overlap", "N = 1 ", "wrote",
+                            "of rays disagree", "meets the error budget", "surface solid: closed mesh"})
     EXPECT_NE(out.find(field), std::string::npos) << "missing '" << field << "' in\n" << out;
   const Representation rep = loadRepresentation(model);
   EXPECT_EQ(rep.source_name, "torus.off");
   EXPECT_EQ(rep.texture_size, 16);
   EXPECT_EQ(rep.options.grid, 0);
+  EXPECT_FLOAT_EQ(rep.options.error_p99, kDefaultErrorP99);
+  EXPECT_FLOAT_EQ(rep.source_bounds.hi.x, 1.3f);
+
+  // The budget as percentages or fractions, one figure for both; bad ones refused.
+  out.clear();
+  ASSERT_EQ(runCli("build '" + mesh + "' -o '" + model + "' --tex 16 --error-budget 0.5%,0.002", &out), 0) << out;
+  const Representation loose = loadRepresentation(model);
+  EXPECT_FLOAT_EQ(loose.options.error_p99, 0.005f);
+  EXPECT_FLOAT_EQ(loose.options.error_disagreement, 0.002f);
+  EXPECT_LE(loose.grid_n, rep.grid_n);
+  for (const char* bad : {"0", "2", "abc", "0.1%,x", "-1%"}) {
+    out.clear();
+    EXPECT_EQ(runCli("build '" + mesh + "' -o '" + model + "' --error-budget '" + bad + "'", &out), 2) << bad << out;
+    EXPECT_NE(out.find("--error-budget"), std::string::npos) << out;
+  }
 
   out.clear();
   EXPECT_EQ(runCli("build '" + mesh + "' -o '" + model + "' --grid 1000", &out), 2) << out;
