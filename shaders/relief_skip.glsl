@@ -271,10 +271,14 @@ CR_CPU_GPU bool skipOnSurface(ReliefParams P, SkipSample s, float band) {
 }
 
 // relief_trace.glsl's reliefOnStartSheet for a skip sample: on the stored surface and not on a
-// sheet that faces the ray.
+// sheet that faces the ray, by the slope of its gap (reliefSheetSide), else its stored normal.
 CR_CPU_GPU bool skipOnStartSheet(ReliefParams P, SkipSample s, float band, vec3 d, float leaving) {
   if (!skipOnSurface(P, s, band)) {
     return false;
+  }
+  float side = reliefSheetSide(s.gap, s.slope, s.inside);
+  if (side != 0.0f) {
+    return leaving * side > 0.0f;
   }
   vec3 n = reliefStoredNormal(s.crossingLayer, s.uv, P.mapSize);
   return leaving * dot(d, n) >= 0.0f;

@@ -226,22 +226,85 @@ CR_CPU_GPU bool reliefOnSurface(ReliefParams P, ReliefSample s, float band) {
   return g * abs(dot(n, s.lineDir)) < band;
 }
 
+// The way the ray crosses a sample's nearest stored crossing, from the stored distances' own
+// geometry: +1 where it moves to that sheet's outside, -1 to its inside, 0 where the slope is not
+// known. `gap` is the sample's signed gap to the crossing (> 0 before it), `slope` d gap / d t along
+// the ray, `inside` the sample's state: a ray that nears the crossing goes to the other side, one
+// that recedes from it stays on its own.
+CR_CPU_GPU float reliefSheetSide(float gap, float slope, bool inside) {
+  if (slope == 0.0f) {
+    return 0.0f;
+  }
+  bool toInside = ((slope < 0.0f) == (gap > 0.0f)) != inside;
+  return toInside ? -1.0f : 1.0f;
+}
+
 // A start-band sample on the sheet the ray leaves: on the stored surface (reliefOnSurface), its
 // nearest stored crossing not facing the ray. The band is there for the surface the ray leaves;
 // another sheet within the band of the ray (a crevice, a crease, the far side of a thin part) faces
 // the ray where the ray goes to meet it, and the band ends there so that the search sees it (it
 // walked through it before: 2/3 of the misses and late hits of reflected rays that Embree hits
 // farther than 0.26% of the diagonal away, armadillo). On the sheet the ray leaves, the ray's
-// cosine with the stored normal is its leaving cosine, >= 0 by the start rule; a tolerance for the
-// stored normal's error along the sheet measured no better (0.05 and -0.05 on six meshes: the same
-// disagreements within 5%; 0.1 and 0.2 worse). `leaving` is +1 where the ray leaves to the
-// outside, -1 to the inside.
-CR_CPU_GPU bool reliefOnStartSheet(ReliefParams P, ReliefSample s, float band, vec3 d, float leaving) {
+// cosine with the sheet's normal is its leaving cosine, >= 0 by the start rule. Which way the ray
+// crosses the sheet is read from the stored distances (`side`, reliefSheetSide), not from the
+// stored normal: that is the mesh's interpolated shading normal, which on a coarse mesh tilts from
+// the facets by several degrees, so a reflected ray grazing a facet (validReflection's floor,
+// cosine 0.01) towards the next facet up a concave crease met a stored normal still turned away
+// from it and walked through the facet (hand.off: 2/3 of the misses). The stored normal decides
+// only where the distances give no slope (`side` 0). A tolerance for the stored normal's error
+// along the sheet measured no better (0.05 and -0.05 on six meshes: the same disagreements within
+// 5%; 0.1 and 0.2 worse). `leaving` is +1 where the ray leaves to the outside, -1 to the inside.
+CR_CPU_GPU bool reliefOnStartSheet(ReliefParams P, ReliefSample s, float band, vec3 d, float leaving,
+                                   float side) {
   if (!reliefOnSurface(P, s, band)) {
     return false;
   }
+  if (side != 0.0f) {
+    return leaving * side > 0.0f;
+  }
   vec3 n = reliefStoredNormal(s.crossingLayer, s.uv, P.mapSize);
   return leaving * dot(d, n) >= 0.0f;
+}
+
+// d gap / d t along the ray of unit direction d at the sample s taken at p (reliefSampleAt), by a
+// difference over an eighth of a texel to the side of p that stays in its cell and on its face;
+// 0 where neither does or the crossing's line holds no surface there.
+CR_CPU_GPU float reliefGapSlope(ReliefParams P, ReliefSample s, vec3 p, vec3 d) {
+  if (s.grey < 0 || !(s.gap < kNoExit)) {
+    return 0.0f;
+  }
+  ivec3 cell = cellContaining(P.gridLo, P.cellSize, P.gridN, p);
+  CellProjection proj = reliefCellProjection(s.grey);
+  float eps = 0.125f * P.cellSize / float(P.mapSize);
+  for (int k = 0; k < 2; ++k) {
+    float e = k == 0 ? eps : -eps;
+    vec3 local = worldToCellLocal(P.gridLo, P.cellSize, cell, p + e * d);
+    if (min(min(local.x, local.y), local.z) < 0.0f || max(max(local.x, local.y), local.z) > 1.0f) {
+      continue;
+    }
+    CellPoint pt = projectInCell(proj, local);
+    uint below = proj.domainMask & ((1u << uint(pt.face)) - 1u);
+    if (reliefFirstLayer(s.grey) + bitCount(below) != s.layer) {
+      continue;
+    }
+    float stored = reliefStoredFraction(s.crossingLayer, pt.uv, P.mapSize);
+    if (stored < 0.0f) {
+      continue;
+    }
+    float g = (stored * pt.lineLength - pt.dist) * P.cellSize;
+    return (g - s.gap) / e;
+  }
+  return 0.0f;
+}
+
+// reliefOnStartSheet for the linear search's sample s at p.
+CR_CPU_GPU bool reliefOnStartSheetAt(ReliefParams P, ReliefSample s, vec3 p, float band, vec3 d,
+                                     float leaving) {
+  if (!reliefOnSurface(P, s, band)) {
+    return false;
+  }
+  float side = reliefSheetSide(s.gap, reliefGapSlope(P, s, p, d), s.inside);
+  return reliefOnStartSheet(P, s, band, d, leaving, side);
 }
 
 CR_CPU_GPU ReliefHit reliefMiss() {
@@ -328,7 +391,7 @@ CR_CPU_GPU ReliefHit traceRelief(ReliefParams P, vec3 o, vec3 d, float tmin, flo
       // Two-sided (an open surface): inside and outside are only the two sides of the sheets in
       // one cell, so the state starts afresh in every cell the ray enters, from its first sample
       // there (or from the stored normal, where the ray is still leaving the surface it started on).
-      if (inStartBand && reliefOnStartSheet(P, sn, band, d, leaving)) {
+      if (inStartBand && reliefOnStartSheetAt(P, sn, o + tNext * d, band, d, leaving)) {
         state = dot(d, reliefStoredNormal(sn.crossingLayer, sn.uv, P.mapSize)) < 0.0f;
       } else {
         inStartBand = false;
@@ -339,7 +402,7 @@ CR_CPU_GPU ReliefHit traceRelief(ReliefParams P, vec3 o, vec3 d, float tmin, flo
       continue;
     }
     if (inStartBand) {
-      if (reliefOnStartSheet(P, sn, band, d, leaving)) {
+      if (reliefOnStartSheetAt(P, sn, o + tNext * d, band, d, leaving)) {
         tPrev = tNext;
         s = sn;
         continue;
