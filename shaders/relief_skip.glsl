@@ -271,12 +271,15 @@ CR_CPU_GPU bool skipOnSurface(ReliefParams P, SkipSample s, float band) {
 }
 
 // relief_trace.glsl's reliefOnStartSheet for a skip sample: on the stored surface and not on a
-// sheet that faces the ray, by the slope of its gap (reliefSheetSide), else its stored normal.
-CR_CPU_GPU bool skipOnStartSheet(ReliefParams P, SkipSample s, float band, vec3 d, float leaving) {
+// sheet that faces the ray, by the secant of its gap (reliefGapSlope, reliefSheetSide), else its
+// stored normal. g is the sample's G index, p its world point.
+CR_CPU_GPU bool skipOnStartSheet(ReliefParams P, int g, SkipSample s, vec3 p, float band, vec3 d,
+                                 float leaving) {
   if (!skipOnSurface(P, s, band)) {
     return false;
   }
-  float side = reliefSheetSide(s.gap, s.slope, s.inside);
+  float slope = reliefGapSlope(P, g, s.layer, s.crossingLayer, p, d);
+  float side = reliefSheetSide(s.gap, slope, s.inside);
   if (side != 0.0f) {
     return leaving * side > 0.0f;
   }
@@ -449,7 +452,7 @@ CR_CPU_GPU ReliefHit traceReliefSkip(ReliefParams P, vec3 o, vec3 d, float tmin,
         next.inside = next.s.inside;
       }
       h.samples += next.mapped ? 1.0f : 0.0f;
-      bool on = next.mapped && skipOnStartSheet(P, next.s, band, d, leaving);
+      bool on = next.mapped && skipOnStartSheet(P, next.g, next.s, p, band, d, leaving);
       if (P.twoSided && next.cell != cur.cell) {
         // Two-sided, the state starts afresh in each cell (relief_trace.glsl).
         if (on) {

@@ -32,6 +32,9 @@ const int kReliefBlack = -2;
 const float kReliefStartBandTexels = 2.0f;
 // Push past a W or B cell's exit so the next sample lands in the next cell despite rounding.
 const float kReliefCellNudge = 1.0e-4f;
+// Baseline of the start band's measure of which way the ray crosses a sheet (reliefGapSlope), in
+// texels of the cell's maps.
+const float kReliefSlopeTexels = 2.0f;
 
 struct ReliefParams {
   vec3 gridLo;
@@ -266,35 +269,56 @@ CR_CPU_GPU bool reliefOnStartSheet(ReliefParams P, ReliefSample s, float band, v
   return leaving * dot(d, n) >= 0.0f;
 }
 
-// d gap / d t along the ray of unit direction d at the sample s taken at p (reliefSampleAt), by a
-// difference over an eighth of a texel to the side of p that stays in its cell and on its face;
-// 0 where neither does or the crossing's line holds no surface there.
-CR_CPU_GPU float reliefGapSlope(ReliefParams P, ReliefSample s, vec3 p, vec3 d) {
-  if (s.grey < 0 || !(s.gap < kNoExit)) {
+// Whether reliefStoredFraction at (layer, uv) is bilinear: none of the four texels is empty. Near
+// the edge of a sheet it is the nearest texel's value instead, a step that no slope measures.
+CR_CPU_GPU bool reliefBilinearAt(int layer, vec2 uv, int mapSize) {
+  vec2 st = uv * float(mapSize) - vec2(0.5f);
+  ivec2 a = clamp(ivec2(floor(st)), ivec2(0), ivec2(mapSize - 2));
+  const uint kEmpty = 65535u;
+  return reliefDistanceCode(layer, a) != kEmpty && reliefDistanceCode(layer, a + ivec2(1, 0)) != kEmpty &&
+         reliefDistanceCode(layer, a + ivec2(0, 1)) != kEmpty &&
+         reliefDistanceCode(layer, a + ivec2(1, 1)) != kEmpty;
+}
+
+// The gap (world) at the world point p of G cell g's `cell` to the stored crossing of layer
+// `crossingLayer` on p's line, when that line starts on the domain face of layer `layer`; kNoExit
+// where p is off the cell or that face, or the lookup there is not bilinear (reliefBilinearAt).
+CR_CPU_GPU float reliefGapTo(ReliefParams P, int g, ivec3 cell, int layer, int crossingLayer, vec3 p) {
+  vec3 local = worldToCellLocal(P.gridLo, P.cellSize, cell, p);
+  if (min(min(local.x, local.y), local.z) < 0.0f || max(max(local.x, local.y), local.z) > 1.0f) {
+    return kNoExit;
+  }
+  CellProjection proj = reliefCellProjection(g);
+  CellPoint pt = projectInCell(proj, local);
+  uint below = proj.domainMask & ((1u << uint(pt.face)) - 1u);
+  if (reliefFirstLayer(g) + bitCount(below) != layer) {
+    return kNoExit;
+  }
+  float stored = reliefStoredFraction(crossingLayer, pt.uv, P.mapSize);
+  return stored < 0.0f || !reliefBilinearAt(crossingLayer, pt.uv, P.mapSize)
+             ? kNoExit
+             : (stored * pt.lineLength - pt.dist) * P.cellSize;
+}
+
+// d gap / d t along the ray of unit direction d at the world point p of G cell g, to the stored
+// crossing of layer crossingLayer on the face of layer `layer` (a sample's nearest): the secant
+// over kReliefSlopeTexels texels ahead of p, or behind it where ahead leaves the cell or the face;
+// 0 where both do. The bilinear patch's own slope is no measure at a grazing ray: the stored codes
+// scatter by about 1/100 texel, which tilts neighbouring patches by +-0.03 against one another
+// (bones.off, N = 32), three times the cosine of a reflection at validReflection's floor.
+CR_CPU_GPU float reliefGapSlope(ReliefParams P, int g, int layer, int crossingLayer, vec3 p, vec3 d) {
+  ivec3 cell = cellContaining(P.gridLo, P.cellSize, P.gridN, p);
+  float g0 = reliefGapTo(P, g, cell, layer, crossingLayer, p);
+  if (!(g0 < kNoExit)) {
     return 0.0f;
   }
-  ivec3 cell = cellContaining(P.gridLo, P.cellSize, P.gridN, p);
-  CellProjection proj = reliefCellProjection(s.grey);
-  float eps = 0.125f * P.cellSize / float(P.mapSize);
-  for (int k = 0; k < 2; ++k) {
-    float e = k == 0 ? eps : -eps;
-    vec3 local = worldToCellLocal(P.gridLo, P.cellSize, cell, p + e * d);
-    if (min(min(local.x, local.y), local.z) < 0.0f || max(max(local.x, local.y), local.z) > 1.0f) {
-      continue;
-    }
-    CellPoint pt = projectInCell(proj, local);
-    uint below = proj.domainMask & ((1u << uint(pt.face)) - 1u);
-    if (reliefFirstLayer(s.grey) + bitCount(below) != s.layer) {
-      continue;
-    }
-    float stored = reliefStoredFraction(s.crossingLayer, pt.uv, P.mapSize);
-    if (stored < 0.0f) {
-      continue;
-    }
-    float g = (stored * pt.lineLength - pt.dist) * P.cellSize;
-    return (g - s.gap) / e;
+  float e = kReliefSlopeTexels * P.cellSize / float(P.mapSize);
+  float ga = reliefGapTo(P, g, cell, layer, crossingLayer, p + e * d);
+  if (ga < kNoExit) {
+    return (ga - g0) / e;
   }
-  return 0.0f;
+  float gb = reliefGapTo(P, g, cell, layer, crossingLayer, p - e * d);
+  return gb < kNoExit ? (g0 - gb) / e : 0.0f;
 }
 
 // reliefOnStartSheet for the linear search's sample s at p.
@@ -303,8 +327,8 @@ CR_CPU_GPU bool reliefOnStartSheetAt(ReliefParams P, ReliefSample s, vec3 p, flo
   if (!reliefOnSurface(P, s, band)) {
     return false;
   }
-  float side = reliefSheetSide(s.gap, reliefGapSlope(P, s, p, d), s.inside);
-  return reliefOnStartSheet(P, s, band, d, leaving, side);
+  float slope = reliefGapSlope(P, s.grey, s.layer, s.crossingLayer, p, d);
+  return reliefOnStartSheet(P, s, band, d, leaving, reliefSheetSide(s.gap, slope, s.inside));
 }
 
 CR_CPU_GPU ReliefHit reliefMiss() {
