@@ -427,5 +427,91 @@ TEST(ReliefCpu, SecondaryRaysMeetASheetWithinTheirStartBand) {
   }
 }
 
+// On a coarse mesh the stored (shading) normal is not the facets' normal: a reflected ray that
+// grazes one facet towards the next one up a concave crease meets that facet where its stored
+// normal may still turn away from the ray, and a start band that reads the crossing's side from
+// the stored normal walks through the facet (relief_trace.glsl reliefOnStartSheet; hand.off: 2/3
+// of the reflected same rays that Embree hits and the relief search missed). A prism whose top is
+// a flat facet pair A (x < 0.5) and B (x > 0.5, rising at 8 degrees), with vertex normals along
+// the mean surface (+z, as smoothing gives a coarse approximation of a plane), and rays from A
+// towards B at 0.5 to 1.5 degrees of elevation: each must hit B's plane. Measured: reading the side
+// from the stored normal, both searches hit all 200 inside the prism past B, up to 1.81 texels
+// across its plane; reading it from the stored distances (reliefGapSlope), 0.0026 texels at most.
+TEST(ReliefCpu, GrazingSecondaryRaysMeetTheNextFacetUpAConcaveCrease) {
+  BuildOptions options;
+  options.grid = 2;
+  const float top = 0.5f, crease = 0.5f, rise = std::tan(glm::radians(8.0f));
+  // The profile in x-z, extruded along y over [0, 1]: counter-clockwise seen from -y.
+  const std::vector<glm::vec2> profile = {{0.0f, 0.0f}, {1.0f, 0.0f}, {1.0f, top + (1.0f - crease) * rise},
+                                          {crease, top}, {0.0f, top}};
+  Mesh mesh;
+  const uint32_t m = uint32_t(profile.size());
+  for (float y : {0.0f, 1.0f})
+    for (const glm::vec2& q : profile) {
+      mesh.positions.push_back(glm::vec3(q.x, y, q.y));
+      // The top's vertices (indices 2..4 of the profile) face +z; the rest face away from the
+      // prism's axis (their shading is never looked at).
+      mesh.normals.push_back(q.y >= top ? glm::vec3(0.0f, 0.0f, 1.0f)
+                                        : glm::normalize(glm::vec3(q.x - 0.5f, 0.0f, -1.0f)));
+      mesh.colors.push_back(glm::vec3(1.0f));
+    }
+  for (uint32_t i = 0; i < m; ++i) {  // the side quads, outward
+    const uint32_t j = (i + 1) % m;
+    mesh.triangles.push_back({i, j, j + m});
+    mesh.triangles.push_back({i, j + m, i + m});
+  }
+  for (uint32_t i = 1; i + 1 < m; ++i) {  // the end caps, a fan each (the profile is convex there)
+    mesh.triangles.push_back({0, i + 1, i});
+    mesh.triangles.push_back({m, m + i, m + i + 1});
+  }
+  computeBounds(mesh);
+  static EmbreeDevice device;
+  const Representation rep = buildRepresentation(mesh, options, device);
+  ASSERT_EQ(rep.grid_n, 2);
+  const float texel = rep.cell_size / float(rep.texture_size);
+  // B's plane: n . p = c.
+  const glm::vec3 nB = glm::normalize(glm::vec3(-rise, 0.0f, 1.0f));
+  const float cB = glm::dot(nB, glm::vec3(crease, 0.0f, top));
+  std::vector<Ray> rays;
+  std::mt19937 rng(8);
+  std::uniform_real_distribution<float> px(0.15f, 0.45f), py(0.3f, 0.7f), azimuth(-0.3f, 0.3f),
+      elevation(glm::radians(0.5f), glm::radians(1.5f));
+  for (int i = 0; i < 200; ++i) {
+    const float phi = azimuth(rng), el = elevation(rng);
+    Ray r;
+    r.o = offsetRayOrigin(glm::vec3(px(rng), py(rng), top), glm::vec3(0.0f, 0.0f, 1.0f));
+    r.d = glm::vec3(std::cos(el) * std::cos(phi), std::cos(el) * std::sin(phi), std::sin(el));
+    r.tmin = 0.0f;
+    r.tmax = std::numeric_limits<float>::infinity();
+    rays.push_back(r);
+  }
+  for (ReliefSearch search : {ReliefSearch::Skip, ReliefSearch::Linear}) {
+    SCOPED_TRACE(reliefSearchName(search));
+    ReliefSearchOptions so;
+    so.search = search;
+    ReliefCpuBackend relief(rep, so);
+    std::vector<Hit> hits(rays.size());
+    relief.trace(rays, hits, BatchHints{});
+    float worst = 0.0f;
+    size_t missed = 0, off = 0;
+    for (size_t i = 0; i < rays.size(); ++i) {
+      if (!hits[i].hit) {
+        ++missed;
+        continue;
+      }
+      // The hit's distance from B's plane, across it, in texels.
+      const float e = std::abs(glm::dot(nB, hits[i].p) - cB) / texel;
+      worst = std::max(worst, e);
+      off += e > 1.0f ? 1 : 0;
+    }
+    RecordProperty(std::string(reliefSearchName(search)) + "_worst_texels", std::to_string(worst));
+    EXPECT_EQ(missed, 0u);
+    EXPECT_EQ(off, 0u);
+    // Within 0.1 texels of B: on a plane the distance quantum and the refinement are far below it
+    // (40 times), a facet walked through far above it (18 times).
+    EXPECT_LE(worst, 0.1f);
+  }
+}
+
 }  // namespace
 }  // namespace cr
