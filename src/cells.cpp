@@ -160,6 +160,86 @@ void classifyWhiteAndBlack(const Grid& grid, std::vector<CellClass>& classes) {
       classes[i] = reached[i] ? CellClass::White : CellClass::Black;
 }
 
+// The nearest crossing of the axis ray from the grid point o (direction +-e_axis) with the
+// triangles of the G cells it passes, by walking the cells along the axis: +1 when it is a front
+// face (o is outside there), -1 a back face (inside), 0 when the ray leaves the grid without one.
+int axisRayFacing(const CellComplex& cx, const std::vector<glm::dvec3>& gridPos, const Mesh& mesh,
+                  glm::dvec3 o, int axis, int sign) {
+  const Grid& grid = cx.grid;
+  glm::ivec3 c = glm::ivec3(glm::floor(o));
+  glm::dvec3 d(0.0);
+  d[axis] = double(sign);
+  for (; grid.contains(c); c[axis] += sign) {
+    const int32_t g = cx.greyIndex[grid.linear(c)];
+    if (g < 0) continue;
+    // Hits beyond this cell's span are found again, nearer ones first, in the cells ahead.
+    const double t0 = sign > 0 ? double(c[axis]) - o[axis] : o[axis] - double(c[axis] + 1);
+    const double t1 = t0 + 1.0;
+    double best = t1;
+    int facing = 0;
+    for (uint32_t t : cx.trianglesOf(size_t(g))) {
+      const glm::uvec3& tri = mesh.triangles[t];
+      const glm::dvec3 v0 = gridPos[tri.x], e1 = gridPos[tri.y] - v0, e2 = gridPos[tri.z] - v0;
+      // Moller-Trumbore.
+      const glm::dvec3 pv = glm::cross(d, e2);
+      const double det = glm::dot(e1, pv);
+      if (det == 0.0) continue;
+      const glm::dvec3 tv = o - v0;
+      const double u = glm::dot(tv, pv) / det;
+      if (u < 0.0 || u > 1.0) continue;
+      const glm::dvec3 qv = glm::cross(tv, e1);
+      const double v = glm::dot(d, qv) / det;
+      if (v < 0.0 || u + v > 1.0) continue;
+      const double th = glm::dot(e2, qv) / det;
+      if (th < std::max(t0, 0.0) || th > best) continue;
+      best = th;
+      facing = glm::dot(glm::cross(e1, e2), d) < 0.0 ? 1 : -1;
+    }
+    if (facing != 0) return facing;
+  }
+  return 0;
+}
+
+// The flood fill calls B every non-G cell it does not reach, but on a closed mesh a pocket of
+// outside space can be walled in by G cells (between a hand's fingers at N = 16: reflected rays
+// that entered it hit the pocket's walls, 3-5% of the diagonal from any triangle). Each component
+// of B cells is tested by the 6 axis rays from one cell's center: it is W where most of them meet
+// a front face first or leave the grid (the mesh's orientation, FINDINGS.md section 4). Only on a
+// closed, consistently oriented mesh; elsewhere the fill's answer stands.
+void whitenOutsidePockets(CellComplex& cx, const std::vector<glm::dvec3>& gridPos, const Mesh& mesh) {
+  if (mesh.report.boundary_edges != 0 || mesh.report.inconsistent_edges != 0) return;
+  const Grid& grid = cx.grid;
+  std::vector<uint8_t> seen(cx.classes.size(), 0);
+  std::vector<uint32_t> component, stack;
+  for (uint32_t i = 0; i < cx.classes.size(); ++i) {
+    if (cx.classes[i] != CellClass::Black || seen[i]) continue;
+    component.clear();
+    stack.assign(1, i);
+    seen[i] = 1;
+    while (!stack.empty()) {
+      const uint32_t k = stack.back();
+      stack.pop_back();
+      component.push_back(k);
+      const glm::ivec3 c = grid.coords(k);
+      for (const glm::ivec3& d : kFaceNeighbor) {
+        if (!grid.contains(c + d)) continue;
+        const uint32_t j = grid.linear(c + d);
+        if (cx.classes[j] == CellClass::Black && !seen[j]) {
+          seen[j] = 1;
+          stack.push_back(j);
+        }
+      }
+    }
+    const glm::dvec3 o = glm::dvec3(grid.coords(i)) + glm::dvec3(0.5);
+    int outside = 0;
+    for (int axis = 0; axis < 3; ++axis)
+      for (int sign = -1; sign <= 1; sign += 2)
+        outside += axisRayFacing(cx, gridPos, mesh, o, axis, sign) >= 0 ? 1 : 0;
+    if (outside > 3)
+      for (uint32_t k : component) cx.classes[k] = CellClass::White;
+  }
+}
+
 }  // namespace
 
 CellComplex buildCellComplex(const Mesh& mesh, int n) {
@@ -216,6 +296,7 @@ CellComplex buildCellComplex(const Mesh& mesh, int n) {
   chunks.clear();
 
   classifyWhiteAndBlack(grid, cx.classes);
+  whitenOutsidePockets(cx, gridPos, mesh);
 
   cx.externalFaces.resize(cx.greyCells.size());
   for (size_t g = 0; g < cx.greyCells.size(); ++g) {

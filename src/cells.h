@@ -54,7 +54,7 @@ struct Grid {
 enum class CellClass : uint8_t {
   White = 0,  // W: not crossed by the surface and reachable from outside the grid through W cells
   Grey = 1,   // G: overlapped by at least one triangle
-  Black = 2,  // B: neither (enclosed by G cells)
+  Black = 2,  // B: neither (enclosed by G cells), and inside the mesh where it is closed
 };
 
 // Face f of cell c is shared with the cell c + kFaceNeighbor[f].
@@ -91,8 +91,9 @@ struct CellComplex {
 
 // Builds the complex over the padded bounding cube of the vertices the triangles use: G cells by
 // exact triangle-box overlap, then W by a 6-connected flood fill from outside the grid through
-// non-G cells, B the rest, then the external faces. A triangle on a face shared by two cells
-// belongs to both (see overlappedCells in cells.cpp for why).
+// non-G cells, B the rest, except that a component of B cells outside a closed mesh (by the
+// orientation of the triangles its axis rays meet first) is W too, then the external faces. A
+// triangle on a face shared by two cells belongs to both (see overlappedCells in cells.cpp for why).
 // Deterministic: the output does not depend on the number of threads. Throws cr::Error(Usage) for
 // n outside [1, kMaxGridSize].
 CellComplex buildCellComplex(const Mesh& mesh, int n);

@@ -441,6 +441,41 @@ TEST(CellComplex, MultipleComponents) {
   EXPECT_GT(gapBlack, 0);
 }
 
+// A hollow ball: the inner sphere faces inwards, so the cavity is outside the solid, though G cells
+// wall it in and the flood fill does not reach it. It must be W (a ray that starts or enters there
+// is outside: as B, the relief search took the cavity's walls for the surface, as reflected rays
+// did in the pocket between hand.off's fingers at N = 16), and the shell's material B.
+TEST(CellComplex, ACavityOutsideAClosedMeshIsWhite) {
+  Mesh m;
+  addSphere(m, glm::vec3(0.0f), 2.0f, 48, 24);
+  const size_t outer = m.triangles.size();
+  addSphere(m, glm::vec3(0.0f), 1.0f, 32, 16);
+  for (size_t t = outer; t < m.triangles.size(); ++t) std::swap(m.triangles[t].y, m.triangles[t].z);
+  // Conservative radii of the tessellations (between r cos(half-angle) and r).
+  const float cavity = 1.0f * std::cos(float(M_PI) / 16.0f), shellLo = 1.0f, shellHi = 2.0f * std::cos(float(M_PI) / 24.0f);
+  for (int n : {8, 16}) {
+    SCOPED_TRACE("N = " + std::to_string(n));
+    CellComplex cx = buildCellComplex(m, n);
+    checkDefinitions(cx, m, false);
+    int cavityWhite = 0, shellBlack = 0;
+    const float halfDiag = 0.5f * std::sqrt(3.0f) * cx.grid.cellSize;
+    for (uint32_t i = 0; i < cx.grid.cellCount(); ++i) {
+      const float d = glm::length(cx.grid.cellBounds(cx.grid.coords(i)).center());
+      const CellClass k = cx.classes[i];
+      if (d + halfDiag < cavity) {
+        EXPECT_EQ(k, CellClass::White) << "cavity cell " << i;
+        cavityWhite += k == CellClass::White;
+      }
+      if (d - halfDiag > shellLo && d + halfDiag < shellHi) {
+        EXPECT_EQ(k, CellClass::Black) << "shell cell " << i;
+        shellBlack += k == CellClass::Black;
+      }
+    }
+    EXPECT_GT(cavityWhite, 0);
+    EXPECT_GT(shellBlack, 0);
+  }
+}
+
 TEST(CellComplex, IndependentOfThreadCount) {
   Mesh m;
   addSphere(m, glm::vec3(0.3f, -0.2f, 0.1f), 1.0f, 200, 100);  // several triangle chunks
