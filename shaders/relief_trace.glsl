@@ -32,6 +32,9 @@ const int kReliefBlack = -2;
 const float kReliefStartBandTexels = 2.0f;
 // Push past a W or B cell's exit so the next sample lands in the next cell despite rounding.
 const float kReliefCellNudge = 1.0e-4f;
+// Baseline of the start band's measure of which way the ray crosses a sheet (reliefGapSlope), in
+// texels of the cell's maps.
+const float kReliefSlopeTexels = 2.0f;
 
 struct ReliefParams {
   vec3 gridLo;
@@ -226,22 +229,106 @@ CR_CPU_GPU bool reliefOnSurface(ReliefParams P, ReliefSample s, float band) {
   return g * abs(dot(n, s.lineDir)) < band;
 }
 
+// The way the ray crosses a sample's nearest stored crossing, from the stored distances' own
+// geometry: +1 where it moves to that sheet's outside, -1 to its inside, 0 where the slope is not
+// known. `gap` is the sample's signed gap to the crossing (> 0 before it), `slope` d gap / d t along
+// the ray, `inside` the sample's state: a ray that nears the crossing goes to the other side, one
+// that recedes from it stays on its own.
+CR_CPU_GPU float reliefSheetSide(float gap, float slope, bool inside) {
+  if (slope == 0.0f) {
+    return 0.0f;
+  }
+  bool toInside = ((slope < 0.0f) == (gap > 0.0f)) != inside;
+  return toInside ? -1.0f : 1.0f;
+}
+
 // A start-band sample on the sheet the ray leaves: on the stored surface (reliefOnSurface), its
 // nearest stored crossing not facing the ray. The band is there for the surface the ray leaves;
 // another sheet within the band of the ray (a crevice, a crease, the far side of a thin part) faces
 // the ray where the ray goes to meet it, and the band ends there so that the search sees it (it
 // walked through it before: 2/3 of the misses and late hits of reflected rays that Embree hits
 // farther than 0.26% of the diagonal away, armadillo). On the sheet the ray leaves, the ray's
-// cosine with the stored normal is its leaving cosine, >= 0 by the start rule; a tolerance for the
-// stored normal's error along the sheet measured no better (0.05 and -0.05 on six meshes: the same
-// disagreements within 5%; 0.1 and 0.2 worse). `leaving` is +1 where the ray leaves to the
-// outside, -1 to the inside.
-CR_CPU_GPU bool reliefOnStartSheet(ReliefParams P, ReliefSample s, float band, vec3 d, float leaving) {
+// cosine with the sheet's normal is its leaving cosine, >= 0 by the start rule. Which way the ray
+// crosses the sheet is read from the stored distances (`side`, reliefSheetSide), not from the
+// stored normal: that is the mesh's interpolated shading normal, which on a coarse mesh tilts from
+// the facets by several degrees, so a reflected ray grazing a facet (validReflection's floor,
+// cosine 0.01) towards the next facet up a concave crease met a stored normal still turned away
+// from it and walked through the facet (hand.off: 2/3 of the misses). The stored normal decides
+// only where the distances give no slope (`side` 0). A tolerance for the stored normal's error
+// along the sheet measured no better (0.05 and -0.05 on six meshes: the same disagreements within
+// 5%; 0.1 and 0.2 worse). `leaving` is +1 where the ray leaves to the outside, -1 to the inside.
+CR_CPU_GPU bool reliefOnStartSheet(ReliefParams P, ReliefSample s, float band, vec3 d, float leaving,
+                                   float side) {
   if (!reliefOnSurface(P, s, band)) {
     return false;
   }
+  if (side != 0.0f) {
+    return leaving * side > 0.0f;
+  }
   vec3 n = reliefStoredNormal(s.crossingLayer, s.uv, P.mapSize);
   return leaving * dot(d, n) >= 0.0f;
+}
+
+// Whether reliefStoredFraction at (layer, uv) is bilinear: none of the four texels is empty. Near
+// the edge of a sheet it is the nearest texel's value instead, a step that no slope measures.
+CR_CPU_GPU bool reliefBilinearAt(int layer, vec2 uv, int mapSize) {
+  vec2 st = uv * float(mapSize) - vec2(0.5f);
+  ivec2 a = clamp(ivec2(floor(st)), ivec2(0), ivec2(mapSize - 2));
+  const uint kEmpty = 65535u;
+  return reliefDistanceCode(layer, a) != kEmpty && reliefDistanceCode(layer, a + ivec2(1, 0)) != kEmpty &&
+         reliefDistanceCode(layer, a + ivec2(0, 1)) != kEmpty &&
+         reliefDistanceCode(layer, a + ivec2(1, 1)) != kEmpty;
+}
+
+// The gap (world) at the world point p of G cell g's `cell` to the stored crossing of layer
+// `crossingLayer` on p's line, when that line starts on the domain face of layer `layer`; kNoExit
+// where p is off the cell or that face, or the lookup there is not bilinear (reliefBilinearAt).
+CR_CPU_GPU float reliefGapTo(ReliefParams P, int g, ivec3 cell, int layer, int crossingLayer, vec3 p) {
+  vec3 local = worldToCellLocal(P.gridLo, P.cellSize, cell, p);
+  if (min(min(local.x, local.y), local.z) < 0.0f || max(max(local.x, local.y), local.z) > 1.0f) {
+    return kNoExit;
+  }
+  CellProjection proj = reliefCellProjection(g);
+  CellPoint pt = projectInCell(proj, local);
+  uint below = proj.domainMask & ((1u << uint(pt.face)) - 1u);
+  if (reliefFirstLayer(g) + bitCount(below) != layer) {
+    return kNoExit;
+  }
+  float stored = reliefStoredFraction(crossingLayer, pt.uv, P.mapSize);
+  return stored < 0.0f || !reliefBilinearAt(crossingLayer, pt.uv, P.mapSize)
+             ? kNoExit
+             : (stored * pt.lineLength - pt.dist) * P.cellSize;
+}
+
+// d gap / d t along the ray of unit direction d at the world point p of G cell g, to the stored
+// crossing of layer crossingLayer on the face of layer `layer` (a sample's nearest): the secant
+// over kReliefSlopeTexels texels ahead of p, or behind it where ahead leaves the cell or the face;
+// 0 where both do. The bilinear patch's own slope is no measure at a grazing ray: the stored codes
+// scatter by about 1/100 texel, which tilts neighbouring patches by +-0.03 against one another
+// (bones.off, N = 32), three times the cosine of a reflection at validReflection's floor.
+CR_CPU_GPU float reliefGapSlope(ReliefParams P, int g, int layer, int crossingLayer, vec3 p, vec3 d) {
+  ivec3 cell = cellContaining(P.gridLo, P.cellSize, P.gridN, p);
+  float g0 = reliefGapTo(P, g, cell, layer, crossingLayer, p);
+  if (!(g0 < kNoExit)) {
+    return 0.0f;
+  }
+  float e = kReliefSlopeTexels * P.cellSize / float(P.mapSize);
+  float ga = reliefGapTo(P, g, cell, layer, crossingLayer, p + e * d);
+  if (ga < kNoExit) {
+    return (ga - g0) / e;
+  }
+  float gb = reliefGapTo(P, g, cell, layer, crossingLayer, p - e * d);
+  return gb < kNoExit ? (g0 - gb) / e : 0.0f;
+}
+
+// reliefOnStartSheet for the linear search's sample s at p.
+CR_CPU_GPU bool reliefOnStartSheetAt(ReliefParams P, ReliefSample s, vec3 p, float band, vec3 d,
+                                     float leaving) {
+  if (!reliefOnSurface(P, s, band)) {
+    return false;
+  }
+  float slope = reliefGapSlope(P, s.grey, s.layer, s.crossingLayer, p, d);
+  return reliefOnStartSheet(P, s, band, d, leaving, reliefSheetSide(s.gap, slope, s.inside));
 }
 
 CR_CPU_GPU ReliefHit reliefMiss() {
@@ -328,7 +415,7 @@ CR_CPU_GPU ReliefHit traceRelief(ReliefParams P, vec3 o, vec3 d, float tmin, flo
       // Two-sided (an open surface): inside and outside are only the two sides of the sheets in
       // one cell, so the state starts afresh in every cell the ray enters, from its first sample
       // there (or from the stored normal, where the ray is still leaving the surface it started on).
-      if (inStartBand && reliefOnStartSheet(P, sn, band, d, leaving)) {
+      if (inStartBand && reliefOnStartSheetAt(P, sn, o + tNext * d, band, d, leaving)) {
         state = dot(d, reliefStoredNormal(sn.crossingLayer, sn.uv, P.mapSize)) < 0.0f;
       } else {
         inStartBand = false;
@@ -339,7 +426,7 @@ CR_CPU_GPU ReliefHit traceRelief(ReliefParams P, vec3 o, vec3 d, float tmin, flo
       continue;
     }
     if (inStartBand) {
-      if (reliefOnStartSheet(P, sn, band, d, leaving)) {
+      if (reliefOnStartSheetAt(P, sn, o + tNext * d, band, d, leaving)) {
         tPrev = tNext;
         s = sn;
         continue;
