@@ -366,6 +366,27 @@ TEST(ReliefCpu, SecondaryRaysLeaveTheSurfaceTheyStartOn) {
 // their side walls, so that the sheet met is the one across the gap. A band that takes every
 // sample near a stored crossing as the surface left (the rule before reliefOnStartSheet) walks
 // through that face: measured, both searches then hit up to 1.65 gaps past it; with the rule,
+// `count` secondary rays leaving the plane z = top upward from points (x, y) of the given
+// distributions, at azimuth and elevation (radians) uniform in theirs, origins offset off the plane
+// as the integrator offsets them.
+std::vector<Ray> raysLeavingAPlane(int count, unsigned seed, float top,
+                                   std::uniform_real_distribution<float> x,
+                                   std::uniform_real_distribution<float> y,
+                                   std::uniform_real_distribution<float> azimuth,
+                                   std::uniform_real_distribution<float> elevation) {
+  std::vector<Ray> rays;
+  std::mt19937 rng(seed);
+  for (int i = 0; i < count; ++i) {
+    const float phi = azimuth(rng), el = elevation(rng);
+    Ray r;
+    r.o = offsetRayOrigin(glm::vec3(x(rng), y(rng), top), glm::vec3(0.0f, 0.0f, 1.0f));
+    r.d = glm::vec3(std::cos(el) * std::cos(phi), std::cos(el) * std::sin(phi), std::sin(el));
+    r.tmin = 0.0f;
+    r.tmax = std::numeric_limits<float>::infinity();
+    rays.push_back(r);
+  }
+  return rays;
+}
 // 0.010 (skip) and 0.013 (linear) gaps off at most.
 TEST(ReliefCpu, SecondaryRaysMeetASheetWithinTheirStartBand) {
   BuildOptions options;
@@ -389,19 +410,9 @@ TEST(ReliefCpu, SecondaryRaysMeetASheetWithinTheirStartBand) {
   const Representation rep = buildRepresentation(mesh, options, device);
   ASSERT_EQ(rep.grid_n, 2);
   ASSERT_NEAR(rep.cell_size, cell, 0.05f * cell);
-  std::vector<Ray> rays;
-  std::mt19937 rng(14);
-  std::uniform_real_distribution<float> pos(0.25f, 0.75f), azimuth(0.0f, 6.2831853f),
-      elevation(0.35f, 1.22f);
-  for (int i = 0; i < 400; ++i) {
-    const float phi = azimuth(rng), el = elevation(rng);
-    Ray r;
-    r.o = offsetRayOrigin(glm::vec3(pos(rng), pos(rng), top), glm::vec3(0.0f, 0.0f, 1.0f));
-    r.d = glm::vec3(std::cos(el) * std::cos(phi), std::cos(el) * std::sin(phi), std::sin(el));
-    r.tmin = 0.0f;
-    r.tmax = std::numeric_limits<float>::infinity();
-    rays.push_back(r);
-  }
+  using U = std::uniform_real_distribution<float>;
+  const std::vector<Ray> rays =
+      raysLeavingAPlane(400, 14, top, U(0.25f, 0.75f), U(0.25f, 0.75f), U(0.0f, 6.2831853f), U(0.35f, 1.22f));
   for (ReliefSearch search : {ReliefSearch::Skip, ReliefSearch::Linear}) {
     SCOPED_TRACE(reliefSearchName(search));
     ReliefSearchOptions so;
@@ -472,19 +483,10 @@ TEST(ReliefCpu, GrazingSecondaryRaysMeetTheNextFacetUpAConcaveCrease) {
   // B's plane: n . p = c.
   const glm::vec3 nB = glm::normalize(glm::vec3(-rise, 0.0f, 1.0f));
   const float cB = glm::dot(nB, glm::vec3(crease, 0.0f, top));
-  std::vector<Ray> rays;
-  std::mt19937 rng(8);
-  std::uniform_real_distribution<float> px(0.15f, 0.45f), py(0.3f, 0.7f), azimuth(-0.3f, 0.3f),
-      elevation(glm::radians(0.5f), glm::radians(1.5f));
-  for (int i = 0; i < 200; ++i) {
-    const float phi = azimuth(rng), el = elevation(rng);
-    Ray r;
-    r.o = offsetRayOrigin(glm::vec3(px(rng), py(rng), top), glm::vec3(0.0f, 0.0f, 1.0f));
-    r.d = glm::vec3(std::cos(el) * std::cos(phi), std::cos(el) * std::sin(phi), std::sin(el));
-    r.tmin = 0.0f;
-    r.tmax = std::numeric_limits<float>::infinity();
-    rays.push_back(r);
-  }
+  using U = std::uniform_real_distribution<float>;
+  const std::vector<Ray> rays =
+      raysLeavingAPlane(200, 8, top, U(0.15f, 0.45f), U(0.3f, 0.7f), U(-0.3f, 0.3f),
+                        U(glm::radians(0.5f), glm::radians(1.5f)));
   for (ReliefSearch search : {ReliefSearch::Skip, ReliefSearch::Linear}) {
     SCOPED_TRACE(reliefSearchName(search));
     ReliefSearchOptions so;
