@@ -359,13 +359,6 @@ TEST(ReliefCpu, SecondaryRaysLeaveTheSurfaceTheyStartOn) {
   EXPECT_LE(inside.quantile(0.99), 2e-3);
 }
 
-// A sheet within the start band of a secondary ray is no part of the surface the ray leaves: two
-// slabs with a gap of 0.6 of the band (relief_trace.glsl kReliefStartBandTexels), rays from the
-// lower slab's top face across the gap at 20 to 70 degrees of elevation must hit the upper slab's
-// bottom face where the slab method says. The origins keep a quarter of the slabs' width from
-// their side walls, so that the sheet met is the one across the gap. A band that takes every
-// sample near a stored crossing as the surface left (the rule before reliefOnStartSheet) walks
-// through that face: measured, both searches then hit up to 1.65 gaps past it; with the rule,
 // `count` secondary rays leaving the plane z = top upward from points (x, y) of the given
 // distributions, at azimuth and elevation (radians) uniform in theirs, origins offset off the plane
 // as the integrator offsets them.
@@ -387,6 +380,14 @@ std::vector<Ray> raysLeavingAPlane(int count, unsigned seed, float top,
   }
   return rays;
 }
+
+// A sheet within the start band of a secondary ray is no part of the surface the ray leaves: two
+// slabs with a gap of 0.6 of the band (relief_trace.glsl kReliefStartBandTexels), rays from the
+// lower slab's top face across the gap at 20 to 70 degrees of elevation must hit the upper slab's
+// bottom face where the slab method says. The origins keep a quarter of the slabs' width from
+// their side walls, so that the sheet met is the one across the gap. A band that takes every
+// sample near a stored crossing as the surface left (the rule before reliefOnStartSheet) walks
+// through that face: measured, both searches then hit up to 1.65 gaps past it; with the rule,
 // 0.010 (skip) and 0.013 (linear) gaps off at most.
 TEST(ReliefCpu, SecondaryRaysMeetASheetWithinTheirStartBand) {
   BuildOptions options;
