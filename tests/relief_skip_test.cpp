@@ -155,7 +155,11 @@ INSTANTIATE_TEST_SUITE_P(DefaultModels, ReliefSkipAgrees,
 TEST(SkipGrid, EmptySubcellsHoldTheInsideTestsAnswer) {
   const Mesh mesh = loadDefaultModel("bunny00");
   ASSERT_FALSE(mesh.triangles.empty());
-  const Representation rep = buildRepresentation(mesh, BuildOptions{}, device());
+  // N = 8 (194 G cells): the tables' logic is the same at every N, and the exhaustive box checks
+  // below grow with the cells (at the default N = 16 they take 5 minutes under the sanitizers).
+  BuildOptions options;
+  options.grid = 8;
+  const Representation rep = buildRepresentation(mesh, options, device());
   for (int subcells : {4, 8, 16}) {
     const SkipGrid grid = buildSkipGrid(rep, subcells);
     const std::vector<int32_t> kinds = buildCellEntryTable(rep);
