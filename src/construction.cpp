@@ -115,10 +115,10 @@ std::optional<GridResult> buildOneGrid(const Mesh& mesh, const EmbreeScene* scen
   return r;
 }
 
-std::string surfaceReason(SurfaceRule requested, const Mesh& mesh, const GridTrial& chosen,
-                          bool mapSampler, glm::vec2 budget) {
-  if (requested != SurfaceRule::Auto)
-    return std::string("requested (--surface ") + surfaceRuleName(requested) + ")";
+std::string surfaceReason(const BuildOptions& options, const Mesh& mesh, const GridTrial& chosen,
+                          bool mapSampler) {
+  if (options.surface != SurfaceRule::Auto)
+    return std::string("requested (--surface ") + surfaceRuleName(options.surface) + ")";
   if (mesh.report.boundary_edges == 0) return "closed mesh (no boundary edges)";
   const std::string open = "open mesh (" + std::to_string(mesh.report.boundary_edges) + " boundary edges)";
   if (mapSampler) return open + ", built solid: the map sampler has no two-sided rule";
@@ -126,7 +126,8 @@ std::string surfaceReason(SurfaceRule requested, const Mesh& mesh, const GridTri
   const SurfaceRule other =
       chosen.surface == SurfaceRule::Solid ? SurfaceRule::TwoSided : SurfaceRule::Solid;
   const char* why = chosen.surface == SurfaceRule::TwoSided ? " measured better at N = "
-                    : chosen.error.score(budget.x, budget.y) <= 1.0 ? " meets the budget at N = "
+                    : chosen.error.score(options.error_p99, options.error_disagreement) <= 1.0
+                        ? " meets the budget at N = "
                                                                     : " measured no worse at N = ";
   return open + ": " + surfaceRuleName(chosen.surface) + why + std::to_string(chosen.n) + " (" +
          chosen.error.describe() + "; " + surfaceRuleName(other) + ": " +
@@ -289,7 +290,9 @@ Representation buildRepresentation(const Mesh& mesh, const BuildOptions& options
   // One grid size under every rule tried. Of the two, solid (the paper's model, the one that
   // holds inside and outside along a whole ray, as refracted rays need) is kept when it meets the
   // budget or measures no worse; two-sided only when it measures better and solid is over budget.
-  const float p99Budget = options.error_p99, disBudget = options.error_disagreement;
+  auto score = [&](const GridTrial& t) {
+    return t.error.score(options.error_p99, options.error_disagreement);
+  };
   auto buildAt = [&](int n, bool soft, std::string* refusal) -> std::optional<GridResult> {
     std::vector<GridResult> built;
     for (SurfaceRule rule : rules) {
@@ -301,8 +304,8 @@ Representation buildRepresentation(const Mesh& mesh, const BuildOptions& options
       built.push_back(std::move(*r));
     }
     if (built.size() == 1) return std::move(built.front());
-    const double solid = built[0].trial.error.score(p99Budget, disBudget);
-    const double twoSided = built[1].trial.error.score(p99Budget, disBudget);
+    const double solid = score(built[0].trial);
+    const double twoSided = score(built[1].trial);
     const size_t keep = solid <= 1.0 || solid <= twoSided ? 0 : 1;
     GridResult won = std::move(built[keep]);
     won.trial.rules_tried = 2;
@@ -321,31 +324,30 @@ Representation buildRepresentation(const Mesh& mesh, const BuildOptions& options
     // mesh, a budget below the maps' quantisation), every N up to --max-grid or the map limit is
     // tried and the one that measured best is kept: the error need not fall with N there (head,
     // two-sided: p99 0.38%, 1.1%, 0.88% at N = 2, 4, 8), so no trend is trusted to stop early.
+    const std::string budget = "p99 " + percent(options.error_p99) + ", " +
+                               percent(options.error_disagreement) + " of rays";
+    auto keptBest = [&] {
+      return "kept N = " + std::to_string(best->trial.n) + ", the best measured (" +
+             best->trial.error.describe() + ")";
+    };
     for (int n = 1;; n *= 2) {
       std::string refusal;
       std::optional<GridResult> r = buildAt(n, best.has_value(), &refusal);
       if (!r) {
-        rp.stop_reason = "kept N = " + std::to_string(best->trial.n) + ", the best measured (" +
-                         best->trial.error.describe() + "), over the budget: " + refusal;
+        rp.stop_reason = keptBest() + ", over the budget: " + refusal;
         break;
       }
       rp.trials.push_back(r->trial);
-      const double score = r->trial.error.score(options.error_p99, options.error_disagreement);
-      if (!best || score < best->trial.error.score(options.error_p99, options.error_disagreement))
-        best = std::move(r);
-      if (score <= 1.0) {
+      const double s = score(r->trial);
+      if (!best || s < score(best->trial)) best = std::move(r);
+      if (s <= 1.0) {
         rp.stop_reason = "N = " + std::to_string(n) + " meets the error budget (" +
-                         best->trial.error.describe() + "; budget p99 " +
-                         percent(options.error_p99) + ", " + percent(options.error_disagreement) +
-                         " of rays)";
+                         best->trial.error.describe() + "; budget " + budget + ")";
         break;
       }
       if (2 * n > options.max_grid) {
         rp.stop_reason = "reached --max-grid " + std::to_string(options.max_grid) +
-                         " without meeting the budget (p99 " + percent(options.error_p99) + ", " +
-                         percent(options.error_disagreement) + " of rays); kept N = " +
-                         std::to_string(best->trial.n) + ", the best measured (" +
-                         best->trial.error.describe() + ")";
+                         " without meeting the budget (" + budget + "); " + keptBest();
         break;
       }
     }
@@ -356,8 +358,7 @@ Representation buildRepresentation(const Mesh& mesh, const BuildOptions& options
   rep.source_bounds = mesh.bounds;
   for (const GridTrial& t : rp.trials) rep.grid_trials.push_back(t);
   rep.grid_reason = rp.stop_reason;
-  rep.surface_reason = surfaceReason(options.surface, mesh, best->trial, hooks.sampler != nullptr,
-                                     glm::vec2(p99Budget, disBudget));
+  rep.surface_reason = surfaceReason(options, mesh, best->trial, hooks.sampler != nullptr);
   rp.chosen = best->trial;
   rp.total_seconds = secondsSince(t0);
   return rep;
