@@ -131,6 +131,20 @@ Mesh makeTorus(float R, float r, int nu, int nv, glm::vec3 center) {
 // Each face has its own vertices, so every vertex normal is the exact face normal (a box has no
 // smooth normal at its edges). Shared edges repeat bit-identical coordinates, so the box is
 // closed by position (countEdges, Embree) though not by index.
+Mesh makeBoxes(std::span<const std::pair<glm::vec3, glm::vec3>> boxes, int n) {
+  Mesh mesh;
+  for (const auto& [lo, hi] : boxes) {
+    const Mesh b = makeBox(lo, hi, n);
+    const uint32_t base = uint32_t(mesh.positions.size());
+    mesh.positions.insert(mesh.positions.end(), b.positions.begin(), b.positions.end());
+    mesh.normals.insert(mesh.normals.end(), b.normals.begin(), b.normals.end());
+    mesh.colors.insert(mesh.colors.end(), b.colors.begin(), b.colors.end());
+    for (const glm::uvec3& t : b.triangles) mesh.triangles.push_back(t + glm::uvec3(base));
+  }
+  computeBounds(mesh);
+  return mesh;
+}
+
 Mesh makeBox(glm::vec3 lo, glm::vec3 hi, int n) {
   if (!(lo.x < hi.x && lo.y < hi.y && lo.z < hi.z)) throw std::invalid_argument("box needs lo < hi");
   if (n < 1 || n > kMaxBoxDivisions) throw std::invalid_argument("box divisions outside 1..4096");

@@ -359,6 +359,16 @@ TEST(ReliefCpu, SecondaryRaysLeaveTheSurfaceTheyStartOn) {
   EXPECT_LE(inside.quantile(0.99), 2e-3);
 }
 
+// The rays through `rep` by the CPU relief backend with `search`.
+std::vector<Hit> traceOnCpu(const Representation& rep, ReliefSearch search, const std::vector<Ray>& rays) {
+  ReliefSearchOptions so;
+  so.search = search;
+  ReliefCpuBackend relief(rep, so);
+  std::vector<Hit> hits(rays.size());
+  relief.trace(rays, hits, BatchHints{});
+  return hits;
+}
+
 // `count` secondary rays leaving the plane z = top upward from points (x, y) of the given
 // distributions, at azimuth and elevation (radians) uniform in theirs, origins offset off the plane
 // as the integrator offsets them.
@@ -396,17 +406,9 @@ TEST(ReliefCpu, SecondaryRaysMeetASheetWithinTheirStartBand) {
   const float cell = 0.5f;  // the two slabs' bounds are the unit cube
   const float band = 2.0f * cell / float(T);
   const float gap = 0.6f * band, top = 0.45f;
-  Mesh mesh;
-  for (const auto& [lo, hi] : {std::pair{glm::vec3(0.0f), glm::vec3(1.0f, 1.0f, top)},
-                               std::pair{glm::vec3(0.0f, 0.0f, top + gap), glm::vec3(1.0f)}}) {
-    const Mesh b = makeBox(lo, hi, 4);
-    const uint32_t base = uint32_t(mesh.positions.size());
-    mesh.positions.insert(mesh.positions.end(), b.positions.begin(), b.positions.end());
-    mesh.normals.insert(mesh.normals.end(), b.normals.begin(), b.normals.end());
-    mesh.colors.insert(mesh.colors.end(), b.colors.begin(), b.colors.end());
-    for (const glm::uvec3& t : b.triangles) mesh.triangles.push_back(t + glm::uvec3(base));
-  }
-  computeBounds(mesh);
+  const std::pair<glm::vec3, glm::vec3> slabs[] = {{glm::vec3(0.0f), glm::vec3(1.0f, 1.0f, top)},
+                                                  {glm::vec3(0.0f, 0.0f, top + gap), glm::vec3(1.0f)}};
+  const Mesh mesh = makeBoxes(slabs, 4);
   static EmbreeDevice device;
   const Representation rep = buildRepresentation(mesh, options, device);
   ASSERT_EQ(rep.grid_n, 2);
@@ -416,11 +418,7 @@ TEST(ReliefCpu, SecondaryRaysMeetASheetWithinTheirStartBand) {
       raysLeavingAPlane(400, 14, top, U(0.25f, 0.75f), U(0.25f, 0.75f), U(0.0f, 6.2831853f), U(0.35f, 1.22f));
   for (ReliefSearch search : {ReliefSearch::Skip, ReliefSearch::Linear}) {
     SCOPED_TRACE(reliefSearchName(search));
-    ReliefSearchOptions so;
-    so.search = search;
-    ReliefCpuBackend relief(rep, so);
-    std::vector<Hit> hits(rays.size());
-    relief.trace(rays, hits, BatchHints{});
+    const std::vector<Hit> hits = traceOnCpu(rep, search, rays);
     float worst = 0.0f;
     size_t missed = 0;
     for (size_t i = 0; i < rays.size(); ++i) {
@@ -490,11 +488,7 @@ TEST(ReliefCpu, GrazingSecondaryRaysMeetTheNextFacetUpAConcaveCrease) {
                         U(glm::radians(0.5f), glm::radians(1.5f)));
   for (ReliefSearch search : {ReliefSearch::Skip, ReliefSearch::Linear}) {
     SCOPED_TRACE(reliefSearchName(search));
-    ReliefSearchOptions so;
-    so.search = search;
-    ReliefCpuBackend relief(rep, so);
-    std::vector<Hit> hits(rays.size());
-    relief.trace(rays, hits, BatchHints{});
+    const std::vector<Hit> hits = traceOnCpu(rep, search, rays);
     float worst = 0.0f;
     size_t missed = 0, off = 0;
     for (size_t i = 0; i < rays.size(); ++i) {

@@ -239,16 +239,7 @@ TEST(SampleMultiLayer, StackedBoxesMatchClosedForm) {
   const std::array<std::pair<glm::vec3, glm::vec3>, 2> boxes = {
       std::pair{glm::vec3(0.0f, 0.0f, 0.0f), glm::vec3(1.0f, 1.0f, 0.3f)},
       std::pair{glm::vec3(0.0f, 0.0f, 0.6f), glm::vec3(1.0f, 1.0f, 1.0f)}};
-  Mesh mesh;
-  for (const auto& [lo, hi] : boxes) {
-    const Mesh b = makeBox(lo, hi, 1);
-    const uint32_t base = uint32_t(mesh.positions.size());
-    mesh.positions.insert(mesh.positions.end(), b.positions.begin(), b.positions.end());
-    mesh.normals.insert(mesh.normals.end(), b.normals.begin(), b.normals.end());
-    mesh.colors.insert(mesh.colors.end(), b.colors.begin(), b.colors.end());
-    for (const glm::uvec3& t : b.triangles) mesh.triangles.push_back(t + glm::uvec3(base));
-  }
-  computeBounds(mesh);
+  const Mesh mesh = makeBoxes(boxes, 1);
 
   static EmbreeDevice device;
   EmbreeScene scene(device, mesh);
