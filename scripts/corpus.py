@@ -67,7 +67,7 @@ def one(args, name):
         "faces": report["mesh"]["faces"],
         "boundary_edges": report["mesh"]["boundary_edges"],
         "mesh_bytes": report["mesh"]["geometry_bytes"],
-        "grid_n": info["grid_n"] if "grid_n" in info else report["model"]["grid_n"],
+        "grid_n": report["model"]["grid_n"],
         "surface": info["surface_choice"]["rule"],
         "surface_reason": info["surface_choice"]["reason"],
         "grid_reason": info["grid_choice"]["reason"],
