@@ -8,8 +8,8 @@
 
 #include <time.h>
 
-#include "construction.h"
-#include "error.h"
+#include <cuberelief/construction.h>
+#include <cuberelief/error.h>
 
 namespace cr::bench {
 

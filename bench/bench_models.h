@@ -13,13 +13,13 @@
 
 #include <benchmark/benchmark.h>
 
-#include "camera.h"
-#include "embree_backend.h"
-#include "gl_context.h"
-#include "integrator.h"
-#include "mesh.h"
-#include "relief_gpu.h"
-#include "representation.h"
+#include <cuberelief/camera.h>
+#include <cuberelief/embree_backend.h>
+#include <cuberelief/gl_context.h>
+#include <cuberelief/integrator.h>
+#include <cuberelief/mesh.h>
+#include <cuberelief/relief_gpu.h>
+#include <cuberelief/representation.h>
 
 namespace cr::bench {
 

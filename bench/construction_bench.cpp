@@ -20,11 +20,11 @@
 #include <benchmark/benchmark.h>
 
 #include "bench_models.h"
-#include "construction.h"
-#include "embree_scene.h"
-#include "error.h"
-#include "gpu_sampler.h"
-#include "skip_grid.h"
+#include <cuberelief/construction.h>
+#include <cuberelief/embree_scene.h>
+#include <cuberelief/error.h>
+#include <cuberelief/gpu_sampler.h>
+#include <cuberelief/skip_grid.h>
 
 namespace cr::bench {
 

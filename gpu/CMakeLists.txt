@@ -10,7 +10,7 @@ set_target_properties(cuberelief_gpu PROPERTIES EXPORT_NAME gpu)
 cuberelief_embed_shaders(cuberelief_gpu ${PROJECT_SOURCE_DIR}/shaders)
 target_include_directories(cuberelief_gpu PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
-  $<INSTALL_INTERFACE:include/cuberelief>)
+  $<INSTALL_INTERFACE:include>)
 # epoxy is public: the headers hand out GLenum / GLuint and callers issue GL calls themselves.
 target_link_libraries(cuberelief_gpu
   PUBLIC cuberelief::core PkgConfig::EPOXY

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-#include "gl_context.h"
+#include <cuberelief/gl_context.h>
 
 #include <cstdio>
 #include <cstdlib>
@@ -14,7 +14,7 @@
 #include <link.h>
 #endif
 
-#include "error.h"
+#include <cuberelief/error.h>
 
 namespace cr {
 

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-#include "gl_program.h"
+#include <cuberelief/gl_program.h>
 
 #include <cctype>
 #include <cstdio>
@@ -7,7 +7,7 @@
 
 #include <glm/gtc/type_ptr.hpp>
 
-#include "error.h"
+#include <cuberelief/error.h>
 
 namespace cr {
 

@@ -1,12 +1,12 @@
 // SPDX-License-Identifier: MIT
-#include "gl_smoke.h"
+#include <cuberelief/gl_smoke.h>
 
 #include <algorithm>
 #include <string>
 
-#include "error.h"
-#include "gl_program.h"
-#include "gl_util.h"
+#include <cuberelief/error.h>
+#include <cuberelief/gl_program.h>
+#include <cuberelief/gl_util.h>
 
 namespace cr {
 

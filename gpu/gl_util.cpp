@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-#include "gl_util.h"
+#include <cuberelief/gl_util.h>
 
 #include <algorithm>
 #include <array>
@@ -8,8 +8,8 @@
 #include <thread>
 #include <utility>
 
-#include "error.h"
-#include "gl_context.h"
+#include <cuberelief/error.h>
+#include <cuberelief/gl_context.h>
 
 namespace cr {
 

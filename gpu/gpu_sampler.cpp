@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-#include "gpu_sampler.h"
+#include <cuberelief/gpu_sampler.h>
 
 #include <algorithm>
 #include <bit>
@@ -8,11 +8,11 @@
 #include <span>
 #include <string>
 
-#include "cases.h"
-#include "error.h"
-#include "gpu_sampler_layout.h"
-#include "representation.h"
-#include "stopwatch.h"
+#include <cuberelief/cases.h>
+#include <cuberelief/error.h>
+#include <cuberelief/gpu_sampler_layout.h>
+#include <cuberelief/representation.h>
+#include <cuberelief/stopwatch.h>
 
 namespace cr {
 

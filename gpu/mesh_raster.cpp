@@ -1,15 +1,15 @@
 // SPDX-License-Identifier: MIT
-#include "mesh_raster.h"
+#include <cuberelief/mesh_raster.h>
 
 #include <algorithm>
 #include <chrono>
 #include <climits>
 
-#include "distance_lod.h"
-#include "error.h"
-#include "glsl_compat.h"
-#include "octahedral.h"
-#include "stopwatch.h"
+#include <cuberelief/distance_lod.h>
+#include <cuberelief/error.h>
+#include <cuberelief/glsl_compat.h>
+#include <cuberelief/octahedral.h>
+#include <cuberelief/stopwatch.h>
 
 namespace cr {
 

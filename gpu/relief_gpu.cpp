@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-#include "relief_gpu.h"
+#include <cuberelief/relief_gpu.h>
 
 #include <algorithm>
 #include <bit>
@@ -9,9 +9,9 @@
 
 #include <glm/gtc/matrix_transform.hpp>
 
-#include "error.h"
-#include "relief_gpu_layout.h"
-#include "stopwatch.h"
+#include <cuberelief/error.h>
+#include <cuberelief/relief_gpu_layout.h>
+#include <cuberelief/stopwatch.h>
 
 namespace cr {
 

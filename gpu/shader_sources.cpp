@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
-#include "shader_sources.h"
+#include <cuberelief/shader_sources.h>
 
-#include "error.h"
+#include <cuberelief/error.h>
 
 namespace cr {
 

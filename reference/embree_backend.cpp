@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-#include "embree_backend.h"
+#include <cuberelief/embree_backend.h>
 
 #include <algorithm>
 #include <vector>
@@ -36,45 +36,46 @@ EmbreeBackend::EmbreeBackend(EmbreeDevice& device, const Mesh& mesh, EmbreeCall 
 
 std::string EmbreeBackend::name() const { return "embree"; }
 
-void EmbreeBackend::fillHit(const Ray& ray, float t, unsigned prim, float u, float v, Hit& hit) const {
+void EmbreeBackend::fill(const Ray&, const EmbreeHitRecord& rec, Hit& hit) const {
   const Mesh& m = scene_.mesh();
+  const unsigned prim = rec.prim;
   const glm::uvec3 tri = m.triangles[prim];
   const glm::vec3 p0 = m.positions[tri.x], p1 = m.positions[tri.y], p2 = m.positions[tri.z];
   hit.hit = true;
-  hit.t = t;
+  hit.t = rec.t;
   hit.prim = prim;
   // The point from the barycentrics lies on the triangle to float precision, which the
   // origin offset of secondary rays relies on; o + t d can be off by the error in t.
-  const float w = 1.0f - u - v;
-  hit.p = w * p0 + u * p1 + v * p2;
+  const float w = 1.0f - rec.u - rec.v;
+  hit.p = w * p0 + rec.u * p1 + rec.v * p2;
   const glm::vec3 ng = glm::cross(p1 - p0, p2 - p0);
   hit.ng = glm::normalize(ng);
-  const glm::vec3 n = scene_.interpolate(m.normals, prim, u, v);
+  const glm::vec3 n = scene_.interpolate(m.normals, prim, rec.u, rec.v);
   const float len = glm::length(n);
   hit.n = len > 0.0f ? n / len : hit.ng;
-  hit.color = scene_.interpolate(m.colors, prim, u, v);
+  hit.color = scene_.interpolate(m.colors, prim, rec.u, rec.v);
   hit.samples = 0.0f;
-  (void)ray;
 }
 
 void EmbreeBackend::trace(std::span<const Ray> rays, std::span<Hit> hits, const BatchHints& hints) {
-  EmbreeCall call = call_;
-  if (call == EmbreeCall::Auto) call = hints.coherent ? EmbreeCall::Packet16 : kIncoherentDefault;
-  switch (call) {
-    case EmbreeCall::Packet16:
-      tracePackets(rays, hits, hints.coherent ? hints.image_width : 0);
-      break;
-    case EmbreeCall::Stream:
-      traceStream(rays, hits);
-      break;
-    default:
-      traceSingle(rays, hits);
-      break;
-  }
+  traceEmbreeScene(scene_.get(), call_, rays, hits, hints, *this);
   device_.throwIfError("Embree failed while tracing " + std::to_string(rays.size()) + " rays");
 }
 
-void EmbreeBackend::traceSingle(std::span<const Ray> rays, std::span<Hit> hits) const {
+namespace {
+
+EmbreeHitRecord record(const RTCRayHit& rh) {
+  return {rh.ray.tfar, rh.hit.geomID, rh.hit.primID, rh.hit.instID[0], rh.hit.u, rh.hit.v,
+          glm::vec3(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z)};
+}
+
+EmbreeHitRecord record(const RTCRayHit16& rh, int k) {
+  return {rh.ray.tfar[k], rh.hit.geomID[k], rh.hit.primID[k], rh.hit.instID[0][k], rh.hit.u[k],
+          rh.hit.v[k], glm::vec3(rh.hit.Ng_x[k], rh.hit.Ng_y[k], rh.hit.Ng_z[k])};
+}
+
+void traceSingle(RTCScene scene, std::span<const Ray> rays, std::span<Hit> hits,
+                 const EmbreeHitSink& sink) {
   tbb::parallel_for(tbb::blocked_range<size_t>(0, rays.size(), kRaysPerTask), [&](const auto& r) {
     RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
@@ -83,14 +84,15 @@ void EmbreeBackend::traceSingle(std::span<const Ray> rays, std::span<Hit> hits) 
       if (!active(rays[i])) continue;
       RTCRayHit rh;
       setRtcRay(rh, rays[i].o, rays[i].d, rays[i].tmin, rays[i].tmax);
-      rtcIntersect1(scene_.get(), &ctx, &rh);
+      rtcIntersect1(scene, &ctx, &rh);
       if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID)
-        fillHit(rays[i], rh.ray.tfar, rh.hit.primID, rh.hit.u, rh.hit.v, hits[i]);
+        sink.fill(rays[i], record(rh), hits[i]);
     }
   });
 }
 
-void EmbreeBackend::traceStream(std::span<const Ray> rays, std::span<Hit> hits) const {
+void traceStream(RTCScene scene, std::span<const Ray> rays, std::span<Hit> hits,
+                 const EmbreeHitSink& sink) {
   tbb::parallel_for(tbb::blocked_range<size_t>(0, rays.size(), kRaysPerTask), [&](const auto& r) {
     RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
@@ -107,16 +109,16 @@ void EmbreeBackend::traceStream(std::span<const Ray> rays, std::span<Hit> hits) 
         slot[m++] = uint32_t(i);
       }
       if (m == 0) continue;
-      rtcIntersect1M(scene_.get(), &ctx, buf.data(), m, sizeof(RTCRayHit));
+      rtcIntersect1M(scene, &ctx, buf.data(), m, sizeof(RTCRayHit));
       for (unsigned k = 0; k < m; ++k)
         if (buf[k].hit.geomID != RTC_INVALID_GEOMETRY_ID)
-          fillHit(rays[slot[k]], buf[k].ray.tfar, buf[k].hit.primID, buf[k].hit.u, buf[k].hit.v,
-                  hits[slot[k]]);
+          sink.fill(rays[slot[k]], record(buf[k]), hits[slot[k]]);
     }
   });
 }
 
-void EmbreeBackend::tracePackets(std::span<const Ray> rays, std::span<Hit> hits, int image_width) const {
+void tracePackets(RTCScene scene, std::span<const Ray> rays, std::span<Hit> hits, int image_width,
+                  const EmbreeHitSink& sink) {
   // Packets of 16: 4x4 pixel tiles for an image, so the rays of a packet are neighbours and
   // traverse the same BVH nodes; consecutive runs of 16 otherwise.
   const size_t n = rays.size();
@@ -146,13 +148,31 @@ void EmbreeBackend::tracePackets(std::span<const Ray> rays, std::span<Hit> hits,
           valid[k] = -1;
           setRtcRay16(rh, k, ray.o, ray.d, ray.tmin, ray.tmax);
         }
-        rtcIntersect16(valid, scene_.get(), &ctx, &rh);
+        rtcIntersect16(valid, scene, &ctx, &rh);
         for (int k = 0; k < 16; ++k)
           if (valid[k] && rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID)
-            fillHit(rays[slot[k]], rh.ray.tfar[k], rh.hit.primID[k], rh.hit.u[k], rh.hit.v[k],
-                    hits[slot[k]]);
+            sink.fill(rays[slot[k]], record(rh, k), hits[slot[k]]);
       }
   });
+}
+
+}  // namespace
+
+void traceEmbreeScene(RTCScene scene, EmbreeCall call, std::span<const Ray> rays,
+                      std::span<Hit> hits, const BatchHints& hints, const EmbreeHitSink& sink) {
+  if (call == EmbreeCall::Auto)
+    call = hints.coherent ? EmbreeCall::Packet16 : EmbreeBackend::kIncoherentDefault;
+  switch (call) {
+    case EmbreeCall::Packet16:
+      tracePackets(scene, rays, hits, hints.coherent ? hints.image_width : 0, sink);
+      break;
+    case EmbreeCall::Stream:
+      traceStream(scene, rays, hits, sink);
+      break;
+    default:
+      traceSingle(scene, rays, hits, sink);
+      break;
+  }
 }
 
 }  // namespace cr

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-#include "point_distance.h"
+#include <cuberelief/point_distance.h>
 
 #include <algorithm>
 #include <chrono>
@@ -11,9 +11,9 @@
 
 #include <tbb/parallel_for.h>
 
-#include "compare.h"
-#include "distance_lod.h"
-#include "stopwatch.h"
+#include <cuberelief/compare.h>
+#include <cuberelief/distance_lod.h>
+#include <cuberelief/stopwatch.h>
 
 namespace cr {
 

@@ -19,7 +19,7 @@ set_target_properties(cuberelief_core PROPERTIES EXPORT_NAME core)  # cuberelief
 target_include_directories(cuberelief_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/shaders>   # GLSL shared with C++ (projection math)
-  $<INSTALL_INTERFACE:include/cuberelief>)
+  $<INSTALL_INTERFACE:include>)
 # The headers use std::span: consumers of the installed package need C++20 too.
 target_compile_features(cuberelief_core PUBLIC cxx_std_20)
 # cuberelief_warnings is a build-tree helper: BUILD_INTERFACE keeps it out of the installed export

@@ -1,13 +1,13 @@
 // SPDX-License-Identifier: MIT
-#include "aov.h"
+#include <cuberelief/aov.h>
 
 #include <algorithm>
 #include <cmath>
 
 #include <nlohmann/json.hpp>
 
-#include "error.h"
-#include "image_io.h"
+#include <cuberelief/error.h>
+#include <cuberelief/image_io.h>
 
 namespace cr {
 

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-#include "camera.h"
+#include <cuberelief/camera.h>
 
 #include <cmath>
 #include <fstream>
@@ -7,8 +7,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "error.h"
-#include "fileutil.h"
+#include <cuberelief/error.h>
+#include <cuberelief/fileutil.h>
 
 namespace cr {
 

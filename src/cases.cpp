@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-#include "cases.h"
+#include <cuberelief/cases.h>
 
 #include <algorithm>
 #include <stdexcept>

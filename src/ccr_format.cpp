@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-#include "ccr_format.h"
+#include <cuberelief/ccr_format.h>
 
 #include <algorithm>
 #include <bit>
@@ -11,11 +11,11 @@
 #include <stdexcept>
 #include <vector>
 
-#include "cases.h"
-#include "cells.h"
-#include "checksum.h"
-#include "error.h"
-#include "fileutil.h"
+#include <cuberelief/cases.h>
+#include <cuberelief/cells.h>
+#include <cuberelief/checksum.h>
+#include <cuberelief/error.h>
+#include <cuberelief/fileutil.h>
 
 namespace cr {
 

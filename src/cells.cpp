@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-#include "cells.h"
+#include <cuberelief/cells.h>
 
 #include <algorithm>
 #include <array>
@@ -9,7 +9,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
-#include "error.h"
+#include <cuberelief/error.h>
 
 namespace cr {
 

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-#include "checksum.h"
+#include <cuberelief/checksum.h>
 
 #include <array>
 #include <cerrno>
@@ -8,7 +8,7 @@
 #include <memory>
 #include <vector>
 
-#include "error.h"
+#include <cuberelief/error.h>
 
 namespace cr {
 

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-#include "compare.h"
+#include <cuberelief/compare.h>
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "error.h"
+#include <cuberelief/error.h>
 
 namespace cr {
 

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-#include "construction.h"
+#include <cuberelief/construction.h>
 
 #include <chrono>
 #include <cmath>
@@ -7,10 +7,10 @@
 #include <filesystem>
 #include <optional>
 
-#include "checksum.h"
-#include "embree_scene.h"
-#include "error.h"
-#include "stopwatch.h"
+#include <cuberelief/checksum.h>
+#include <cuberelief/embree_scene.h>
+#include <cuberelief/error.h>
+#include <cuberelief/stopwatch.h>
 
 namespace cr {
 

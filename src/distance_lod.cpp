@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-#include "distance_lod.h"
+#include <cuberelief/distance_lod.h>
 
 #include <algorithm>
 #include <array>
@@ -7,11 +7,11 @@
 
 #include <tbb/parallel_for.h>
 
-#include "error.h"
-#include "octahedral.h"
-#include "projection.h"
-#include "relief_cpu_env.h"
-#include "sampling.h"
+#include <cuberelief/error.h>
+#include <cuberelief/octahedral.h>
+#include <cuberelief/projection.h>
+#include <cuberelief/relief_cpu_env.h>
+#include <cuberelief/sampling.h>
 
 namespace cr {
 

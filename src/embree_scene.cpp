@@ -1,10 +1,10 @@
 // SPDX-License-Identifier: MIT
-#include "embree_scene.h"
+#include <cuberelief/embree_scene.h>
 
 #include <chrono>
 #include <cstring>
 
-#include "error.h"
+#include <cuberelief/error.h>
 
 namespace cr {
 

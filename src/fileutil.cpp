@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-#include "fileutil.h"
+#include <cuberelief/fileutil.h>
 
 #include <algorithm>
 #include <atomic>
@@ -13,7 +13,7 @@
 
 #include <unistd.h>
 
-#include "error.h"
+#include <cuberelief/error.h>
 
 namespace cr {
 

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-#include "gate.h"
+#include <cuberelief/gate.h>
 
 #include <charconv>
 #include <cmath>
@@ -7,12 +7,12 @@
 #include <filesystem>
 #include <limits>
 
-#include "camera.h"
-#include "cells.h"
-#include "compare.h"
-#include "construction.h"
-#include "error.h"
-#include "fileutil.h"
+#include <cuberelief/camera.h>
+#include <cuberelief/cells.h>
+#include <cuberelief/compare.h>
+#include <cuberelief/construction.h>
+#include <cuberelief/error.h>
+#include <cuberelief/fileutil.h>
 
 namespace cr {
 

@@ -1,13 +1,13 @@
 // SPDX-License-Identifier: MIT
-#include "image_io.h"
+#include <cuberelief/image_io.h>
 
 #include <filesystem>
 #include <mutex>
 
 #include <dlfcn.h>
 
-#include "error.h"
-#include "fileutil.h"
+#include <cuberelief/error.h>
+#include <cuberelief/fileutil.h>
 #include "oiio/oiio_module.h"
 
 namespace cr {

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-#include "integrator.h"
+#include <cuberelief/integrator.h>
 
 #include <bit>
 #include <chrono>

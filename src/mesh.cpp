@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // From a file's polygons to the validated Mesh (mesh_read.cpp reads the files), mesh output
 // through OpenMesh, Loop subdivision, normals and edge counts.
-#include "mesh.h"
+#include <cuberelief/mesh.h>
 
 // OpenMesh's VectorT leaves its components uninitialized by design, and GCC 12 warns where its
 // property vectors copy a default-constructed one (Property.hh:120); the warning is about
@@ -31,11 +31,11 @@
 #include <tbb/parallel_reduce.h>
 #include <tbb/parallel_sort.h>
 
-#include "error.h"
-#include "fileutil.h"
-#include "mesh_read.h"
-#include "openmesh_support.h"
-#include "stopwatch.h"
+#include <cuberelief/error.h>
+#include <cuberelief/fileutil.h>
+#include <cuberelief/mesh_read.h>
+#include <cuberelief/openmesh_support.h>
+#include <cuberelief/stopwatch.h>
 
 namespace cr {
 

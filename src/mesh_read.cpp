@@ -11,7 +11,7 @@
 // vertices into their place, the faces into each chunk's own list, joined in file order. The first
 // error in file order is the one reported. Binary PLY, binary OFF and OBJ are read in one pass.
 // STL is read by OpenMesh after a scan that checks its numbers and counts.
-#include "mesh_read.h"
+#include <cuberelief/mesh_read.h>
 
 // OpenMesh's VectorT leaves its components uninitialized by design, and GCC 12 warns where its
 // property vectors copy a default-constructed one (Property.hh:120); the warning is about
@@ -41,9 +41,9 @@
 #include <OpenMesh/Core/Mesh/PolyMesh_ArrayKernelT.hh>
 #include <tbb/parallel_for.h>
 
-#include "error.h"
-#include "fileutil.h"
-#include "openmesh_support.h"
+#include <cuberelief/error.h>
+#include <cuberelief/fileutil.h>
+#include <cuberelief/openmesh_support.h>
 
 namespace cr {
 

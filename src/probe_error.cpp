@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-#include "probe_error.h"
+#include <cuberelief/probe_error.h>
 
 #include <algorithm>
 #include <cmath>
@@ -8,8 +8,8 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
-#include "embree_scene.h"
-#include "relief_cpu.h"
+#include <cuberelief/embree_scene.h>
+#include <cuberelief/relief_cpu.h>
 
 namespace cr {
 

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-#include "procedural.h"
+#include <cuberelief/procedural.h>
 
 #include <array>
 #include <cmath>

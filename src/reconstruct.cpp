@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-#include "reconstruct.h"
+#include <cuberelief/reconstruct.h>
 
 #include <algorithm>
 #include <array>
@@ -8,10 +8,10 @@
 
 #include <tbb/parallel_for.h>
 
-#include "cells.h"
-#include "octahedral.h"
-#include "sampling.h"
-#include "stopwatch.h"
+#include <cuberelief/cells.h>
+#include <cuberelief/octahedral.h>
+#include <cuberelief/sampling.h>
+#include <cuberelief/stopwatch.h>
 
 namespace cr {
 

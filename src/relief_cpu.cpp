@@ -1,10 +1,10 @@
 // SPDX-License-Identifier: MIT
-#include "relief_cpu.h"
+#include <cuberelief/relief_cpu.h>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
-#include "relief_cpu_env.h"
+#include <cuberelief/relief_cpu_env.h>
 
 namespace cr {
 

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-#include "sampling.h"
+#include <cuberelief/sampling.h>
 
 #include <algorithm>
 #include <atomic>
@@ -12,9 +12,9 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
-#include "embree_scene.h"
-#include "octahedral.h"
-#include "representation.h"
+#include <cuberelief/embree_scene.h>
+#include <cuberelief/octahedral.h>
+#include <cuberelief/representation.h>
 
 namespace cr {
 

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-#include "skip_grid.h"
+#include <cuberelief/skip_grid.h>
 
 #include <algorithm>
 #include <array>
@@ -11,10 +11,10 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
-#include "error.h"
-#include "relief_cpu.h"
-#include "relief_cpu_env.h"
-#include "stopwatch.h"
+#include <cuberelief/error.h>
+#include <cuberelief/relief_cpu.h>
+#include <cuberelief/relief_cpu_env.h>
+#include <cuberelief/stopwatch.h>
 
 namespace cr {
 

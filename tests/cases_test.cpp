@@ -7,7 +7,7 @@
 
 #include <gtest/gtest.h>
 
-#include "cases.h"
+#include <cuberelief/cases.h>
 
 namespace cr {
 namespace {

@@ -15,9 +15,9 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
-#include "ccr_format.h"
-#include "checksum.h"
-#include "error.h"
+#include <cuberelief/ccr_format.h>
+#include <cuberelief/checksum.h>
+#include <cuberelief/error.h>
 #include "synthetic_representation.h"
 
 namespace cr {

@@ -12,9 +12,9 @@
 #include <gtest/gtest.h>
 #include <tbb/task_arena.h>
 
-#include "cells.h"
-#include "error.h"
-#include "procedural.h"
+#include <cuberelief/cells.h>
+#include <cuberelief/error.h>
+#include <cuberelief/procedural.h>
 
 #include "test_util.h"
 

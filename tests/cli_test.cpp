@@ -6,8 +6,8 @@
 #include <filesystem>
 #include <string>
 
-#include "mesh.h"
-#include "procedural.h"
+#include <cuberelief/mesh.h>
+#include <cuberelief/procedural.h>
 #include "test_util.h"
 
 namespace cr {

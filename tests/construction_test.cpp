@@ -16,12 +16,12 @@
 #include <gtest/gtest.h>
 #include <tbb/task_arena.h>
 
-#include "ccr_format.h"
-#include "checksum.h"
-#include "construction.h"
-#include "embree_scene.h"
-#include "error.h"
-#include "procedural.h"
+#include <cuberelief/ccr_format.h>
+#include <cuberelief/checksum.h>
+#include <cuberelief/construction.h>
+#include <cuberelief/embree_scene.h>
+#include <cuberelief/error.h>
+#include <cuberelief/procedural.h>
 
 namespace cr {
 namespace {

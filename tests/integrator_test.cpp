@@ -7,8 +7,8 @@
 
 #include <gtest/gtest.h>
 
-#include "camera.h"
-#include "integrator.h"
+#include <cuberelief/camera.h>
+#include <cuberelief/integrator.h>
 
 namespace cr {
 namespace {

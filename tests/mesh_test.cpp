@@ -15,10 +15,10 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include "error.h"
-#include "fileutil.h"
-#include "mesh.h"
-#include "procedural.h"
+#include <cuberelief/error.h>
+#include <cuberelief/fileutil.h>
+#include <cuberelief/mesh.h>
+#include <cuberelief/procedural.h>
 #include <random>
 #include "test_util.h"
 

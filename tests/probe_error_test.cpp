@@ -7,10 +7,10 @@
 
 #include <gtest/gtest.h>
 
-#include "construction.h"
-#include "embree_scene.h"
-#include "probe_error.h"
-#include "procedural.h"
+#include <cuberelief/construction.h>
+#include <cuberelief/embree_scene.h>
+#include <cuberelief/probe_error.h>
+#include <cuberelief/procedural.h>
 
 namespace cr {
 namespace {

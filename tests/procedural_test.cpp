@@ -7,8 +7,8 @@
 #include <numbers>
 #include <stdexcept>
 
-#include "mesh.h"
-#include "procedural.h"
+#include <cuberelief/mesh.h>
+#include <cuberelief/procedural.h>
 
 namespace cr {
 namespace {

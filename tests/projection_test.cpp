@@ -11,8 +11,8 @@
 
 #include <gtest/gtest.h>
 
-#include "cases.h"
-#include "projection.h"
+#include <cuberelief/cases.h>
+#include <cuberelief/projection.h>
 
 #include "test_util.h"
 

@@ -7,14 +7,14 @@
 
 #include <gtest/gtest.h>
 
-#include "ccr_format.h"
-#include "construction.h"
-#include "distance_lod.h"
-#include "embree_scene.h"
-#include "error.h"
-#include "point_distance.h"
-#include "procedural.h"
-#include "reconstruct.h"
+#include <cuberelief/ccr_format.h>
+#include <cuberelief/construction.h>
+#include <cuberelief/distance_lod.h>
+#include <cuberelief/embree_scene.h>
+#include <cuberelief/error.h>
+#include <cuberelief/point_distance.h>
+#include <cuberelief/procedural.h>
+#include <cuberelief/reconstruct.h>
 #include "test_util.h"
 
 namespace cr {

@@ -7,9 +7,9 @@
 
 #include <gtest/gtest.h>
 
-#include "embree_backend.h"
-#include "integrator.h"
-#include "procedural.h"
+#include <cuberelief/embree_backend.h>
+#include <cuberelief/integrator.h>
+#include <cuberelief/procedural.h>
 
 namespace cr {
 namespace {

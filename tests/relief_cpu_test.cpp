@@ -12,12 +12,12 @@
 
 #include <gtest/gtest.h>
 
-#include "construction.h"
-#include "embree_backend.h"
-#include "integrator.h"
-#include "mesh.h"
-#include "procedural.h"
-#include "relief_cpu.h"
+#include <cuberelief/construction.h>
+#include <cuberelief/embree_backend.h>
+#include <cuberelief/integrator.h>
+#include <cuberelief/mesh.h>
+#include <cuberelief/procedural.h>
+#include <cuberelief/relief_cpu.h>
 #include "sphere_model.h"
 
 namespace cr {

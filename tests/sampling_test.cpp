@@ -15,15 +15,15 @@
 
 #include <gtest/gtest.h>
 
-#include "cases.h"
-#include "cells.h"
-#include "construction.h"
-#include "embree_scene.h"
-#include "mesh.h"
-#include "octahedral.h"
-#include "procedural.h"
-#include "representation.h"
-#include "sampling.h"
+#include <cuberelief/cases.h>
+#include <cuberelief/cells.h>
+#include <cuberelief/construction.h>
+#include <cuberelief/embree_scene.h>
+#include <cuberelief/mesh.h>
+#include <cuberelief/octahedral.h>
+#include <cuberelief/procedural.h>
+#include <cuberelief/representation.h>
+#include <cuberelief/sampling.h>
 
 namespace cr {
 namespace {

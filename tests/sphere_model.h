@@ -4,11 +4,11 @@
 #pragma once
 #include <utility>
 
-#include "construction.h"
-#include "embree_scene.h"
-#include "mesh.h"
-#include "procedural.h"
-#include "representation.h"
+#include <cuberelief/construction.h>
+#include <cuberelief/embree_scene.h>
+#include <cuberelief/mesh.h>
+#include <cuberelief/procedural.h>
+#include <cuberelief/representation.h>
 
 namespace cr::test {
 

@@ -7,9 +7,9 @@
 #include <random>
 #include <vector>
 
-#include "cases.h"
-#include "octahedral.h"
-#include "representation.h"
+#include <cuberelief/cases.h>
+#include <cuberelief/octahedral.h>
+#include <cuberelief/representation.h>
 
 namespace cr::testing {
 

@@ -3,9 +3,9 @@
 
 #include <CLI/CLI.hpp>
 
-#include "cells.h"
-#include "construction.h"
-#include "error.h"
+#include <cuberelief/cells.h>
+#include <cuberelief/construction.h>
+#include <cuberelief/error.h>
 
 namespace cr::cmd {
 

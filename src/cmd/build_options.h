@@ -3,7 +3,7 @@
 #pragma once
 #include <string>
 
-#include "representation.h"
+#include <cuberelief/representation.h>
 
 namespace CLI {
 class App;

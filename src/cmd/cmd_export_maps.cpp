@@ -34,16 +34,16 @@
 
 #include <nlohmann/json.hpp>
 
-#include "cases.h"
-#include "ccr_format.h"
-#include "cells.h"
+#include <cuberelief/cases.h>
+#include <cuberelief/ccr_format.h>
+#include <cuberelief/cells.h>
 #include "commands.h"
-#include "error.h"
-#include "fileutil.h"
-#include "image_io.h"
-#include "octahedral.h"
-#include "projection.h"
-#include "sampling.h"
+#include <cuberelief/error.h>
+#include <cuberelief/fileutil.h>
+#include <cuberelief/image_io.h>
+#include <cuberelief/octahedral.h>
+#include <cuberelief/projection.h>
+#include <cuberelief/sampling.h>
 
 namespace cr::cmd {
 

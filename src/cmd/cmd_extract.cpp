@@ -10,15 +10,15 @@
 
 #include <nlohmann/json.hpp>
 
-#include "ccr_format.h"
+#include <cuberelief/ccr_format.h>
 #include "commands.h"
 #include "comparison.h"
-#include "error.h"
-#include "fileutil.h"
-#include "mesh.h"
-#include "point_distance.h"
-#include "reconstruct.h"
-#include "stopwatch.h"
+#include <cuberelief/error.h>
+#include <cuberelief/fileutil.h>
+#include <cuberelief/mesh.h>
+#include <cuberelief/point_distance.h>
+#include <cuberelief/reconstruct.h>
+#include <cuberelief/stopwatch.h>
 
 namespace cr::cmd {
 

@@ -11,10 +11,10 @@
 #include "build_options.h"
 #include "commands.h"
 #include "comparison.h"
-#include "construction.h"
-#include "error.h"
-#include "fileutil.h"
-#include "gate.h"
+#include <cuberelief/construction.h>
+#include <cuberelief/error.h>
+#include <cuberelief/fileutil.h>
+#include <cuberelief/gate.h>
 
 namespace cr::cmd {
 

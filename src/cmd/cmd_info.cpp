@@ -11,12 +11,12 @@
 
 #include <nlohmann/json.hpp>
 
-#include "cases.h"
-#include "ccr_format.h"
-#include "cells.h"
-#include "checksum.h"
+#include <cuberelief/cases.h>
+#include <cuberelief/ccr_format.h>
+#include <cuberelief/cells.h>
+#include <cuberelief/checksum.h>
 #include "commands.h"
-#include "error.h"
+#include <cuberelief/error.h>
 
 namespace cr::cmd {
 

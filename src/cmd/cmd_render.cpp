@@ -11,20 +11,20 @@
 
 #include <nlohmann/json.hpp>
 
-#include "aov.h"
-#include "camera.h"
-#include "ccr_format.h"
+#include <cuberelief/aov.h>
+#include <cuberelief/camera.h>
+#include <cuberelief/ccr_format.h>
 #include "commands.h"
-#include "error.h"
-#include "fileutil.h"
-#include "gl_context.h"
-#include "image_io.h"
-#include "mesh.h"
-#include "mesh_raster.h"
-#include "relief_cpu.h"
-#include "relief_gpu.h"
+#include <cuberelief/error.h>
+#include <cuberelief/fileutil.h>
+#include <cuberelief/gl_context.h>
+#include <cuberelief/image_io.h>
+#include <cuberelief/mesh.h>
+#include <cuberelief/mesh_raster.h>
+#include <cuberelief/relief_cpu.h>
+#include <cuberelief/relief_gpu.h>
 #include "relief_options.h"
-#include "render_options.h"
+#include <cuberelief/render_options.h>
 
 namespace cr::cmd {
 
@@ -194,7 +194,7 @@ void runRender(const RenderArgs& a) {
     stats["mode"] = mesh ? "mesh" : "raycast";
     if (mesh) {
       // The raster gives primary hits; the integrator spawns the secondary rays from them and the
-      // relief compute search traces those (gpu/mesh_raster.h).
+      // relief compute search traces those (gpu/cuberelief/mesh_raster.h).
       note = "cuberelief render (relief-mesh, " + context->renderer() + ", " + context->version() +
              ")";
       stats["backend"] = "relief-mesh";

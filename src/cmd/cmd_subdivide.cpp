@@ -9,9 +9,9 @@
 #include <string>
 
 #include "commands.h"
-#include "error.h"
-#include "mesh.h"
-#include "stopwatch.h"
+#include <cuberelief/error.h>
+#include <cuberelief/mesh.h>
+#include <cuberelief/stopwatch.h>
 
 namespace cr::cmd {
 

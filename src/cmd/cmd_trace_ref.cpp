@@ -6,15 +6,15 @@
 
 #include <nlohmann/json.hpp>
 
-#include "aov.h"
-#include "camera.h"
+#include <cuberelief/aov.h>
+#include <cuberelief/camera.h>
 #include "commands.h"
-#include "embree_backend.h"
-#include "error.h"
-#include "fileutil.h"
-#include "image_io.h"
-#include "mesh.h"
-#include "render_options.h"
+#include <cuberelief/embree_backend.h>
+#include <cuberelief/error.h>
+#include <cuberelief/fileutil.h>
+#include <cuberelief/image_io.h>
+#include <cuberelief/mesh.h>
+#include <cuberelief/render_options.h>
 
 namespace cr::cmd {
 

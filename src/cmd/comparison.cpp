@@ -9,13 +9,13 @@
 
 #include <CLI/CLI.hpp>
 
-#include "aov.h"
-#include "cases.h"
-#include "ccr_format.h"
-#include "checksum.h"
-#include "compare.h"
-#include "error.h"
-#include "fileutil.h"
+#include <cuberelief/aov.h>
+#include <cuberelief/cases.h>
+#include <cuberelief/ccr_format.h>
+#include <cuberelief/checksum.h>
+#include <cuberelief/compare.h>
+#include <cuberelief/error.h>
+#include <cuberelief/fileutil.h>
 
 #ifndef CUBERELIEF_SOURCE_DIR
 #define CUBERELIEF_SOURCE_DIR ""

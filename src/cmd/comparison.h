@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // The comparison run behind `compare`, `sweep` and `gate`: one mesh traced by Embree, one or more
 // representations of it traced by the relief backend on the same cameras, compared ray by ray
-// (src/compare.h). The report.json layout is documented in README ("report.json").
+// (src/cuberelief/compare.h). The report.json layout is documented in README ("report.json").
 #pragma once
 #include <map>
 #include <memory>
@@ -11,17 +11,17 @@
 
 #include <nlohmann/json.hpp>
 
-#include "camera.h"
-#include "embree_backend.h"
-#include "embree_scene.h"
-#include "gl_context.h"
-#include "integrator.h"
-#include "mesh.h"
-#include "mesh_raster.h"
-#include "relief_cpu.h"
-#include "relief_gpu.h"
+#include <cuberelief/camera.h>
+#include <cuberelief/embree_backend.h>
+#include <cuberelief/embree_scene.h>
+#include <cuberelief/gl_context.h>
+#include <cuberelief/integrator.h>
+#include <cuberelief/mesh.h>
+#include <cuberelief/mesh_raster.h>
+#include <cuberelief/relief_cpu.h>
+#include <cuberelief/relief_gpu.h>
 #include "relief_options.h"
-#include "representation.h"
+#include <cuberelief/representation.h>
 
 namespace CLI {
 class App;
@@ -37,7 +37,7 @@ struct CompareSettings {
   ReliefSearchOptions search;
   bool relief_on_cpu = false;  // the CPU oracle instead of the GPU backend (no GL needed)
   PrimaryPath primary = kDefaultPrimaryPath;
-  bool mesh = false;           // --mode mesh: primary rays by the mesh raster (gpu/mesh_raster.h)
+  bool mesh = false;           // --mode mesh: primary rays by the mesh raster (gpu/cuberelief/mesh_raster.h)
   int mesh_lod = 0;            // its level of the distance maps
   bool write_images = true;    // EXRs, shaded images, heatmaps per view (needs an output folder)
   bool quiet = false;          // no per-view lines on stdout

@@ -4,8 +4,8 @@
 #include <string>
 
 #include "commands.h"
-#include "error.h"
-#include "image_io.h"
+#include <cuberelief/error.h>
+#include <cuberelief/image_io.h>
 
 namespace {
 

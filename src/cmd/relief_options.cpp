@@ -3,7 +3,7 @@
 
 #include <CLI/CLI.hpp>
 
-#include "error.h"
+#include <cuberelief/error.h>
 
 namespace cr::cmd {
 

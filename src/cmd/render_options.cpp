@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: MIT
-#include "render_options.h"
+#include <cuberelief/render_options.h>
 
 #include <CLI/CLI.hpp>
 
-#include "error.h"
+#include <cuberelief/error.h>
 
 namespace cr {
 

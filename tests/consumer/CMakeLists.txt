@@ -19,3 +19,16 @@ target_link_libraries(cuberelief_consumer PRIVATE
   cuberelief::core cuberelief::reference cuberelief::gpu)
 target_compile_options(cuberelief_consumer PRIVATE
   -Wall -Wextra -Wpedantic $<$<BOOL:${CONSUMER_WERROR}>:-Werror>)
+
+# A host's include path gains only the folder name cuberelief/: no header of the package may sit
+# directly in a directory its targets put on the path, where it would shadow the host's own
+# camera.h, mesh.h or error.h.
+foreach(target cuberelief::core cuberelief::reference cuberelief::gpu)
+  get_target_property(dirs ${target} INTERFACE_INCLUDE_DIRECTORIES)
+  foreach(dir ${dirs})
+    file(GLOB bare "${dir}/*.h")
+    if(bare)
+      message(FATAL_ERROR "${target} puts ${dir} on the include path, which holds ${bare}")
+    endif()
+  endforeach()
+endforeach()

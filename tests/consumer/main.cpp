@@ -12,15 +12,15 @@
 #include <string>
 #include <vector>
 
-#include "camera.h"
-#include "construction.h"
-#include "embree_backend.h"
-#include "error.h"
-#include "gl_context.h"
-#include "procedural.h"
-#include "relief_cpu.h"
-#include "relief_cpu_env.h"
-#include "relief_gpu.h"
+#include <cuberelief/camera.h>
+#include <cuberelief/construction.h>
+#include <cuberelief/embree_backend.h>
+#include <cuberelief/error.h>
+#include <cuberelief/gl_context.h>
+#include <cuberelief/procedural.h>
+#include <cuberelief/relief_cpu.h>
+#include <cuberelief/relief_cpu_env.h>
+#include <cuberelief/relief_gpu.h>
 
 namespace {
 

@@ -10,12 +10,12 @@
 
 #include <unistd.h>
 
-#include "camera.h"
-#include "ccr_format.h"
-#include "checksum.h"
-#include "error.h"
-#include "gate.h"
-#include "mesh.h"
+#include <cuberelief/camera.h>
+#include <cuberelief/ccr_format.h>
+#include <cuberelief/checksum.h>
+#include <cuberelief/error.h>
+#include <cuberelief/gate.h>
+#include <cuberelief/mesh.h>
 
 namespace cr::fuzz {
 

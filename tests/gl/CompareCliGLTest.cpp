@@ -11,9 +11,9 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "error.h"
-#include "mesh.h"
-#include "procedural.h"
+#include <cuberelief/error.h>
+#include <cuberelief/mesh.h>
+#include <cuberelief/procedural.h>
 #include "test_util.h"
 
 namespace cr {

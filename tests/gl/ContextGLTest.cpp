@@ -6,8 +6,8 @@
 
 #include <gtest/gtest.h>
 
-#include "gl_context.h"
-#include "gl_smoke.h"
+#include <cuberelief/gl_context.h>
+#include <cuberelief/gl_smoke.h>
 #include "gl_test_support.h"
 
 namespace cr {

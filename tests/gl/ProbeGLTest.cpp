@@ -11,7 +11,7 @@
 
 #include <gtest/gtest.h>
 
-#include "error.h"
+#include <cuberelief/error.h>
 
 namespace cr {
 namespace {

@@ -8,10 +8,10 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "aov.h"
-#include "error.h"
-#include "mesh.h"
-#include "procedural.h"
+#include <cuberelief/aov.h>
+#include <cuberelief/error.h>
+#include <cuberelief/mesh.h>
+#include <cuberelief/procedural.h>
 #include "test_util.h"
 
 namespace cr {

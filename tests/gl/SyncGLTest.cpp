@@ -10,10 +10,10 @@
 
 #include <gtest/gtest.h>
 
-#include "gl_program.h"
-#include "gl_smoke.h"
+#include <cuberelief/gl_program.h>
+#include <cuberelief/gl_smoke.h>
 #include "gl_test_support.h"
-#include "gl_util.h"
+#include <cuberelief/gl_util.h>
 
 namespace cr {
 namespace {

@@ -9,8 +9,8 @@
 
 #include <gtest/gtest.h>
 
-#include "error.h"
-#include "gl_context.h"
+#include <cuberelief/error.h>
+#include <cuberelief/gl_context.h>
 
 namespace cr::test {
 
