@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // The skip search (shaders/relief_skip.glsl) against the linear search it replaced
-// (relief_trace.glsl's traceRelief), and the skip tables (src/skip_grid.h) against the inside test
+// (relief_trace.glsl's traceRelief), and the skip tables (src/cuberelief/skip_grid.h) against the inside test
 // they summarize.
 //
 // The skip search visits the linear search's lattice points, takes the state of those in empty
@@ -18,19 +18,23 @@
 
 #include <gtest/gtest.h>
 
-#include "camera.h"
-#include "construction.h"
-#include "embree_backend.h"
-#include "integrator.h"
-#include "mesh.h"
-#include "relief_cpu.h"
-#include "relief_cpu_env.h"
-#include "skip_grid.h"
+#include <cuberelief/camera.h>
+#include <cuberelief/construction.h>
+#include <cuberelief/embree_backend.h>
+#include <cuberelief/integrator.h>
+#include <cuberelief/mesh.h>
+#include <cuberelief/relief_cpu.h>
+#include <cuberelief/relief_cpu_env.h>
+#include <cuberelief/skip_grid.h>
+#include "same_rays.h"
 #include "sphere_model.h"
 #include "test_util.h"
 
 namespace cr {
 namespace {
+
+using test::sameRays;
+using test::traceAll;
 
 // Hit or miss the same: issue 13's bar. Measured: at least 0.99992 per model and kind (one ray in
 // 12,000 of armadillo's refracted legs; all others 0.99994 to 1).
@@ -72,24 +76,6 @@ double percentile99(std::vector<double> v) {
   if (v.empty()) return 0.0;
   std::sort(v.begin(), v.end());
   return v[size_t(0.99 * double(v.size() - 1))];
-}
-
-// The four kinds on one camera, every search on the same rays: Embree's primary hits spawn the
-// reflected rays and the refracted leg inside, Embree's exits the refracted rays out.
-std::vector<std::vector<Ray>> sameRays(EmbreeBackend& embree, const Camera& cam) {
-  RayPass primary;
-  primary.rays = cam.generateRays();
-  tracePass(embree, primary, BatchHints{true, cam.width});
-  RayPass inside;
-  inside.rays = spawnRefracted(primary, 1.5f);
-  tracePass(embree, inside, BatchHints{});
-  return {primary.rays, spawnReflected(primary), inside.rays, spawnRefracted(inside, 1.5f)};
-}
-
-std::vector<Hit> traceAll(RayBackend& b, const std::vector<Ray>& rays) {
-  std::vector<Hit> hits(rays.size());
-  b.trace(rays, hits, BatchHints{});
-  return hits;
 }
 
 EmbreeDevice& device() {
