@@ -2,6 +2,7 @@
 #include <cuberelief/relief_geometry.h>
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 #include <glm/gtc/type_ptr.hpp>
@@ -19,6 +20,24 @@ glm::ivec3 gridCell(const Representation& rep, uint32_t linear) {
 
 glm::vec3 cellLo(const Representation& rep, unsigned prim) {
   return rep.grid_lo + rep.cell_size * glm::vec3(gridCell(rep, rep.cells[prim].cell));
+}
+
+// The interval [t0, t1] of the line o + t u in the box [lo, hi]; false where the line misses it.
+bool slab(const glm::vec3& lo, const glm::vec3& hi, const glm::vec3& o, const glm::vec3& u,
+          float& t0, float& t1) {
+  t0 = -std::numeric_limits<float>::infinity();
+  t1 = std::numeric_limits<float>::infinity();
+  for (int a = 0; a < 3; ++a) {
+    if (u[a] == 0.0f) {
+      if (o[a] < lo[a] || o[a] > hi[a]) return false;
+      continue;
+    }
+    const float s0 = (lo[a] - o[a]) / u[a];
+    const float s1 = (hi[a] - o[a]) / u[a];
+    t0 = std::max(t0, std::min(s0, s1));
+    t1 = std::min(t1, std::max(s0, s1));
+  }
+  return t0 <= t1;
 }
 
 }  // namespace
@@ -51,41 +70,78 @@ bool ReliefGeometry::intersectCell(unsigned prim, const glm::vec3& o, const glm:
   const glm::vec3 u = d / len;
   const float tn = std::max(tnear, 0.0f) * len;
   const float tf = tfar * len;
+  const float cell = rep_.cell_size;
+  float ta = 0.0f, tb = 0.0f;
   const glm::vec3 lo = cellLo(rep_, prim);
-  const glm::vec3 hi = lo + glm::vec3(rep_.cell_size);
-  float ta = -std::numeric_limits<float>::infinity();
-  float tb = std::numeric_limits<float>::infinity();
-  for (int a = 0; a < 3; ++a) {
-    if (u[a] == 0.0f) {
-      if (o[a] < lo[a] || o[a] > hi[a]) return false;
-      continue;
+  if (!slab(lo, lo + glm::vec3(cell), o, u, ta, tb) || !(std::max(ta, tn) < std::min(tb, tf)))
+    return false;
+
+  // The whole-grid search's linear steps run on through consecutive G cells from where they
+  // started: the ray's start in the grid, or a nudge past the W or B box it left before them
+  // (relief_skip.glsl's skipNextPoint). Walking back over the G cells before this one finds that
+  // start, so that this search takes the same points, and brackets a crossing between the same two.
+  const float nudge = glsl::ReliefCpuEnv{}.kReliefCellNudge * cell;
+  const float step = cell / float(options_.linear_steps);
+  float g0 = 0.0f, g1 = 0.0f;
+  slab(rep_.grid_lo, rep_.grid_lo + glm::vec3(cell * float(rep_.grid_n)), o, u, g0, g1);
+  const float rayStart = std::max(tn, g0);
+  float anchor = rayStart;
+  const int n3 = rep_.grid_n;
+  float tCell = ta;
+  for (int k = 0; k < 3 * n3 && tCell > rayStart; ++k) {
+    const glm::ivec3 c = glm::clamp(
+        glm::ivec3(glm::floor((o + (tCell - nudge) * u - rep_.grid_lo) / cell)), glm::ivec3(0),
+        glm::ivec3(n3 - 1));
+    if (skip_.entries[size_t(c.x + n3 * (c.y + n3 * c.z))] < 0) {
+      anchor = tCell + nudge;
+      break;
     }
-    const float t0 = (lo[a] - o[a]) / u[a];
-    const float t1 = (hi[a] - o[a]) / u[a];
-    ta = std::max(ta, std::min(t0, t1));
-    tb = std::min(tb, std::max(t0, t1));
+    const glm::vec3 clo = rep_.grid_lo + cell * glm::vec3(c);
+    float e0 = 0.0f, e1 = 0.0f;
+    if (!slab(clo, clo + glm::vec3(cell), o, u, e0, e1) || !(e0 < tCell)) break;
+    tCell = e0;
   }
-  // The search of the grid takes its first point past a cell's exit a nudge beyond it; so does
-  // this one (the range ends a nudge further, so that the point is the search's own, not moved by
-  // this slab test's rounding), and a crossing near the exit is bracketed by the same two points.
-  const float nudge = glsl::ReliefCpuEnv{}.kReliefCellNudge * rep_.cell_size;
-  const float from = std::max(ta, tn);
-  const float to = std::min(tb + 2.0f * nudge, tf);
-  if (!(from < to)) return false;
 
   glsl::ReliefCpuEnv env = reliefCpuEnv(rep_, nullptr, &skip_);
   const glsl::ReliefCpuEnv::ReliefParams params = reliefParams(rep_, options_, skip_.subcells);
-  // The origin in this cell: the start rule there. Entering it: the state the whole-grid search
-  // would carry in, the point test a nudge before the entry (in the cell the ray comes from; the
-  // search compares the cell's first sample with it, so a jump of state at the face is a hit as it
-  // is there), two-sided the cell's own state (the whole-grid search starts afresh in each cell).
-  // Unless the ray left the surface just before: then from its origin (the start band goes on).
-  const bool entered = ta > tn + kReliefStartReachCells * rep_.cell_size;
-  const float start = !entered ? tn : (params.twoSided ? from : from - nudge);
+  // The range: to the first of those points past the cell's exit (the whole-grid search's next
+  // point after the cell; two-sided, the state starts afresh in the next cell, so to the exit).
+  float to = tb;
+  if (!params.twoSided) {
+    to = anchor + std::ceil((tb - anchor) / step) * step;
+    if (!(to > tb)) to += step;
+  }
+  to = std::min(to, tf);
+  // The start. The origin in this cell, or the ray leaving the surface just before it: from the
+  // origin, the start rule there (the start band may go on into this cell). Else entering it: from
+  // the last of the points before the cell, with its point test as the state the whole-grid
+  // search carries there; after a W or B box, from a nudge before the entry (the box's state);
+  // two-sided, from a nudge past the entry with the cell's own state (the whole-grid search
+  // starts afresh in each cell).
+  const bool entered = ta > tn + kReliefStartReachCells * cell;
+  float start = tn;
+  if (entered) {
+    if (params.twoSided) {
+      start = ta + nudge;
+    } else if (anchor >= ta) {
+      start = ta - nudge;
+    } else {
+      start = anchor + std::floor((ta - anchor) / step) * step;
+      if (!(start < ta)) start -= step;
+      start = std::max(start, anchor);
+    }
+  }
+  if (!(start < to)) return false;
   const auto h = env.traceReliefSkipFrom(params, o, u, start, to, entered);
   if (samples) *samples += h.samples;
-  // From the origin, a hit before the entry is another cell's (its own query finds it).
-  if (!h.hit || h.t < (entered ? start : from) || h.t > to) return false;
+  if (!h.hit || h.t < start || h.t > to) return false;
+  // A hit in another G cell is that cell's: its own query brackets it between the same points and
+  // reports it, so every hit has one primitive whatever order Embree visits them in. One in a W or
+  // B cell is a jump of state at this cell's face, which only this cell reports.
+  const glm::ivec3 hc = glm::clamp(
+      glm::ivec3(glm::floor((o + h.t * u - rep_.grid_lo) / cell)), glm::ivec3(0), glm::ivec3(n3 - 1));
+  const int32_t owner = skip_.entries[size_t(hc.x + n3 * (hc.y + n3 * hc.z))];
+  if (owner >= 0 && owner != int32_t(prim)) return false;
   t = h.t / len;
   n = h.n;
   return true;

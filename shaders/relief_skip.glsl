@@ -6,7 +6,7 @@
 //   uint reliefSubcellCode(int g, int sub) sub-cell sub = x + B (y + B z) of G cell g (below)
 //   uvec4 reliefDistanceQuad(int layer, ivec2 a)  the codes of texels a, a + (1,0), a + (0,1),
 //                                                 a + (1,1) (the four of a bilinear lookup)
-// The tables come from src/cuberelief/skip_grid.h, which proves each empty region empty:
+// The tables come from src/skip_grid.h, which proves each empty region empty:
 // - a W or B cell's entry is -1 - (2 r + black): every cell within r cells of it (in each axis) is
 //   of its kind, so the ray crosses that whole box in one step;
 // - each G cell is cut into B x B x B sub-cells. Code 0: the stored surface (any crossing layer,
@@ -39,7 +39,7 @@ const float kReliefProbeOffset = 0.45f;
 // Refinement steps at most: bisection alone takes 8 to bring a 1/16-cell step to 1/64 texel
 // at T = 64; regula falsi needs 2 to 4.
 const int kReliefMaxRefinements = 16;
-// Sub-cell codes (src/cuberelief/skip_grid.h).
+// Sub-cell codes (src/skip_grid.h).
 const uint kSubcellInside = 128u;
 const uint kSubcellReachMask = 127u;
 // Below this 1 - delta the sample is at the projection's CoP, axis or plane.
@@ -86,7 +86,7 @@ struct SkipPoint {
   bool mapped;      // sampled: s holds the maps' answer
   bool inside;
   float exitT;      // empty: where the empty box ends along the ray
-  float cellExitT;  // where the ray leaves the grid cell
+  float cellExitT;  // two-sided: where the ray leaves the grid cell
   SkipSample s;
 };
 
@@ -329,17 +329,17 @@ CR_CPU_GPU SkipPoint skipLocate(ReliefParams P, vec3 o, vec3 invD, vec3 p) {
   vec3 lo = base + unit * vec3(max(at - ivec3(reach), ivec3(0)));
   vec3 hi = base + unit * vec3(min(at + ivec3(reach + 1), limit));
   r.exitT = skipBoxExit(lo, hi, o, invD);
-  r.cellExitT = skipBoxExit(cellLo, cellLo + vec3(P.cellSize), o, invD);
+  r.cellExitT = kNoExit;
+  if (P.twoSided) {
+    r.cellExitT = skipBoxExit(cellLo, cellLo + vec3(P.cellSize), o, invD);
+  }
   return r;
 }
 
 // The linear search's next point after the point at t (relief_trace.glsl): a lattice step in a G
 // cell, the exit of a W or B box (where the lattice starts again), the first lattice point past an
-// empty sub-cell box. The lattice starts again just past each G cell's exit too, so that the
-// points in a cell depend on the ray and the cell alone: a search of one cell (Embree's user
-// geometry, reference/cuberelief/relief_geometry.h) takes the same samples as the search of the
-// grid. Two-sided, a G cell's last point lies just before its exit. Returns the next point and
-// the lattice's start after it.
+// empty sub-cell box; two-sided, a G cell's last point lies just before its exit. Returns the next
+// point and the lattice's start after it.
 CR_CPU_GPU vec2 skipNextPoint(ReliefParams P, SkipPoint at, float t, float tStart, float t1) {
   float step = P.cellSize / float(P.linearSteps);
   float nudge = kReliefCellNudge * P.cellSize;
@@ -353,9 +353,6 @@ CR_CPU_GPU vec2 skipNextPoint(ReliefParams P, SkipPoint at, float t, float tStar
   }
   if (P.twoSided && !at.coarse && tNext > at.cellExitT - nudge) {
     tNext = t < at.cellExitT - 2.0f * nudge ? at.cellExitT - nudge : at.cellExitT + nudge;
-    restart = true;
-  } else if (!at.coarse && tNext > at.cellExitT) {
-    tNext = at.cellExitT + nudge;
     restart = true;
   }
   tNext = min(max(tNext, t + nudge), t1);
@@ -381,9 +378,9 @@ CR_CPU_GPU int reliefSkipMaxIterations(ReliefParams P) {
 // the loop (llvmpipe runs each such body at least once), so the search is one loop whose body
 // takes one sample, for a linear step or a refinement step alike, around an inner loop that only
 // looks the tables up (the skips); the start band before it and the hit's attributes after it.
-// `entered`: tmin is not the ray's origin but a point the ray reached (where it enters one G cell:
-// reference/cuberelief/relief_geometry.h searches cell by cell), so the state there is that
-// point's test, without the start rule, from inside the grid as from outside it.
+// `entered`: tmin is not the ray's origin but a point of it (reference/cuberelief/relief_geometry.h
+// searches cell by cell, from a point before each cell), so the state there is that point's test,
+// without the start rule, from inside the grid as from outside it; the linear steps start there.
 CR_CPU_GPU ReliefHit traceReliefSkipFrom(ReliefParams P, vec3 o, vec3 d, float tmin, float tmax,
                                          bool entered) {
   ReliefHit h = reliefMiss();

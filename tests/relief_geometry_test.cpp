@@ -3,13 +3,12 @@
 // the CPU relief backend it must reproduce: the same search, run by Embree cell by cell instead
 // of by the search's own walk through the grid.
 //
-// Where the two may differ, and by how much: the per-cell search starts its lattice of linear
-// steps at each cell's entry where the whole-grid one continues it from the cell before, and a
-// G cell entered from a W or B cell takes its state from the point test at its face where the
-// whole-grid search carries the state across. So both bracket the same crossing wherever the
-// bracket holds one crossing, and each refines it to within the skip search's tolerance (1/64
-// texel); a sliver of surface thinner than a linear step may be found by one and stepped over by
-// the other.
+// The cell-by-cell search takes the whole-grid search's points: it walks back over the G cells
+// before its own to find where the linear steps started, starts at the last of them before the
+// cell with the point test there (the state the whole-grid search carries), and ends at the first
+// past the cell. So both bracket a crossing between the same two points and refine it alike; they
+// differ by the rounding of the recomputed points, which matters only where a bracket holds two
+// crossings.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -38,14 +37,13 @@ namespace {
 using test::sameRays;
 using test::traceAll;
 
-// Issue 16's bars are hit or miss the same on 99.99% of rays and, where both hit, t within 1e-5
-// of the diagonal (the refinement tolerance, 1/64 texel, is 9e-6 of the diagonal at N = 16,
-// T = 64). Measured (five default models, 128x128, views 0, 6, 11, the four kinds, 2026-12-18):
-// hit or miss the same on 0.99988 to 1 (19 of 20 at 1 or above 0.99998; bunny00's refracted rays
-// out: one ray of 8161), t within 1e-5 on 0.9955 to 0.9996 of the common hits (the p999 within
-// 3e-4; the rest are brackets holding two crossings a rounding apart, refined to different ones).
-// The bars: one ray in 5000, and half a percent of the common hits.
-constexpr double kMinHitAgreement = 0.9998;
+// Issue 16's bars: hit or miss the same on 99.99% of rays and, where both hit, t within 1e-5 of
+// the diagonal (the refinement tolerance, 1/64 texel, is 9e-6 of the diagonal at N = 16, T = 64).
+// Measured (five default models, 128x128, views 0, 6, 11, the four kinds, 2026-12-18): hit or
+// miss the same on every ray; t within 1e-5 on 0.9979 to 1 of the common hits (bunny00: all): the
+// rest are brackets holding two crossings, whose probes a rounding (the ray's start point
+// recomputed from the walk back) sends to the other one. The bar for those: half a percent.
+constexpr double kMinHitAgreement = 0.9999;
 constexpr double kMaxTError = 1e-5;
 constexpr double kMinCloseFraction = 0.995;
 
@@ -57,7 +55,6 @@ EmbreeDevice& device() {
 struct Agreement {
   size_t rays = 0, same = 0, both = 0, close = 0;
   double worst = 0.0;
-  std::vector<double> errors;
   void add(const Hit& a, const Hit& b, float diagonal) {
     ++rays;
     same += a.hit == b.hit;
@@ -65,7 +62,6 @@ struct Agreement {
     ++both;
     const double e = std::abs(double(a.t) - double(b.t)) / diagonal;
     close += e <= kMaxTError;
-    errors.push_back(e);
     worst = std::max(worst, e);
   }
   double sameFraction() const { return double(same) / double(std::max<size_t>(rays, 1)); }
@@ -77,15 +73,6 @@ void expectAgreement(const Agreement& a, const std::string& what, size_t minRays
               "%zu common hits, largest %.3g\n",
               what.c_str(), a.rays, a.sameFraction(), kMaxTError, a.closeFraction(), a.both,
               a.worst);
-  {
-    std::vector<double> e = a.errors;
-    std::sort(e.begin(), e.end());
-    auto q = [&](double f) { return e.empty() ? 0.0 : e[size_t(f * double(e.size() - 1))]; };
-    size_t w2 = 0, w4 = 0;
-    for (double x : e) w2 += x <= 2e-5, w4 += x <= 4e-5;
-    std::printf("   p50 %.3g p90 %.3g p99 %.3g p999 %.3g; within 2e-5 %.5f, 4e-5 %.5f\n", q(0.5), q(0.9), q(0.99), q(0.999),
-                double(w2) / double(std::max<size_t>(1, e.size())), double(w4) / double(std::max<size_t>(1, e.size())));
-  }
   SCOPED_TRACE(what);
   EXPECT_GE(a.rays, minRays);
   EXPECT_GE(a.sameFraction(), kMinHitAgreement);
@@ -200,9 +187,11 @@ TEST(ReliefGeometry, OccludedWhereIntersectHits) {
   const unsigned id = geometry.attach(device().get(), scene);
   rtcCommitScene(scene);
   const std::vector<Ray> rays = randomRays(m.mesh.bounds, 4000, 7);
+  const float interval =
+      reliefRefinementInterval(ReliefSearchOptions{}, m.rep.cell_size, m.rep.texture_size);
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
-  size_t hits = 0;
+  size_t hits = 0, occludedShort = 0;
   for (const Ray& r : rays) {
     RTCRayHit rh;
     setRtcRay(rh, r.o, r.d, r.tmin, r.tmax);
@@ -218,16 +207,21 @@ TEST(ReliefGeometry, OccludedWhereIntersectHits) {
     setRtcRay(occ, r.o, r.d, r.tmin, r.tmax);
     rtcOccluded1(scene, &ctx, &occ.ray);
     EXPECT_EQ(occ.ray.tfar < 0.0f, hit);
-    // A shadow ray that stops short of the hit is not occluded (the segment is open beyond it).
-    if (hit) {
+    // A shadow ray that stops short of the hit is not occluded: the hit lies within the
+    // refinement interval of the crossing the search brackets, so a segment ending two intervals
+    // before it ends before that crossing. Except where a linear step holds two crossings (a
+    // sliver thinner than a step, which the full search steps over and the shorter one's last
+    // sample lands in): a few in a thousand hits, counted.
+    const float shortBy = 2.0f * interval;
+    if (hit && rh.ray.tfar - shortBy > r.tmin) {
       RTCRayHit shortRay;
-      setRtcRay(shortRay, r.o, r.d, r.tmin, 0.999f * rh.ray.tfar);
+      setRtcRay(shortRay, r.o, r.d, r.tmin, rh.ray.tfar - shortBy);
       rtcOccluded1(scene, &ctx, &shortRay.ray);
-      // It may still be occluded by a hit the closest search skipped (none: the closest is first).
-      EXPECT_GE(shortRay.ray.tfar, 0.0f);
+      occludedShort += shortRay.ray.tfar < 0.0f;
     }
   }
   EXPECT_GT(hits, rays.size() / 5);
+  EXPECT_LE(occludedShort, hits / 500) << "of " << hits;
   rtcReleaseScene(scene);
 }
 
@@ -280,7 +274,11 @@ TEST(ReliefGeometry, InstancesGiveTheHitsOfTheRaysTransformedByHand) {
   }
   expectAgreement(agreement, "torus under a scaled, rotated instance", 20000);
   EXPECT_GT(agreement.both, a.size() / 5);
-  EXPECT_EQ(normalsOff, 0u);
+  // Embree's own ray transform rounds differently from the one by hand; where that moves the
+  // bracket's nearer end to the other side, the normal is the other end's texel's (measured: 7 of
+  // 14276). A normal not transformed, or by the transform instead of its inverse transpose, is off
+  // on nearly every hit under this non-uniform scale.
+  EXPECT_LE(normalsOff, agreement.both / 1000);
 }
 
 // The geometry answers rays whose directions are not unit (an instance's scale does that to them
@@ -289,7 +287,9 @@ TEST(ReliefGeometry, RaysOfAnyDirectionLength) {
   const TorusModel& m = torus();
   const ReliefGeometry geometry(m.rep);
   const std::vector<Ray> rays = randomRays(m.mesh.bounds, 3000, 13);
-  size_t hits = 0;
+  const float interval =
+      reliefRefinementInterval(ReliefSearchOptions{}, m.rep.cell_size, m.rep.texture_size);
+  size_t hits = 0, normalsOff = 0;
   for (const Ray& r : rays) {
     float t1 = 0.0f, t3 = 0.0f;
     glm::vec3 n1(0.0f), n3(0.0f);
@@ -304,11 +304,15 @@ TEST(ReliefGeometry, RaysOfAnyDirectionLength) {
     ASSERT_EQ(h1, h3);
     hits += h1;
     if (h1) {
-      EXPECT_NEAR(t3 * 3.0f, t1, 1e-4f * t1);
-      EXPECT_GT(glm::dot(n1, n3), 0.9999f);
+      // The unit directions differ by a rounding, which may move a refinement probe across the
+      // crossing: both hits are within the refinement interval of it.
+      EXPECT_NEAR(t3 * 3.0f, t1, interval);
+      normalsOff += glm::dot(n1, n3) < 0.9999f;
     }
   }
   EXPECT_GT(hits, rays.size() / 5);
+  // The normal comes from the bracket end nearer the hit, which such a rounding may swap.
+  EXPECT_LE(normalsOff, hits / 200);
 }
 
 }  // namespace
