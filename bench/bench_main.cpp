@@ -1,11 +1,13 @@
 // SPDX-License-Identifier: MIT
 // cuberelief_bench: ray throughput of the relief and Embree backends on the same ray batches, with
 // scaling in mesh size (bunny00 and its Loop subdivisions), image size and ray kind, and the
-// construction time and memory per model (bench_models.h for the batches and models).
+// construction time and memory per model (bench_models.h for the batches and models); the relief
+// model inside Embree as a user geometry beside both (relief_embree_bench.cpp), and a scene of 64
+// instances of one model either way (scene_bench.cpp).
 //
 // Registration is model by model, so each model is loaded once and only one is resident.
 // `--quick` (taken out before Google Benchmark parses the rest) registers a subset that runs in
-// about a minute; every Google Benchmark flag (--benchmark_filter, --benchmark_format=json,
+// a few minutes; every Google Benchmark flag (--benchmark_filter, --benchmark_format=json,
 // --benchmark_out) works on either set.
 #include <cstdio>
 #include <cstdlib>
@@ -53,10 +55,14 @@ void printUsage() {
       "(standard view 6; reflected and refracted rays spawned from Embree's hits), construction\n"
       "time and memory, on bunny00 and its Loop subdivisions (generated once into data/generated/,\n"
       "or $CUBERELIEF_DATA/generated/).\n\n"
-      "  --quick   a subset that runs in about a minute: bunny00 and bunny00_sub2 at 512x512,\n"
-      "            Embree's best call per ray kind only, no CPU relief, linear-search or\n"
-      "            sample rows\n\n"
-      "Names: embree/MODEL/KIND/CALL/SIZE, relief/MODEL/KIND/{gpu-compute,gpu-fragment,cpu}[-linear]/SIZE\n"
+      "  --quick   a subset that runs in a few minutes: bunny00, bunny00_sub2 and bunny00_sub3\n"
+      "            at 512x512, Embree's best call per ray kind only (every call for the relief\n"
+      "            geometry inside Embree), no CPU relief, linear-search or sample rows, no\n"
+      "            construction rows of bunny00_sub3\n\n"
+      "Names: embree/MODEL/KIND/CALL/SIZE, relief/MODEL/KIND/{gpu-compute,gpu-fragment,cpu}[-linear]/SIZE,\n"
+      "relief/MODEL/KIND/embree-CALL/SIZE (the relief user geometry inside Embree, all cores),\n"
+      "scene/MODELx64/{relief-embree,embree}/{primary,reflected}/CALL/512 (64 instances of one\n"
+      "model, as relief user geometry and as triangles; rays/s and memory of each),\n"
       "(-linear: the search the skip search replaced, at 512 only; SIZE 256, 512, 1024, 1920x1080),\n"
       "sample/MODEL/{perspective,axial,planar,parallel}/{cpu,gpu} (ns per sample),\n"
       "construction/{cells,sampling,embree_scene,skip_tables,total}/MODEL[/cpu|gpu], memory/MODEL.\n"
@@ -70,18 +76,24 @@ bench::Matrix fullMatrix() {
   m.models = {"bunny00", "bunny00_sub1", "bunny00_sub2", "bunny00_sub3"};
   m.sizes = {{256, 256}, {512, 512}, {1024, 1024}, {1920, 1080}};
   m.construction_models = m.models;
+  m.relief_embree_sizes = m.sizes;
+  m.scene_models = {"bunny00_sub3"};
   return m;
 }
 
 bench::Matrix quickMatrix() {
   bench::Matrix m;
-  m.models = {"bunny00", "bunny00_sub2"};
+  // bunny00_sub3 for issue 16's rows (relief inside Embree, the instanced scene); its
+  // construction rows, the slowest, stay in the full set.
+  m.models = {"bunny00", "bunny00_sub2", "bunny00_sub3"};
   m.sizes = {{512, 512}};
+  m.relief_embree_sizes = m.sizes;
+  m.scene_models = {"bunny00_sub3"};
   m.all_embree_calls = false;
   m.relief_cpu = false;
   m.linear_rows = false;
   m.sample_rows = false;
-  m.construction_models = m.models;
+  m.construction_models = {"bunny00", "bunny00_sub2"};
   m.min_time = 0.2;
   return m;
 }
@@ -137,7 +149,10 @@ int main(int argc, char** argv) {
     for (bench::ImageSize size : matrix.sizes) {
       bench::registerEmbree(matrix, name, size);
       bench::registerRelief(matrix, name, size);
+      bench::registerReliefEmbree(matrix, name, size);
     }
+    for (const std::string& s : matrix.scene_models)
+      if (s == name) bench::registerScene(matrix, name);
   }
   addContext();
   benchmark::AddCustomContext("matrix", quick ? "quick" : "full");

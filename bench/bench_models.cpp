@@ -22,15 +22,6 @@ fs::path dataDir() {
   return fs::path(CUBERELIEF_SOURCE_DIR) / "data";
 }
 
-// Keeps only the rays that exist, as tracePass hands them to a backend.
-RayPass compacted(const std::vector<Ray>& rays) {
-  RayPass p;
-  for (const Ray& r : rays)
-    if (r.tmax > r.tmin) p.rays.push_back(r);
-  p.active = p.rays.size();
-  return p;
-}
-
 Mesh loadModelMesh(const std::string& name) {
   const auto sub = name.rfind("_sub");
   if (sub == std::string::npos) return loadMesh((dataDir() / "meshes" / (name + ".off")).string());
@@ -81,6 +72,20 @@ Resident& resident() {
 }
 
 }  // namespace
+
+RayPass compacted(const std::vector<Ray>& rays) {
+  RayPass p;
+  for (const Ray& r : rays)
+    if (r.tmax > r.tmin) p.rays.push_back(r);
+  p.active = p.rays.size();
+  return p;
+}
+
+double representationBytes(const Representation& rep) {
+  return double(rep.mapBytes() + rep.cells.size() * sizeof(GreyCellRecord) +
+                rep.black_cells.size() * sizeof(uint32_t) +
+                rep.face_layers.size() * sizeof(uint32_t));
+}
 
 std::string ImageSize::name() const {
   return width == height ? std::to_string(width)
@@ -149,6 +154,11 @@ ReliefGpuBackend* Model::reliefGpu(ReliefSearch search, std::string& failure) {
     failure = gpu_failure_ = e.what();
   }
   return gpu.get();
+}
+
+const ReliefGeometry& Model::reliefGeometry() {
+  if (!relief_geometry_) relief_geometry_ = std::make_unique<ReliefGeometry>(representation());
+  return *relief_geometry_;
 }
 
 const Batches& Model::batches(ImageSize size) {

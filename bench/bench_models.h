@@ -18,6 +18,7 @@
 #include <cuberelief/gl_context.h>
 #include <cuberelief/integrator.h>
 #include <cuberelief/mesh.h>
+#include <cuberelief/relief_geometry.h>
 #include <cuberelief/relief_gpu.h>
 #include <cuberelief/representation.h>
 
@@ -39,6 +40,9 @@ BatchHints hintsFor(RayKind kind, ImageSize size);
 // Primary rays of the view, and the secondary rays spawned from the reference's (Embree's) hits,
 // compacted to the rays that exist, as tracePass hands them to a backend: every backend traces
 // exactly the same rays, so the figures compare intersection speed alone.
+// Keeps only the rays that exist, as tracePass hands them to a backend.
+RayPass compacted(const std::vector<Ray>& rays);
+
 struct Batches {
   RayPass passes[kRayKindCount];
   const RayPass& pass(RayKind k) const { return passes[int(k)]; }
@@ -56,17 +60,29 @@ class Model {
   // The representation on the GPU (glContext()) for that search, or null with `failure` saying
   // why.
   ReliefGpuBackend* reliefGpu(ReliefSearch search, std::string& failure);
+  // The representation as an Embree user geometry (relief_geometry.h), its skip tables built
+  // once: the relief-embree rows and the scene rows share it.
+  const ReliefGeometry& reliefGeometry();
+  // What a benchmark file keeps with the model (scene_bench.cpp's instanced scenes), released
+  // with it before the geometry, representation and Embree scene it refers to.
+  std::shared_ptr<void>& attachment() { return attachment_; }
 
  private:
   std::string name_;
   Mesh mesh_;
   std::unique_ptr<EmbreeBackend> embree_;
   std::unique_ptr<Representation> representation_;
+  std::unique_ptr<ReliefGeometry> relief_geometry_;
+  std::shared_ptr<void> attachment_;  // after what it refers to: destroyed before it
   std::vector<std::pair<ImageSize, Batches>> batches_;
   // Last: released first, while the context is current. Indexed by ReliefSearch.
   std::unique_ptr<ReliefGpuBackend> gpu_[2];
   std::string gpu_failure_;
 };
+
+// Bytes of the representation as a backend holds it: the maps, the G-cell records, the B-cell list
+// and the per-face layer words.
+double representationBytes(const Representation& rep);
 
 EmbreeDevice& embreeDevice();
 // The process's GL context, current on the main thread where the benchmarks run (none uses
@@ -121,12 +137,22 @@ struct Matrix {
   bool relief_cpu = true;        // the CPU relief search, at 512 x 512
   bool linear_rows = true;       // the linear search beside the skip search, at 512 x 512
   bool sample_rows = true;       // sample/: ns per sample per projection kind
+  // relief/MODEL/KIND/embree-CALL/SIZE rows at these sizes (every call: which is best for the
+  // relief geometry is what they measure)
+  std::vector<ImageSize> relief_embree_sizes;
+  std::vector<std::string> scene_models;  // scene/ rows of these models
   std::vector<std::string> construction_models;
   double min_time = 0.3;  // seconds per benchmark
 };
 
 void registerEmbree(const Matrix& matrix, const std::string& model, ImageSize size);
 void registerRelief(const Matrix& matrix, const std::string& model, ImageSize size);
+// The relief geometry inside Embree (ReliefEmbreeBackend, all cores) with each call, on the same
+// batches: relief/MODEL/KIND/embree-CALL/SIZE.
+void registerReliefEmbree(const Matrix& matrix, const std::string& model, ImageSize size);
+// kLatticeCount instances of `model` as relief user geometry against the same instances of its
+// triangles (scene_bench.cpp): scene/MODELxCOUNT/{relief-embree,embree}/KIND/CALL/SIZE.
+void registerScene(const Matrix& matrix, const std::string& model);
 // ns per sample of the skip search's sample (skipSampleCell) in cells of each projection kind, on
 // the CPU (one core) and the GPU.
 void registerSample(const Matrix& matrix, const std::string& model);

@@ -161,14 +161,6 @@ void totalBench(benchmark::State& state, const std::string& name, bool gpu) {
   state.counters["chosen_N"] = double(report.trials.empty() ? 0 : report.trials.back().n);
 }
 
-// Bytes of the representation as a backend holds it: the maps, the G-cell records, the B-cell list
-// and the per-face layer words.
-double representationBytes(const Representation& rep) {
-  return double(rep.mapBytes() + rep.cells.size() * sizeof(GreyCellRecord) +
-                rep.black_cells.size() * sizeof(uint32_t) +
-                rep.face_layers.size() * sizeof(uint32_t));
-}
-
 void memoryBench(benchmark::State& state, const std::string& name) {
   Model& m = model(name);
   const Representation& rep = m.representation();
