@@ -7,7 +7,8 @@
 Writes OUT/rays_vs_faces.png and OUT/rays_per_kind.png (matplotlib), and the tables (rays/s per
 backend, ray kind, model and size with the relief/Embree ratio per row; the issue's aims as
 measured figures; the linear search against the skip search; ns per sample per projection kind;
-relief time three ways; construction; memory) between the markers
+relief time three ways; construction; memory; issue 16's relief geometry inside Embree and the
+instanced scene) between the markers
 <!-- bench_report:begin --> and <!-- bench_report:end --> of OUT/README.md, leaving the text around
 them as it is (the markers are appended when missing). --stdout prints the tables instead.
 """
@@ -35,6 +36,11 @@ AIM_RATIOS = [(["bunny00"], ["512", "1024"], ["primary"], 0.25),
               (["bunny00_sub2", "bunny00_sub3"], ["512", "1024"], ["reflected", "refracted"], 1.0)]
 AIM_SAMPLES_PER_SECOND = 3.0  # the search's samples/s, after / before
 AIM_BUILD_SECONDS = 1.5  # the whole build command of the 1.2M-face model (results/construction)
+# Issue 16's aims: relief inside Embree (its best call) / Embree's best call on the triangles, by
+# (models, kinds, aim), every size; and the instanced scene's relief bytes / triangle bytes.
+AIM_RELIEF_EMBREE = [(["bunny00_sub3"], ["reflected", "refracted"], 1.0)]
+AIM_SCENE_MEMORY = 0.1
+CALLS = ["rtcIntersect1", "rtcIntersect16", "rtcIntersect1M"]
 PARITY_MODEL = "bunny00_sub2"
 BEFORE_SIZE = "512"  # the linear search's rows (-linear) run at this size
 PROJECTIONS = ["perspective", "axial", "planar", "parallel"]
@@ -106,6 +112,16 @@ def embree_best(rows, model, kind, size, key=WALL):
     best = (0.0, "-", None)
     for call in ["rtcIntersect1", "rtcIntersect16", "rtcIntersect1M"]:
         b = rows.get(f"embree/{model}/{kind}/{call}/{size}")
+        if ok(b) and b.get(key, 0.0) > best[0]:
+            best = (b[key], call, b)
+    return best
+
+
+def relief_embree_best(rows, model, kind, size, key=WALL):
+    """The fastest call of the relief geometry inside Embree by `key`: (rate, call, benchmark)."""
+    best = (0.0, "-", None)
+    for call in CALLS:
+        b = rows.get(f"relief/{model}/{kind}/embree-{call}/{size}")
         if ok(b) and b.get(key, 0.0) > best[0]:
             best = (b[key], call, b)
     return best
@@ -380,6 +396,113 @@ def context_lines(context, rows):
     return lines
 
 
+def relief_embree_table(rows, key):
+    """Issue 16: the relief geometry inside Embree (best call) beside Embree on the triangles and
+    the relief GPU backend, on the same rays, with the issue's aims."""
+    out = [f"Relief inside Embree (its best call) / Embree on the triangles (its best call); aim: " +
+           "; ".join(f"{', '.join(m)} {', '.join(k)} >= {a}" for m, k, a in AIM_RELIEF_EMBREE) + ".",
+           "", "| model | faces | ray kind | size | rays | relief in Embree (call) | hits |"
+           " Embree best (call) | hits | relief-embree/Embree | relief GPU compute |"
+           " relief-embree/relief GPU | aim |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for model in models_in(rows):
+        for kind in KINDS:
+            for size in sizes_in(rows):
+                r, r_call, rb = relief_embree_best(rows, model, kind, size, key)
+                if not rb:
+                    continue
+                e, e_call, eb = embree_best(rows, model, kind, size, key)
+                g = rate(relief(rows, model, kind, "gpu-compute", size), key)
+                aim = next((a for ms, ks, a in AIM_RELIEF_EMBREE if model in ms and kind in ks), None)
+                verdict = f">= {aim:g}: {pass_fail(r / e if e else None, aim)}" if aim else "-"
+                out.append(
+                    f"| {model} | {fmt_faces(faces_of(rows, model))} | {kind} | {size} |"
+                    f" {int(rb['rays']):,} | {fmt_rate(r)} ({r_call}) |"
+                    f" {100 * rb['hit_fraction']:.2f}% |"
+                    f" {fmt_rate(e)} ({e_call}) |" +
+                    (f" {100 * eb['hit_fraction']:.2f}% |" if eb else " - |") +
+                    f" {fmt_ratio(r, e)} | {fmt_rate(g)} | {fmt_ratio(r, g)} | {verdict} |")
+    return out
+
+
+def relief_embree_calls_table(rows):
+    out = ["| model | ray kind | size | rtcIntersect1 | rtcIntersect16 | rtcIntersect1M | best |",
+           "|---|---|---|---|---|---|---|"]
+    for model in models_in(rows):
+        for kind in KINDS:
+            for size in sizes_in(rows):
+                cells = [fmt_rate(rate(rows.get(f"relief/{model}/{kind}/embree-{call}/{size}")))
+                         if ok(rows.get(f"relief/{model}/{kind}/embree-{call}/{size}")) else "-"
+                         for call in CALLS]
+                if cells == ["-"] * 3:
+                    continue
+                best = relief_embree_best(rows, model, kind, size)[1]
+                out.append(f"| {model} | {kind} | {size} | " + " | ".join(cells) + f" | {best} |")
+    return out
+
+
+def scene_rows(rows):
+    """{(scene, kind, size): {side: {call: benchmark}}} of the scene/ rows."""
+    found = {}
+    for k, b in rows.items():
+        parts = k.split("/")
+        if parts[0] != "scene" or len(parts) != 6 or not ok(b):
+            continue
+        _, scene, side, kind, call, size = parts
+        found.setdefault((scene, kind, size), {}).setdefault(side, {})[call] = b
+    return found
+
+
+def best_of(calls, key):
+    best = (0.0, "-", None)
+    for call, b in calls.items():
+        if b.get(key, 0.0) > best[0]:
+            best = (b[key], call, b)
+    return best
+
+
+def scene_table(rows):
+    """Issue 16's scene: instances of one model as relief user geometry against the same instances
+    of its triangles: rays/s of each (best call) and memory of each."""
+    found = scene_rows(rows)
+    if not found:
+        return []
+    out = ["| scene | instances | faces in the scene | ray kind | size | rays | relief in Embree"
+           " (call) | hits | Embree triangles (call) | hits | relief/triangles |"
+           " per CPU-s: relief | triangles | relief/triangles |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    memory = None
+    for (scene, kind, size) in sorted(found, key=lambda k: (k[0], KINDS.index(k[1]) if k[1] in KINDS else 9, k[2])):
+        sides = found[(scene, kind, size)]
+        r, r_call, rb = best_of(sides.get("relief-embree", {}), WALL)
+        e, e_call, eb = best_of(sides.get("embree", {}), WALL)
+        rc = best_of(sides.get("relief-embree", {}), CPU)[0]
+        ec = best_of(sides.get("embree", {}), CPU)[0]
+        any_b = rb or eb
+        memory = memory or any_b
+        out.append(f"| {scene} | {int(any_b['instances'])} | {fmt_faces(any_b['scene_faces'])} |"
+                   f" {kind} | {size} | {int(any_b['rays']):,} | {fmt_rate(r)} ({r_call}) |" +
+                   (f" {100 * rb['hit_fraction']:.2f}% |" if rb else " - |") +
+                   f" {fmt_rate(e)} ({e_call}) |" +
+                   (f" {100 * eb['hit_fraction']:.2f}% |" if eb else " - |") +
+                   f" {fmt_ratio(r, e)} | {fmt_rate(rc)} | {fmt_rate(ec)} | {fmt_ratio(rc, ec)} |")
+    m = memory
+    ratio = m["relief_over_triangle_bytes"]
+    out += ["", f"Memory of the scene (every instance shares its side's one object scene); aim: relief"
+            f" <= {AIM_SCENE_MEMORY:g} of the triangles: {pass_fail(ratio, AIM_SCENE_MEMORY, above=False)}"
+            f" ({ratio:.2f}).", "",
+            "| side | held by the host | Embree (object BVH + buffers, top-level instances) | total |",
+            "|---|---|---|---|",
+            f"| triangles | mesh vertices + indices {fmt_bytes(m['triangle_mesh_bytes'])} |"
+            f" {fmt_bytes(m['triangle_embree_bytes'])} (of which instances"
+            f" {fmt_bytes(m['triangle_top_bytes'])}) | {fmt_bytes(m['triangle_bytes'])} |",
+            f"| relief (N = {int(m['N'])}) | representation {fmt_bytes(m['relief_representation_bytes'])}"
+            f" (maps {fmt_bytes(m['relief_map_bytes'])}) + skip tables"
+            f" {fmt_bytes(m['relief_skip_bytes'])} | {fmt_bytes(m['relief_embree_bytes'])} (of which"
+            f" instances {fmt_bytes(m['relief_top_bytes'])}) | {fmt_bytes(m['relief_bytes'])} |"]
+    return out
+
+
 def save_figure(fig, title, path):
     fig.suptitle(title)
     fig.tight_layout()
@@ -468,6 +591,14 @@ def report(context, rows, source):
               "![rays/s per ray kind](rays_per_kind.png)"]
     lines += ["", "### Relief time three ways", ""] + timing_table(rows)
     lines += ["", "### Embree per call", ""] + embree_calls_table(rows)
+    if any("/embree-" in k for k in rows) or scene_rows(rows):
+        lines += ["", "### Issue 16: relief inside Embree, by wall time", ""]
+        lines += relief_embree_table(rows, WALL)
+        lines += ["", "By CPU time of the process (rays per CPU-second):", ""]
+        lines += relief_embree_table(rows, CPU)
+        lines += ["", "Relief inside Embree per call:", ""] + relief_embree_calls_table(rows)
+        lines += ["", "### Issue 16: instances of one model, relief user geometry against triangles",
+                  ""] + scene_table(rows)
     lines += ["", "### Construction", ""] + construction_table(rows)
     lines += ["", "### Memory", ""] + memory_table(rows)
     lines += ["", END]
