@@ -43,7 +43,8 @@ endif()
 if(NOT EXISTS "${consumer}")
   message(FATAL_ERROR "install test: no cuberelief_consumer under ${WORK_DIR}/build")
 endif()
-run("run ${consumer}" "${consumer}")
+# The host scene's image goes beside the consumer's build, where a failed run leaves it to look at.
+run("run ${consumer}" "${consumer}" "${WORK_DIR}/host_scene.png")
 
 # The installed cuberelief loads the image module installed beside it (lib/cuberelief/, found
 # from the executable's own path), not the build tree's that it would fall back to.

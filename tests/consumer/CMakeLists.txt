@@ -13,7 +13,7 @@ option(CONSUMER_WERROR "Treat warnings as errors" OFF)
 
 find_package(cuberelief 0.1 REQUIRED)
 
-add_executable(cuberelief_consumer main.cpp)
+add_executable(cuberelief_consumer main.cpp host_scene.cpp)
 # C++20 comes with cuberelief::core (its headers use std::span).
 target_link_libraries(cuberelief_consumer PRIVATE
   cuberelief::core cuberelief::reference cuberelief::gpu)

@@ -2,8 +2,11 @@
 // A host renderer's use of the installed package, as a test: build the representation of a mesh,
 // trace one batch of camera rays with the Embree reference and with the relief backend (on the CPU,
 // and on the GPU through a headless GL context, compute and fragment paths), and check that the
-// relief hits agree with the reference's. Exits non-zero when they do not, or when no GL context
-// can be made (unless CUBERELIEF_GL_OPTIONAL=1, as for the GL tests; the GPU part is then skipped).
+// relief hits agree with the reference's; then render the host's own Embree scene with the relief
+// model in it as user geometry, twice instanced beside a ground plane (host_scene.cpp), write it
+// as a PNG (argv[1], else host_scene.png) and check it against the same scene of triangles.
+// Exits non-zero when a check fails, or when no GL context can be made (unless
+// CUBERELIEF_GL_OPTIONAL=1, as for the GL tests; the GPU part is then skipped).
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
@@ -21,6 +24,8 @@
 #include <cuberelief/relief_cpu.h>
 #include <cuberelief/relief_cpu_env.h>
 #include <cuberelief/relief_gpu.h>
+
+#include "host_scene.h"
 
 namespace {
 
@@ -87,7 +92,7 @@ bool glOptional() {
   return v != nullptr && std::string(v) == "1";
 }
 
-int run() {
+int run(const std::string& png_path) {
   EmbreeDevice device;
   // A convex mesh: every ray has one surface to find, which the single-layer maps hold (on a torus
   // at N = 8, 3.5% of the hits land on another sheet, the method's ghost surfaces of FINDINGS.md
@@ -147,14 +152,15 @@ int run() {
     }
     ok &= agree("relief-gpu (fragment) vs embree", fragment_hits, reference, against_embree);
   }
+  ok &= renderHostScene(mesh, rep, png_path);
   return ok ? 0 : 1;
 }
 
 }  // namespace
 
-int main() {
+int main(int argc, char** argv) {
   try {
-    return run();
+    return run(argc > 1 ? argv[1] : "host_scene.png");
   } catch (const std::exception& e) {
     std::fprintf(stderr, "cuberelief_consumer: %s\n", e.what());
     return 1;
