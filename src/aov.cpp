@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 
 #include <nlohmann/json.hpp>
 
@@ -23,7 +24,13 @@ void writeRayPassExr(const RayPass& pass, int width, int height, const std::stri
                      bool with_samples, const std::string& software_note) {
   std::vector<std::string> names = kChannels;
   if (with_samples) names.push_back("samples");
-  const size_t nc = names.size(), n = size_t(width) * size_t(height);
+  const size_t n = size_t(width) * size_t(height);
+  // Scenes name the object of each hit; single-model renders have none and keep their layout.
+  const bool with_object = std::any_of(pass.hits.begin(), pass.hits.begin() + std::ptrdiff_t(n),
+                                       [](const Hit& h) { return h.hit && h.object != kNoPrim; });
+  const size_t objectChannel = names.size();
+  if (with_object) names.push_back("object");
+  const size_t nc = names.size();
   std::vector<float> px(n * nc, 0.0f);
   for (size_t i = 0; i < n; ++i) {
     const Ray& r = pass.rays[i];
@@ -41,6 +48,7 @@ void writeRayPassExr(const RayPass& pass, int width, int height, const std::stri
     }
     c[17] = (h.hit && h.prim != kNoPrim) ? float(h.prim) : -1.0f;
     if (with_samples) c[18] = h.samples;
+    if (with_object) c[objectChannel] = (h.hit && h.object != kNoPrim) ? float(h.object) : -1.0f;
   }
   ImageDesc desc;
   desc.width = width;
@@ -61,6 +69,7 @@ RayPass readRayPassExr(const std::string& path, int& width, int& height) {
     if (index[k] < 0) throw Error(ExitCode::BadInput, path + ": missing channel '" + kChannels[k] + "'");
   }
   index.back() = image.channelIndex("samples");
+  const int objectIndex = image.channelIndex("object");  // scenes only
   const size_t nc = image.channels.size(), n = size_t(width) * size_t(height);
   const std::vector<float>& px = image.pixels;
   RayPass pass;
@@ -84,6 +93,7 @@ RayPass readRayPassExr(const std::string& path, int& width, int& height) {
     h.ng = {at(14), at(15), at(16)};
     h.prim = (h.hit && at(17) >= 0.0f) ? uint32_t(at(17)) : kNoPrim;
     h.samples = index.back() >= 0 ? c[index.back()] : 0.0f;
+    h.object = (h.hit && objectIndex >= 0 && c[objectIndex] >= 0.0f) ? uint32_t(c[objectIndex]) : kNoPrim;
     pass.hit_count += h.hit ? 1 : 0;
   }
   return pass;

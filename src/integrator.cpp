@@ -136,10 +136,15 @@ std::vector<Ray> spawnReflected(const RayPass& from) {
 }
 
 std::vector<Ray> spawnRefracted(const RayPass& from, float ior) {
+  return spawnRefracted(from, [ior](const Hit&) { return ior; });
+}
+
+std::vector<Ray> spawnRefracted(const RayPass& from, const std::function<float(const Hit&)>& ior_of) {
   std::vector<Ray> out(from.rays.size(), inactiveRay());
   for (size_t i = 0; i < out.size(); ++i) {
     const Hit& h = from.hits[i];
     if (!h.hit) continue;
+    const float ior = ior_of(h);
     const glm::vec3 d = from.rays[i].d;
     glm::vec3 ng, ns;
     facingNormals(h, d, ng, ns);
@@ -167,11 +172,14 @@ RenderResult renderAll(RayBackend& backend, const Camera& camera, const Integrat
   tracePass(backend, reflected, BatchHints{});
 
   RayPass& inside = r.pass(RayKind::RefractedInside);
-  inside.rays = spawnRefracted(primary, options.ior);
+  const auto ior_of = options.ior_of ? options.ior_of
+                                     : std::function<float(const Hit&)>(
+                                           [ior = options.ior](const Hit&) { return ior; });
+  inside.rays = spawnRefracted(primary, ior_of);
   tracePass(backend, inside, BatchHints{});
 
   RayPass& refracted = r.pass(RayKind::Refracted);
-  refracted.rays = spawnRefracted(inside, options.ior);
+  refracted.rays = spawnRefracted(inside, ior_of);
   tracePass(backend, refracted, BatchHints{});
   return r;
 }

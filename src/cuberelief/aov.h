@@ -2,7 +2,8 @@
 // Per-ray outputs as images. The ray-kind EXR layout (README "Output channels") is shared by
 // every backend, so two renders of the same camera compare channel by channel:
 //   hit, t, O.X O.Y O.Z, D.X D.Y D.Z, P.X P.Y P.Z, N.X N.Y N.Z, Ng.X Ng.Y Ng.Z, prim
-//   (+ samples for the relief backend), float32, one pixel per camera pixel.
+//   (+ samples for the relief backend, + object for scenes: the object index of the hit, -1 on a
+//   miss), float32, one pixel per camera pixel.
 // A pixel whose ray does not exist has hit = 0 and D = 0; prim is -1 on a miss (exact as a
 // float up to 2^24 triangles).
 #pragma once

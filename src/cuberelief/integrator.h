@@ -3,6 +3,7 @@
 // refracted rays spawned from the hits. A difference in the outputs of two backends is then a
 // difference between their intersections, never between two integrators.
 #pragma once
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -29,6 +30,9 @@ struct RayPass {
 
 struct IntegratorOptions {
   float ior = 1.5f;  // index of refraction of the object; outside is vacuum (1.0)
+  // Scenes of several objects: the index of refraction of the object a hit lies on (for the
+  // refracted legs entering and leaving it), instead of `ior` for every hit. Empty: `ior`.
+  std::function<float(const Hit&)> ior_of;
 };
 
 struct RenderResult {
@@ -50,6 +54,8 @@ void tracePass(RayBackend& backend, RayPass& pass, const BatchHints& hints);
 // internal reflection reflects instead).
 std::vector<Ray> spawnReflected(const RayPass& from);
 std::vector<Ray> spawnRefracted(const RayPass& from, float ior);
+// The same with each hit's own index of refraction (IntegratorOptions::ior_of).
+std::vector<Ray> spawnRefracted(const RayPass& from, const std::function<float(const Hit&)>& ior_of);
 
 // Building blocks, exposed for tests.
 // Mirror of unit d about unit n (either orientation of n).

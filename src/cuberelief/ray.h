@@ -34,6 +34,8 @@ struct Hit {
   glm::vec3 ng{0.0f};       // geometric normal
   glm::vec3 color{0.0f};    // surface color (linear RGB)
   float samples = 0.0f;     // relief backend: representation samples taken (0 for the reference)
+  uint32_t object = kNoPrim;  // scenes (reference/cuberelief/scene.h): the object hit, in the
+                              // scene file's order; kNoPrim for single-model backends
   bool hit = false;
 };
 
