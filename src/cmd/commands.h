@@ -15,5 +15,7 @@ void registerCompare(CLI::App& app);
 void registerSweep(CLI::App& app);
 void registerGate(CLI::App& app);
 void registerExtract(CLI::App& app);
+void registerTraceScene(CLI::App& app);
+void registerCompareScene(CLI::App& app);
 
 }  // namespace cr::cmd

@@ -39,6 +39,8 @@ int main(int argc, char** argv) {
   cr::cmd::registerSweep(app);
   cr::cmd::registerGate(app);
   cr::cmd::registerExtract(app);
+  cr::cmd::registerTraceScene(app);
+  cr::cmd::registerCompareScene(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
