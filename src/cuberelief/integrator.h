@@ -32,7 +32,7 @@ struct IntegratorOptions {
   float ior = 1.5f;  // index of refraction of the object; outside is vacuum (1.0)
   // Scenes of several objects: the index of refraction of the object a hit lies on (for the
   // refracted legs entering and leaving it), instead of `ior` for every hit. Empty: `ior`.
-  std::function<float(const Hit&)> ior_of;
+  std::function<float(const Hit&)> ior_of{};
 };
 
 struct RenderResult {
