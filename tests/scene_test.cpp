@@ -177,7 +177,7 @@ TEST(SceneBackend, TwoInstancesGoWhereTheirTransformsPutThem) {
         {{{"mesh", meshPath}, {"transform", {{"translate", {-2, 0, 0}}}}},
          {{"mesh", meshPath},
           {"transform", {{"translate", {2, 0, 0}}, {"scale", {0.5, 1.0, 0.5}}, {"rotate_deg", {0, 0, 90}}}}}}},
-       {"ground", {{"height", -1.0}}}},
+       {"ground", {{"point", {0, 0, -3}}, {"normal", {0, 0, 1}}}}},  // behind both, facing the rays
       "s.json", "");
   SceneBackend scene(device(), d, SceneMode::Mesh);
   EXPECT_EQ(scene.meshFiles(), 1u);  // the two instances share one child scene
