@@ -45,11 +45,12 @@ bool slab(const glm::vec3& lo, const glm::vec3& hi, const glm::vec3& o, const gl
 ReliefGeometry::ReliefGeometry(const Representation& rep, ReliefSearchOptions options)
     : rep_(rep), options_(options), skip_(buildSkipGrid(rep, options.subcells)) {
   options_.search = ReliefSearch::Skip;
+  regions_ = buildRegions(regionOf_);
 }
 
 unsigned ReliefGeometry::attach(RTCDevice device, RTCScene scene) const {
   RTCGeometry geometry = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_USER);
-  rtcSetGeometryUserPrimitiveCount(geometry, unsigned(rep_.cells.size()));
+  rtcSetGeometryUserPrimitiveCount(geometry, unsigned(regions_.size()));
   // Embree only reads through the pointer; the callbacks take it back as const.
   rtcSetGeometryUserData(geometry, const_cast<ReliefGeometry*>(this));
   rtcSetGeometryBoundsFunction(geometry, boundsCallback, nullptr);
@@ -61,9 +62,69 @@ unsigned ReliefGeometry::attach(RTCDevice device, RTCScene scene) const {
   return id;
 }
 
-bool ReliefGeometry::intersectCell(unsigned prim, const glm::vec3& o, const glm::vec3& d,
-                                   float tnear, float tfar, float& t, glm::vec3& n,
-                                   float* samples) const {
+bool ReliefGeometry::searched(unsigned g, const glm::ivec3& sub) const {
+  const int b = skip_.subcells;
+  const uint8_t code = skip_.codes[size_t(g) * size_t(b * b * b) + size_t(sub.x + b * (sub.y + b * sub.z))];
+  if ((code & kSubcellReachMask) == 0) return true;  // occupied
+  // An empty sub-cell on a face of its cell whose state differs from the W or B cell beyond that
+  // face (outside the grid: outside): the whole-grid search finds a jump of state there, at the
+  // face, so the search must reach it.
+  const int n3 = rep_.grid_n;
+  const glm::ivec3 cell = gridCell(rep_, rep_.cells[g].cell);
+  const bool inside = (code & kSubcellInside) != 0;
+  for (int a = 0; a < 3; ++a)
+    for (int side = 0; side < 2; ++side) {
+      if (sub[a] != (side ? b - 1 : 0)) continue;
+      glm::ivec3 nb = cell;
+      nb[a] += side ? 1 : -1;
+      bool beyondInside = false;
+      if (nb[a] >= 0 && nb[a] < n3) {
+        const int32_t e = skip_.entries[size_t(nb.x + n3 * (nb.y + n3 * nb.z))];
+        if (e >= 0) continue;  // a G cell: its own sub-cells hold any jump
+        beyondInside = ((-e - 1) & 1) != 0;  // skipEntryCode: black in the low bit
+      }
+      if (beyondInside != inside) return true;
+    }
+  return false;
+}
+
+std::vector<ReliefGeometry::Region> ReliefGeometry::buildRegions(
+    std::vector<int32_t>& regionOf) const {
+  const int b = skip_.subcells;
+  const int r = std::min(kReliefRegionsPerSide, b);
+  const int side = (b + r - 1) / r;  // sub-cells per region side (the last may be narrower)
+  const float cell = rep_.cell_size;
+  // The box of a region's occupied sub-cells, widened by a thousandth of a sub-cell so that
+  // Embree's box test (a few ulps of its own) cannot cull a ray the search would sample there.
+  const float pad = 1e-3f * cell / float(b);
+  std::vector<Region> regions;
+  regionOf.assign(rep_.cells.size() * size_t(r * r * r), -1);
+  for (size_t g = 0; g < rep_.cells.size(); ++g) {
+    const glm::vec3 clo = cellLo(rep_, unsigned(g));
+    for (int rz = 0; rz < r; ++rz)
+      for (int ry = 0; ry < r; ++ry)
+        for (int rx = 0; rx < r; ++rx) {
+          glm::ivec3 lo(b), hi(0);
+          for (int z = rz * side; z < std::min(b, (rz + 1) * side); ++z)
+            for (int y = ry * side; y < std::min(b, (ry + 1) * side); ++y)
+              for (int x = rx * side; x < std::min(b, (rx + 1) * side); ++x) {
+                if (!searched(unsigned(g), glm::ivec3(x, y, z))) continue;
+                lo = glm::min(lo, glm::ivec3(x, y, z));
+                hi = glm::max(hi, glm::ivec3(x + 1, y + 1, z + 1));
+              }
+          if (lo.x >= hi.x) continue;
+          regionOf[g * size_t(r * r * r) + size_t(rx + r * (ry + r * rz))] =
+              int32_t(regions.size());
+          regions.push_back({uint32_t(g), clo + cell * glm::vec3(lo) / float(b) - pad,
+                             clo + cell * glm::vec3(hi) / float(b) + pad});
+        }
+  }
+  return regions;
+}
+
+bool ReliefGeometry::intersectPrimitive(unsigned prim, const glm::vec3& o, const glm::vec3& d,
+                                        float tnear, float tfar, float& t, glm::vec3& n,
+                                        float* samples) const {
   const float len = glm::length(d);
   if (!(len > 0.0f) || !(tfar > tnear)) return false;
   // The search measures t along the unit direction (its bands and tolerances are lengths).
@@ -71,77 +132,102 @@ bool ReliefGeometry::intersectCell(unsigned prim, const glm::vec3& o, const glm:
   const float tn = std::max(tnear, 0.0f) * len;
   const float tf = tfar * len;
   const float cell = rep_.cell_size;
+  const Region& region = regions_[prim];
   float ta = 0.0f, tb = 0.0f;
-  const glm::vec3 lo = cellLo(rep_, prim);
-  if (!slab(lo, lo + glm::vec3(cell), o, u, ta, tb) || !(std::max(ta, tn) < std::min(tb, tf)))
+  if (!slab(region.lo, region.hi, o, u, ta, tb) || !(std::max(ta, tn) < std::min(tb, tf)))
     return false;
+  const glm::vec3 clo = cellLo(rep_, region.g);
+  float tc0 = 0.0f, tc1 = 0.0f;  // the ray in the region's G cell
+  slab(clo, clo + glm::vec3(cell), o, u, tc0, tc1);
 
   // The whole-grid search's linear steps run on through consecutive G cells from where they
   // started: the ray's start in the grid, or a nudge past the W or B box it left before them
-  // (relief_skip.glsl's skipNextPoint). Walking back over the G cells before this one finds that
-  // start, so that this search takes the same points, and brackets a crossing between the same two.
+  // (relief_skip.glsl's skipNextPoint; two-sided, a nudge into each cell). Walking back over the
+  // G cells before this one finds that start, so that this search takes the same points, and
+  // brackets a crossing between the same two.
   const float nudge = glsl::ReliefCpuEnv{}.kReliefCellNudge * cell;
   const float step = cell / float(options_.linear_steps);
-  float g0 = 0.0f, g1 = 0.0f;
-  slab(rep_.grid_lo, rep_.grid_lo + glm::vec3(cell * float(rep_.grid_n)), o, u, g0, g1);
-  const float rayStart = std::max(tn, g0);
-  float anchor = rayStart;
   const int n3 = rep_.grid_n;
-  float tCell = ta;
-  for (int k = 0; k < 3 * n3 && tCell > rayStart; ++k) {
-    const glm::ivec3 c = glm::clamp(
-        glm::ivec3(glm::floor((o + (tCell - nudge) * u - rep_.grid_lo) / cell)), glm::ivec3(0),
-        glm::ivec3(n3 - 1));
-    if (skip_.entries[size_t(c.x + n3 * (c.y + n3 * c.z))] < 0) {
-      anchor = tCell + nudge;
-      break;
-    }
-    const glm::vec3 clo = rep_.grid_lo + cell * glm::vec3(c);
-    float e0 = 0.0f, e1 = 0.0f;
-    if (!slab(clo, clo + glm::vec3(cell), o, u, e0, e1) || !(e0 < tCell)) break;
-    tCell = e0;
-  }
-
+  float g0 = 0.0f, g1 = 0.0f;
+  slab(rep_.grid_lo, rep_.grid_lo + glm::vec3(cell * float(n3)), o, u, g0, g1);
+  const float rayStart = std::max(tn, g0);
   glsl::ReliefCpuEnv env = reliefCpuEnv(rep_, nullptr, &skip_);
   const glsl::ReliefCpuEnv::ReliefParams params = reliefParams(rep_, options_, skip_.subcells);
-  // The range: to the first of those points past the cell's exit (the whole-grid search's next
-  // point after the cell; two-sided, the state starts afresh in the next cell, so to the exit).
-  float to = tb;
-  if (!params.twoSided) {
-    to = anchor + std::ceil((tb - anchor) / step) * step;
-    if (!(to > tb)) to += step;
+  float anchor = rayStart;
+  if (params.twoSided) {
+    anchor = std::max(rayStart, tc0 + nudge);
+  } else {
+    float tCell = tc0;
+    for (int k = 0; k < 3 * n3 && tCell > rayStart; ++k) {
+      const glm::ivec3 c = glm::clamp(
+          glm::ivec3(glm::floor((o + (tCell - nudge) * u - rep_.grid_lo) / cell)), glm::ivec3(0),
+          glm::ivec3(n3 - 1));
+      if (skip_.entries[size_t(c.x + n3 * (c.y + n3 * c.z))] < 0) {
+        anchor = tCell + nudge;
+        break;
+      }
+      const glm::vec3 plo = rep_.grid_lo + cell * glm::vec3(c);
+      float e0 = 0.0f, e1 = 0.0f;
+      if (!slab(plo, plo + glm::vec3(cell), o, u, e0, e1) || !(e0 < tCell)) break;
+      tCell = e0;
+    }
   }
-  to = std::min(to, tf);
-  // The start. The origin in this cell, or the ray leaving the surface just before it: from the
-  // origin, the start rule there (the start band may go on into this cell). Else entering it: from
-  // the last of the points before the cell, with its point test as the state the whole-grid
-  // search carries there; after a W or B box, from a nudge before the entry (the box's state);
-  // two-sided, from a nudge past the entry with the cell's own state (the whole-grid search
-  // starts afresh in each cell).
-  const bool entered = ta > tn + kReliefStartReachCells * cell;
+
+  // The range: to the first of those points past the region's exit (the whole-grid search's
+  // next point after it); two-sided at most to the cell's exit, where the state starts afresh.
+  float to = anchor + std::ceil((tb - anchor) / step) * step;
+  if (!(to > tb)) to += step;
+  if (params.twoSided) to = std::min(to, tc1);
+  // Not cut at tfar: the search's answer is then the same whichever primitive Embree visited
+  // first (and shrank tfar to its hit), so the closest of two answers for one crossing (on the
+  // face between two boxes) is the same in any order.
+  // The start. The origin in the region, or the ray leaving the surface just before it: from the
+  // origin, with the start rule there (the start band may go on into the region). Else from the
+  // last of the points before the region, with its point test as the state the whole-grid search
+  // carries there; before the first of them, from a nudge before the cell (the W or B box's
+  // state; two-sided, a nudge past the entry with the cell's own).
+  bool entered = ta > tn + kReliefStartReachCells * cell;
   float start = tn;
   if (entered) {
-    if (params.twoSided) {
-      start = ta + nudge;
-    } else if (anchor >= ta) {
-      start = ta - nudge;
-    } else {
-      start = anchor + std::floor((ta - anchor) / step) * step;
-      if (!(start < ta)) start -= step;
-      start = std::max(start, anchor);
+    start = anchor + std::floor((ta - anchor) / step) * step;
+    if (!(start < ta)) start -= step;
+    if (start < anchor) {
+      if (params.twoSided) {
+        start = anchor;
+      } else if (anchor > rayStart) {
+        start = tc0 - nudge;
+      } else {
+        entered = false;  // at the ray's start in the grid: the search from there
+        start = tn;
+      }
     }
   }
   if (!(start < to)) return false;
   const auto h = env.traceReliefSkipFrom(params, o, u, start, to, entered);
   if (samples) *samples += h.samples;
-  if (!h.hit || h.t < start || h.t > to) return false;
-  // A hit in another G cell is that cell's: its own query brackets it between the same points and
-  // reports it, so every hit has one primitive whatever order Embree visits them in. One in a W or
-  // B cell is a jump of state at this cell's face, which only this cell reports.
-  const glm::ivec3 hc = glm::clamp(
-      glm::ivec3(glm::floor((o + h.t * u - rep_.grid_lo) / cell)), glm::ivec3(0), glm::ivec3(n3 - 1));
-  const int32_t owner = skip_.entries[size_t(hc.x + n3 * (hc.y + n3 * hc.z))];
-  if (owner >= 0 && owner != int32_t(prim)) return false;
+  if (!h.hit || h.t < start || h.t > to || h.t > tf) return false;
+  // A hit in another primitive's box is that primitive's: its own query brackets it between the
+  // same points and reports it, so a hit has one owner whatever order Embree visits them in.
+  // One in no primitive's box (an empty sub-cell or a W or B cell: a jump of state at a cell
+  // face, a refined point a tolerance off the occupied sub-cells) is kept.
+  const glm::vec3 ph = o + h.t * u;
+  const glm::ivec3 hc = glm::clamp(glm::ivec3(glm::floor((ph - rep_.grid_lo) / cell)),
+                                   glm::ivec3(0), glm::ivec3(n3 - 1));
+  const int32_t g = skip_.entries[size_t(hc.x + n3 * (hc.y + n3 * hc.z))];
+  if (g >= 0) {
+    const int r = std::min(kReliefRegionsPerSide, skip_.subcells);
+    const glm::vec3 q = (ph - rep_.grid_lo) / cell - glm::vec3(hc);
+    const glm::ivec3 rc = glm::clamp(glm::ivec3(glm::floor(q * float(r))), glm::ivec3(0),
+                                     glm::ivec3(r - 1));
+    const int32_t owner = regionOf_[size_t(g) * size_t(r * r * r) + size_t(rc.x + r * (rc.y + r * rc.z))];
+    const auto inBox = [&](const Region& r) {
+      return glm::all(glm::greaterThanEqual(ph, r.lo)) && glm::all(glm::lessThanEqual(ph, r.hi));
+    };
+    // (On the face between two boxes, each query's rounding may put the point in the other's:
+    // one in its own box keeps it.)
+    if (owner >= 0 && owner != int32_t(prim) && inBox(regions_[size_t(owner)]) && !inBox(region))
+      return false;
+  }
   t = h.t / len;
   n = h.n;
   return true;
@@ -161,15 +247,14 @@ ReliefSurfacePoint ReliefGeometry::surfaceAt(unsigned prim, const glm::vec3& p,
 
 void ReliefGeometry::boundsCallback(const RTCBoundsFunctionArguments* args) {
   const auto* self = static_cast<const ReliefGeometry*>(args->geometryUserPtr);
-  const glm::vec3 lo = cellLo(self->rep_, args->primID);
-  const glm::vec3 hi = lo + glm::vec3(self->rep_.cell_size);
+  const Region& r = self->regions_[args->primID];
   RTCBounds* b = args->bounds_o;
-  b->lower_x = lo.x;
-  b->lower_y = lo.y;
-  b->lower_z = lo.z;
-  b->upper_x = hi.x;
-  b->upper_y = hi.y;
-  b->upper_z = hi.z;
+  b->lower_x = r.lo.x;
+  b->lower_y = r.lo.y;
+  b->lower_z = r.lo.z;
+  b->upper_x = r.hi.x;
+  b->upper_y = r.hi.y;
+  b->upper_z = r.hi.z;
 }
 
 void ReliefGeometry::intersectCallback(const RTCIntersectFunctionNArguments* args) {
@@ -185,8 +270,15 @@ void ReliefGeometry::intersectCallback(const RTCIntersectFunctionNArguments* arg
                       RTCRayN_dir_z(rays, n, i));
     float t = 0.0f;
     glm::vec3 normal(0.0f);
-    if (!self->intersectCell(args->primID, o, d, RTCRayN_tnear(rays, n, i),
-                             RTCRayN_tfar(rays, n, i), t, normal))
+    const float tfar = RTCRayN_tfar(rays, n, i);
+    if (!self->intersectPrimitive(args->primID, o, d, RTCRayN_tnear(rays, n, i), tfar, t, normal))
+      continue;
+    // Two primitives may answer one crossing with the same t (on the face between their boxes):
+    // the lower G cell keeps it, so the hit does not depend on the order Embree visits them in.
+    const unsigned cell = self->regions_[args->primID].g;
+    if (t == tfar && RTCHitN_geomID(hits, n, i) == args->geomID &&
+        RTCHitN_instID(hits, n, i, 0) == args->context->instID[0] &&
+        RTCHitN_primID(hits, n, i) <= cell)
       continue;
     RTCRayN_tfar(rays, n, i) = t;
     RTCHitN_Ng_x(hits, n, i) = normal.x;
@@ -194,7 +286,7 @@ void ReliefGeometry::intersectCallback(const RTCIntersectFunctionNArguments* arg
     RTCHitN_Ng_z(hits, n, i) = normal.z;
     RTCHitN_u(hits, n, i) = 0.0f;
     RTCHitN_v(hits, n, i) = 0.0f;
-    RTCHitN_primID(hits, n, i) = args->primID;
+    RTCHitN_primID(hits, n, i) = cell;
     RTCHitN_geomID(hits, n, i) = args->geomID;
     for (unsigned l = 0; l < RTC_MAX_INSTANCE_LEVEL_COUNT; ++l)
       RTCHitN_instID(hits, n, i, l) = args->context->instID[l];
@@ -212,8 +304,8 @@ void ReliefGeometry::occludedCallback(const RTCOccludedFunctionNArguments* args)
                       RTCRayN_dir_z(args->ray, n, i));
     float t = 0.0f;
     glm::vec3 normal(0.0f);
-    if (self->intersectCell(args->primID, o, d, RTCRayN_tnear(args->ray, n, i),
-                            RTCRayN_tfar(args->ray, n, i), t, normal))
+    if (self->intersectPrimitive(args->primID, o, d, RTCRayN_tnear(args->ray, n, i),
+                                 RTCRayN_tfar(args->ray, n, i), t, normal))
       RTCRayN_tfar(args->ray, n, i) = -std::numeric_limits<float>::infinity();
   }
 }

@@ -294,11 +294,11 @@ TEST(ReliefGeometry, RaysOfAnyDirectionLength) {
     float t1 = 0.0f, t3 = 0.0f;
     glm::vec3 n1(0.0f), n3(0.0f);
     bool h1 = false, h3 = false;
-    for (unsigned g = 0; g < m.rep.cells.size(); ++g) {
+    for (unsigned g = 0; g < geometry.primitiveCount(); ++g) {
       float t = 0.0f;
       glm::vec3 n(0.0f);
-      if (geometry.intersectCell(g, r.o, r.d, 0.0f, h1 ? t1 : 1e30f, t, n)) h1 = true, t1 = t, n1 = n;
-      if (geometry.intersectCell(g, r.o, 3.0f * r.d, 0.0f, h3 ? t3 : 1e30f, t, n))
+      if (geometry.intersectPrimitive(g, r.o, r.d, 0.0f, h1 ? t1 : 1e30f, t, n)) h1 = true, t1 = t, n1 = n;
+      if (geometry.intersectPrimitive(g, r.o, 3.0f * r.d, 0.0f, h3 ? t3 : 1e30f, t, n))
         h3 = true, t3 = t, n3 = n;
     }
     ASSERT_EQ(h1, h3);
