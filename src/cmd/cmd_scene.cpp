@@ -217,14 +217,7 @@ void runCompareScene(const SceneArgs& a) {
   summary["shaded_psnr_db"] = v["shaded_psnr_db"];
   writeScenePasses(ref, dir / "reference", "cuberelief compare-scene (reference, " + reference.name() + ")");
   writeScenePasses(rel, dir / "relief", "cuberelief compare-scene (" + relief.name() + ")");
-  writeRgb8Image(refShaded, (dir / "reference" / "shaded.png").string());
-  writeRgb8Image(relShaded, (dir / "relief" / "shaded.png").string());
-  writeRgb8Image(sideBySide({&refShaded, &relShaded, &primaryHeatmap}),
-                 (dir / "side_by_side.png").string());
-  v["images"] = {{"reference_shaded", name + "/reference/shaded.png"},
-                 {"relief_shaded", name + "/relief/shaded.png"},
-                 {"side_by_side", name + "/side_by_side.png"},
-                 {"error", errorImages}};
+  v["images"] = writeShadedImages(dir, name, refShaded, relShaded, primaryHeatmap, errorImages);
   json kinds = json::array();
   for (int k = 0; k < kCompareKindCount; ++k) kinds.push_back(compareKindName(CompareKind(k)));
   // The layout of `compare`'s report.json (README "report.json"), so make_report.py reads it:

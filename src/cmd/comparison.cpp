@@ -256,14 +256,7 @@ nlohmann::json Comparison::run(const Representation& rep, const std::string& mod
       writeRender(*ref, dir / "reference", false, "cuberelief compare (reference, Embree)");
       writeRender(rel, dir / "relief", true,
                   "cuberelief compare (" + relief.backend().name() + ", " + glRenderer() + ")");
-      writeRgb8Image(refShaded, (dir / "reference" / "shaded.png").string());
-      writeRgb8Image(relShaded, (dir / "relief" / "shaded.png").string());
-      writeRgb8Image(sideBySide({&refShaded, &relShaded, &primaryHeatmap}),
-                     (dir / "side_by_side.png").string());
-      v["images"] = {{"reference_shaded", name + "/reference/shaded.png"},
-                     {"relief_shaded", name + "/relief/shaded.png"},
-                     {"side_by_side", name + "/side_by_side.png"},
-                     {"error", errorImages}};
+      v["images"] = writeShadedImages(dir, name, refShaded, relShaded, primaryHeatmap, errorImages);
     }
     if (!s.quiet) {
       const nlohmann::json& pj = v["primary"];
@@ -313,6 +306,19 @@ nlohmann::json Comparison::run(const Representation& rep, const std::string& mod
       {"views", views},
       {"summary", summary}};
   return report;
+}
+
+nlohmann::json writeShadedImages(const std::filesystem::path& dir, const std::string& name,
+                                 const Rgb8Image& refShaded, const Rgb8Image& relShaded,
+                                 const Rgb8Image& primaryHeatmap, const nlohmann::json& errorImages) {
+  writeRgb8Image(refShaded, (dir / "reference" / "shaded.png").string());
+  writeRgb8Image(relShaded, (dir / "relief" / "shaded.png").string());
+  writeRgb8Image(sideBySide({&refShaded, &relShaded, &primaryHeatmap}),
+                 (dir / "side_by_side.png").string());
+  return {{"reference_shaded", name + "/reference/shaded.png"},
+          {"relief_shaded", name + "/relief/shaded.png"},
+          {"side_by_side", name + "/side_by_side.png"},
+          {"error", errorImages}};
 }
 
 bool writeHtmlReport(const std::vector<std::string>& dirs, const std::string& out_dir) {

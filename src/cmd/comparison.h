@@ -3,6 +3,7 @@
 // representations of it traced by the relief backend on the same cameras, compared ray by ray
 // (src/cuberelief/compare.h). The report.json layout is documented in README ("report.json").
 #pragma once
+#include <filesystem>
 #include <map>
 #include <memory>
 #include <optional>
@@ -11,6 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cuberelief/aov.h>
 #include <cuberelief/camera.h>
 #include <cuberelief/embree_backend.h>
 #include <cuberelief/embree_scene.h>
@@ -93,6 +95,13 @@ nlohmann::json modelJson(const Representation& rep, const std::string& model_pat
 // Writes OUTDIR/index.html from OUTDIR's report.json or sweep.json with scripts/make_report.py
 // (found next to the installed binary, or in the source tree); returns false, with a message on
 // stderr saying how to run it, when Python or matplotlib is missing.
+// The shaded images of a comparison's view `name` under dir: reference/shaded.png,
+// relief/shaded.png and side_by_side.png (both and the primary heatmap); returns the view's
+// "images" entry of report.json, with `errorImages` (the heatmaps) under "error".
+nlohmann::json writeShadedImages(const std::filesystem::path& dir, const std::string& name,
+                                 const Rgb8Image& refShaded, const Rgb8Image& relShaded,
+                                 const Rgb8Image& primaryHeatmap, const nlohmann::json& errorImages);
+
 bool writeHtmlReport(const std::vector<std::string>& dirs, const std::string& out_dir);
 
 }  // namespace cr::cmd
