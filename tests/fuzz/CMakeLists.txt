@@ -3,11 +3,12 @@
 # target that replays its seed corpus (corpus/TARGET) and the inputs that once crashed or
 # misbehaved (regressions/TARGET). With -DCUBERELIEF_FUZZ=ON (clang): the libFuzzer binaries
 # fuzz_TARGET, which scripts/fuzz.sh runs.
-set(CUBERELIEF_FUZZ_TARGETS off ply obj stl ccr camera gate)
+set(CUBERELIEF_FUZZ_TARGETS off ply obj stl ccr camera gate scene)
 
 add_library(cuberelief_fuzz_targets STATIC fuzz_targets.cpp)
 target_include_directories(cuberelief_fuzz_targets PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(cuberelief_fuzz_targets PUBLIC cuberelief_warnings cuberelief::core)
+target_link_libraries(cuberelief_fuzz_targets PUBLIC cuberelief_warnings cuberelief::core
+  cuberelief::reference)  # the scene reader
 
 add_executable(cuberelief_fuzz_replay replay_main.cpp)
 target_link_libraries(cuberelief_fuzz_replay PRIVATE cuberelief_warnings cuberelief_fuzz_targets)

@@ -16,6 +16,7 @@
 #include <cuberelief/error.h>
 #include <cuberelief/gate.h>
 #include <cuberelief/mesh.h>
+#include <cuberelief/scene.h>
 
 namespace cr::fuzz {
 
@@ -46,11 +47,14 @@ void fixModelChecksums(std::string& b) {
 }
 void loadCameraFile(const std::string& path) { (void)cameraFromJsonFile(path); }
 void loadGateFile(const std::string& path) { (void)readGateFile(path); }
+// A scene as trace-scene and compare-scene read it, before any of its files is opened (the
+// meshes and models are the other targets').
+void loadScene(const std::string& path) { (void)loadSceneFile(path); }
 
 constexpr FuzzTarget kTargets[] = {
     {"off", "off", loadMeshFile},   {"ply", "ply", loadMeshFile},       {"obj", "obj", loadMeshFile},
     {"stl", "stl", loadMeshFile},   {"ccr", "ccr", loadModelFile, fixModelChecksums},      {"camera", "json", loadCameraFile},
-    {"gate", "json", loadGateFile},
+    {"gate", "json", loadGateFile}, {"scene", "json", loadScene},
 };
 
 // One input file per process and extension, in TMPDIR (or /tmp), removed at exit.
