@@ -19,6 +19,8 @@ SAN_BUILD="${CUBERELIEF_FUZZ_BUILD_DIR:-$ROOT/build-fuzz}"
 cmake -S "$ROOT" -B "$SAN_BUILD" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
   -DCUBERELIEF_FUZZ=ON -DCUBERELIEF_BUILD_BENCH=OFF >/dev/null
 cmake --build "$SAN_BUILD" -j"$(nproc)" --target cuberelief_tests cuberelief_fuzz_replay
+# The relief geometry's agreement with the CPU backend runs on bunny00 alone here: the other four
+# default models take the same code paths and would add minutes under the sanitizers.
 (cd "$SAN_BUILD" && ctest --output-on-failure -j"$(nproc)" --timeout 900 \
-  -E 'GL|gl_tests|^report_|AccuracyGate')
+  -E 'GL|gl_tests|^report_|AccuracyGate|ReliefGeometryAgrees.*(armadillo|refined_elephant|knot1|fandisk)')
 "$ROOT/scripts/fuzz.sh" "${CUBERELIEF_CI_FUZZ_SECONDS:-10}"
