@@ -169,9 +169,10 @@ void memoryBench(benchmark::State& state, const std::string& name) {
   ReliefGpuBackend* gpu = m.reliefGpu(ReliefSearch::Skip, failure);
   for (auto _ : state) benchmark::DoNotOptimize(scene.bytes());
   const Mesh& mesh = m.mesh();
-  // EmbreeScene copies positions, normals and colors (float3 each per vertex) and the indices into
-  // Embree buffers, which the monitor counts with the BVH; the rest is the BVH.
-  const double buffers = double(mesh.positions.size() * 3 * sizeof(glm::vec3) +
+  // EmbreeScene copies the positions (float3 per vertex) and the indices into Embree buffers,
+  // which the monitor counts with the BVH; the rest is the BVH. (Normals and colors stay in the
+  // mesh since the reference interpolates them itself.)
+  const double buffers = double(mesh.positions.size() * sizeof(glm::vec3) +
                                 mesh.triangles.size() * sizeof(glm::uvec3));
   const double mesh_bytes = double(mesh.geometryBytes());
   state.counters["faces"] = double(mesh.faceCount());
