@@ -15,7 +15,7 @@ source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 SECONDS_EACH="${1:-60}"
 shift || true
 TARGETS=("$@")
-[ ${#TARGETS[@]} -gt 0 ] || TARGETS=(off ply obj stl ccr camera gate)
+[ ${#TARGETS[@]} -gt 0 ] || TARGETS=(off ply obj stl ccr camera gate scene)
 FUZZ_BUILD="${CUBERELIEF_FUZZ_BUILD_DIR:-$ROOT/build-fuzz}"
 WORK="$FUZZ_BUILD/fuzz-work"
 JOBS="${CUBERELIEF_FUZZ_JOBS:-$(nproc)}"
@@ -25,7 +25,7 @@ cmake -S "$ROOT" -B "$FUZZ_BUILD" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_
   -DCUBERELIEF_FUZZ=ON -DCUBERELIEF_BUILD_BENCH=OFF >/dev/null
 cmake --build "$FUZZ_BUILD" -j"$(nproc)" --target "${TARGETS[@]/#/fuzz_}" cuberelief_fuzz_replay
 
-extension() { case "$1" in camera|gate) echo json ;; *) echo "$1" ;; esac; }
+extension() { case "$1" in camera|gate|scene) echo json ;; *) echo "$1" ;; esac; }
 
 run_target() {
   local t="$1" dir="$WORK/$1"
