@@ -18,8 +18,9 @@ glm::ivec3 gridCell(const Representation& rep, uint32_t linear) {
   return glm::ivec3(int(linear % n), int(linear / n % n), int(linear / (n * n)));
 }
 
-glm::vec3 cellLo(const Representation& rep, unsigned prim) {
-  return rep.grid_lo + rep.cell_size * glm::vec3(gridCell(rep, rep.cells[prim].cell));
+// The corner of G cell g.
+glm::vec3 cellLo(const Representation& rep, unsigned g) {
+  return rep.grid_lo + rep.cell_size * glm::vec3(gridCell(rep, rep.cells[g].cell));
 }
 
 // The interval [t0, t1] of the line o + t u in the box [lo, hi]; false where the line misses it.
@@ -233,13 +234,13 @@ bool ReliefGeometry::intersectPrimitive(unsigned prim, const glm::vec3& o, const
   return true;
 }
 
-ReliefSurfacePoint ReliefGeometry::surfaceAt(unsigned prim, const glm::vec3& p,
+ReliefSurfacePoint ReliefGeometry::surfaceAt(unsigned g, const glm::vec3& p,
                                              const glm::vec3& d) const {
   glsl::ReliefCpuEnv env = reliefCpuEnv(rep_, nullptr, &skip_);
   const glsl::ReliefCpuEnv::ReliefParams params = reliefParams(rep_, options_, skip_.subcells);
   const float len = glm::length(d);
   const glm::vec3 u = len > 0.0f ? d / len : glm::vec3(0.0f);
-  const auto cell = env.skipCellSetup(params, int(prim), gridCell(rep_, rep_.cells[prim].cell));
+  const auto cell = env.skipCellSetup(params, int(g), gridCell(rep_, rep_.cells[g].cell));
   const auto s = env.skipSampleCell(params, cell, p, u);
   return {env.reliefStoredNormal(s.crossingLayer, s.uv, rep_.texture_size),
           env.reliefStoredColor(s.layer, s.uv, rep_.texture_size)};
