@@ -23,29 +23,16 @@ glm::vec3 cellLo(const Representation& rep, unsigned g) {
   return rep.grid_lo + rep.cell_size * glm::vec3(gridCell(rep, rep.cells[g].cell));
 }
 
-// The interval [t0, t1] of the line o + t u in the box [lo, hi]; false where the line misses it.
-bool slab(const glm::vec3& lo, const glm::vec3& hi, const glm::vec3& o, const glm::vec3& u,
-          float& t0, float& t1) {
-  t0 = -std::numeric_limits<float>::infinity();
-  t1 = std::numeric_limits<float>::infinity();
-  for (int a = 0; a < 3; ++a) {
-    if (u[a] == 0.0f) {
-      if (o[a] < lo[a] || o[a] > hi[a]) return false;
-      continue;
-    }
-    const float s0 = (lo[a] - o[a]) / u[a];
-    const float s1 = (hi[a] - o[a]) / u[a];
-    t0 = std::max(t0, std::min(s0, s1));
-    t1 = std::min(t1, std::max(s0, s1));
-  }
-  return t0 <= t1;
-}
-
 }  // namespace
 
 ReliefGeometry::ReliefGeometry(const Representation& rep, ReliefSearchOptions options)
-    : rep_(rep), options_(options), skip_(buildSkipGrid(rep, options.subcells)) {
+    : rep_(rep),
+      options_(options),
+      skip_(buildSkipGrid(rep, options.subcells)),
+      env_(reliefCpuEnv(rep, nullptr, &skip_)),
+      params_(reliefParams(rep, options, skip_.subcells)) {
   options_.search = ReliefSearch::Skip;
+  regionsPerSide_ = std::min(kReliefRegionsPerSide, skip_.subcells);
   regions_ = buildRegions(regionOf_);
 }
 
@@ -82,7 +69,7 @@ bool ReliefGeometry::searched(unsigned g, const glm::ivec3& sub) const {
       if (nb[a] >= 0 && nb[a] < n3) {
         const int32_t e = skip_.entries[size_t(nb.x + n3 * (nb.y + n3 * nb.z))];
         if (e >= 0) continue;  // a G cell: its own sub-cells hold any jump
-        beyondInside = ((-e - 1) & 1) != 0;  // skipEntryCode: black in the low bit
+        beyondInside = skipEntryBlack(e);
       }
       if (beyondInside != inside) return true;
     }
@@ -92,7 +79,7 @@ bool ReliefGeometry::searched(unsigned g, const glm::ivec3& sub) const {
 std::vector<ReliefGeometry::Region> ReliefGeometry::buildRegions(
     std::vector<int32_t>& regionOf) const {
   const int b = skip_.subcells;
-  const int r = std::min(kReliefRegionsPerSide, b);
+  const int r = regionsPerSide_;
   const int side = (b + r - 1) / r;  // sub-cells per region side (the last may be narrower)
   const float cell = rep_.cell_size;
   // The box of a region's occupied sub-cells, widened by a thousandth of a sub-cell so that
@@ -134,12 +121,14 @@ bool ReliefGeometry::intersectPrimitive(unsigned prim, const glm::vec3& o, const
   const float tf = tfar * len;
   const float cell = rep_.cell_size;
   const Region& region = regions_[prim];
-  float ta = 0.0f, tb = 0.0f;
-  if (!slab(region.lo, region.hi, o, u, ta, tb) || !(std::max(ta, tn) < std::min(tb, tf)))
-    return false;
+  glsl::ReliefCpuEnv env = env_;
+  const glsl::ReliefCpuEnv::ReliefParams& params = params_;
+  const glm::vec2 tr = env.reliefBoxInterval(region.lo, region.hi, o, u);
+  const float ta = tr.x, tb = tr.y;
+  if (!(std::max(ta, tn) < std::min(tb, tf))) return false;
   const glm::vec3 clo = cellLo(rep_, region.g);
-  float tc0 = 0.0f, tc1 = 0.0f;  // the ray in the region's G cell
-  slab(clo, clo + glm::vec3(cell), o, u, tc0, tc1);
+  const glm::vec2 tc = env.reliefBoxInterval(clo, clo + glm::vec3(cell), o, u);  // the ray in the
+  const float tc0 = tc.x, tc1 = tc.y;                                           // region's G cell
 
   // The whole-grid search's linear steps run on through consecutive G cells from where they
   // started: the ray's start in the grid, or a nudge past the W or B box it left before them
@@ -149,28 +138,22 @@ bool ReliefGeometry::intersectPrimitive(unsigned prim, const glm::vec3& o, const
   const float nudge = glsl::ReliefCpuEnv{}.kReliefCellNudge * cell;
   const float step = cell / float(options_.linear_steps);
   const int n3 = rep_.grid_n;
-  float g0 = 0.0f, g1 = 0.0f;
-  slab(rep_.grid_lo, rep_.grid_lo + glm::vec3(cell * float(n3)), o, u, g0, g1);
-  const float rayStart = std::max(tn, g0);
-  glsl::ReliefCpuEnv env = reliefCpuEnv(rep_, nullptr, &skip_);
-  const glsl::ReliefCpuEnv::ReliefParams params = reliefParams(rep_, options_, skip_.subcells);
+  const float rayStart = env.reliefGridSpan(params, o, u, tn, glsl::kNoExit).x;
   float anchor = rayStart;
   if (params.twoSided) {
     anchor = std::max(rayStart, tc0 + nudge);
   } else {
     float tCell = tc0;
     for (int k = 0; k < 3 * n3 && tCell > rayStart; ++k) {
-      const glm::ivec3 c = glm::clamp(
-          glm::ivec3(glm::floor((o + (tCell - nudge) * u - rep_.grid_lo) / cell)), glm::ivec3(0),
-          glm::ivec3(n3 - 1));
-      if (skip_.entries[size_t(c.x + n3 * (c.y + n3 * c.z))] < 0) {
+      const glm::ivec3 c = glsl::cellContaining(rep_.grid_lo, cell, n3, o + (tCell - nudge) * u);
+      if (env.reliefSkipEntry(c) < 0) {
         anchor = tCell + nudge;
         break;
       }
       const glm::vec3 plo = rep_.grid_lo + cell * glm::vec3(c);
-      float e0 = 0.0f, e1 = 0.0f;
-      if (!slab(plo, plo + glm::vec3(cell), o, u, e0, e1) || !(e0 < tCell)) break;
-      tCell = e0;
+      const glm::vec2 e = env.reliefBoxInterval(plo, plo + glm::vec3(cell), o, u);
+      if (!(e.x <= e.y) || !(e.x < tCell)) break;
+      tCell = e.x;
     }
   }
 
@@ -212,11 +195,10 @@ bool ReliefGeometry::intersectPrimitive(unsigned prim, const glm::vec3& o, const
   // One in no primitive's box (an empty sub-cell or a W or B cell: a jump of state at a cell
   // face, a refined point a tolerance off the occupied sub-cells) is kept.
   const glm::vec3 ph = o + h.t * u;
-  const glm::ivec3 hc = glm::clamp(glm::ivec3(glm::floor((ph - rep_.grid_lo) / cell)),
-                                   glm::ivec3(0), glm::ivec3(n3 - 1));
-  const int32_t g = skip_.entries[size_t(hc.x + n3 * (hc.y + n3 * hc.z))];
+  const glm::ivec3 hc = glsl::cellContaining(rep_.grid_lo, cell, n3, ph);
+  const int32_t g = env.reliefSkipEntry(hc);
   if (g >= 0) {
-    const int r = std::min(kReliefRegionsPerSide, skip_.subcells);
+    const int r = regionsPerSide_;
     const glm::vec3 q = (ph - rep_.grid_lo) / cell - glm::vec3(hc);
     const glm::ivec3 rc = glm::clamp(glm::ivec3(glm::floor(q * float(r))), glm::ivec3(0),
                                      glm::ivec3(r - 1));
@@ -236,12 +218,11 @@ bool ReliefGeometry::intersectPrimitive(unsigned prim, const glm::vec3& o, const
 
 ReliefSurfacePoint ReliefGeometry::surfaceAt(unsigned g, const glm::vec3& p,
                                              const glm::vec3& d) const {
-  glsl::ReliefCpuEnv env = reliefCpuEnv(rep_, nullptr, &skip_);
-  const glsl::ReliefCpuEnv::ReliefParams params = reliefParams(rep_, options_, skip_.subcells);
+  glsl::ReliefCpuEnv env = env_;
   const float len = glm::length(d);
   const glm::vec3 u = len > 0.0f ? d / len : glm::vec3(0.0f);
-  const auto cell = env.skipCellSetup(params, int(g), gridCell(rep_, rep_.cells[g].cell));
-  const auto s = env.skipSampleCell(params, cell, p, u);
+  const auto cell = env.skipCellSetup(params_, int(g), gridCell(rep_, rep_.cells[g].cell));
+  const auto s = env.skipSampleCell(params_, cell, p, u);
   return {env.reliefStoredNormal(s.crossingLayer, s.uv, rep_.texture_size),
           env.reliefStoredColor(s.layer, s.uv, rep_.texture_size)};
 }
@@ -336,12 +317,7 @@ ReliefEmbreeBackend::ReliefEmbreeBackend(EmbreeDevice& device, const ReliefGeome
 
 ReliefEmbreeBackend::ReliefEmbreeBackend(EmbreeDevice& device, const ReliefGeometry& geometry,
                                          const glm::mat4& objectToWorld, EmbreeCall call)
-    : device_(device),
-      geometry_(geometry),
-      call_(call),
-      toWorld_(objectToWorld),
-      toObject_(glm::inverse(objectToWorld)),
-      normalToWorld_(glm::transpose(glm::inverse(glm::mat3(objectToWorld)))) {
+    : device_(device), geometry_(geometry), call_(call), xf_(objectToWorld) {
   object_ = rtcNewScene(device.get());
   geometry.attach(device.get(), object_);
   rtcCommitScene(object_);
@@ -364,16 +340,26 @@ void ReliefEmbreeBackend::trace(std::span<const Ray> rays, std::span<Hit> hits,
 }
 
 void ReliefEmbreeBackend::fill(const Ray& ray, const EmbreeHitRecord& rec, Hit& hit) const {
+  fillReliefHit(geometry_, xf_, ray, rec, hit);
+}
+
+InstanceTransform::InstanceTransform(const glm::mat4& objectToWorld)
+    : toWorld(objectToWorld),
+      toObject(glm::inverse(objectToWorld)),
+      normalToWorld(glm::transpose(glm::inverse(glm::mat3(objectToWorld)))) {}
+
+void fillReliefHit(const ReliefGeometry& geometry, const InstanceTransform& xf, const Ray& ray,
+                   const EmbreeHitRecord& rec, Hit& hit) {
   hit.hit = true;
   hit.t = rec.t;
   hit.prim = rec.prim;
   hit.p = ray.o + rec.t * ray.d;
-  const glm::vec3 n = glm::normalize(normalToWorld_ * rec.ng);
+  const glm::vec3 n = glm::normalize(xf.normalToWorld * rec.ng);
   hit.n = n;
   hit.ng = n;  // the maps store one normal; it serves as both
-  const glm::vec3 po = glm::vec3(toObject_ * glm::vec4(hit.p, 1.0f));
-  const glm::vec3 dobj = glm::mat3(toObject_) * ray.d;
-  hit.color = geometry_.surfaceAt(rec.prim, po, dobj).color;
+  const glm::vec3 po = glm::vec3(xf.toObject * glm::vec4(hit.p, 1.0f));
+  const glm::vec3 dobj = glm::mat3(xf.toObject) * ray.d;
+  hit.color = geometry.surfaceAt(rec.prim, po, dobj).color;
   hit.samples = 0.0f;
 }
 

@@ -343,9 +343,7 @@ SceneBackend::SceneBackend(EmbreeDevice& device, const SceneDesc& desc, SceneMod
       throw Error(ExitCode::BadInput, where + " has no mesh to trace as a mesh (--as mesh)");
     Instance& inst = instances_[i];
     inst.relief = relief;
-    inst.toWorld = o.transform;
-    inst.toObject = glm::inverse(o.transform);
-    inst.normalToWorld = glm::transpose(glm::inverse(glm::mat3(o.transform)));
+    inst.xf = InstanceTransform(o.transform);
     // The file's own message names it and the cause; the scene's names the object using it.
     try {
       if (relief) {
@@ -391,7 +389,7 @@ SceneBackend::SceneBackend(EmbreeDevice& device, const SceneDesc& desc, SceneMod
     const Instance& inst = instances_[i];
     const unsigned id = attachInstance(device.get(), scene_,
                                        inst.relief ? inst.model->scene : inst.mesh->scene->get(),
-                                       inst.toWorld);
+                                       inst.xf.toWorld);
     objectOfInst_[id] = uint32_t(i);
   }
   if (desc_.ground) {
@@ -465,21 +463,10 @@ void SceneBackend::trace(std::span<const Ray> rays, std::span<Hit> hits, const B
 bool SceneBackend::occluded(const glm::vec3& o, const glm::vec3& d, float tmin, float tmax) const {
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
-  RTCRay ray;
-  ray.org_x = o.x;
-  ray.org_y = o.y;
-  ray.org_z = o.z;
-  ray.dir_x = d.x;
-  ray.dir_y = d.y;
-  ray.dir_z = d.z;
-  ray.tnear = tmin;
-  ray.tfar = tmax;
-  ray.time = 0.0f;
-  ray.mask = 0xffffffffu;
-  ray.id = 0;
-  ray.flags = 0;
-  rtcOccluded1(scene_, &ctx, &ray);
-  return ray.tfar < 0.0f;  // Embree sets tfar to -inf when something is in the way
+  RTCRayHit rh;
+  setRtcRay(rh, o, d, tmin, tmax);
+  rtcOccluded1(scene_, &ctx, &rh.ray);
+  return rh.ray.tfar < 0.0f;  // Embree sets tfar to -inf when something is in the way
 }
 
 void SceneBackend::fill(const Ray& ray, const EmbreeHitRecord& rec, Hit& hit) const {
@@ -496,15 +483,8 @@ void SceneBackend::fill(const Ray& ray, const EmbreeHitRecord& rec, Hit& hit) co
   }
   const uint32_t object = objectOfInst_.at(rec.inst);
   const Instance& inst = instances_[object];
-  hit.object = object;
   if (inst.relief) {
-    // As ReliefEmbreeBackend::fill: the point on the ray, the stored normal as both normals.
-    hit.p = ray.o + rec.t * ray.d;
-    const glm::vec3 n = glm::normalize(inst.normalToWorld * rec.ng);
-    hit.n = hit.ng = n;
-    const glm::vec3 po = glm::vec3(inst.toObject * glm::vec4(hit.p, 1.0f));
-    const glm::vec3 dobj = glm::mat3(inst.toObject) * ray.d;
-    hit.color = inst.model->geometry->surfaceAt(rec.prim, po, dobj).color;
+    fillReliefHit(*inst.model->geometry, inst.xf, ray, rec, hit);
   } else {
     // As EmbreeBackend::fill, in object space, then to the world: the point from the barycentrics
     // lies on the triangle to float precision (which the secondary rays' offsets rely on).
@@ -512,13 +492,14 @@ void SceneBackend::fill(const Ray& ray, const EmbreeHitRecord& rec, Hit& hit) co
     const glm::uvec3 tri = m.triangles[rec.prim];
     const glm::vec3 p0 = m.positions[tri.x], p1 = m.positions[tri.y], p2 = m.positions[tri.z];
     const float w = 1.0f - rec.u - rec.v;
-    hit.p = glm::vec3(inst.toWorld * glm::vec4(w * p0 + rec.u * p1 + rec.v * p2, 1.0f));
-    hit.ng = glm::normalize(inst.normalToWorld * glm::cross(p1 - p0, p2 - p0));
-    const glm::vec3 n = inst.normalToWorld * inst.mesh->scene->interpolate(m.normals, rec.prim, rec.u, rec.v);
+    hit.p = glm::vec3(inst.xf.toWorld * glm::vec4(w * p0 + rec.u * p1 + rec.v * p2, 1.0f));
+    hit.ng = glm::normalize(inst.xf.normalToWorld * glm::cross(p1 - p0, p2 - p0));
+    const glm::vec3 n = inst.xf.normalToWorld * inst.mesh->scene->interpolate(m.normals, rec.prim, rec.u, rec.v);
     const float len = glm::length(n);
     hit.n = len > 0.0f ? n / len : hit.ng;
     hit.color = inst.mesh->scene->interpolate(m.colors, rec.prim, rec.u, rec.v);
   }
+  hit.object = object;
   if (const auto& c = desc_.objects[object].material.color) hit.color = *c;
 }
 
@@ -559,12 +540,6 @@ glm::vec3 seenBy(const SceneBackend& scene, const RayPass& pass, size_t i) {
   return pass.hits[i].hit ? direct(scene, r, pass.hits[i]) : sky(r.d);
 }
 
-uint8_t srgb8(float linear) {
-  const float c = std::clamp(linear, 0.0f, 1.0f);
-  const float s = c <= 0.0031308f ? 12.92f * c : 1.055f * std::pow(c, 1.0f / 2.4f) - 0.055f;
-  return uint8_t(std::lround(s * 255.0f));
-}
-
 }  // namespace
 
 Rgb8Image shadeScene(const RenderResult& result, const SceneBackend& scene) {
@@ -596,7 +571,7 @@ Rgb8Image shadeScene(const RenderResult& result, const SceneBackend& scene) {
           c = f * seenBy(scene, reflected, i) + (1.0f - f) * tint * seenBy(scene, refracted, i);
         }
       }
-      for (int k = 0; k < 3; ++k) img.rgb[i * 3 + size_t(k)] = srgb8(c[k]);
+      for (int k = 0; k < 3; ++k) img.rgb[i * 3 + size_t(k)] = toSrgb8(c[k]);
     }
   });
   return img;

@@ -35,6 +35,7 @@
 
 #include <cuberelief/embree_backend.h>
 #include <cuberelief/relief_cpu.h>
+#include <cuberelief/relief_cpu_env.h>
 #include <cuberelief/representation.h>
 #include <cuberelief/skip_grid.h>
 
@@ -112,9 +113,30 @@ class ReliefGeometry {
   const Representation& rep_;
   ReliefSearchOptions options_;
   SkipGrid skip_;
+  // The search's host over rep_'s arrays and skip_, and its parameters: set once, copied by each
+  // query (the search's functions are members of the host).
+  glsl::ReliefCpuEnv env_;
+  glsl::ReliefCpuEnv::ReliefParams params_;
+  int regionsPerSide_ = 1;  // R: kReliefRegionsPerSide, at most the sub-cells per side
   std::vector<Region> regions_;
   std::vector<int32_t> regionOf_;  // per G cell and region: its primitive, -1 where empty
 };
+
+// An instance's transform as its hits need it: object to world, world to object, and the
+// normals' (the inverse transpose of the linear part).
+struct InstanceTransform {
+  glm::mat4 toWorld{1.0f};
+  glm::mat4 toObject{1.0f};
+  glm::mat3 normalToWorld{1.0f};
+  InstanceTransform() = default;
+  explicit InstanceTransform(const glm::mat4& objectToWorld);
+};
+
+// The world-space Hit of `ray` from Embree's record of a hit on `geometry` placed by `xf`: the
+// point on the ray, the stored normal (through the inverse transpose) as both normals, the stored
+// color, prim the G cell.
+void fillReliefHit(const ReliefGeometry& geometry, const InstanceTransform& xf, const Ray& ray,
+                   const EmbreeHitRecord& record, Hit& hit);
 
 // One relief model traced through Embree as a RayBackend: its geometry alone in a scene, or, with
 // a transform, in a scene of its own placed in the traced scene by an RTC_GEOMETRY_TYPE_INSTANCE
@@ -140,9 +162,7 @@ class ReliefEmbreeBackend final : public RayBackend, private EmbreeHitSink {
   EmbreeDevice& device_;
   const ReliefGeometry& geometry_;
   EmbreeCall call_;
-  glm::mat4 toWorld_{1.0f};
-  glm::mat4 toObject_{1.0f};
-  glm::mat3 normalToWorld_{1.0f};
+  InstanceTransform xf_;  // identity when not instanced
   RTCScene object_ = nullptr;  // the geometry's own scene, when instanced
   RTCScene scene_ = nullptr;   // the traced scene
 };

@@ -125,8 +125,7 @@ class SceneBackend final : public RayBackend, private EmbreeHitSink {
     bool relief = false;
     const MeshChild* mesh = nullptr;
     const ModelChild* model = nullptr;
-    glm::mat4 toWorld{1.0f}, toObject{1.0f};
-    glm::mat3 normalToWorld{1.0f};
+    InstanceTransform xf;
   };
   void fill(const Ray& ray, const EmbreeHitRecord& record, Hit& hit) const override;
 

@@ -44,6 +44,8 @@ inline constexpr float kSkipDilation = 2.0e-4f;
 
 // A W or B cell's entry, as relief_skip.glsl decodes it.
 constexpr int32_t skipEntryCode(bool black, int reach) { return -1 - (2 * reach + (black ? 1 : 0)); }
+// Whether a W or B cell's entry (< 0) is a B cell's.
+constexpr bool skipEntryBlack(int32_t entry) { return ((-entry - 1) & 1) != 0; }
 
 struct SkipGrid {
   int subcells = 0;               // B
