@@ -4,11 +4,16 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <filesystem>
+#include <cstdio>
 
 #include <nlohmann/json.hpp>
 
+#include <cuberelief/camera.h>
+#include <cuberelief/fileutil.h>
 #include <cuberelief/error.h>
 #include <cuberelief/image_io.h>
+#include <cuberelief/sampling.h>
 
 namespace cr {
 
@@ -118,13 +123,9 @@ glm::vec3 seen(const RayPass& pass, size_t i) {
   return pass.hits[i].hit ? headlightDiffuse(r, pass.hits[i]) : background(r.d);
 }
 
-uint8_t toSrgb8(float linear) {
-  const float c = std::clamp(linear, 0.0f, 1.0f);
-  const float s = c <= 0.0031308f ? 12.92f * c : 1.055f * std::pow(c, 1.0f / 2.4f) - 0.055f;
-  return uint8_t(std::lround(s * 255.0f));
-}
-
 }  // namespace
+
+uint8_t toSrgb8(float linear) { return uint8_t(std::lround(srgbEncode(linear) * 255.0f)); }
 
 Rgb8Image shadeImage(const RenderResult& result, float ior) {
   const RayPass& primary = result.pass(RayKind::Primary);
@@ -164,6 +165,30 @@ void writeRgb8Image(const Rgb8Image& image, const std::string& path) {
 
 void writeShadedPng(const RenderResult& result, float ior, const std::string& path) {
   writeRgb8Image(shadeImage(result, ior), path);
+}
+
+void writeRenderPasses(const RenderResult& result, const std::string& dir, bool with_samples,
+                       const std::string& software_note) {
+  namespace fs = std::filesystem;
+  ensureDirectory(dir);
+  writeCameraJson(result.camera, (fs::path(dir) / "camera.json").string());
+  for (RayKind k : {RayKind::Primary, RayKind::Reflected, RayKind::Refracted})
+    writeRayPassExr(result.pass(k), result.camera.width, result.camera.height,
+                    (fs::path(dir) / (std::string(rayKindName(k)) + ".exr")).string(), with_samples,
+                    software_note);
+}
+
+std::string passTable(const RenderResult& result) {
+  char line[128];
+  std::snprintf(line, sizeof line, "%-18s %10s %10s %12s\n", "ray kind", "rays", "hits", "Mrays/s");
+  std::string out = line;
+  for (int k = 0; k < kRayKindCount; ++k) {
+    const RayPass& p = result.passes[k];
+    std::snprintf(line, sizeof line, "%-18s %10zu %10zu %12.2f\n", rayKindName(RayKind(k)), p.active,
+                  p.hit_count, p.raysPerSecond() / 1e6);
+    out += line;
+  }
+  return out;
 }
 
 nlohmann::json passStatsJson(const RenderResult& result) {

@@ -216,11 +216,7 @@ void runRender(const RenderArgs& a) {
   }
 
   namespace fs = std::filesystem;
-  writeCameraJson(camera, (fs::path(a.out) / "camera.json").string());
-  for (RayKind k : {RayKind::Primary, RayKind::Reflected, RayKind::Refracted})
-    writeRayPassExr(result.pass(k), camera.width, camera.height,
-                    (fs::path(a.out) / (std::string(rayKindName(k)) + ".exr")).string(), true,
-                    note);
+  writeRenderPasses(result, a.out, true, note);
   writeShadedPng(result, a.render.ior, (fs::path(a.out) / "shaded.png").string());
 
   nlohmann::json kinds = passStatsJson(result);

@@ -61,23 +61,6 @@ void printScene(const SceneBackend& b) {
   std::fflush(stdout);
 }
 
-void writeScenePasses(const RenderResult& r, const fs::path& dir, const std::string& note) {
-  ensureDirectory(dir.string());
-  writeCameraJson(r.camera, (dir / "camera.json").string());
-  for (RayKind k : {RayKind::Primary, RayKind::Reflected, RayKind::Refracted})
-    writeRayPassExr(r.pass(k), r.camera.width, r.camera.height,
-                    (dir / (std::string(rayKindName(k)) + ".exr")).string(), false, note);
-}
-
-void printPasses(const RenderResult& result) {
-  std::printf("%-18s %10s %10s %12s\n", "ray kind", "rays", "hits", "Mrays/s");
-  for (int k = 0; k < kRayKindCount; ++k) {
-    const RayPass& p = result.passes[k];
-    std::printf("%-18s %10zu %10zu %12.2f\n", rayKindName(RayKind(k)), p.active, p.hit_count,
-                p.raysPerSecond() / 1e6);
-  }
-}
-
 void runTraceScene(const SceneArgs& a) {
   requireImageModule();  // its outputs include images
   const SceneDesc desc = loadScene(a);
@@ -91,8 +74,8 @@ void runTraceScene(const SceneArgs& a) {
   const RenderResult result = renderAll(backend, camera, backend.integrator());
 
   const fs::path out(a.out);
-  writeScenePasses(result, out, "cuberelief trace-scene (" + backend.name() + ", " +
-                                    device.describe() + ")");
+  writeRenderPasses(result, out.string(),
+                    false, "cuberelief trace-scene (" + backend.name() + ", " + device.describe() + ")");
   writeRgb8Image(shadeScene(result, backend), (out / "shaded.png").string());
   json stats = {{"backend", backend.name()},
                 {"embree", device.describe()},
@@ -100,7 +83,7 @@ void runTraceScene(const SceneArgs& a) {
                 {"camera", cameraToJson(camera)},
                 {"kinds", passStatsJson(result)}};
   writeFileAtomic((out / "stats.json").string(), stats.dump(2) + "\n");
-  printPasses(result);
+  std::printf("%s", passTable(result).c_str());
   std::printf("wrote %s/{camera.json, primary.exr, reflected.exr, refracted.exr, shaded.png, stats.json}\n",
               a.out.c_str());
 }
@@ -215,8 +198,10 @@ void runCompareScene(const SceneArgs& a) {
   const double p = psnr(refShaded, relShaded);
   v["shaded_psnr_db"] = std::isfinite(p) ? json(p) : json(nullptr);
   summary["shaded_psnr_db"] = v["shaded_psnr_db"];
-  writeScenePasses(ref, dir / "reference", "cuberelief compare-scene (reference, " + reference.name() + ")");
-  writeScenePasses(rel, dir / "relief", "cuberelief compare-scene (" + relief.name() + ")");
+  writeRenderPasses(ref, (dir / "reference").string(), false,
+                    "cuberelief compare-scene (reference, " + reference.name() + ")");
+  writeRenderPasses(rel, (dir / "relief").string(), false,
+                    "cuberelief compare-scene (" + relief.name() + ")");
   v["images"] = writeShadedImages(dir, name, refShaded, relShaded, primaryHeatmap, errorImages);
   json kinds = json::array();
   for (int k = 0; k < kCompareKindCount; ++k) kinds.push_back(compareKindName(CompareKind(k)));

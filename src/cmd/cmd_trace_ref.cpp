@@ -54,11 +54,7 @@ void runTraceRef(const TraceRefArgs& a) {
   const RenderResult result = renderAll(backend, camera, integ);
 
   namespace fs = std::filesystem;
-  const std::string note = "cuberelief trace-ref (" + device.describe() + ")";
-  writeCameraJson(camera, (fs::path(a.out) / "camera.json").string());
-  for (RayKind k : {RayKind::Primary, RayKind::Reflected, RayKind::Refracted})
-    writeRayPassExr(result.pass(k), camera.width, camera.height,
-                    (fs::path(a.out) / (std::string(rayKindName(k)) + ".exr")).string(), false, note);
+  writeRenderPasses(result, a.out, false, "cuberelief trace-ref (" + device.describe() + ")");
   writeShadedPng(result, a.render.ior, (fs::path(a.out) / "shaded.png").string());
   nlohmann::json stats = {{"backend", "embree"},
                           {"embree", device.describe()},
@@ -70,12 +66,7 @@ void runTraceRef(const TraceRefArgs& a) {
                           {"kinds", passStatsJson(result)}};
   writeFileAtomic((fs::path(a.out) / "stats.json").string(), stats.dump(2) + "\n");
 
-  std::printf("%-18s %10s %10s %12s\n", "ray kind", "rays", "hits", "Mrays/s");
-  for (int k = 0; k < kRayKindCount; ++k) {
-    const RayPass& p = result.passes[k];
-    std::printf("%-18s %10zu %10zu %12.2f\n", rayKindName(RayKind(k)), p.active, p.hit_count,
-                p.raysPerSecond() / 1e6);
-  }
+  std::printf("%s", passTable(result).c_str());
   std::printf("wrote %s/{camera.json, primary.exr, reflected.exr, refracted.exr, shaded.png, stats.json}\n",
               a.out.c_str());
 }

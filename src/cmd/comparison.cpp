@@ -139,15 +139,6 @@ struct ReliefSide {
   }
 };
 
-void writeRender(const RenderResult& r, const fs::path& dir, bool samples,
-                 const std::string& note) {
-  ensureDirectory(dir.string());
-  writeCameraJson(r.camera, (dir / "camera.json").string());
-  for (RayKind k : {RayKind::Primary, RayKind::Reflected, RayKind::Refracted})
-    writeRayPassExr(r.pass(k), r.camera.width, r.camera.height,
-                    (dir / (std::string(rayKindName(k)) + ".exr")).string(), samples, note);
-}
-
 std::string percent(double f) {
   char b[32];
   std::snprintf(b, sizeof b, "%.2f%%", 100.0 * f);
@@ -253,8 +244,9 @@ nlohmann::json Comparison::run(const Representation& rep, const std::string& mod
       ++psnrCount;
     }
     if (images) {
-      writeRender(*ref, dir / "reference", false, "cuberelief compare (reference, Embree)");
-      writeRender(rel, dir / "relief", true,
+      writeRenderPasses(*ref, (dir / "reference").string(), false,
+                        "cuberelief compare (reference, Embree)");
+      writeRenderPasses(rel, (dir / "relief").string(), true,
                   "cuberelief compare (" + relief.backend().name() + ", " + glRenderer() + ")");
       v["images"] = writeShadedImages(dir, name, refShaded, relShaded, primaryHeatmap, errorImages);
     }

@@ -30,6 +30,9 @@ struct Rgb8Image {
   std::vector<uint8_t> rgb;  // width * height * 3
 };
 
+// The 8-bit sRGB code of a linear value (clamped to [0, 1]), as the shaded images store it.
+uint8_t toSrgb8(float linear);
+
 // Headlight shading a person can look at: diffuse primary hits, with what the reflected and
 // refracted rays see mixed in by a Schlick Fresnel weight.
 Rgb8Image shadeImage(const RenderResult& result, float ior);
@@ -37,6 +40,14 @@ Rgb8Image shadeImage(const RenderResult& result, float ior);
 void writeRgb8Image(const Rgb8Image& image, const std::string& path);
 // shadeImage written as a PNG.
 void writeShadedPng(const RenderResult& result, float ior, const std::string& path);
+
+// A render's camera.json and its primary, reflected and refracted ray-kind EXRs in `dir` (made
+// if missing): the files trace-ref, render, trace-scene and compare write.
+void writeRenderPasses(const RenderResult& result, const std::string& dir, bool with_samples,
+                       const std::string& software_note);
+
+// The table the commands print: per ray kind the rays traced, the hits and the Mrays/s.
+std::string passTable(const RenderResult& result);
 
 // {"rays", "hits", "seconds", "rays_per_second"} per ray kind.
 nlohmann::json passStatsJson(const RenderResult& result);

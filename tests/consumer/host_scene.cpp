@@ -220,12 +220,6 @@ std::vector<Pixel> render(const HostScene& scene, const Placement& place, const 
   return image;
 }
 
-uint8_t toSrgb8(float linear) {
-  const float c = std::clamp(linear, 0.0f, 1.0f);
-  const float s = c <= 0.0031308f ? 12.92f * c : 1.055f * std::pow(c, 1.0f / 2.4f) - 0.055f;
-  return uint8_t(std::lround(s * 255.0f));
-}
-
 }  // namespace
 
 bool renderHostScene(const Mesh& mesh, const Representation& rep, const std::string& png_path) {
