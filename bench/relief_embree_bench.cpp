@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
 // The relief model inside Embree (issue 16): the representation as an RTC_GEOMETRY_TYPE_USER
-// geometry of one primitive per G cell (relief_geometry.h), traced by ReliefEmbreeBackend on all
-// cores through TBB, on the same batches as the Embree rows on the triangles and the relief GPU
-// backend (bench_models.h). Every call runs, as for the Embree rows: for a user geometry Embree
+// geometry whose primitives are the occupied regions of its G cells (relief_geometry.h), traced
+// by ReliefEmbreeBackend on all cores through TBB, on the same batches as the Embree rows on the
+// triangles and the relief GPU backend (bench_models.h). Every call runs, as for the Embree rows: for a user geometry Embree
 // hands the packet's or stream's active lanes to one callback, which runs the CPU relief search
 // lane by lane, so which call is fastest is not Embree's own answer for triangles; the report
 // keeps the fastest per row. Hits carry the stored color (surfaceAt), as the triangles' carry the
@@ -22,7 +22,7 @@ void reliefEmbreeBench(benchmark::State& state, const std::string& model_name, R
                        EmbreeCall call, ImageSize size) {
   Model& m = model(model_name);
   const RayPass& pass = m.batches(size).pass(kind);
-  // The backend's own scene (one user geometry, its BVH over the G cells' boxes) is built here,
+  // The backend's own scene (one user geometry, its BVH over the primitives' boxes) is built here,
   // outside the timed loop; the skip tables once per model.
   ReliefEmbreeBackend backend(embreeDevice(), m.reliefGeometry(), call);
   std::vector<Hit> hits;
