@@ -8,7 +8,8 @@ states, and rewrites the gate file (results/gate.json) keeping everything else:
 
 Rule: positions and normals 25% above the measured value, rounded up to two significant digits;
 hit agreement with 50% more disagreeing rays than measured, rounded down to five decimals
-(0.9999 where all agreed); samples per ray 15% above, rounded up to two significant digits."""
+(0.9999 where all agreed); samples per ray 15% above, rounded up to two significant digits. --samples-only re-derives the
+samples thresholds alone."""
 import argparse
 import json
 import math
@@ -46,6 +47,9 @@ def main():
     ap.add_argument("gate")
     ap.add_argument("measured", help="the folder `cuberelief gate GATE -o FOLDER` wrote")
     ap.add_argument("--note", default="", help="appended to the description")
+    ap.add_argument("--samples-only", action="store_true",
+                    help="re-derive max_samples_per_ray alone, keeping the accuracy thresholds "
+                         "(a change of the search's speed, not of what it finds)")
     a = ap.parse_args()
     with open(a.gate) as f:
         gate = json.load(f)
@@ -55,7 +59,12 @@ def main():
             sys.exit("gate_thresholds: %s: no measured report (run cuberelief gate -o %s first)" % (path, a.measured))
         with open(path) as f:
             summary = json.load(f)["summary"]
-        m["thresholds"] = {k: thresholds(summary, k) for k in KINDS}
+        new = {k: thresholds(summary, k) for k in KINDS}
+        if a.samples_only:
+            for k in KINDS:
+                m["thresholds"][k]["max_samples_per_ray"] = new[k]["max_samples_per_ray"]
+        else:
+            m["thresholds"] = new
     if a.note:
         gate["description"] = gate["description"].rstrip() + " " + a.note
     # One model per line block, as the file is written by hand.

@@ -39,6 +39,11 @@ const float kReliefProbeOffset = 0.45f;
 // Refinement steps at most: bisection alone takes 8 to bring a 1/16-cell step to 1/64 texel
 // at T = 64; regula falsi needs 2 to 4.
 const int kReliefMaxRefinements = 16;
+// A sample this close to the crossing it brackets (in texels, by Newton's step on its gap) settles
+// the bracket at Newton's point: the step's own error is of the order of its square over the gap's
+// curvature (texels), and a change of the inside test away from the gap's zero (a wall, the
+// status) is missed by at most this.
+const float kReliefNewtonTexels = 4.0f * kReliefRefineTexels;
 // Sub-cell codes (src/skip_grid.h).
 const uint kSubcellInside = 128u;
 const uint kSubcellReachMask = 127u;
@@ -392,7 +397,8 @@ CR_CPU_GPU ReliefHit traceReliefSkipFrom(ReliefParams P, vec3 o, vec3 d, float t
   }
   float step = P.cellSize / float(P.linearSteps);
   float band = kReliefStartBandTexels * P.cellSize / float(P.mapSize);
-  float tolerance = kReliefRefineTexels * P.cellSize / float(P.mapSize);
+  float texel = P.cellSize / float(P.mapSize);
+  float tolerance = kReliefRefineTexels * texel;
   vec3 invD = skipInverse(d);
   int maxIterations = reliefSkipMaxIterations(P);
 
@@ -615,11 +621,19 @@ CR_CPU_GPU ReliefHit traceReliefSkipFrom(ReliefParams P, vec3 o, vec3 d, float t
     // Settled: a bracket within the tolerance, or within twice it where the gaps place the
     // crossing by the secant inside it (the probes set at 0.45 tolerances either side of an
     // estimate leave a bracket of up to about twice that when the estimate was off by a tolerance).
-    float settle = skipSameCrossing(cur, pb) ? 2.0f * tolerance : tolerance;
-    if (refining && (tb - t <= settle || refinements >= kReliefMaxRefinements)) {
+    // Or the point just sampled is within kReliefNewtonTexels of the crossing both bracket ends
+    // measure, by Newton's step on its gap, which lands inside the bracket: the hit is there.
+    bool same = skipSameCrossing(cur, pb);
+    float settle = same ? 2.0f * tolerance : tolerance;
+    float newtonHit = te - next.s.gap / next.s.slope;
+    bool newtonSettles = refining && same && next.s.slope != 0.0f && newtonHit >= t &&
+                         newtonHit <= tb && abs(newtonHit - te) <= kReliefNewtonTexels * texel;
+    if (refining &&
+        (newtonSettles || tb - t <= settle || refinements >= kReliefMaxRefinements)) {
       refining = false;
-      tHit = skipSameCrossing(cur, pb) ? clamp((t * gb - tb * ga) / (gb - ga), t, tb)
-                                       : 0.5f * (t + tb);
+      tHit = newtonSettles ? newtonHit
+                           : (same ? clamp((t * gb - tb * ga) / (gb - ga), t, tb)
+                                   : 0.5f * (t + tb));
       // Two-sided, a change of side away from every stored crossing is no surface: it is where
       // two lines disagree about the side of a sheet that ends in the cell (an open boundary).
       bool ghost = P.twoSided && !(cur.mapped && skipOnSurface(P, cur.s, band)) &&

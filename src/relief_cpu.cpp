@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: MIT
 #include <cuberelief/relief_cpu.h>
 
+#include <algorithm>
+
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
@@ -21,7 +23,9 @@ const char* reliefSearchName(ReliefSearch s) { return s == ReliefSearch::Skip ? 
 float reliefRefinementInterval(const ReliefSearchOptions& options, float cellSize, int mapSize) {
   if (options.search == ReliefSearch::Linear)
     return cellSize / float(options.linear_steps) / float(1 << options.binary_steps);
-  return 2.0f * glsl::ReliefCpuEnv{}.kReliefRefineTexels * cellSize / float(mapSize);
+  const glsl::ReliefCpuEnv env;
+  return std::max(2.0f * env.kReliefRefineTexels, env.kReliefNewtonTexels) * cellSize /
+         float(mapSize);
 }
 
 glsl::ReliefCpuEnv reliefCpuEnv(const Representation& rep, const int32_t* entries,

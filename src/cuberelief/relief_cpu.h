@@ -33,7 +33,9 @@ struct ReliefSearchOptions {
 // How far along the ray from the crossing it brackets a search places its hit, at most: the linear
 // search's final bisection interval (a linear step / 2^binary_steps), the skip search's settled
 // bracket (twice kReliefRefineTexels texels, where the secant or Newton's step places the
-// crossing inside it). World units, for a grid of `cellSize` cells with `mapSize` texel maps.
+// crossing inside it) or its Newton settle (a sample within kReliefNewtonTexels texels of the
+// crossing, by Newton's step). World units, for a grid of `cellSize` cells with `mapSize` texel
+// maps.
 float reliefRefinementInterval(const ReliefSearchOptions& options, float cellSize, int mapSize);
 
 // Per cell of the N^3 grid: its G index, or -1 (W) / -2 (B), as relief_trace.glsl's

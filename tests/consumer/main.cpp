@@ -46,8 +46,8 @@ constexpr double kMinPositionAgreement = 0.999;
 
 // GPU against CPU relief: the same relief_skip.glsl text on both, which differ only by GLSL's
 // rounding latitude (fused multiply-adds, 2.5-ulp divisions). Where that moves a refinement probe
-// across the crossing, the two final brackets differ, each within the refinement tolerance
-// (kReliefRefineTexels texels) of the crossing: that is the position bound. Measured on llvmpipe:
+// across the crossing, the two final brackets differ, each within the refinement interval
+// (reliefRefinementInterval) of the crossing: that is the position bound. Measured on llvmpipe:
 // 1989 of 1992 hits equal to 1e-6 cells, the rest within 1.2e-4 cells.
 constexpr double kMinGpuCpuHitAgreement = 0.999;
 constexpr double kMinGpuCpuPositionAgreement = 0.999;
@@ -138,7 +138,7 @@ int run(const std::string& png_path) {
     ok &= agree("relief-gpu (compute) vs embree", gpu_hits, reference, against_embree);
     ok &= agree("relief-gpu (compute) vs relief-cpu", gpu_hits, cpu_hits,
                 Agreement{kMinGpuCpuHitAgreement,
-                          glsl::ReliefCpuEnv{}.kReliefRefineTexels / float(rep.texture_size) * cell,
+                          reliefRefinementInterval(ReliefSearchOptions{}, cell, rep.texture_size),
                           kMinGpuCpuPositionAgreement});
 
     // The paper's path for a camera's primary rays: the G cells' boxes rasterized.
