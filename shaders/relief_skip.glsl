@@ -21,7 +21,8 @@
 // state differs from the ray's brackets the crossing with the point before it, and the bracket is
 // refined by regula falsi (Illinois) on the sample's signed gap to its nearest stored crossing,
 // bisecting where a bracket end has no gap (a table point), until the crossing is known within
-// kReliefRefineTexels texels. Each G cell's projection is set up once when the ray enters it; a
+// kReliefRefineTexels texels, or until a sample lies within kReliefNewtonTexels of it by Newton's
+// step on its gap (most hits: one or two probes). Each G cell's projection is set up once when the ray enters it; a
 // sample is then the projection of one point, one gather of four distance codes per layer it
 // tests, and the face point's status where that is read. The start rule, the two-sided rule and
 // the self-hit rule are relief_trace.glsl's.
