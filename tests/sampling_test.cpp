@@ -512,5 +512,38 @@ TEST(Sampling, DeterministicAcrossRuns) {
   EXPECT_GT(a.maps.hidden_crossings, 0u) << "a torus at N = 2 overlaps";
 }
 
+// A face point on a face shared with a B cell is inside the closed surface without a ray: the B
+// cell holds no surface and is inside. The rule sampling takes for such empty lines must agree with
+// the ray it saves (LineTracer::lineStartInside), on every such line.
+TEST(Sampling, FacePointsNextToBlackCellsAreInsideAsTheirRaysSay) {
+  static EmbreeDevice device;
+  const Mesh mesh = makeBumpySphere(4, 1.0f, 0.15f, 9.0f);
+  EmbreeScene scene(device, mesh);
+  const int T = 16;
+  const ClassifiedGrid grid = classifyGrid(mesh, 12, ProjectionFit::Paper);
+  LineTracer tracer(scene, grid.cells.grid);
+  const SampledMaps maps = sampleMaps(tracer, grid.faces, grid.cells.greyCount(), T, 4);
+  size_t lines = 0;
+  for (const DomainFace& face : grid.faces) {
+    if (face.across != CellClass::Black) continue;
+    EXPECT_FALSE(face.external);
+    for (int j = 0; j < T; ++j)
+      for (int i = 0; i < T; ++i) {
+        const size_t t = size_t(face.layer) * T * T + size_t(j) * T + size_t(i);
+        if (maps.distance[t] != kDistanceEmpty) continue;
+        ++lines;
+        EXPECT_TRUE(facePointInside(maps.color[t])) << "layer " << face.layer << " texel " << i << "," << j;
+        EXPECT_EQ(statusRule(maps.color[t]), StatusRule::BeyondCell);
+        int found = 0;
+        const glsl::ProjectionLine line = glsl::projectionLine(
+            face.projection, face.face, glsl::texelCenterUV({i, j}, T));
+        EXPECT_TRUE(tracer.lineStartInside(face.cell, line, &found))
+            << "layer " << face.layer << " texel " << i << "," << j;
+        EXPECT_EQ(found, 1);
+      }
+  }
+  ASSERT_GT(lines, 100u) << "the sphere at N = 12 must have empty lines on faces next to B cells";
+}
+
 }  // namespace
 }  // namespace cr

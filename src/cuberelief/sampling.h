@@ -50,6 +50,8 @@ struct DomainFace {
   // Shared with a W cell or on the grid's boundary: its face points are outside the solid. Only
   // IG cells (case 6) have domain faces that are not, whose face points may be inside.
   bool external = true;
+  // The class of the cell across the face (W beyond the grid's boundary).
+  CellClass across = CellClass::White;
 };
 
 // Every G cell's domain faces (the set bits of its projection's domainMask), in layer order.
