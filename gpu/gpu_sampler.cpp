@@ -100,11 +100,6 @@ bool imageMayCoverFace(const DomainFace& f, const Grid& grid, const glm::vec3& p
   return hi.x >= 0.0f && lo.x <= 1.0f && hi.y >= 0.0f && lo.y <= 1.0f;
 }
 
-// Shared with a W cell or on the grid's boundary: the face's points are outside the solid.
-bool isExternal(const CellComplex& cells, const DomainFace& f) {
-  return ((cells.externalFaces[f.grey] >> f.face) & 1u) != 0;
-}
-
 glsl::SamplerGpuFace faceRecord(const CellComplex& cells, const DomainFace& f) {
   glsl::SamplerGpuFace r;
   r.origin = glm::vec4(f.projection.origin, 0.0f);
@@ -544,7 +539,7 @@ SingleLayerMaps GpuSampler::sample(const ClassifiedGrid& grid, int mapSize,
         const size_t x0 = (s % size_t(atlas_tiles_.x)) * T;
         const size_t y0 = (s / size_t(atlas_tiles_.x)) * T;
         const size_t base = size_t(f.layer) * texels;
-        const bool external = isExternal(cells, f);
+        const bool external = f.external();
         uint32_t total = 0, hidden = 0, truncated = 0;
         for (size_t j = 0; j < T; ++j) {
           const size_t row = (y0 + j) * width + x0;
@@ -597,7 +592,7 @@ SingleLayerMaps GpuSampler::sample(const ClassifiedGrid& grid, int mapSize,
     // cell without any crossing on its lines is outside by NoSurface (counted in
     // unresolved_faces), as the CPU's is when nothing lies beyond.
     for (const DomainFace& f : faces) {
-      if (isExternal(cells, f)) continue;
+      if (f.external()) continue;
       const int64_t vote = copInside[f.grey];
       if (vote == 0) ++timing.unresolved_faces;
       const uint32_t status = withFacePointStatus(

@@ -90,7 +90,6 @@ std::vector<DomainFace> listDomainFaces(const CellComplex& cells,
         d.cell = cells.greyCoords(g);
         d.face = f;
         d.projection = projections[g];
-        d.external = (cells.externalFaces[g] >> f) & 1u;
         d.across = cells.classOf(d.cell + kFaceNeighbor[f]);
         faces.push_back(d);
       }
@@ -382,10 +381,11 @@ SampledMaps sampleMaps(const LineTracer& tracer, std::span<const DomainFace> fac
               rule = StatusRule::FirstCrossing;
             } else if (!twoSided && face.across == CellClass::Black) {
               // The face point lies on a B cell's face, inside the closed surface: no ray needed
-              // (bunny00_sub2 at N = 16: 1.5M of the 4.7M lines without a crossing, 0.4 s).
+              // (bunny00_sub2 at N = 16: 1.5M of the 4.7M lines without a crossing, about 0.18 s
+              // of the sampling's 1.86 s).
               inside = true;
               rule = StatusRule::BeyondCell;
-            } else if (!face.external || twoSided) {
+            } else if (!face.external() || twoSided) {
               const glsl::ProjectionLine line = glsl::projectionLine(
                   face.projection, face.face, glsl::texelCenterUV({i, j}, mapSize));
               int found = 0;

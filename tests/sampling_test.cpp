@@ -526,7 +526,7 @@ TEST(Sampling, FacePointsNextToBlackCellsAreInsideAsTheirRaysSay) {
   size_t lines = 0;
   for (const DomainFace& face : grid.faces) {
     if (face.across != CellClass::Black) continue;
-    EXPECT_FALSE(face.external);
+    EXPECT_FALSE(face.external());
     for (int j = 0; j < T; ++j)
       for (int i = 0; i < T; ++i) {
         const size_t t = size_t(face.layer) * T * T + size_t(j) * T + size_t(i);

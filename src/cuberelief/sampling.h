@@ -47,11 +47,13 @@ struct DomainFace {
   glm::ivec3 cell{0};
   int face = 0;  // projection.glsl numbering
   glsl::CellProjection projection{};
-  // Shared with a W cell or on the grid's boundary: its face points are outside the solid. Only
-  // IG cells (case 6) have domain faces that are not, whose face points may be inside.
-  bool external = true;
   // The class of the cell across the face (W beyond the grid's boundary).
   CellClass across = CellClass::White;
+
+  // Shared with a W cell or on the grid's boundary (CellComplex::externalFaces): its face points
+  // are outside the solid. Only IG cells (case 6) have domain faces that are not, whose face points
+  // may be inside.
+  bool external() const { return across == CellClass::White; }
 };
 
 // Every G cell's domain faces (the set bits of its projection's domainMask), in layer order.
