@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: MIT
 find_package(benchmark REQUIRED)
-file(GLOB BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-add_executable(cuberelief_bench ${BENCH_SOURCES})
+add_executable(cuberelief_bench bench_main.cpp bench_models.cpp construction_bench.cpp
+  embree_bench.cpp relief_bench.cpp relief_embree_bench.cpp scene_bench.cpp)
 # cuberelief::gpu for the relief backend benchmarks (relief_bench.cpp).
 target_link_libraries(cuberelief_bench PRIVATE cuberelief_warnings cuberelief::core
   cuberelief::reference cuberelief::gpu benchmark::benchmark embree TBB::tbb)

@@ -8,8 +8,8 @@
 
 #include <time.h>
 
-#include <cuberelief/construction.h>
-#include <cuberelief/error.h>
+#include <cuberelief/construction/construction.h>
+#include <cuberelief/util/error.h>
 
 namespace cr::bench {
 

@@ -20,11 +20,11 @@
 #include <benchmark/benchmark.h>
 
 #include "bench_models.h"
-#include <cuberelief/construction.h>
-#include <cuberelief/embree_scene.h>
-#include <cuberelief/error.h>
-#include <cuberelief/gpu_sampler.h>
-#include <cuberelief/skip_grid.h>
+#include <cuberelief/construction/construction.h>
+#include <cuberelief/construction/embree_scene.h>
+#include <cuberelief/util/error.h>
+#include <cuberelief/gpu/gpu_sampler.h>
+#include <cuberelief/search/skip_grid.h>
 
 namespace cr::bench {
 

@@ -31,8 +31,8 @@
 #include <benchmark/benchmark.h>
 
 #include "bench_models.h"
-#include <cuberelief/relief_cpu.h>
-#include <cuberelief/relief_cpu_env.h>
+#include <cuberelief/search/relief_cpu.h>
+#include <cuberelief/search/relief_cpu_env.h>
 
 namespace cr::bench {
 

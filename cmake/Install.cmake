@@ -5,11 +5,12 @@
 #   find_package(cuberelief REQUIRED)
 #   target_link_libraries(app PRIVATE cuberelief::core cuberelief::reference cuberelief::gpu)
 #
-# Layout: lib/libcuberelief_{core,reference,gpu}.a, include/cuberelief/*.h (and the .glsl files the
-# headers include), bin/cuberelief and bin/cuberelief_gl_probe, lib/cuberelief/libcuberelief_oiio.so
-# (the OpenImageIO module, src/cuberelief/image_io.h), lib/cmake/cuberelief/. The headers
-# include each other by bare name ("ray.h"), so they share one directory, which the targets put on
-# their include path. tests/consumer builds against this (ctest -L install).
+# Layout: lib/libcuberelief_{core,reference,gpu}.a, include/cuberelief/<group>/*.h (and the .glsl
+# files the headers include), bin/cuberelief and bin/cuberelief_gl_probe,
+# lib/cuberelief/libcuberelief_oiio.so (the OpenImageIO module, src/cuberelief/util/image_io.h),
+# lib/cmake/cuberelief/. The headers include each other as <cuberelief/<group>/name.h>, so the
+# targets put include/ alone on a host's include path. tests/consumer builds against this (ctest -L
+# install).
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
@@ -22,22 +23,27 @@ install(TARGETS cuberelief_core cuberelief_reference cuberelief_gpu
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(TARGETS cuberelief cuberelief_gl_probe RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-# The OpenImageIO module the libraries load for images (src/cuberelief/image_io.h).
+# The OpenImageIO module the libraries load for images (src/cuberelief/util/image_io.h).
 install(TARGETS cuberelief_oiio LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/cuberelief)
 # compare and sweep write index.html with it; an installed cuberelief looks in ../share/cuberelief.
 install(PROGRAMS ${PROJECT_SOURCE_DIR}/scripts/make_report.py
   DESTINATION ${CMAKE_INSTALL_DATADIR}/cuberelief)
 
-# The libraries' own headers (each library's cuberelief/ folder); src/cmd's are the executables'
-# and stay out. The shaders are embedded
-# in the gpu library; only the GLSL that C++ headers include (projection.h, octahedral.h,
-# relief_gpu_layout.h) is needed, and all .glsl files are shared code of that kind.
-file(GLOB _cuberelief_headers CONFIGURE_DEPENDS
-  ${PROJECT_SOURCE_DIR}/src/cuberelief/*.h
-  ${PROJECT_SOURCE_DIR}/reference/cuberelief/*.h
-  ${PROJECT_SOURCE_DIR}/gpu/cuberelief/*.h
-  ${PROJECT_SOURCE_DIR}/shaders/*.glsl)
-install(FILES ${_cuberelief_headers} DESTINATION ${CUBERELIEF_INSTALL_INCLUDEDIR})
+# The libraries' public headers, each folder of src/cuberelief/, reference/cuberelief/ and
+# gpu/cuberelief/ to the same folder of include/cuberelief/ (src/cmd's headers are the
+# executables' and stay out). The shaders are embedded in the gpu library; the GLSL that a header
+# includes (quoted, so it is found beside that header) is installed beside it.
+foreach(_root src reference gpu)
+  install(DIRECTORY ${PROJECT_SOURCE_DIR}/${_root}/cuberelief/
+    DESTINATION ${CUBERELIEF_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.h")
+endforeach()
+install(FILES ${PROJECT_SOURCE_DIR}/shaders/projection.glsl ${PROJECT_SOURCE_DIR}/shaders/octahedral.glsl
+  DESTINATION ${CUBERELIEF_INSTALL_INCLUDEDIR}/cells)
+install(FILES ${PROJECT_SOURCE_DIR}/shaders/relief_trace.glsl ${PROJECT_SOURCE_DIR}/shaders/relief_skip.glsl
+  DESTINATION ${CUBERELIEF_INSTALL_INCLUDEDIR}/search)
+install(FILES ${PROJECT_SOURCE_DIR}/shaders/relief_layout.glsl
+  ${PROJECT_SOURCE_DIR}/shaders/sampler_layout.glsl
+  DESTINATION ${CUBERELIEF_INSTALL_INCLUDEDIR}/gpu)
 
 install(EXPORT cuberelief-targets
   NAMESPACE cuberelief::

@@ -22,7 +22,7 @@ if(CUBERELIEF_SANITIZE)
   add_compile_options(-fsanitize=${CUBERELIEF_SANITIZE} -fno-sanitize-recover=all
                       -fno-omit-frame-pointer -g)
   add_link_options(-fsanitize=${CUBERELIEF_SANITIZE})
-  add_compile_definitions(CUBERELIEF_SANITIZED)  # gpu/gl_context.cpp keeps the GL driver loaded
+  add_compile_definitions(CUBERELIEF_SANITIZED)  # gpu/gl/gl_context.cpp keeps the GL driver loaded
 endif()
 
 # The tests' environment under sanitizers: LeakSanitizer reads the third-party suppressions

@@ -3,8 +3,13 @@
 # the shaders/ files embedded at build time, fences, timers, buffers and textures.
 include(${PROJECT_SOURCE_DIR}/cmake/EmbedShaders.cmake)
 
-file(GLOB GPU_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-add_library(cuberelief_gpu ${GPU_SOURCES})
+add_library(cuberelief_gpu
+  # gl: the platform layer (headless EGL contexts, programs, GL objects and waits, the shaders'
+  # embedded text), public headers in cuberelief/gl/
+  gl/gl_context.cpp gl/gl_program.cpp gl/gl_util.cpp gl/gl_smoke.cpp gl/shader_sources.cpp
+  # the paper's GPU code, public headers in cuberelief/gpu/: the relief raycaster (3.5.2), the
+  # rasterizing sampler (3.3.2), the geometry-image raster (3.5.1)
+  relief_gpu.cpp gpu_sampler.cpp mesh_raster.cpp)
 add_library(cuberelief::gpu ALIAS cuberelief_gpu)
 set_target_properties(cuberelief_gpu PROPERTIES EXPORT_NAME gpu)
 cuberelief_embed_shaders(cuberelief_gpu ${PROJECT_SOURCE_DIR}/shaders)

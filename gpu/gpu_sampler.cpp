@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-#include <cuberelief/gpu_sampler.h>
+#include <cuberelief/gpu/gpu_sampler.h>
 
 #include <algorithm>
 #include <bit>
@@ -8,11 +8,11 @@
 #include <span>
 #include <string>
 
-#include <cuberelief/cases.h>
-#include <cuberelief/error.h>
-#include <cuberelief/gpu_sampler_layout.h>
-#include <cuberelief/representation.h>
-#include <cuberelief/stopwatch.h>
+#include <cuberelief/cells/cases.h>
+#include <cuberelief/util/error.h>
+#include <cuberelief/gpu/gpu_sampler_layout.h>
+#include <cuberelief/representation/representation.h>
+#include <cuberelief/util/stopwatch.h>
 
 namespace cr {
 

@@ -1,15 +1,15 @@
 // SPDX-License-Identifier: MIT
-#include <cuberelief/mesh_raster.h>
+#include <cuberelief/gpu/mesh_raster.h>
 
 #include <algorithm>
 #include <chrono>
 #include <climits>
 
-#include <cuberelief/distance_lod.h>
-#include <cuberelief/error.h>
-#include <cuberelief/glsl_compat.h>
-#include <cuberelief/octahedral.h>
-#include <cuberelief/stopwatch.h>
+#include <cuberelief/lod/distance_lod.h>
+#include <cuberelief/util/error.h>
+#include <cuberelief/util/glsl_compat.h>
+#include <cuberelief/cells/octahedral.h>
+#include <cuberelief/util/stopwatch.h>
 
 namespace cr {
 

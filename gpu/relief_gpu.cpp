@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-#include <cuberelief/relief_gpu.h>
+#include <cuberelief/gpu/relief_gpu.h>
 
 #include <algorithm>
 #include <bit>
@@ -9,9 +9,9 @@
 
 #include <glm/gtc/matrix_transform.hpp>
 
-#include <cuberelief/error.h>
-#include <cuberelief/relief_gpu_layout.h>
-#include <cuberelief/stopwatch.h>
+#include <cuberelief/util/error.h>
+#include <cuberelief/gpu/relief_gpu_layout.h>
+#include <cuberelief/util/stopwatch.h>
 
 namespace cr {
 

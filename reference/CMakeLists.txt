@@ -1,7 +1,6 @@
 # SPDX-License-Identifier: MIT
 # cuberelief::reference: Embree 3 on the original mesh, behind the RayBackend interface.
-file(GLOB REF_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-add_library(cuberelief_reference ${REF_SOURCES})
+add_library(cuberelief_reference embree_backend.cpp point_distance.cpp relief_geometry.cpp scene.cpp)
 add_library(cuberelief::reference ALIAS cuberelief_reference)
 set_target_properties(cuberelief_reference PROPERTIES EXPORT_NAME reference)
 target_include_directories(cuberelief_reference PUBLIC

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-#include <cuberelief/embree_backend.h>
+#include <cuberelief/reference/embree_backend.h>
 
 #include <algorithm>
 #include <vector>

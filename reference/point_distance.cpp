@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-#include <cuberelief/point_distance.h>
+#include <cuberelief/reference/point_distance.h>
 
 #include <algorithm>
 #include <chrono>
@@ -11,9 +11,9 @@
 
 #include <tbb/parallel_for.h>
 
-#include <cuberelief/compare.h>
-#include <cuberelief/distance_lod.h>
-#include <cuberelief/stopwatch.h>
+#include <cuberelief/eval/compare.h>
+#include <cuberelief/lod/distance_lod.h>
+#include <cuberelief/util/stopwatch.h>
 
 namespace cr {
 

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-#include <cuberelief/relief_geometry.h>
+#include <cuberelief/reference/relief_geometry.h>
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +7,7 @@
 
 #include <glm/gtc/type_ptr.hpp>
 
-#include <cuberelief/relief_cpu_env.h>
+#include <cuberelief/search/relief_cpu_env.h>
 
 namespace cr {
 

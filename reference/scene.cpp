@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-#include <cuberelief/scene.h>
+#include <cuberelief/reference/scene.h>
 
 #include <algorithm>
 #include <cmath>
@@ -12,11 +12,11 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
-#include <cuberelief/ccr_format.h>
-#include <cuberelief/error.h>
-#include <cuberelief/fileutil.h>
-#include <cuberelief/mesh.h>
-#include <cuberelief/stopwatch.h>
+#include <cuberelief/representation/ccr_format.h>
+#include <cuberelief/util/error.h>
+#include <cuberelief/util/fileutil.h>
+#include <cuberelief/mesh/mesh.h>
+#include <cuberelief/util/stopwatch.h>
 
 namespace cr {
 

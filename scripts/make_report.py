@@ -1053,7 +1053,7 @@ def layers_html(model):
 # by_cell_class's kinds on the page: the hits of the camera rays and of Embree's mirror rays,
 # which the relief traces as they are, so the cell is where the relief itself went wrong.
 CELL_CLASS_KINDS = ("primary", "reflected_same_rays")
-BAD_POSITION_ERROR = 0.01  # kBadPositionError in src/cuberelief/compare.h: a hit this far off is elsewhere
+BAD_POSITION_ERROR = 0.01  # kBadPositionError in src/cuberelief/eval/compare.h: a hit this far off is elsewhere
 
 
 def cell_class_label(name):

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // The triangles of one 2 x 2 group of texels (mesh_raster.vert unprojected its four corners, in
-// the order (0,0), (1,0), (0,1), (1,1)): src/cuberelief/reconstruct.h's rules, so that the GPU draws the CPU
+// the order (0,0), (1,0), (0,1), (1,1)): src/cuberelief/lod/reconstruct.h's rules, so that the GPU draws the CPU
 // reconstruction's triangles (with or without the border groups, as both are asked). Four corners holding the crossing and
 // joined along the group's four edges (continuousSurface, distance_lod.h: the jump test the levels
 // are built with) give two triangles, cut along the diagonal whose triangles agree best with the

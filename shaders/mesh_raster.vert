@@ -15,7 +15,7 @@
 // llvmpipe, bunny00 level 0 at 256 x 256, one run each on the same busy machine: 6.9 s that way
 // against 1.2 s with four vertices and one geometry invocation per group.
 //
-// The triangles are those of src/cuberelief/reconstruct.h, the CPU reconstruction: a group whose four texels
+// The triangles are those of src/cuberelief/lod/reconstruct.h, the CPU reconstruction: a group whose four texels
 // hold the crossing and are joined (continuousSurface, distance_lod.h: the jump test the levels
 // are built with) gives two triangles, cut along the diagonal whose triangles agree best with the
 // stored normals; a group with exactly three joined texels gives one; any other gives none. With

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// The mesh raster's GPU interface (gpu/cuberelief/mesh_raster.h), written once for C++ (gpu/mesh_raster.cpp
+// The mesh raster's GPU interface (gpu/cuberelief/gpu/mesh_raster.h), written once for C++ (gpu/mesh_raster.cpp
 // includes it through glsl_compat.h) and GLSL (composed before mesh_raster.vert / .frag). Its
 // bindings and units sit past relief_layout.glsl's, whose cell records and maps the vertex shader
 // reads through relief_storage.glsl.

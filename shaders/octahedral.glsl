@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // Octahedral unit-vector encoding (Meyer et al. 2010; Cigolle et al., "A Survey of Efficient
 // Representations for Independent Unit Vectors", JCGT 2014), written once for the CPU (C++ through
-// GLM: src/cuberelief/octahedral.h) and the GPU (GLSL 4.50), in the common subset of glsl_compat.h.
+// GLM: src/cuberelief/cells/octahedral.h) and the GPU (GLSL 4.50), in the common subset of glsl_compat.h.
 //
 // A unit vector n maps to the octahedron |x|+|y|+|z| = 1, whose upper half (z >= 0) is unfolded
 // onto the square |u|+|v| <= 1 and whose lower half folds out onto the square's four corners, so

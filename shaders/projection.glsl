@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // The cell projections of "Relief Mapping on Cubic Cell Complexes" (Apaza and Andujar 2010,
-// section 3.2), written once for the CPU (C++ through GLM: src/cuberelief/projection.h) and the GPU (GLSL
+// section 3.2), written once for the CPU (C++ through GLM: src/cuberelief/cells/projection.h) and the GPU (GLSL
 // 4.50: prepend `#version 450` and embed this text). Keep to the subset listed in glsl_compat.h.
 //
 // CONVENTIONS (the one place they are written down; everything else refers here)
@@ -187,7 +187,7 @@ CR_CPU_GPU CellPoint projectInCell(CellProjection c, vec3 localP) {
 // Where the projection line through a cell-local point q meets the plane of face `face` (the plane
 // q[face / 2] == face % 2), as homogeneous (u * w, v * w, w), (u,v) as uvOnFace gives them: for a
 // point of the cell that projects onto this face, (u,v) is projectInCell's. This is what a
-// rasterizer draws with (the GPU sampler, gpu/cuberelief/gpu_sampler.h): for the perspective kind the map is
+// rasterizer draws with (the GPU sampler, gpu/cuberelief/gpu/gpu_sampler.h): for the perspective kind the map is
 // projective (w is affine in q, zero on the plane through the CoP parallel to the face, 1 on the
 // face's plane), for planar and parallel affine (w = 1), so a triangle's image is the triangle of
 // its vertices' images, clipped where w <= 0 (behind the CoP). For the axial kind the axis

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// The relief backend's GPU interface, written once for C++ (gpu/cuberelief/relief_gpu_layout.h includes it
+// The relief backend's GPU interface, written once for C++ (gpu/cuberelief/gpu/relief_gpu_layout.h includes it
 // through glsl_compat.h and checks the struct sizes) and GLSL (composed before the relief shaders):
 // binding points, texture and image units, and the std430 records of the storage buffers. Records
 // are vec4 / uvec4 only, so their std430 layout is the C++ one (16-byte members, no padding rules
@@ -27,7 +27,7 @@ const int kReliefCellRecordUnit = 8;  // usamplerBuffer GL_RGBA32UI over kRelief
 const int kReliefFaceLayersUnit = 9;  // usamplerBuffer GL_R32UI, per domain face: packFaceLayers
                                       // (representation.h)
 const int kReliefSkipEntryUnit = 10;  // isamplerBuffer GL_R32I, per grid cell: the skip search's
-                                      // entry (src/cuberelief/skip_grid.h)
+                                      // entry (src/cuberelief/search/skip_grid.h)
 const int kReliefSubcellUnit = 11;    // usamplerBuffer GL_R8UI, per G cell B^3 sub-cell codes
 
 // Image units of the fragment path.

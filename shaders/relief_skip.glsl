@@ -384,7 +384,7 @@ CR_CPU_GPU int reliefSkipMaxIterations(ReliefParams P) {
 // the loop (llvmpipe runs each such body at least once), so the search is one loop whose body
 // takes one sample, for a linear step or a refinement step alike, around an inner loop that only
 // looks the tables up (the skips); the start band before it and the hit's attributes after it.
-// `entered`: tmin is not the ray's origin but a point of it (reference/cuberelief/relief_geometry.h
+// `entered`: tmin is not the ray's origin but a point of it (reference/cuberelief/reference/relief_geometry.h
 // searches cell by cell, from a point before each cell), so the state there is that point's test,
 // without the start rule, from inside the grid as from outside it; the linear steps start there.
 CR_CPU_GPU ReliefHit traceReliefSkipFrom(ReliefParams P, vec3 o, vec3 d, float tmin, float tmax,

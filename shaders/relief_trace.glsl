@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // The relief search through the cell complex (paper section 3.5.2), written once for the CPU oracle
-// (src/relief_cpu.cpp) and the GPU (compute and fragment shaders). Needs projection.glsl and
+// (src/search/relief_cpu.cpp) and the GPU (compute and fragment shaders). Needs projection.glsl and
 // octahedral.glsl before it, and these functions, defined by the includer over its own storage
 // (GL textures and buffers, or C++ arrays):
 //   int reliefCellEntry(ivec3 cell)             G index >= 0, or kReliefWhite, kReliefBlack

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// The GPU sampler's interface (gpu/cuberelief/gpu_sampler.h), written once for C++ (gpu/cuberelief/gpu_sampler_layout.h
+// The GPU sampler's interface (gpu/cuberelief/gpu/gpu_sampler.h), written once for C++ (gpu/cuberelief/gpu/gpu_sampler_layout.h
 // includes it through glsl_compat.h and checks the struct sizes) and GLSL (composed before
 // sampler.vert, sampler.geom and sampler.frag): binding points, locations, attachments, limits and
 // the std430 records. Records are vec4 / ivec4 / uvec4 only, so their std430 layout is the C++ one.

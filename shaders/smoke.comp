@@ -3,7 +3,7 @@
 // expected values can run compute work (cuberelief_gl_probe, tests/gl/ComputeGLTest.cpp). Each
 // value is `rounds` steps of a linear congruential generator from index ^ salt, so every
 // invocation's result depends on its index, the uniforms and a loop. Built after the
-// "#version 450 core" prelude (gpu/cuberelief/gl_program.h).
+// "#version 450 core" prelude (gpu/cuberelief/gl/gl_program.h).
 
 #ifndef SMOKE_LOCAL_SIZE
 #define SMOKE_LOCAL_SIZE 64

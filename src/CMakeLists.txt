@@ -1,19 +1,38 @@
 # SPDX-License-Identifier: MIT
-# cuberelief::core: mesh input, cells and projections, the representation and its file format,
-# camera and integrator, image outputs. No GL, no Embree in its interface.
+# cuberelief::core, one library whose folders are the paper's stages (README "Layout"); each
+# folder's public headers are in cuberelief/<folder>/. No GL; Embree is in its interface because
+# construction traces projection lines with it (construction/embree_scene.h hands out its scene).
 include(GNUInstallDirs)
 
-# The OpenImageIO module (src/oiio/oiio_module.cpp, loaded by image_io.cpp when an image is first
+# The OpenImageIO module (src/util/oiio/oiio_module.cpp, loaded by image_io.cpp when an image is first
 # written or read): the only target that links OpenImageIO, whose 230 shared libraries cost every
 # process that links them 0.34 s at start. In the build tree beside the executables as installed:
 # bin/ and lib/cuberelief/.
-add_library(cuberelief_oiio MODULE oiio/oiio_module.cpp)
+add_library(cuberelief_oiio MODULE util/oiio/oiio_module.cpp)
 target_link_libraries(cuberelief_oiio PRIVATE cuberelief_warnings OpenImageIO::OpenImageIO)
 set_target_properties(cuberelief_oiio PROPERTIES
   LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/${CMAKE_INSTALL_LIBDIR}/cuberelief)
 
-file(GLOB CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-add_library(cuberelief_core ${CORE_SOURCES})
+add_library(cuberelief_core
+  # util: errors, files, checksums, images, formatting
+  util/checksum.cpp util/fileutil.cpp util/image_io.cpp
+  # mesh: reading and validating mesh files, writing, subdivision, meshes made in code
+  mesh/mesh.cpp mesh/mesh_read.cpp mesh/procedural.cpp
+  # cells: the grid's W/G/B cells, the ten base cases and their projections (paper 3.1, 3.2)
+  cells/cells.cpp cells/cases.cpp
+  # construction: sampling the maps, choosing the grid by measured error (paper 3.3)
+  construction/construction.cpp construction/sampling.cpp construction/probe_error.cpp
+  construction/embree_scene.cpp
+  # representation: the data model, its codecs and rules, the .ccr file (paper 3.4)
+  representation/ccr_format.cpp
+  # search: the relief search's CPU side and its empty-space tables (paper 3.5.2)
+  search/relief_cpu.cpp search/skip_grid.cpp
+  # lod: the maps as geometry images, levels of detail, reconstruction (paper 3.5.1)
+  lod/distance_lod.cpp lod/reconstruct.cpp
+  # render: rays, camera, the integrator, per-ray outputs
+  render/camera.cpp render/integrator.cpp render/aov.cpp
+  # eval: ray-by-ray comparison and the regression gate
+  eval/compare.cpp eval/gate.cpp)
 add_library(cuberelief::core ALIAS cuberelief_core)
 set_target_properties(cuberelief_core PROPERTIES EXPORT_NAME core)  # cuberelief::core when installed
 target_include_directories(cuberelief_core PUBLIC
@@ -35,12 +54,15 @@ target_compile_definitions(cuberelief_core PRIVATE
   CUBERELIEF_INSTALL_LIBDIR="${CMAKE_INSTALL_LIBDIR}"
   CUBERELIEF_OIIO_MODULE_BUILD_PATH="$<TARGET_FILE:cuberelief_oiio>"
   CUBERELIEF_OIIO_MODULE_INSTALL_PATH="${CMAKE_INSTALL_FULL_LIBDIR}/cuberelief/$<TARGET_FILE_NAME:cuberelief_oiio>")
-# Construction traces projection lines with Embree (embree_scene.h exposes its types); the
-# reference backend adds the RayBackend on top of the same scene.
+# Construction traces projection lines with Embree (construction/embree_scene.h exposes its
+# types); the reference backend adds the RayBackend on top of the same scene.
 target_link_libraries(cuberelief_core PUBLIC embree)
 
-file(GLOB CMD_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd/*.cpp)
-add_executable(cuberelief ${CMD_SOURCES})
+add_executable(cuberelief
+  cmd/main.cpp cmd/cmd_build.cpp cmd/cmd_compare.cpp cmd/cmd_export_maps.cpp cmd/cmd_extract.cpp
+  cmd/cmd_gate.cpp cmd/cmd_info.cpp cmd/cmd_render.cpp cmd/cmd_scene.cpp cmd/cmd_subdivide.cpp
+  cmd/cmd_sweep.cpp cmd/cmd_trace_ref.cpp cmd/build_options.cpp cmd/comparison.cpp
+  cmd/relief_options.cpp cmd/render_options.cpp)
 # cuberelief::gpu (the relief backend, for `render`) is defined later, in gpu/; CMake resolves
 # target names when it generates, so linking it by name here works.
 target_link_libraries(cuberelief PRIVATE cuberelief_warnings cuberelief::core cuberelief::reference

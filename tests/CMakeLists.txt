@@ -4,8 +4,11 @@ include(GoogleTest)
 
 # Tests that need no GL context. GL tests (names ending in GLTest) live in their own binary
 # so `ctest -R GL` / `-E GL` selects them.
-file(GLOB UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
-add_executable(cuberelief_tests ${UNIT_TESTS})
+add_executable(cuberelief_tests cases_test.cpp ccr_format_test.cpp cells_test.cpp cli_test.cpp
+  compare_test.cpp construction_test.cpp info_cli_test.cpp integrator_test.cpp mesh_test.cpp
+  probe_error_test.cpp procedural_test.cpp projection_test.cpp reconstruct_test.cpp
+  reference_test.cpp relief_cpu_test.cpp relief_geometry_test.cpp relief_skip_test.cpp
+  sampling_test.cpp scene_test.cpp)
 target_link_libraries(cuberelief_tests PRIVATE cuberelief_warnings cuberelief::core
   cuberelief::reference GTest::gtest GTest::gtest_main TBB::tbb)
 target_compile_definitions(cuberelief_tests PRIVATE

@@ -7,7 +7,7 @@
 
 #include <gtest/gtest.h>
 
-#include <cuberelief/cases.h>
+#include <cuberelief/cells/cases.h>
 
 namespace cr {
 namespace {

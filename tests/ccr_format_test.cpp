@@ -15,9 +15,9 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
-#include <cuberelief/ccr_format.h>
-#include <cuberelief/checksum.h>
-#include <cuberelief/error.h>
+#include <cuberelief/representation/ccr_format.h>
+#include <cuberelief/util/checksum.h>
+#include <cuberelief/util/error.h>
 #include "synthetic_representation.h"
 
 namespace cr {

@@ -12,9 +12,9 @@
 #include <gtest/gtest.h>
 #include <tbb/task_arena.h>
 
-#include <cuberelief/cells.h>
-#include <cuberelief/error.h>
-#include <cuberelief/procedural.h>
+#include <cuberelief/cells/cells.h>
+#include <cuberelief/util/error.h>
+#include <cuberelief/mesh/procedural.h>
 
 #include "test_util.h"
 

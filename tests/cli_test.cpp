@@ -6,8 +6,8 @@
 #include <filesystem>
 #include <string>
 
-#include <cuberelief/mesh.h>
-#include <cuberelief/procedural.h>
+#include <cuberelief/mesh/mesh.h>
+#include <cuberelief/mesh/procedural.h>
 #include "test_util.h"
 
 namespace cr {

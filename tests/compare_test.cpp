@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// The comparison metrics (src/cuberelief/compare.h) and the gate's rule (src/cuberelief/gate.h) on hand-made passes,
+// The comparison metrics (src/cuberelief/eval/compare.h) and the gate's rule (src/cuberelief/eval/gate.h) on hand-made passes,
 // where every count and error is known in advance.
 #include <cmath>
 #include <limits>
@@ -10,10 +10,10 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include <cuberelief/camera.h>
-#include <cuberelief/compare.h>
-#include <cuberelief/error.h>
-#include <cuberelief/gate.h>
+#include <cuberelief/render/camera.h>
+#include <cuberelief/eval/compare.h>
+#include <cuberelief/util/error.h>
+#include <cuberelief/eval/gate.h>
 
 namespace cr {
 namespace {

@@ -16,12 +16,12 @@
 #include <gtest/gtest.h>
 #include <tbb/task_arena.h>
 
-#include <cuberelief/ccr_format.h>
-#include <cuberelief/checksum.h>
-#include <cuberelief/construction.h>
-#include <cuberelief/embree_scene.h>
-#include <cuberelief/error.h>
-#include <cuberelief/procedural.h>
+#include <cuberelief/representation/ccr_format.h>
+#include <cuberelief/util/checksum.h>
+#include <cuberelief/construction/construction.h>
+#include <cuberelief/construction/embree_scene.h>
+#include <cuberelief/util/error.h>
+#include <cuberelief/mesh/procedural.h>
 
 namespace cr {
 namespace {

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // `cuberelief info` and `cuberelief export-maps` through the real binary, on a synthetic .ccr:
 // the JSON keys and values scripts rely on, the exit code on a corrupt file, and the exported
-// atlases as OpenImageIO reads them back (through the module, src/cuberelief/image_io.h).
+// atlases as OpenImageIO reads them back (through the module, src/cuberelief/util/image_io.h).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -16,13 +16,13 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <cuberelief/cases.h>
-#include <cuberelief/ccr_format.h>
-#include <cuberelief/cells.h>
-#include <cuberelief/error.h>
-#include <cuberelief/image_io.h>
-#include <cuberelief/projection.h>
-#include <cuberelief/sampling.h>
+#include <cuberelief/cells/cases.h>
+#include <cuberelief/representation/ccr_format.h>
+#include <cuberelief/cells/cells.h>
+#include <cuberelief/util/error.h>
+#include <cuberelief/util/image_io.h>
+#include <cuberelief/cells/projection.h>
+#include <cuberelief/construction/sampling.h>
 #include "synthetic_representation.h"
 
 namespace cr {
@@ -252,7 +252,7 @@ TEST_F(CliOnCcr, ExportMapsOfAMissingModelFails) {
   EXPECT_FALSE(fs::exists(dir_ / "x")) << "nothing is written for a model that does not load";
 }
 
-// Images go through a module loaded at run time (src/cuberelief/image_io.h); where it cannot be loaded, the
+// Images go through a module loaded at run time (src/cuberelief/util/image_io.h); where it cannot be loaded, the
 // command says where it looked and stops before it writes anything.
 TEST_F(CliOnCcr, ExportMapsWithoutTheImageModuleFailsBeforeWriting) {
   const fs::path module = dir_ / "no-such-module.so";

@@ -7,8 +7,8 @@
 
 #include <gtest/gtest.h>
 
-#include <cuberelief/camera.h>
-#include <cuberelief/integrator.h>
+#include <cuberelief/render/camera.h>
+#include <cuberelief/render/integrator.h>
 
 namespace cr {
 namespace {

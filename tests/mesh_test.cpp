@@ -15,10 +15,10 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include <cuberelief/error.h>
-#include <cuberelief/fileutil.h>
-#include <cuberelief/mesh.h>
-#include <cuberelief/procedural.h>
+#include <cuberelief/util/error.h>
+#include <cuberelief/util/fileutil.h>
+#include <cuberelief/mesh/mesh.h>
+#include <cuberelief/mesh/procedural.h>
 #include <random>
 #include "test_util.h"
 

@@ -7,10 +7,10 @@
 
 #include <gtest/gtest.h>
 
-#include <cuberelief/construction.h>
-#include <cuberelief/embree_scene.h>
-#include <cuberelief/probe_error.h>
-#include <cuberelief/procedural.h>
+#include <cuberelief/construction/construction.h>
+#include <cuberelief/construction/embree_scene.h>
+#include <cuberelief/construction/probe_error.h>
+#include <cuberelief/mesh/procedural.h>
 
 namespace cr {
 namespace {

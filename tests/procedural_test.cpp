@@ -7,8 +7,8 @@
 #include <numbers>
 #include <stdexcept>
 
-#include <cuberelief/mesh.h>
-#include <cuberelief/procedural.h>
+#include <cuberelief/mesh/mesh.h>
+#include <cuberelief/mesh/procedural.h>
 
 namespace cr {
 namespace {

@@ -11,8 +11,8 @@
 
 #include <gtest/gtest.h>
 
-#include <cuberelief/cases.h>
-#include <cuberelief/projection.h>
+#include <cuberelief/cells/cases.h>
+#include <cuberelief/cells/projection.h>
 
 #include "test_util.h"
 

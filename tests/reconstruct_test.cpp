@@ -7,14 +7,14 @@
 
 #include <gtest/gtest.h>
 
-#include <cuberelief/ccr_format.h>
-#include <cuberelief/construction.h>
-#include <cuberelief/distance_lod.h>
-#include <cuberelief/embree_scene.h>
-#include <cuberelief/error.h>
-#include <cuberelief/point_distance.h>
-#include <cuberelief/procedural.h>
-#include <cuberelief/reconstruct.h>
+#include <cuberelief/representation/ccr_format.h>
+#include <cuberelief/construction/construction.h>
+#include <cuberelief/lod/distance_lod.h>
+#include <cuberelief/construction/embree_scene.h>
+#include <cuberelief/util/error.h>
+#include <cuberelief/reference/point_distance.h>
+#include <cuberelief/mesh/procedural.h>
+#include <cuberelief/lod/reconstruct.h>
 #include "test_util.h"
 
 namespace cr {

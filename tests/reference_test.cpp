@@ -7,9 +7,9 @@
 
 #include <gtest/gtest.h>
 
-#include <cuberelief/embree_backend.h>
-#include <cuberelief/integrator.h>
-#include <cuberelief/procedural.h>
+#include <cuberelief/reference/embree_backend.h>
+#include <cuberelief/render/integrator.h>
+#include <cuberelief/mesh/procedural.h>
 
 namespace cr {
 namespace {

@@ -12,12 +12,12 @@
 
 #include <gtest/gtest.h>
 
-#include <cuberelief/construction.h>
-#include <cuberelief/embree_backend.h>
-#include <cuberelief/integrator.h>
-#include <cuberelief/mesh.h>
-#include <cuberelief/procedural.h>
-#include <cuberelief/relief_cpu.h>
+#include <cuberelief/construction/construction.h>
+#include <cuberelief/reference/embree_backend.h>
+#include <cuberelief/render/integrator.h>
+#include <cuberelief/mesh/mesh.h>
+#include <cuberelief/mesh/procedural.h>
+#include <cuberelief/search/relief_cpu.h>
 #include "sphere_model.h"
 
 namespace cr {

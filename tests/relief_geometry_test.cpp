@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// The relief model as an Embree user geometry (reference/cuberelief/relief_geometry.h) against
+// The relief model as an Embree user geometry (reference/cuberelief/reference/relief_geometry.h) against
 // the CPU relief backend it must reproduce: the same search, run by Embree cell by cell instead
 // of by the search's own walk through the grid.
 //
@@ -21,13 +21,13 @@
 #include <gtest/gtest.h>
 #include <glm/gtc/matrix_transform.hpp>
 
-#include <cuberelief/camera.h>
-#include <cuberelief/construction.h>
-#include <cuberelief/embree_backend.h>
-#include <cuberelief/mesh.h>
-#include <cuberelief/procedural.h>
-#include <cuberelief/relief_cpu.h>
-#include <cuberelief/relief_geometry.h>
+#include <cuberelief/render/camera.h>
+#include <cuberelief/construction/construction.h>
+#include <cuberelief/reference/embree_backend.h>
+#include <cuberelief/mesh/mesh.h>
+#include <cuberelief/mesh/procedural.h>
+#include <cuberelief/search/relief_cpu.h>
+#include <cuberelief/reference/relief_geometry.h>
 #include "same_rays.h"
 #include "test_util.h"
 

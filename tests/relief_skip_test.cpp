@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // The skip search (shaders/relief_skip.glsl) against the linear search it replaced
-// (relief_trace.glsl's traceRelief), and the skip tables (src/cuberelief/skip_grid.h) against the inside test
+// (relief_trace.glsl's traceRelief), and the skip tables (src/cuberelief/search/skip_grid.h) against the inside test
 // they summarize.
 //
 // The skip search visits the linear search's lattice points, takes the state of those in empty
@@ -18,14 +18,14 @@
 
 #include <gtest/gtest.h>
 
-#include <cuberelief/camera.h>
-#include <cuberelief/construction.h>
-#include <cuberelief/embree_backend.h>
-#include <cuberelief/integrator.h>
-#include <cuberelief/mesh.h>
-#include <cuberelief/relief_cpu.h>
-#include <cuberelief/relief_cpu_env.h>
-#include <cuberelief/skip_grid.h>
+#include <cuberelief/render/camera.h>
+#include <cuberelief/construction/construction.h>
+#include <cuberelief/reference/embree_backend.h>
+#include <cuberelief/render/integrator.h>
+#include <cuberelief/mesh/mesh.h>
+#include <cuberelief/search/relief_cpu.h>
+#include <cuberelief/search/relief_cpu_env.h>
+#include <cuberelief/search/skip_grid.h>
 #include "same_rays.h"
 #include "sphere_model.h"
 #include "test_util.h"

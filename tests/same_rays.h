@@ -4,10 +4,10 @@
 #pragma once
 #include <vector>
 
-#include <cuberelief/camera.h>
-#include <cuberelief/embree_backend.h>
-#include <cuberelief/integrator.h>
-#include <cuberelief/ray.h>
+#include <cuberelief/render/camera.h>
+#include <cuberelief/reference/embree_backend.h>
+#include <cuberelief/render/integrator.h>
+#include <cuberelief/render/ray.h>
 
 namespace cr::test {
 

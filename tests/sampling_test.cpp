@@ -15,15 +15,15 @@
 
 #include <gtest/gtest.h>
 
-#include <cuberelief/cases.h>
-#include <cuberelief/cells.h>
-#include <cuberelief/construction.h>
-#include <cuberelief/embree_scene.h>
-#include <cuberelief/mesh.h>
-#include <cuberelief/octahedral.h>
-#include <cuberelief/procedural.h>
-#include <cuberelief/representation.h>
-#include <cuberelief/sampling.h>
+#include <cuberelief/cells/cases.h>
+#include <cuberelief/cells/cells.h>
+#include <cuberelief/construction/construction.h>
+#include <cuberelief/construction/embree_scene.h>
+#include <cuberelief/mesh/mesh.h>
+#include <cuberelief/cells/octahedral.h>
+#include <cuberelief/mesh/procedural.h>
+#include <cuberelief/representation/representation.h>
+#include <cuberelief/construction/sampling.h>
 
 namespace cr {
 namespace {

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Scenes (reference/cuberelief/scene.h): the file's errors name the object, one object under the
+// Scenes (reference/cuberelief/reference/scene.h): the file's errors name the object, one object under the
 // identity traces as its single-model backend does, instances go where their transforms put them,
 // and the two commands write what they promise. Small on purpose (ASan/UBSan runs): icospheres of
 // a few hundred triangles, models at grid 4, images of 32x32.
@@ -11,15 +11,15 @@
 #include <glm/gtc/matrix_transform.hpp>
 #include <nlohmann/json.hpp>
 
-#include <cuberelief/aov.h>
-#include <cuberelief/ccr_format.h>
-#include <cuberelief/construction.h>
-#include <cuberelief/embree_backend.h>
-#include <cuberelief/error.h>
-#include <cuberelief/mesh.h>
-#include <cuberelief/procedural.h>
-#include <cuberelief/relief_geometry.h>
-#include <cuberelief/scene.h>
+#include <cuberelief/render/aov.h>
+#include <cuberelief/representation/ccr_format.h>
+#include <cuberelief/construction/construction.h>
+#include <cuberelief/reference/embree_backend.h>
+#include <cuberelief/util/error.h>
+#include <cuberelief/mesh/mesh.h>
+#include <cuberelief/mesh/procedural.h>
+#include <cuberelief/reference/relief_geometry.h>
+#include <cuberelief/reference/scene.h>
 #include "test_util.h"
 
 namespace cr {

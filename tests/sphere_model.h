@@ -4,11 +4,11 @@
 #pragma once
 #include <utility>
 
-#include <cuberelief/construction.h>
-#include <cuberelief/embree_scene.h>
-#include <cuberelief/mesh.h>
-#include <cuberelief/procedural.h>
-#include <cuberelief/representation.h>
+#include <cuberelief/construction/construction.h>
+#include <cuberelief/construction/embree_scene.h>
+#include <cuberelief/mesh/mesh.h>
+#include <cuberelief/mesh/procedural.h>
+#include <cuberelief/representation/representation.h>
 
 namespace cr::test {
 

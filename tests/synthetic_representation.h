@@ -7,9 +7,9 @@
 #include <random>
 #include <vector>
 
-#include <cuberelief/cases.h>
-#include <cuberelief/octahedral.h>
-#include <cuberelief/representation.h>
+#include <cuberelief/cells/cases.h>
+#include <cuberelief/cells/octahedral.h>
+#include <cuberelief/representation/representation.h>
 
 namespace cr::testing {
 

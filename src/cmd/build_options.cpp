@@ -3,9 +3,9 @@
 
 #include <CLI/CLI.hpp>
 
-#include <cuberelief/cells.h>
-#include <cuberelief/construction.h>
-#include <cuberelief/error.h>
+#include <cuberelief/cells/cells.h>
+#include <cuberelief/construction/construction.h>
+#include <cuberelief/util/error.h>
 
 namespace cr::cmd {
 

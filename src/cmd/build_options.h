@@ -3,7 +3,7 @@
 #pragma once
 #include <string>
 
-#include <cuberelief/representation.h>
+#include <cuberelief/representation/representation.h>
 
 namespace CLI {
 class App;

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // cuberelief build: mesh -> .ccr representation, with a summary in the shape of the paper's
 // Table 1. The maps are sampled by Embree (--sampler cpu, sampling.h) or by the GPU's rasterizer
-// as the paper does (--sampler gpu, gpu/cuberelief/gpu_sampler.h).
+// as the paper does (--sampler gpu, gpu/cuberelief/gpu/gpu_sampler.h).
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -16,15 +16,15 @@
 #include <unistd.h>
 
 #include "build_options.h"
-#include <cuberelief/ccr_format.h>
-#include <cuberelief/checksum.h>
+#include <cuberelief/representation/ccr_format.h>
+#include <cuberelief/util/checksum.h>
 #include "commands.h"
-#include <cuberelief/construction.h>
-#include <cuberelief/embree_scene.h>
-#include <cuberelief/error.h>
-#include <cuberelief/gl_context.h>
-#include <cuberelief/gpu_sampler.h>
-#include <cuberelief/mesh.h>
+#include <cuberelief/construction/construction.h>
+#include <cuberelief/construction/embree_scene.h>
+#include <cuberelief/util/error.h>
+#include <cuberelief/gl/gl_context.h>
+#include <cuberelief/gpu/gpu_sampler.h>
+#include <cuberelief/mesh/mesh.h>
 
 namespace cr::cmd {
 

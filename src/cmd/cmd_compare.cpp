@@ -9,15 +9,15 @@
 #include <CLI/CLI.hpp>
 
 #include "build_options.h"
-#include <cuberelief/ccr_format.h>
+#include <cuberelief/representation/ccr_format.h>
 #include "commands.h"
 #include "comparison.h"
-#include <cuberelief/construction.h>
-#include <cuberelief/error.h>
-#include <cuberelief/fileutil.h>
-#include <cuberelief/image_io.h>
-#include <cuberelief/point_distance.h>
-#include <cuberelief/render_options.h>
+#include <cuberelief/construction/construction.h>
+#include <cuberelief/util/error.h>
+#include <cuberelief/util/fileutil.h>
+#include <cuberelief/util/image_io.h>
+#include <cuberelief/reference/point_distance.h>
+#include "render_options.h"
 
 namespace cr::cmd {
 

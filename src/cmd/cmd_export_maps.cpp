@@ -34,16 +34,16 @@
 
 #include <nlohmann/json.hpp>
 
-#include <cuberelief/cases.h>
-#include <cuberelief/ccr_format.h>
-#include <cuberelief/cells.h>
+#include <cuberelief/cells/cases.h>
+#include <cuberelief/representation/ccr_format.h>
+#include <cuberelief/cells/cells.h>
 #include "commands.h"
-#include <cuberelief/error.h>
-#include <cuberelief/fileutil.h>
-#include <cuberelief/image_io.h>
-#include <cuberelief/octahedral.h>
-#include <cuberelief/projection.h>
-#include <cuberelief/sampling.h>
+#include <cuberelief/util/error.h>
+#include <cuberelief/util/fileutil.h>
+#include <cuberelief/util/image_io.h>
+#include <cuberelief/cells/octahedral.h>
+#include <cuberelief/cells/projection.h>
+#include <cuberelief/construction/sampling.h>
 
 namespace cr::cmd {
 

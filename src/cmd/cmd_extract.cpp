@@ -10,15 +10,15 @@
 
 #include <nlohmann/json.hpp>
 
-#include <cuberelief/ccr_format.h>
+#include <cuberelief/representation/ccr_format.h>
 #include "commands.h"
 #include "comparison.h"
-#include <cuberelief/error.h>
-#include <cuberelief/fileutil.h>
-#include <cuberelief/mesh.h>
-#include <cuberelief/point_distance.h>
-#include <cuberelief/reconstruct.h>
-#include <cuberelief/stopwatch.h>
+#include <cuberelief/util/error.h>
+#include <cuberelief/util/fileutil.h>
+#include <cuberelief/mesh/mesh.h>
+#include <cuberelief/reference/point_distance.h>
+#include <cuberelief/lod/reconstruct.h>
+#include <cuberelief/util/stopwatch.h>
 
 namespace cr::cmd {
 

@@ -11,10 +11,10 @@
 #include "build_options.h"
 #include "commands.h"
 #include "comparison.h"
-#include <cuberelief/construction.h>
-#include <cuberelief/error.h>
-#include <cuberelief/fileutil.h>
-#include <cuberelief/gate.h>
+#include <cuberelief/construction/construction.h>
+#include <cuberelief/util/error.h>
+#include <cuberelief/util/fileutil.h>
+#include <cuberelief/eval/gate.h>
 
 namespace cr::cmd {
 

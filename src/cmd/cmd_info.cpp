@@ -11,12 +11,12 @@
 
 #include <nlohmann/json.hpp>
 
-#include <cuberelief/cases.h>
-#include <cuberelief/ccr_format.h>
-#include <cuberelief/cells.h>
-#include <cuberelief/checksum.h>
+#include <cuberelief/cells/cases.h>
+#include <cuberelief/representation/ccr_format.h>
+#include <cuberelief/cells/cells.h>
+#include <cuberelief/util/checksum.h>
 #include "commands.h"
-#include <cuberelief/error.h>
+#include <cuberelief/util/error.h>
 
 namespace cr::cmd {
 

@@ -11,20 +11,20 @@
 
 #include <nlohmann/json.hpp>
 
-#include <cuberelief/aov.h>
-#include <cuberelief/camera.h>
-#include <cuberelief/ccr_format.h>
+#include <cuberelief/render/aov.h>
+#include <cuberelief/render/camera.h>
+#include <cuberelief/representation/ccr_format.h>
 #include "commands.h"
-#include <cuberelief/error.h>
-#include <cuberelief/fileutil.h>
-#include <cuberelief/gl_context.h>
-#include <cuberelief/image_io.h>
-#include <cuberelief/mesh.h>
-#include <cuberelief/mesh_raster.h>
-#include <cuberelief/relief_cpu.h>
-#include <cuberelief/relief_gpu.h>
+#include <cuberelief/util/error.h>
+#include <cuberelief/util/fileutil.h>
+#include <cuberelief/gl/gl_context.h>
+#include <cuberelief/util/image_io.h>
+#include <cuberelief/mesh/mesh.h>
+#include <cuberelief/gpu/mesh_raster.h>
+#include <cuberelief/search/relief_cpu.h>
+#include <cuberelief/gpu/relief_gpu.h>
 #include "relief_options.h"
-#include <cuberelief/render_options.h>
+#include "render_options.h"
 
 namespace cr::cmd {
 
@@ -194,7 +194,7 @@ void runRender(const RenderArgs& a) {
     stats["mode"] = mesh ? "mesh" : "raycast";
     if (mesh) {
       // The raster gives primary hits; the integrator spawns the secondary rays from them and the
-      // relief compute search traces those (gpu/cuberelief/mesh_raster.h).
+      // relief compute search traces those (gpu/cuberelief/gpu/mesh_raster.h).
       note = "cuberelief render (relief-mesh, " + context->renderer() + ", " + context->version() +
              ")";
       stats["backend"] = "relief-mesh";

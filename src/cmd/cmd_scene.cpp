@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // cuberelief trace-scene and compare-scene: scenes of several meshes and relief models
-// (reference/cuberelief/scene.h), traced through one Embree scene; compare-scene traces the scene
+// (reference/cuberelief/reference/scene.h), traced through one Embree scene; compare-scene traces the scene
 // with every object's mesh (the reference) and with every object's model (the candidate) and
 // compares them ray by ray as `compare` does. No GL: the relief side is the Embree user geometry.
 #include <cmath>
@@ -12,15 +12,15 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
-#include <cuberelief/aov.h>
-#include <cuberelief/camera.h>
-#include <cuberelief/ccr_format.h>
-#include <cuberelief/compare.h>
-#include <cuberelief/error.h>
-#include <cuberelief/fileutil.h>
-#include <cuberelief/image_io.h>
-#include <cuberelief/scene.h>
-#include <cuberelief/stopwatch.h>
+#include <cuberelief/render/aov.h>
+#include <cuberelief/render/camera.h>
+#include <cuberelief/representation/ccr_format.h>
+#include <cuberelief/eval/compare.h>
+#include <cuberelief/util/error.h>
+#include <cuberelief/util/fileutil.h>
+#include <cuberelief/util/image_io.h>
+#include <cuberelief/reference/scene.h>
+#include <cuberelief/util/stopwatch.h>
 #include "commands.h"
 #include "comparison.h"
 

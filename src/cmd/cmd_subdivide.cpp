@@ -9,9 +9,9 @@
 #include <string>
 
 #include "commands.h"
-#include <cuberelief/error.h>
-#include <cuberelief/mesh.h>
-#include <cuberelief/stopwatch.h>
+#include <cuberelief/util/error.h>
+#include <cuberelief/mesh/mesh.h>
+#include <cuberelief/util/stopwatch.h>
 
 namespace cr::cmd {
 

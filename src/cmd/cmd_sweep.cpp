@@ -13,10 +13,10 @@
 #include "build_options.h"
 #include "commands.h"
 #include "comparison.h"
-#include <cuberelief/construction.h>
-#include <cuberelief/error.h>
-#include <cuberelief/fileutil.h>
-#include <cuberelief/image_io.h>
+#include <cuberelief/construction/construction.h>
+#include <cuberelief/util/error.h>
+#include <cuberelief/util/fileutil.h>
+#include <cuberelief/util/image_io.h>
 
 namespace cr::cmd {
 

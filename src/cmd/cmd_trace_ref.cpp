@@ -6,15 +6,15 @@
 
 #include <nlohmann/json.hpp>
 
-#include <cuberelief/aov.h>
-#include <cuberelief/camera.h>
+#include <cuberelief/render/aov.h>
+#include <cuberelief/render/camera.h>
 #include "commands.h"
-#include <cuberelief/embree_backend.h>
-#include <cuberelief/error.h>
-#include <cuberelief/fileutil.h>
-#include <cuberelief/image_io.h>
-#include <cuberelief/mesh.h>
-#include <cuberelief/render_options.h>
+#include <cuberelief/reference/embree_backend.h>
+#include <cuberelief/util/error.h>
+#include <cuberelief/util/fileutil.h>
+#include <cuberelief/util/image_io.h>
+#include <cuberelief/mesh/mesh.h>
+#include "render_options.h"
 
 namespace cr::cmd {
 

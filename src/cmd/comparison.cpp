@@ -9,13 +9,13 @@
 
 #include <CLI/CLI.hpp>
 
-#include <cuberelief/aov.h>
-#include <cuberelief/cases.h>
-#include <cuberelief/ccr_format.h>
-#include <cuberelief/checksum.h>
-#include <cuberelief/compare.h>
-#include <cuberelief/error.h>
-#include <cuberelief/fileutil.h>
+#include <cuberelief/render/aov.h>
+#include <cuberelief/cells/cases.h>
+#include <cuberelief/representation/ccr_format.h>
+#include <cuberelief/util/checksum.h>
+#include <cuberelief/eval/compare.h>
+#include <cuberelief/util/error.h>
+#include <cuberelief/util/fileutil.h>
 
 #ifndef CUBERELIEF_SOURCE_DIR
 #define CUBERELIEF_SOURCE_DIR ""

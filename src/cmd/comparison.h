@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // The comparison run behind `compare`, `sweep` and `gate`: one mesh traced by Embree, one or more
 // representations of it traced by the relief backend on the same cameras, compared ray by ray
-// (src/cuberelief/compare.h). The report.json layout is documented in README ("report.json").
+// (src/cuberelief/eval/compare.h). The report.json layout is documented in README ("report.json").
 #pragma once
 #include <filesystem>
 #include <map>
@@ -12,18 +12,18 @@
 
 #include <nlohmann/json.hpp>
 
-#include <cuberelief/aov.h>
-#include <cuberelief/camera.h>
-#include <cuberelief/embree_backend.h>
-#include <cuberelief/embree_scene.h>
-#include <cuberelief/gl_context.h>
-#include <cuberelief/integrator.h>
-#include <cuberelief/mesh.h>
-#include <cuberelief/mesh_raster.h>
-#include <cuberelief/relief_cpu.h>
-#include <cuberelief/relief_gpu.h>
+#include <cuberelief/render/aov.h>
+#include <cuberelief/render/camera.h>
+#include <cuberelief/reference/embree_backend.h>
+#include <cuberelief/construction/embree_scene.h>
+#include <cuberelief/gl/gl_context.h>
+#include <cuberelief/render/integrator.h>
+#include <cuberelief/mesh/mesh.h>
+#include <cuberelief/gpu/mesh_raster.h>
+#include <cuberelief/search/relief_cpu.h>
+#include <cuberelief/gpu/relief_gpu.h>
 #include "relief_options.h"
-#include <cuberelief/representation.h>
+#include <cuberelief/representation/representation.h>
 
 namespace CLI {
 class App;
@@ -39,7 +39,7 @@ struct CompareSettings {
   ReliefSearchOptions search;
   bool relief_on_cpu = false;  // the CPU oracle instead of the GPU backend (no GL needed)
   PrimaryPath primary = kDefaultPrimaryPath;
-  bool mesh = false;           // --mode mesh: primary rays by the mesh raster (gpu/cuberelief/mesh_raster.h)
+  bool mesh = false;           // --mode mesh: primary rays by the mesh raster (gpu/cuberelief/gpu/mesh_raster.h)
   int mesh_lod = 0;            // its level of the distance maps
   bool write_images = true;    // EXRs, shaded images, heatmaps per view (needs an output folder)
   bool quiet = false;          // no per-view lines on stdout

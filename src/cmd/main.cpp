@@ -4,8 +4,8 @@
 #include <string>
 
 #include "commands.h"
-#include <cuberelief/error.h>
-#include <cuberelief/image_io.h>
+#include <cuberelief/util/error.h>
+#include <cuberelief/util/image_io.h>
 
 namespace {
 

@@ -3,7 +3,7 @@
 
 #include <CLI/CLI.hpp>
 
-#include <cuberelief/error.h>
+#include <cuberelief/util/error.h>
 
 namespace cr::cmd {
 

@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: MIT
-#include <cuberelief/render_options.h>
+#include "render_options.h"
 
 #include <CLI/CLI.hpp>
 
-#include <cuberelief/error.h>
+#include <cuberelief/util/error.h>
 
 namespace cr {
 

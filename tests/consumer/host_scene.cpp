@@ -21,13 +21,13 @@
 #include <embree3/rtcore.h>
 #include <glm/gtc/matrix_transform.hpp>
 
-#include <cuberelief/aov.h>
-#include <cuberelief/camera.h>
-#include <cuberelief/embree_scene.h>
-#include <cuberelief/error.h>
-#include <cuberelief/image_io.h>
-#include <cuberelief/integrator.h>
-#include <cuberelief/relief_geometry.h>
+#include <cuberelief/render/aov.h>
+#include <cuberelief/render/camera.h>
+#include <cuberelief/construction/embree_scene.h>
+#include <cuberelief/util/error.h>
+#include <cuberelief/util/image_io.h>
+#include <cuberelief/render/integrator.h>
+#include <cuberelief/reference/relief_geometry.h>
 
 namespace {
 

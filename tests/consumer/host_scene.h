@@ -4,8 +4,8 @@
 #pragma once
 #include <string>
 
-#include <cuberelief/mesh.h>
-#include <cuberelief/representation.h>
+#include <cuberelief/mesh/mesh.h>
+#include <cuberelief/representation/representation.h>
 
 // Renders a ground plane and two instances of `rep` (the representation of `mesh`) with shadows,
 // writes the image to `png_path`, and checks it against the same scene with the mesh's triangles

@@ -15,15 +15,15 @@
 #include <string>
 #include <vector>
 
-#include <cuberelief/camera.h>
-#include <cuberelief/construction.h>
-#include <cuberelief/embree_backend.h>
-#include <cuberelief/error.h>
-#include <cuberelief/gl_context.h>
-#include <cuberelief/procedural.h>
-#include <cuberelief/relief_cpu.h>
-#include <cuberelief/relief_cpu_env.h>
-#include <cuberelief/relief_gpu.h>
+#include <cuberelief/render/camera.h>
+#include <cuberelief/construction/construction.h>
+#include <cuberelief/reference/embree_backend.h>
+#include <cuberelief/util/error.h>
+#include <cuberelief/gl/gl_context.h>
+#include <cuberelief/mesh/procedural.h>
+#include <cuberelief/search/relief_cpu.h>
+#include <cuberelief/search/relief_cpu_env.h>
+#include <cuberelief/gpu/relief_gpu.h>
 
 #include "host_scene.h"
 

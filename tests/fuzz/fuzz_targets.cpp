@@ -10,13 +10,13 @@
 
 #include <unistd.h>
 
-#include <cuberelief/camera.h>
-#include <cuberelief/ccr_format.h>
-#include <cuberelief/checksum.h>
-#include <cuberelief/error.h>
-#include <cuberelief/gate.h>
-#include <cuberelief/mesh.h>
-#include <cuberelief/scene.h>
+#include <cuberelief/render/camera.h>
+#include <cuberelief/representation/ccr_format.h>
+#include <cuberelief/util/checksum.h>
+#include <cuberelief/util/error.h>
+#include <cuberelief/eval/gate.h>
+#include <cuberelief/mesh/mesh.h>
+#include <cuberelief/reference/scene.h>
 
 namespace cr::fuzz {
 

@@ -1,8 +1,9 @@
 # SPDX-License-Identifier: MIT
 # Tests that need a GL context (Mesa llvmpipe is enough), in their own binary; every test name
 # ends in GLTest so `ctest -R GL` runs them and `ctest -E GL` leaves them out.
-file(GLOB GL_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*GLTest.cpp)
-add_executable(cuberelief_gl_tests ${GL_TESTS})
+add_executable(cuberelief_gl_tests CompareCliGLTest.cpp ComputeGLTest.cpp ContextGLTest.cpp
+  GpuSamplerGLTest.cpp MeshRasterGLTest.cpp OctahedralGLTest.cpp ProbeGLTest.cpp ProgramGLTest.cpp
+  ProjectionGLTest.cpp ReliefGLTest.cpp RenderCliGLTest.cpp SyncGLTest.cpp TextureGLTest.cpp)
 # The relief tests build representations of procedural meshes (construction samples the maps
 # with Embree, whose header embree_scene.h includes), compare with the Embree reference, and
 # share tests/'s synthetic representation and helpers; RenderCliGLTest runs the cuberelief binary.

@@ -11,9 +11,9 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include <cuberelief/error.h>
-#include <cuberelief/mesh.h>
-#include <cuberelief/procedural.h>
+#include <cuberelief/util/error.h>
+#include <cuberelief/mesh/mesh.h>
+#include <cuberelief/mesh/procedural.h>
 #include "test_util.h"
 
 namespace cr {

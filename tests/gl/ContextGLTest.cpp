@@ -6,8 +6,8 @@
 
 #include <gtest/gtest.h>
 
-#include <cuberelief/gl_context.h>
-#include <cuberelief/gl_smoke.h>
+#include <cuberelief/gl/gl_context.h>
+#include <cuberelief/gl/gl_smoke.h>
 #include "gl_test_support.h"
 
 namespace cr {

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// The GPU sampler (gpu/cuberelief/gpu_sampler.h) against the CPU sampler (sampling.h), texel by texel on the
+// The GPU sampler (gpu/cuberelief/gpu/gpu_sampler.h) against the CPU sampler (sampling.h), texel by texel on the
 // same grids: distance codes, empty texels, normals and colors; the overlap counts behind
 // --grid auto; the layout shared with the shaders; and `cuberelief build --sampler gpu`.
 //
@@ -18,14 +18,14 @@
 
 #include <gtest/gtest.h>
 
-#include <cuberelief/ccr_format.h>
-#include <cuberelief/construction.h>
-#include <cuberelief/embree_scene.h>
+#include <cuberelief/representation/ccr_format.h>
+#include <cuberelief/construction/construction.h>
+#include <cuberelief/construction/embree_scene.h>
 #include "gl_test_support.h"
-#include <cuberelief/gpu_sampler.h>
-#include <cuberelief/gpu_sampler_layout.h>
-#include <cuberelief/octahedral.h>
-#include <cuberelief/procedural.h>
+#include <cuberelief/gpu/gpu_sampler.h>
+#include <cuberelief/gpu/gpu_sampler_layout.h>
+#include <cuberelief/cells/octahedral.h>
+#include <cuberelief/mesh/procedural.h>
 #include "test_util.h"
 
 namespace cr {

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// The mesh raster (gpu/cuberelief/mesh_raster.h, `render --mode mesh`): the geometry-image triangles of a
+// The mesh raster (gpu/cuberelief/gpu/mesh_raster.h, `render --mode mesh`): the geometry-image triangles of a
 // sphere's maps against the analytic sphere and the ray-cast search, the CPU reconstruction's
 // triangles, the levels' triangle counts, and the CLI's files and errors.
 #include <gtest/gtest.h>
@@ -10,15 +10,15 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
-#include <cuberelief/aov.h>
-#include <cuberelief/construction.h>
-#include <cuberelief/distance_lod.h>
-#include <cuberelief/embree_scene.h>
+#include <cuberelief/render/aov.h>
+#include <cuberelief/construction/construction.h>
+#include <cuberelief/lod/distance_lod.h>
+#include <cuberelief/construction/embree_scene.h>
 #include "gl_test_support.h"
-#include <cuberelief/mesh_raster.h>
-#include <cuberelief/procedural.h>
-#include <cuberelief/reconstruct.h>
-#include <cuberelief/relief_gpu.h>
+#include <cuberelief/gpu/mesh_raster.h>
+#include <cuberelief/mesh/procedural.h>
+#include <cuberelief/lod/reconstruct.h>
+#include <cuberelief/gpu/relief_gpu.h>
 #include "sphere_model.h"
 #include "test_util.h"
 
@@ -96,7 +96,7 @@ TEST_F(MeshRasterGLTest, SphereAgreesWithTheAnalyticSphereAndTheRayCast) {
   }
 }
 
-// With or without the border groups, the vertex shader makes the triangles of src/cuberelief/reconstruct.h
+// With or without the border groups, the vertex shader makes the triangles of src/cuberelief/lod/reconstruct.h
 // with the same option: the same rules, so the same count, but for a jump test or a diagonal
 // decided by float rounding on the other side (GLSL's own dot and cross): 0.1%.
 TEST_F(MeshRasterGLTest, DrawsTheCpuReconstructionsTriangles) {

@@ -11,7 +11,7 @@
 
 #include <gtest/gtest.h>
 
-#include <cuberelief/error.h>
+#include <cuberelief/util/error.h>
 
 namespace cr {
 namespace {

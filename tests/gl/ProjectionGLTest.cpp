@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// shaders/projection.glsl compiled twice, as C++ (src/cuberelief/projection.h) and as GLSL in a compute
+// shaders/projection.glsl compiled twice, as C++ (src/cuberelief/cells/projection.h) and as GLSL in a compute
 // shader (projection.glsl + projection_check.comp), must give the same projections: proof that the
 // shared text really compiles on the GPU and that the CPU oracle describes what the GPU computes.
 #include <iomanip>
@@ -8,11 +8,11 @@
 
 #include <gtest/gtest.h>
 
-#include <cuberelief/cases.h>
-#include <cuberelief/gl_program.h>
+#include <cuberelief/cells/cases.h>
+#include <cuberelief/gl/gl_program.h>
 #include "gl_test_support.h"
-#include <cuberelief/gl_util.h>
-#include <cuberelief/projection.h>
+#include <cuberelief/gl/gl_util.h>
+#include <cuberelief/cells/projection.h>
 
 namespace cr {
 namespace {

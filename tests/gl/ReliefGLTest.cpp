@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// The relief backend on the GPU (gpu/cuberelief/relief_gpu.h) against the CPU oracle (relief_cpu.h), which
+// The relief backend on the GPU (gpu/cuberelief/gpu/relief_gpu.h) against the CPU oracle (relief_cpu.h), which
 // runs the same relief_trace.glsl, and against analytic spheres; the fragment path against the
 // compute path. The CPU versions of the analytic tests are in tests/relief_cpu_test.cpp.
 #include <algorithm>
@@ -13,13 +13,13 @@
 
 #include <gtest/gtest.h>
 
-#include <cuberelief/construction.h>
-#include <cuberelief/embree_scene.h>
+#include <cuberelief/construction/construction.h>
+#include <cuberelief/construction/embree_scene.h>
 #include "gl_test_support.h"
-#include <cuberelief/procedural.h>
-#include <cuberelief/relief_cpu.h>
-#include <cuberelief/relief_gpu.h>
-#include <cuberelief/relief_gpu_layout.h>
+#include <cuberelief/mesh/procedural.h>
+#include <cuberelief/search/relief_cpu.h>
+#include <cuberelief/gpu/relief_gpu.h>
+#include <cuberelief/gpu/relief_gpu_layout.h>
 #include "sphere_model.h"
 #include "synthetic_representation.h"
 

@@ -8,10 +8,10 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include <cuberelief/aov.h>
-#include <cuberelief/error.h>
-#include <cuberelief/mesh.h>
-#include <cuberelief/procedural.h>
+#include <cuberelief/render/aov.h>
+#include <cuberelief/util/error.h>
+#include <cuberelief/mesh/mesh.h>
+#include <cuberelief/mesh/procedural.h>
 #include "test_util.h"
 
 namespace cr {

@@ -10,10 +10,10 @@
 
 #include <gtest/gtest.h>
 
-#include <cuberelief/gl_program.h>
-#include <cuberelief/gl_smoke.h>
+#include <cuberelief/gl/gl_program.h>
+#include <cuberelief/gl/gl_smoke.h>
 #include "gl_test_support.h"
-#include <cuberelief/gl_util.h>
+#include <cuberelief/gl/gl_util.h>
 
 namespace cr {
 namespace {

@@ -70,7 +70,7 @@ CLASS_HITS = {"0": 0.30, "1": 0.25, "2a": 0.15, "2b": 0.08, "3a": 0.07, "3b": 0.
               "4b": 0.02, "5": 0.02, "6": 0.012, "W": 0.006, "B": 0.002}
 CLASS_BAD = {"0": 0.06, "1": 0.08, "2a": 0.10, "2b": 0.09, "3a": 0.10, "3b": 0.10, "4a": 0.10,
              "4b": 0.08, "5": 0.09, "6": 0.12, "W": 0.06, "B": 0.02}
-BAD_POSITION_ERROR = 0.01  # src/cuberelief/compare.h kBadPositionError
+BAD_POSITION_ERROR = 0.01  # src/cuberelief/eval/compare.h kBadPositionError
 
 
 def cell_classes(rng, hits, bad):
@@ -157,7 +157,7 @@ def heatmap_image(rng, error_scale):
     return image
 
 
-CELL_RECORD_BYTES = 64  # kCcrCellRecordBytes in src/cuberelief/ccr_format.h
+CELL_RECORD_BYTES = 64  # kCcrCellRecordBytes in src/cuberelief/representation/ccr_format.h
 
 
 def model_keys(grid_n, texture_size, g_cells, *, max_layers):

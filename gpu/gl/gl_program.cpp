@@ -1,0 +1,285 @@
+// SPDX-License-Identifier: MIT
+#include <cuberelief/gl/gl_program.h>
+
+#include <cctype>
+#include <cstdio>
+#include <utility>
+
+#include <glm/gtc/type_ptr.hpp>
+
+#include <cuberelief/util/error.h>
+
+namespace cr {
+
+namespace {
+
+const char* stageName(GLenum type) {
+  switch (type) {
+    case GL_COMPUTE_SHADER: return "compute";
+    case GL_VERTEX_SHADER: return "vertex";
+    case GL_FRAGMENT_SHADER: return "fragment";
+    case GL_GEOMETRY_SHADER: return "geometry";
+    case GL_TESS_CONTROL_SHADER: return "tessellation control";
+    case GL_TESS_EVALUATION_SHADER: return "tessellation evaluation";
+    default: return "unknown-stage";
+  }
+}
+
+bool isIdentifier(std::string_view s) {
+  if (s.empty() || std::isdigit(static_cast<unsigned char>(s[0]))) return false;
+  for (char c : s)
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '_') return false;
+  return true;
+}
+
+std::string joinNames(const std::vector<ShaderFile>& files) {
+  std::string s;
+  for (const ShaderFile& f : files) s += (s.empty() ? "" : " + ") + f.name;
+  return s;
+}
+
+std::string trimmed(std::string s) {
+  while (!s.empty() && (std::isspace(static_cast<unsigned char>(s.back())) || s.back() == '\0'))
+    s.pop_back();
+  return s;
+}
+
+std::string shaderInfoLog(GLuint shader) {
+  GLint length = 0;
+  glGetShaderiv(shader, GL_INFO_LOG_LENGTH, &length);
+  std::string log(static_cast<std::size_t>(length > 0 ? length : 0), '\0');
+  if (length > 0) glGetShaderInfoLog(shader, length, nullptr, log.data());
+  return trimmed(std::move(log));
+}
+
+std::string programInfoLog(GLuint program) {
+  GLint length = 0;
+  glGetProgramiv(program, GL_INFO_LOG_LENGTH, &length);
+  std::string log(static_cast<std::size_t>(length > 0 ? length : 0), '\0');
+  if (length > 0) glGetProgramInfoLog(program, length, nullptr, log.data());
+  return trimmed(std::move(log));
+}
+
+// Reads a decimal number at s[pos...]; returns the position after it, or npos when there is none.
+std::size_t readNumber(std::string_view s, std::size_t pos, std::size_t& value) {
+  std::size_t end = pos;
+  value = 0;
+  while (end < s.size() && std::isdigit(static_cast<unsigned char>(s[end])) && end - pos < 9)
+    value = value * 10 + static_cast<std::size_t>(s[end++] - '0');
+  return end == pos ? std::string_view::npos : end;
+}
+
+std::string rewriteLogLine(std::string_view line, const std::vector<std::string>& names) {
+  // An optional "ERROR: " / "WARNING: " (AMD, Intel on Windows, GLSL ES compilers).
+  std::size_t pos = 0;
+  for (std::string_view prefix : {"ERROR: ", "WARNING: ", "error: ", "warning: "})
+    if (line.substr(0, prefix.size()) == prefix) {
+      pos = prefix.size();
+      break;
+    }
+  std::size_t source = 0;
+  std::size_t end = readNumber(line, pos, source);
+  if (end == std::string_view::npos || end >= line.size()) return std::string(line);
+  // Mesa, AMD: "<source>:<line>"; NVIDIA: "<source>(<line>)".
+  char separator = line[end];
+  std::size_t lineNumber = 0;
+  std::size_t lineEnd = std::string_view::npos;
+  if (separator == ':' || separator == '(') lineEnd = readNumber(line, end + 1, lineNumber);
+  if (lineEnd == std::string_view::npos) return std::string(line);
+  // The line number says which file (see kShaderLineStride); the source number is the fallback
+  // for sources composed elsewhere with plain "#line 1 <n>".
+  std::size_t file = source;
+  if (lineNumber > kShaderLineStride) {
+    file = (lineNumber - 1) / kShaderLineStride;
+    lineNumber -= file * kShaderLineStride;
+  }
+  if (file >= names.size()) return std::string(line);
+  return std::string(line.substr(0, pos)) + names[file] + separator + std::to_string(lineNumber) +
+         std::string(line.substr(lineEnd));
+}
+
+}  // namespace
+
+ShaderFile embeddedShaderFile(std::string_view name) {
+  return ShaderFile{std::string(name), std::string(shaderSource(name))};
+}
+
+ComposedShader composeShader(const std::vector<ShaderFile>& files,
+                             const std::vector<ShaderDefine>& defines) {
+  ComposedShader c;
+  c.sourceNames.push_back("<prelude>");
+  c.source = std::string(kGlslVersionLine) + "\n";
+  for (const ShaderDefine& d : defines) {
+    if (!isIdentifier(d.name))
+      throw Error(ExitCode::Failure, "Shader define '" + d.name + "' is not a GLSL identifier.");
+    if (d.value.find('\n') != std::string::npos)
+      throw Error(ExitCode::Failure, "Shader define '" + d.name + "' has a newline in its value.");
+    c.source += "#define " + d.name + (d.value.empty() ? "" : " " + d.value) + "\n";
+  }
+  for (const ShaderFile& f : files) {
+    // GLSL 4.50 (section 3.3): after "#line L S" the next line is line L of source string S.
+    // The file's number is in L too (kShaderLineStride), not only in S.
+    std::size_t n = c.sourceNames.size();
+    c.source +=
+        "#line " + std::to_string(n * kShaderLineStride + 1) + " " + std::to_string(n) + "\n";
+    c.sourceNames.push_back(f.name);
+    c.source += f.text;
+    if (f.text.empty() || f.text.back() != '\n') c.source += "\n";
+  }
+  return c;
+}
+
+std::string rewriteInfoLog(std::string_view log, const std::vector<std::string>& sourceNames) {
+  std::string out;
+  while (!log.empty()) {
+    std::size_t nl = log.find('\n');
+    std::string_view line = log.substr(0, nl);
+    out += rewriteLogLine(line, sourceNames);
+    if (nl == std::string_view::npos) break;
+    out += '\n';
+    log.remove_prefix(nl + 1);
+  }
+  return trimmed(std::move(out));
+}
+
+GlProgram::GlProgram(GlProgram&& other) noexcept
+    : id_(std::exchange(other.id_, 0)),
+      label_(std::move(other.label_)),
+      buildLog_(std::move(other.buildLog_)) {}
+
+GlProgram& GlProgram::operator=(GlProgram&& other) noexcept {
+  if (this != &other) {
+    if (id_ != 0) glDeleteProgram(id_);
+    id_ = std::exchange(other.id_, 0);
+    label_ = std::move(other.label_);
+    buildLog_ = std::move(other.buildLog_);
+  }
+  return *this;
+}
+
+GlProgram::~GlProgram() {
+  if (id_ != 0) glDeleteProgram(id_);
+}
+
+void GlProgram::setUniform(const char* name, int v) const {
+  glProgramUniform1i(id_, uniformLocation(name), v);
+}
+void GlProgram::setUniform(const char* name, unsigned v) const {
+  glProgramUniform1ui(id_, uniformLocation(name), v);
+}
+void GlProgram::setUniform(const char* name, float v) const {
+  glProgramUniform1f(id_, uniformLocation(name), v);
+}
+void GlProgram::setUniform(const char* name, const glm::vec2& v) const {
+  glProgramUniform2fv(id_, uniformLocation(name), 1, glm::value_ptr(v));
+}
+void GlProgram::setUniform(const char* name, const glm::vec3& v) const {
+  glProgramUniform3fv(id_, uniformLocation(name), 1, glm::value_ptr(v));
+}
+void GlProgram::setUniform(const char* name, const glm::vec4& v) const {
+  glProgramUniform4fv(id_, uniformLocation(name), 1, glm::value_ptr(v));
+}
+void GlProgram::setUniform(const char* name, const glm::ivec2& v) const {
+  glProgramUniform2iv(id_, uniformLocation(name), 1, glm::value_ptr(v));
+}
+void GlProgram::setUniform(const char* name, const glm::ivec3& v) const {
+  glProgramUniform3iv(id_, uniformLocation(name), 1, glm::value_ptr(v));
+}
+void GlProgram::setUniform(const char* name, const glm::uvec3& v) const {
+  glProgramUniform3uiv(id_, uniformLocation(name), 1, glm::value_ptr(v));
+}
+void GlProgram::setUniform(const char* name, const glm::mat4& v) const {
+  glProgramUniformMatrix4fv(id_, uniformLocation(name), 1, GL_FALSE, glm::value_ptr(v));
+}
+
+glm::uvec3 GlProgram::computeLocalSize() const {
+  GLint size[3] = {0, 0, 0};
+  glGetProgramiv(id_, GL_COMPUTE_WORK_GROUP_SIZE, size);
+  return glm::uvec3(size[0], size[1], size[2]);
+}
+
+GlProgram buildProgram(const std::string& label, const std::vector<ShaderStage>& stages,
+                       const std::vector<ShaderDefine>& defines) {
+  GlProgram program;
+  program.label_ = label;
+  std::vector<GLuint> shaders;
+  auto deleteShaders = [&]() {
+    for (GLuint s : shaders) glDeleteShader(s);
+    shaders.clear();
+  };
+  for (const ShaderStage& stage : stages) {
+    ComposedShader composed = composeShader(stage.files, defines);
+    GLuint shader = glCreateShader(stage.type);
+    if (shader == 0) {
+      deleteShaders();
+      throw Error(ExitCode::Failure, "Cannot create a " + std::string(stageName(stage.type)) +
+                                         " shader for program '" + label + "'.");
+    }
+    shaders.push_back(shader);
+    const char* text = composed.source.c_str();
+    glShaderSource(shader, 1, &text, nullptr);
+    glCompileShader(shader);
+    GLint ok = GL_FALSE;
+    glGetShaderiv(shader, GL_COMPILE_STATUS, &ok);
+    std::string log = rewriteInfoLog(shaderInfoLog(shader), composed.sourceNames);
+    std::string what = std::string(stageName(stage.type)) + " shader of program '" + label + "' (" +
+                       joinNames(stage.files) + ")";
+    if (ok != GL_TRUE) {
+      deleteShaders();
+      throw Error(ExitCode::Failure, "Cannot compile the " + what + ":\n" +
+                                         (log.empty() ? "(the driver gave no log)" : log));
+    }
+    if (!log.empty()) {
+      // Pitfall 11: logs are always shown; a warning today is often tomorrow's error elsewhere.
+      std::fprintf(stderr, "cuberelief: warnings compiling the %s:\n%s\n", what.c_str(),
+                   log.c_str());
+      program.buildLog_ += log + "\n";
+    }
+  }
+  GLuint id = glCreateProgram();
+  for (GLuint s : shaders) glAttachShader(id, s);
+  glLinkProgram(id);
+  for (GLuint s : shaders) glDetachShader(id, s);
+  deleteShaders();
+  GLint ok = GL_FALSE;
+  glGetProgramiv(id, GL_LINK_STATUS, &ok);
+  std::string log = programInfoLog(id);
+  if (ok != GL_TRUE) {
+    glDeleteProgram(id);
+    throw Error(ExitCode::Failure, "Cannot link program '" + label + "':\n" +
+                                       (log.empty() ? "(the driver gave no log)" : log));
+  }
+  if (!log.empty()) {
+    std::fprintf(stderr, "cuberelief: warnings linking program '%s':\n%s\n", label.c_str(),
+                 log.c_str());
+    program.buildLog_ += log + "\n";
+  }
+  program.id_ = id;
+  // Names the program in debug messages and in tools such as apitrace / RenderDoc.
+  glObjectLabel(GL_PROGRAM, id, static_cast<GLsizei>(label.size()), label.data());
+  return program;
+}
+
+GlProgram buildEmbeddedProgram(const std::string& label, const std::vector<EmbeddedStage>& stages,
+                               const std::vector<ShaderDefine>& defines) {
+  std::vector<ShaderStage> composed;
+  for (const EmbeddedStage& e : stages) {
+    ShaderStage stage{e.type, {}};
+    for (const std::string& name : e.files) stage.files.push_back(embeddedShaderFile(name));
+    composed.push_back(std::move(stage));
+  }
+  return buildProgram(label, composed, defines);
+}
+
+GlProgram buildComputeProgram(const std::vector<std::string>& embeddedFiles,
+                              const std::vector<ShaderDefine>& defines) {
+  ShaderStage stage{GL_COMPUTE_SHADER, {}};
+  std::string label;
+  for (const std::string& name : embeddedFiles) {
+    stage.files.push_back(embeddedShaderFile(name));
+    label += (label.empty() ? "" : "+") + name;
+  }
+  return buildProgram(label, {stage}, defines);
+}
+
+}  // namespace cr

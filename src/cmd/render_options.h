@@ -1,0 +1,27 @@
+// SPDX-License-Identifier: MIT
+// The camera and integrator options every rendering command shares (trace-ref, render, compare).
+#pragma once
+#include <string>
+
+#include <cuberelief/util/bounds.h>
+#include <cuberelief/render/camera.h>
+
+namespace CLI {
+class App;
+}
+
+namespace cr {
+
+struct RenderOptions {
+  int view = 0;             // standard view index (camera.h)
+  std::string camera_file;  // a JSON camera, overrides view and size
+  std::string size = "512x512";
+  float ior = 1.5f;
+};
+
+// Adds --view, --camera, --size and --ior to a subcommand.
+void addRenderOptions(CLI::App& sub, RenderOptions& options);
+// The camera the options name, framing `bounds` for a standard view.
+Camera resolveCamera(const RenderOptions& options, const Bounds3& bounds);
+
+}  // namespace cr

@@ -1,0 +1,576 @@
+// SPDX-License-Identifier: MIT
+#include <cuberelief/representation/ccr_format.h>
+
+#include <algorithm>
+#include <bit>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <memory>
+#include <stdexcept>
+#include <vector>
+
+#include <cuberelief/cells/cases.h>
+#include <cuberelief/cells/cells.h>
+#include <cuberelief/util/checksum.h>
+#include <cuberelief/util/error.h>
+#include <cuberelief/util/fileutil.h>
+
+namespace cr {
+
+namespace {
+
+constexpr int kProjectionKindCount = 4;  // kProjectionPerspective .. kProjectionParallel
+constexpr uint32_t kRotationCount = 24;
+constexpr size_t kCcrMaxHeaderBytes =
+    kCcrHeaderFixedBytes + 4 * size_t(kCcrMaxStringBytes) + kCcrMaxTrials * kCcrTrialRecordBytes;
+
+// Appends fields in little-endian order, whatever the host's.
+class ByteWriter {
+ public:
+  explicit ByteWriter(std::string& out) : out_(out) {}
+  void u8(uint8_t v) { out_.push_back(char(v)); }
+  void u16(uint16_t v) {
+    for (int b = 0; b < 2; ++b) out_.push_back(char((v >> (8 * b)) & 0xffu));
+  }
+  void u32(uint32_t v) {
+    for (int b = 0; b < 4; ++b) out_.push_back(char((v >> (8 * b)) & 0xffu));
+  }
+  void u64(uint64_t v) {
+    for (int b = 0; b < 8; ++b) out_.push_back(char((v >> (8 * b)) & 0xffu));
+  }
+  void i32(int32_t v) { u32(std::bit_cast<uint32_t>(v)); }
+  void f32(float v) { u32(std::bit_cast<uint32_t>(v)); }
+  void vec3(const glm::vec3& v) {
+    for (int k = 0; k < 3; ++k) f32(v[k]);
+  }
+  void str(const std::string& s) {
+    u32(uint32_t(s.size()));
+    out_ += s;
+  }
+
+ private:
+  std::string& out_;
+};
+
+// Reads fields in little-endian order from a range whose size the caller has checked; running
+// past the end is still caught (as a malformed header) rather than trusted.
+class ByteReader {
+ public:
+  ByteReader(std::string_view bytes, size_t pos, const std::string& name)
+      : bytes_(bytes), pos_(pos), name_(name) {}
+  size_t pos() const { return pos_; }
+  uint8_t u8() { return uint8_t(take(1)[0]); }
+  uint16_t u16() { return uint16_t(le(take(2), 2)); }
+  uint32_t u32() { return uint32_t(le(take(4), 4)); }
+  uint64_t u64() { return le(take(8), 8); }
+  int32_t i32() { return std::bit_cast<int32_t>(u32()); }
+  float f32() { return std::bit_cast<float>(u32()); }
+  glm::vec3 vec3() {
+    glm::vec3 v;
+    for (int k = 0; k < 3; ++k) v[k] = f32();
+    return v;
+  }
+  std::string str(const char* what) {
+    const uint32_t n = u32();
+    if (n > kCcrMaxStringBytes)
+      throw Error(ExitCode::BadInput, name_ + ": implausible " + what + " length " + std::to_string(n) +
+                                          " bytes (limit " + std::to_string(kCcrMaxStringBytes) +
+                                          "): the file is corrupt");
+    const char* p = take(n);
+    return std::string(p, n);
+  }
+
+ private:
+  const char* take(size_t n) {
+    if (n > bytes_.size() - pos_)
+      throw Error(ExitCode::BadInput, name_ +
+                                          ": malformed header: a field runs past the header's end at byte " +
+                                          std::to_string(bytes_.size()) + ": the file is corrupt");
+    const char* p = bytes_.data() + pos_;
+    pos_ += n;
+    return p;
+  }
+  static uint64_t le(const char* p, int n) {
+    uint64_t v = 0;
+    for (int b = 0; b < n; ++b) v |= uint64_t(static_cast<unsigned char>(p[b])) << (8 * b);
+    return v;
+  }
+  std::string_view bytes_;
+  size_t pos_;
+  const std::string& name_;
+};
+
+uint32_t readU32At(std::string_view bytes, size_t offset) {
+  uint32_t v = 0;
+  for (int b = 0; b < 4; ++b) v |= uint32_t(static_cast<unsigned char>(bytes[offset + size_t(b)])) << (8 * b);
+  return v;
+}
+
+bool finite(const glm::vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+
+std::string hex32(uint32_t v) {
+  char text[11];
+  std::snprintf(text, sizeof text, "0x%08x", v);
+  return text;
+}
+
+// The counts that fix every size in the file. 64-bit arithmetic cannot overflow with the limits
+// checked first: at most 2^32 layers of 4096^2 texels of 10 bytes is under 2^60.
+struct Counts {
+  uint32_t grid_n, texture_size, cells, layers, black, extra;
+  uint64_t texels() const { return uint64_t(layers) * texture_size * texture_size; }
+  uint64_t storedTexels() const { return uint64_t(layers + uint64_t(extra)) * texture_size * texture_size; }
+  uint64_t payloadBytes() const {
+    return uint64_t(cells) * kCcrCellRecordBytes + uint64_t(black) * kCcrBlackCellBytes +
+           uint64_t(layers) * kCcrFaceLayersBytes + storedTexels() * kCcrCrossingTexelBytes +
+           texels() * kCcrColorTexelBytes;
+  }
+  std::string describe() const {
+    const std::string t = std::to_string(texture_size);
+    return std::to_string(cells) + " G cells, " + std::to_string(black) + " B cells, " +
+           std::to_string(layers) + " layers and " + std::to_string(extra) +
+           " extra crossing layers of " + t + "x" + t + " texels";
+  }
+};
+
+// A count beyond the format's limits: checked before the file size, so a corrupt count is named as
+// such and never becomes an allocation.
+std::string implausibleCount(const Counts& c) {
+  if (c.grid_n == 0 || c.grid_n > uint32_t(kMaxGridSize))
+    return "grid size N = " + std::to_string(c.grid_n) + " (valid: 1.." + std::to_string(kMaxGridSize) + ")";
+  if (c.texture_size == 0 || c.texture_size > kCcrMaxTextureSize)
+    return "texture size T = " + std::to_string(c.texture_size) + " (valid: 1.." +
+           std::to_string(kCcrMaxTextureSize) + ")";
+  const uint64_t n = c.grid_n;
+  if (c.cells > n * n * n)
+    return std::to_string(c.cells) + " G cells in a grid of N^3 = " + std::to_string(n * n * n);
+  if (uint64_t(c.black) > n * n * n - c.cells)
+    return std::to_string(c.black) + " B cells beside " + std::to_string(c.cells) +
+           " G cells in a grid of N^3 = " + std::to_string(n * n * n);
+  // Every G cell has at most six domain faces, one layer each (representation.h).
+  if (uint64_t(c.layers) > uint64_t(c.cells) * 6)
+    return std::to_string(c.layers) + " layers for " + std::to_string(c.cells) + " G cells (at most 6 each)";
+  if (uint64_t(c.extra) > uint64_t(c.layers) * (kMaxCrossingLayers - 1))
+    return std::to_string(c.extra) + " extra crossing layers for " + std::to_string(c.layers) +
+           " faces (at most " + std::to_string(kMaxCrossingLayers - 1) + " each)";
+  return "";
+}
+
+void writeError(ByteWriter& w, const MeasuredError& e) {
+  w.u64(e.rays);
+  w.u64(e.hit_rays);
+  w.u64(e.relief_only);
+  w.u64(e.reference_only);
+  w.f32(e.p50);
+  w.f32(e.p90);
+  w.f32(e.p99);
+  w.f32(e.max);
+}
+
+MeasuredError readError(ByteReader& r) {
+  MeasuredError e;
+  e.rays = r.u64();
+  e.hit_rays = r.u64();
+  e.relief_only = r.u64();
+  e.reference_only = r.u64();
+  e.p50 = r.f32();
+  e.p90 = r.f32();
+  e.p99 = r.f32();
+  e.max = r.f32();
+  return e;
+}
+
+void writeTrial(ByteWriter& w, const GridTrialRecord& t) {
+  w.i32(t.n);
+  w.u32(uint32_t(t.surface));
+  w.i32(t.rules_tried);
+  w.u32(t.grey_cells);
+  w.u32(t.interior_grey_cells);
+  w.u32(t.domain_faces);
+  w.u64(t.map_bytes);
+  w.u64(t.truncated_lines);
+  w.f32(t.overlap_ratio);
+  writeError(w, t.error);
+  w.u32(t.has_other_rule ? 1u : 0u);
+  writeError(w, t.other_rule_error);
+}
+
+GridTrialRecord readTrial(ByteReader& r) {
+  GridTrialRecord t;
+  t.n = r.i32();
+  t.surface = SurfaceRule(r.u32());
+  t.rules_tried = r.i32();
+  t.grey_cells = r.u32();
+  t.interior_grey_cells = r.u32();
+  t.domain_faces = r.u32();
+  t.map_bytes = r.u64();
+  t.truncated_lines = r.u64();
+  t.overlap_ratio = r.f32();
+  t.error = readError(r);
+  const uint32_t other = r.u32();
+  t.has_other_rule = other != 0;
+  t.other_rule_error = readError(r);
+  return t;
+}
+
+std::string errorProblem(const MeasuredError& e) {
+  if (e.hit_rays > e.rays || e.relief_only + e.reference_only > e.hit_rays)
+    return "ray counts inconsistent (" + std::to_string(e.rays) + " rays, " +
+           std::to_string(e.hit_rays) + " hitting, " + std::to_string(e.relief_only) + " + " +
+           std::to_string(e.reference_only) + " disagreeing)";
+  for (float v : {e.p50, e.p90, e.p99, e.max})
+    if (!std::isfinite(v) || v < 0.0f) return "an error percentile is negative or not finite";
+  if (!(e.p50 <= e.p90 && e.p90 <= e.p99 && e.p99 <= e.max)) return "error percentiles out of order";
+  return "";
+}
+
+}  // namespace
+
+std::string findRepresentationProblem(const Representation& rep) {
+  if (rep.grid_n < 1 || rep.grid_n > kMaxGridSize)
+    return "grid size N = " + std::to_string(rep.grid_n) + " outside 1.." + std::to_string(kMaxGridSize);
+  if (rep.texture_size < 1 || uint32_t(rep.texture_size) > kCcrMaxTextureSize)
+    return "texture size T = " + std::to_string(rep.texture_size) + " outside 1.." +
+           std::to_string(kCcrMaxTextureSize);
+  if (!finite(rep.grid_lo) || !std::isfinite(rep.cell_size) || !(rep.cell_size > 0.0f))
+    return "grid corner or cell size is not finite and positive";
+  if (rep.surface != SurfaceRule::Solid && rep.surface != SurfaceRule::TwoSided)
+    return "surface rule " + std::to_string(int(rep.surface)) + " is neither solid (1) nor two-sided (2)";
+  if (rep.source_name.size() > kCcrMaxStringBytes || rep.options.cop.size() > kCcrMaxStringBytes ||
+      rep.grid_reason.size() > kCcrMaxStringBytes || rep.surface_reason.size() > kCcrMaxStringBytes)
+    return "source name, cop option or a reason longer than " + std::to_string(kCcrMaxStringBytes) + " bytes";
+  if (!rep.source_bounds.empty() &&
+      (!finite(rep.source_bounds.lo) || !finite(rep.source_bounds.hi) ||
+       glm::any(glm::greaterThan(rep.source_bounds.lo, rep.source_bounds.hi))))
+    return "source bounds are neither empty nor a finite box";
+  if (rep.grid_trials.size() > kCcrMaxTrials)
+    return std::to_string(rep.grid_trials.size()) + " grid trials (at most " +
+           std::to_string(kCcrMaxTrials) + ")";
+  for (size_t i = 0; i < rep.grid_trials.size(); ++i) {
+    const GridTrialRecord& t = rep.grid_trials[i];
+    const std::string at = "grid trial #" + std::to_string(i) + ": ";
+    if (t.n < 1 || t.n > kMaxGridSize) return at + "grid size " + std::to_string(t.n) + " out of range";
+    if (t.surface != SurfaceRule::Solid && t.surface != SurfaceRule::TwoSided)
+      return at + "surface rule " + std::to_string(int(t.surface)) + " is neither solid nor two-sided";
+    if (t.rules_tried < 1 || t.rules_tried > 2 || t.has_other_rule != (t.rules_tried == 2))
+      return at + std::to_string(t.rules_tried) + " rules tried, " +
+             (t.has_other_rule ? "with" : "without") + " the other rule's error";
+    if (!std::isfinite(t.overlap_ratio) || t.overlap_ratio < 0.0f || t.overlap_ratio > 1.0f)
+      return at + "overlap ratio outside [0, 1]";
+    std::string e = errorProblem(t.error);
+    if (e.empty() && t.has_other_rule) e = errorProblem(t.other_rule_error);
+    if (!e.empty()) return at + e;
+  }
+  const uint64_t texels = uint64_t(rep.layer_count) * rep.texelsPerLayer();
+  const uint64_t stored = uint64_t(rep.distanceLayerCount()) * rep.texelsPerLayer();
+  if (rep.distance.size() != stored || rep.normal.size() != stored || rep.color.size() != texels)
+    return "map sizes (" + std::to_string(rep.distance.size()) + ", " + std::to_string(rep.normal.size()) +
+           ", " + std::to_string(rep.color.size()) + ") differ from (layer_count + extra_layers) * T^2 = " +
+           std::to_string(stored) + " and layer_count * T^2 = " + std::to_string(texels);
+  // Each face's crossing layers: 1..kMaxCrossingLayers, its extra ones packed in face order.
+  if (rep.face_layers.size() != rep.layer_count)
+    return std::to_string(rep.face_layers.size()) + " face layer words for " +
+           std::to_string(rep.layer_count) + " layers";
+  uint64_t extra = 0;
+  for (uint32_t l = 0; l < rep.layer_count; ++l) {
+    const uint32_t k = rep.crossingLayers(l);
+    if (k < 1 || k > uint32_t(kMaxCrossingLayers))
+      return "layer " + std::to_string(l) + ": " + std::to_string(k) + " crossing layers (valid: 1.." +
+             std::to_string(kMaxCrossingLayers) + ")";
+    if (rep.extraFirst(l) != extra)
+      return "layer " + std::to_string(l) + ": extra layers start at " +
+             std::to_string(rep.extraFirst(l)) + ", not " + std::to_string(extra);
+    extra += k - 1;
+  }
+  if (extra != rep.extra_layers)
+    return "the faces hold " + std::to_string(extra) + " extra layers, the header says " +
+           std::to_string(rep.extra_layers);
+  const uint64_t n = uint64_t(rep.grid_n);
+  if (rep.cells.size() > n * n * n) return "more G cells than grid cells";
+  if (rep.black_cells.size() > n * n * n - rep.cells.size()) return "more G and B cells than grid cells";
+  if (rep.stats.hidden_crossings > rep.stats.crossings)
+    return "more hidden crossings (" + std::to_string(rep.stats.hidden_crossings) + ") than crossings (" +
+           std::to_string(rep.stats.crossings) + ")";
+  // Layers are a partition: each belongs to exactly one cell's domain face, so a tile of the maps
+  // always knows its cell and projection.
+  std::vector<bool> layer_used(rep.layer_count, false);
+  uint64_t used = 0;
+  for (size_t g = 0; g < rep.cells.size(); ++g) {
+    const GreyCellRecord& c = rep.cells[g];
+    const std::string at = "G cell #" + std::to_string(g) + ": ";
+    if (c.cell >= n * n * n)
+      return at + "cell index " + std::to_string(c.cell) + " >= N^3 = " + std::to_string(n * n * n);
+    if (g > 0 && c.cell <= rep.cells[g - 1].cell)
+      return at + "cell indices not increasing (" + std::to_string(c.cell) + " after " +
+             std::to_string(rep.cells[g - 1].cell) + ")";
+    if (c.external_faces > kAllFaces)
+      return at + "external face mask " + std::to_string(c.external_faces) + " has bits beyond the 6 faces";
+    if (c.base_case >= kBaseCaseCount)
+      return at + "base case " + std::to_string(c.base_case) + " out of range (0.." +
+             std::to_string(kBaseCaseCount - 1) + ")";
+    // The base case is a function of the external faces (paper section 3.2); a mismatch means the
+    // record was corrupted or written by a different case table.
+    if (classifyFaces(c.external_faces).baseCase != BaseCase(c.base_case))
+      return at + "base case " + baseCaseName(BaseCase(c.base_case)) +
+             " does not match its external faces (case " +
+             baseCaseName(classifyFaces(c.external_faces).baseCase) + ")";
+    if (c.rotation >= kRotationCount)
+      return at + "rotation " + std::to_string(c.rotation) + " out of range (0..23)";
+    if (c.projection.kind < 0 || c.projection.kind >= kProjectionKindCount)
+      return at + "projection kind " + std::to_string(c.projection.kind) + " out of range (0.." +
+             std::to_string(kProjectionKindCount - 1) + ")";
+    if (c.projection.domainMask == 0 || c.projection.domainMask > kAllFaces)
+      return at + "domain face mask " + std::to_string(c.projection.domainMask) +
+             " is not a non-empty set of the 6 faces";
+    if (!finite(c.projection.origin) || !finite(c.projection.axis))
+      return at + "projection parameters are NaN or infinite";
+    const uint64_t faces = uint64_t(std::popcount(c.projection.domainMask));
+    if (uint64_t(c.first_layer) + faces > rep.layer_count)
+      return at + "layers " + std::to_string(c.first_layer) + ".." +
+             std::to_string(c.first_layer + faces - 1) + " beyond the " + std::to_string(rep.layer_count) +
+             " map layers";
+    for (uint32_t l = c.first_layer; l < c.first_layer + faces; ++l) {
+      if (layer_used[l]) return at + "layer " + std::to_string(l) + " already belongs to another G cell";
+      layer_used[l] = true;
+    }
+    used += faces;
+    // Hidden crossings are the ones behind each line's first: a subset of the crossings.
+    if (c.hidden_crossings > c.crossings)
+      return at + "more hidden crossings (" + std::to_string(c.hidden_crossings) + ") than crossings (" +
+             std::to_string(c.crossings) + ")";
+  }
+  if (used != rep.layer_count)
+    return std::to_string(rep.layer_count - used) + " of the " + std::to_string(rep.layer_count) +
+           " map layers belong to no G cell's domain face";
+  // B cells: ascending, in the grid, and never G (a merge walk over the two ascending lists).
+  size_t g = 0;
+  for (size_t b = 0; b < rep.black_cells.size(); ++b) {
+    const uint32_t cell = rep.black_cells[b];
+    const std::string at = "B cell #" + std::to_string(b) + ": ";
+    if (cell >= n * n * n)
+      return at + "cell index " + std::to_string(cell) + " >= N^3 = " + std::to_string(n * n * n);
+    if (b > 0 && cell <= rep.black_cells[b - 1])
+      return at + "cell indices not increasing (" + std::to_string(cell) + " after " +
+             std::to_string(rep.black_cells[b - 1]) + ")";
+    while (g < rep.cells.size() && rep.cells[g].cell < cell) ++g;
+    if (g < rep.cells.size() && rep.cells[g].cell == cell)
+      return at + "cell " + std::to_string(cell) + " is also G cell #" + std::to_string(g);
+  }
+  return "";
+}
+
+std::string encodeRepresentation(const Representation& rep) {
+  const std::string problem = findRepresentationProblem(rep);
+  if (!problem.empty())
+    throw std::invalid_argument("encodeRepresentation: inconsistent representation: " + problem);
+
+  std::string out;
+  const size_t header_body = kCcrHeaderFixedBytes + rep.options.cop.size() + rep.source_name.size() +
+                             rep.grid_reason.size() + rep.surface_reason.size() +
+                             rep.grid_trials.size() * kCcrTrialRecordBytes;
+  out.reserve(kCcrPrefixBytes + header_body + 2 * kCcrChecksumBytes + rep.cells.size() * kCcrCellRecordBytes +
+              rep.black_cells.size() * kCcrBlackCellBytes + rep.face_layers.size() * kCcrFaceLayersBytes +
+              rep.distance.size() * kCcrCrossingTexelBytes + rep.color.size() * kCcrColorTexelBytes);
+  ByteWriter w(out);
+  for (unsigned char b : kCcrMagic) w.u8(b);
+  w.u32(kCcrVersion);
+  w.u32(uint32_t(header_body));
+  w.vec3(rep.grid_lo);
+  w.f32(rep.cell_size);
+  w.u32(uint32_t(rep.grid_n));
+  w.u32(uint32_t(rep.texture_size));
+  w.u32(uint32_t(rep.cells.size()));
+  w.u32(rep.layer_count);
+  w.u32(uint32_t(rep.black_cells.size()));
+  w.i32(rep.options.grid);
+  w.i32(rep.options.texture_size);
+  w.i32(rep.options.max_grid);
+  w.f32(rep.options.error_p99);
+  w.u64(rep.stats.source_faces);
+  w.u64(rep.stats.crossings);
+  w.u64(rep.stats.hidden_crossings);
+  w.u64(rep.source_hash);
+  w.u32(rep.extra_layers);
+  w.i32(rep.options.max_layers);
+  w.u64(rep.stats.crossings_beyond_layers);
+  w.u64(rep.stats.orientation_breaks);
+  w.u32(uint32_t(rep.surface));
+  w.f32(rep.options.error_disagreement);
+  w.vec3(rep.source_bounds.lo);
+  w.vec3(rep.source_bounds.hi);
+  w.u32(uint32_t(rep.grid_trials.size()));
+  w.str(rep.options.cop);
+  w.str(rep.source_name);
+  w.str(rep.grid_reason);
+  w.str(rep.surface_reason);
+  for (const GridTrialRecord& t : rep.grid_trials) writeTrial(w, t);
+  w.u32(crc32(out));
+
+  const size_t payload = out.size();
+  for (const GreyCellRecord& c : rep.cells) {
+    w.u32(c.cell);
+    w.u8(c.external_faces);
+    w.u8(c.base_case);
+    w.u8(c.rotation);
+    w.u8(uint8_t(c.projection.kind));
+    w.u32(c.projection.domainMask);
+    w.vec3(c.projection.origin);
+    w.vec3(c.projection.axis);
+    w.u32(c.first_layer);
+    w.u32(c.crossings);
+    w.u32(c.hidden_crossings);
+  }
+  for (uint32_t b : rep.black_cells) w.u32(b);
+  for (uint32_t f : rep.face_layers) w.u32(f);
+  for (uint16_t d : rep.distance) w.u16(d);
+  for (uint32_t v : rep.normal) w.u32(v);
+  for (uint32_t v : rep.color) w.u32(v);
+  w.u32(crc32(std::string_view(out).substr(payload)));
+  return out;
+}
+
+Representation decodeRepresentation(std::string_view bytes, const std::string& name) {
+  auto fail = [&](const std::string& cause) { return Error(ExitCode::BadInput, name + ": " + cause); };
+  const size_t size = bytes.size();
+
+  // Magic first, over as much of it as there is, so a short file of another kind is named as such.
+  const size_t magic_seen = std::min(size, sizeof kCcrMagic);
+  if (magic_seen > 0 && std::memcmp(bytes.data(), kCcrMagic, magic_seen) != 0)
+    throw fail("not a cuberelief representation (.ccr): wrong magic number");
+  if (size < kCcrPrefixBytes)
+    throw fail("truncated: " + std::to_string(size) + " bytes, shorter than the " +
+               std::to_string(kCcrPrefixBytes) + "-byte file prefix");
+  const uint32_t version = readU32At(bytes, kCcrOffsetVersion);
+  if (version > kCcrVersion)
+    throw fail("format version " + std::to_string(version) + " is newer than this cuberelief reads (" +
+               std::to_string(kCcrVersion) + "); use a newer cuberelief");
+  if (version < kCcrVersion) {
+    const char* lacks = version == 1   ? ": version 1 has one crossing per texel and no face point status"
+                        : version == 2 ? ": version 2 does not record the surface rule (solid or two-sided)"
+                        : version == 3 ? ": version 3 does not record the source mesh's bounds or the error each grid size measured"
+                                       : "";
+    throw fail("format version " + std::to_string(version) + " is older than this cuberelief reads (" +
+               std::to_string(kCcrVersion) + lacks + "); rebuild the representation with `cuberelief build`");
+  }
+  const uint32_t header_body = readU32At(bytes, kCcrOffsetHeaderSize);
+  if (header_body < kCcrHeaderFixedBytes || header_body > kCcrMaxHeaderBytes)
+    throw fail("implausible header size " + std::to_string(header_body) +
+               " bytes (valid: " + std::to_string(kCcrHeaderFixedBytes) + ".." +
+               std::to_string(kCcrMaxHeaderBytes) + "): the file is corrupt");
+  const size_t header_end = kCcrPrefixBytes + header_body;
+  const size_t payload_begin = header_end + kCcrChecksumBytes;
+  if (size < payload_begin)
+    throw fail("truncated: " + std::to_string(size) + " bytes, inside the header, which needs " +
+               std::to_string(payload_begin));
+  const uint32_t header_crc = crc32(bytes.substr(0, header_end));
+  const uint32_t header_stored = readU32At(bytes, header_end);
+  if (header_crc != header_stored)
+    throw fail("header checksum mismatch (stored " + hex32(header_stored) + ", computed " +
+               hex32(header_crc) + "): the file is corrupt");
+
+  Representation rep;
+  ByteReader h(bytes.substr(0, header_end), kCcrPrefixBytes, name);
+  rep.grid_lo = h.vec3();
+  rep.cell_size = h.f32();
+  Counts counts{};
+  counts.grid_n = h.u32();
+  counts.texture_size = h.u32();
+  counts.cells = h.u32();
+  counts.layers = h.u32();
+  counts.black = h.u32();
+  rep.options.grid = h.i32();
+  rep.options.texture_size = h.i32();
+  rep.options.max_grid = h.i32();
+  rep.options.error_p99 = h.f32();
+  rep.stats.source_faces = h.u64();
+  rep.stats.crossings = h.u64();
+  rep.stats.hidden_crossings = h.u64();
+  rep.source_hash = h.u64();
+  counts.extra = h.u32();
+  rep.options.max_layers = h.i32();
+  rep.stats.crossings_beyond_layers = h.u64();
+  rep.stats.orientation_breaks = h.u64();
+  rep.surface = SurfaceRule(h.u32());
+  rep.options.surface = rep.surface;  // the request that gives the same rule
+  rep.options.error_disagreement = h.f32();
+  rep.source_bounds.lo = h.vec3();
+  rep.source_bounds.hi = h.vec3();
+  const uint32_t trials = h.u32();
+  rep.options.cop = h.str("cop option");
+  rep.source_name = h.str("source name");
+  rep.grid_reason = h.str("grid reason");
+  rep.surface_reason = h.str("surface reason");
+  if (trials > kCcrMaxTrials)
+    throw fail("implausible header: " + std::to_string(trials) + " grid trials (at most " +
+               std::to_string(kCcrMaxTrials) + "): the file is corrupt");
+  rep.grid_trials.reserve(trials);
+  for (uint32_t i = 0; i < trials; ++i) rep.grid_trials.push_back(readTrial(h));
+  if (h.pos() != header_end)
+    throw fail("malformed header: " + std::to_string(header_end - h.pos()) +
+               " bytes after its last field: the file is corrupt");
+
+  const std::string implausible = implausibleCount(counts);
+  if (!implausible.empty()) throw fail("implausible header: " + implausible + ": the file is corrupt");
+  const uint64_t expected = uint64_t(payload_begin) + counts.payloadBytes() + kCcrChecksumBytes;
+  if (size < expected)
+    throw fail("truncated: " + std::to_string(size) + " bytes, but its header's counts (" +
+               counts.describe() + ") need " + std::to_string(expected));
+  if (size > expected)
+    throw fail("header counts do not match the file size: " + counts.describe() + " need " +
+               std::to_string(expected) + " bytes, the file has " + std::to_string(size));
+  const size_t payload_end = size - kCcrChecksumBytes;
+  const uint32_t payload_crc = crc32(bytes.substr(payload_begin, payload_end - payload_begin));
+  const uint32_t payload_stored = readU32At(bytes, payload_end);
+  if (payload_crc != payload_stored)
+    throw fail("payload checksum mismatch (stored " + hex32(payload_stored) + ", computed " +
+               hex32(payload_crc) + "): the file is corrupt");
+
+  // Every size below is backed by the file's bytes, checked above.
+  rep.grid_n = int(counts.grid_n);
+  rep.texture_size = int(counts.texture_size);
+  rep.layer_count = counts.layers;
+  rep.extra_layers = counts.extra;
+  ByteReader p(bytes.substr(0, payload_end), payload_begin, name);
+  rep.cells.resize(counts.cells);
+  for (GreyCellRecord& c : rep.cells) {
+    c.cell = p.u32();
+    c.external_faces = p.u8();
+    c.base_case = p.u8();
+    c.rotation = p.u8();
+    c.projection.kind = int(p.u8());
+    c.projection.domainMask = p.u32();
+    c.projection.origin = p.vec3();
+    c.projection.axis = p.vec3();
+    c.first_layer = p.u32();
+    c.crossings = p.u32();
+    c.hidden_crossings = p.u32();
+  }
+  rep.black_cells.resize(counts.black);
+  for (uint32_t& b : rep.black_cells) b = p.u32();
+  rep.face_layers.resize(counts.layers);
+  for (uint32_t& f : rep.face_layers) f = p.u32();
+  const size_t texels = size_t(counts.texels());
+  const size_t stored = size_t(counts.storedTexels());
+  rep.distance.resize(stored);
+  for (uint16_t& d : rep.distance) d = p.u16();
+  rep.normal.resize(stored);
+  for (uint32_t& v : rep.normal) v = p.u32();
+  rep.color.resize(texels);
+  for (uint32_t& v : rep.color) v = p.u32();
+
+  const std::string problem = findRepresentationProblem(rep);
+  if (!problem.empty()) throw fail("invalid content: " + problem);
+  return rep;
+}
+
+void saveRepresentation(const Representation& rep, const std::string& path) {
+  writeFileAtomic(path, encodeRepresentation(rep));
+}
+
+Representation loadRepresentation(const std::string& path) {
+  return decodeRepresentation(readFileBytes(path), path);
+}
+
+}  // namespace cr
