@@ -53,19 +53,23 @@ void printUsage() {
   std::printf(
       "cuberelief_bench: ray throughput of the relief (GL) and Embree backends on the same rays\n"
       "(standard view 6; reflected and refracted rays spawned from Embree's hits), construction\n"
-      "time and memory, on bunny00 and its Loop subdivisions (generated once into data/generated/,\n"
+      "time and memory, on bunny00 and its Loop subdivisions (generated once into "
+      "data/generated/,\n"
       "or $CUBERELIEF_DATA/generated/).\n\n"
       "  --quick   a subset that runs in a few minutes: bunny00, bunny00_sub2 and bunny00_sub3\n"
       "            at 512x512, Embree's best call per ray kind only (every call for the relief\n"
       "            geometry inside Embree), no CPU relief, linear-search or sample rows, no\n"
       "            construction rows of bunny00_sub3\n\n"
-      "Names: embree/MODEL/KIND/CALL/SIZE, relief/MODEL/KIND/{gpu-compute,gpu-fragment,cpu}[-linear]/SIZE,\n"
+      "Names: embree/MODEL/KIND/CALL/SIZE, "
+      "relief/MODEL/KIND/{gpu-compute,gpu-fragment,cpu}[-linear]/SIZE,\n"
       "relief/MODEL/KIND/embree-CALL/SIZE (the relief user geometry inside Embree, all cores),\n"
       "scene/MODELx64/{relief-embree,embree}/{primary,reflected}/CALL/512 (64 instances of one\n"
       "model, as relief user geometry and as triangles; rays/s and memory of each),\n"
-      "(-linear: the search the skip search replaced, at 512 only; SIZE 256, 512, 1024, 1920x1080),\n"
+      "(-linear: the search the skip search replaced, at 512 only; SIZE 256, 512, 1024, "
+      "1920x1080),\n"
       "sample/MODEL/{perspective,axial,planar,parallel}/{cpu,gpu} (ns per sample),\n"
-      "construction/{cells,sampling,embree_scene,skip_tables,total}/MODEL[/cpu|gpu], memory/MODEL.\n"
+      "construction/{cells,sampling,embree_scene,skip_tables,total}/MODEL[/cpu|gpu], "
+      "memory/MODEL.\n"
       "Example: --benchmark_filter=relief/bunny00/ --benchmark_format=json\n"
       "Figures and the report: results/bench/ (scripts/bench_report.py).\n\n"
       "Google Benchmark's options:\n");
@@ -116,9 +120,10 @@ void addContext() {
   benchmark::AddCustomContext("view", "standard view " + std::to_string(bench::kView) +
                                           " (+x+y+z diagonal), size x size pixels");
   benchmark::AddCustomContext(
-      "relief_time", "rays_per_second is wall time of trace(): ray upload, search, hit read-back;"
-                     " device_rays_per_second dispatch/draw to fence; gpu_timer_rays_per_second"
-                     " GL_TIME_ELAPSED queries");
+      "relief_time",
+      "rays_per_second is wall time of trace(): ray upload, search, hit read-back;"
+      " device_rays_per_second dispatch/draw to fence; gpu_timer_rays_per_second"
+      " GL_TIME_ELAPSED queries");
 }
 
 }  // namespace

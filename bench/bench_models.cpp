@@ -166,8 +166,8 @@ const Batches& Model::batches(ImageSize size) {
     if (s == size) return b;
   Batches b;
   const RenderResult ref = renderAll(embree(), benchCamera(mesh_, size), IntegratorOptions{});
-  for (RayKind k : {RayKind::Primary, RayKind::Reflected, RayKind::RefractedInside,
-                    RayKind::Refracted})
+  for (RayKind k :
+       {RayKind::Primary, RayKind::Reflected, RayKind::RefractedInside, RayKind::Refracted})
     b.passes[int(k)] = compacted(ref.pass(k).rays);
   batches_.emplace_back(size, std::move(b));
   return batches_.back().second;
@@ -227,8 +227,7 @@ void addRayCounters(benchmark::State& state, Model& m, const RayPass& pass,
     // Where the search spends its samples: rays that hit against rays that leave the grid.
     const size_t misses = pass.active - std::min(hit_count, pass.active);
     state.counters["samples_per_hit"] = hit_count ? hit_samples / double(hit_count) : 0.0;
-    state.counters["samples_per_miss"] =
-        misses ? (sample_sum - hit_samples) / double(misses) : 0.0;
+    state.counters["samples_per_miss"] = misses ? (sample_sum - hit_samples) / double(misses) : 0.0;
     state.counters["lane_efficiency_8"] = laneEfficiency(hits, 8);
   }
   state.counters["rays"] = double(pass.active);

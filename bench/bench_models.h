@@ -13,13 +13,13 @@
 
 #include <benchmark/benchmark.h>
 
-#include <cuberelief/render/camera.h>
-#include <cuberelief/reference/embree_backend.h>
 #include <cuberelief/gl/gl_context.h>
-#include <cuberelief/render/integrator.h>
-#include <cuberelief/mesh/mesh.h>
-#include <cuberelief/reference/relief_geometry.h>
 #include <cuberelief/gpu/relief_gpu.h>
+#include <cuberelief/mesh/mesh.h>
+#include <cuberelief/reference/embree_backend.h>
+#include <cuberelief/reference/relief_geometry.h>
+#include <cuberelief/render/camera.h>
+#include <cuberelief/render/integrator.h>
 #include <cuberelief/representation/representation.h>
 
 namespace cr::bench {

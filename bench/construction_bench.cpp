@@ -19,12 +19,12 @@
 
 #include <benchmark/benchmark.h>
 
-#include "bench_models.h"
 #include <cuberelief/construction/construction.h>
 #include <cuberelief/construction/embree_scene.h>
-#include <cuberelief/util/error.h>
 #include <cuberelief/gpu/gpu_sampler.h>
 #include <cuberelief/search/skip_grid.h>
+#include <cuberelief/util/error.h>
+#include "bench_models.h"
 
 namespace cr::bench {
 

@@ -41,7 +41,9 @@ void registerEmbree(const Matrix& matrix, const std::string& name, ImageSize siz
       benchmark::RegisterBenchmark(bench_name.c_str(), guarded([=](benchmark::State& s) {
                                      embreeBench(s, name, kind, call, size);
                                    }))
-          ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(matrix.min_time);
+          ->Unit(benchmark::kMillisecond)
+          ->UseRealTime()
+          ->MinTime(matrix.min_time);
     }
 }
 

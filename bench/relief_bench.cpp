@@ -30,9 +30,9 @@
 
 #include <benchmark/benchmark.h>
 
-#include "bench_models.h"
 #include <cuberelief/search/relief_cpu.h>
 #include <cuberelief/search/relief_cpu_env.h>
+#include "bench_models.h"
 
 namespace cr::bench {
 
@@ -163,8 +163,8 @@ void sampleBench(benchmark::State& state, const std::string& model_name, int kin
                               int(c / uint32_t(N * N)));
         const auto setup = env.skipCellSetup(params, p.g, cell);
         for (int k = 0; k < kSamplesPerProbe; ++k) {
-          const auto s = env.skipSampleCell(params, setup, p.point + float(k) * p.spacing * p.direction,
-                                            p.direction);
+          const auto s = env.skipSampleCell(
+              params, setup, p.point + float(k) * p.spacing * p.direction, p.direction);
           sum += (s.inside ? 1u : 0u) + uint32_t(s.crossingLayer);
         }
       }
@@ -174,9 +174,9 @@ void sampleBench(benchmark::State& state, const std::string& model_name, int kin
   state.counters["ns_per_sample"] = benchmark::Counter(
       samples * 1e-9, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
   state.counters["samples"] = samples;
-  state.counters["cells_of_kind"] = double(std::count_if(
-      rep.cells.begin(), rep.cells.end(),
-      [kind](const GreyCellRecord& c) { return c.projection.kind == kind; }));
+  state.counters["cells_of_kind"] =
+      double(std::count_if(rep.cells.begin(), rep.cells.end(),
+                           [kind](const GreyCellRecord& c) { return c.projection.kind == kind; }));
 }
 
 }  // namespace
@@ -194,7 +194,8 @@ void registerRelief(const Matrix& matrix, const std::string& name, ImageSize siz
         benchmark::RegisterBenchmark(
             (prefix + "gpu-" + primaryPathName(path) + searchSuffix(search) + "/" + size_name)
                 .c_str(),
-            guarded([=](benchmark::State& s) { reliefGpuBench(s, name, kind, path, search, size); }))
+            guarded(
+                [=](benchmark::State& s) { reliefGpuBench(s, name, kind, path, search, size); }))
             ->Unit(benchmark::kMillisecond)
             ->UseRealTime()
             ->MinTime(matrix.min_time);

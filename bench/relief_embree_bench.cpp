@@ -2,11 +2,11 @@
 // The relief model inside Embree (issue 16): the representation as an RTC_GEOMETRY_TYPE_USER
 // geometry whose primitives are the occupied regions of its G cells (relief_geometry.h), traced
 // by ReliefEmbreeBackend on all cores through TBB, on the same batches as the Embree rows on the
-// triangles and the relief GPU backend (bench_models.h). Every call runs, as for the Embree rows: for a user geometry Embree
-// hands the packet's or stream's active lanes to one callback, which runs the CPU relief search
-// lane by lane, so which call is fastest is not Embree's own answer for triangles; the report
-// keeps the fastest per row. Hits carry the stored color (surfaceAt), as the triangles' carry the
-// interpolated one: both backends fill every field of Hit.
+// triangles and the relief GPU backend (bench_models.h). Every call runs, as for the Embree rows:
+// for a user geometry Embree hands the packet's or stream's active lanes to one callback, which
+// runs the CPU relief search lane by lane, so which call is fastest is not Embree's own answer for
+// triangles; the report keeps the fastest per row. Hits carry the stored color (surfaceAt), as the
+// triangles' carry the interpolated one: both backends fill every field of Hit.
 #include <string>
 #include <vector>
 

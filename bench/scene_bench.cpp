@@ -90,16 +90,16 @@ glm::mat4 latticeTransform(const Mesh& mesh, int i, float spacing) {
                         i / (kLatticeSide * kLatticeSide));
   const glm::vec3 centre = spacing * (glm::vec3(slot) - glm::vec3(0.5f * float(kLatticeSide - 1)));
   const float golden = 2.39996323f;
-  const glm::vec3 axis = glm::normalize(
-      glm::vec3(std::cos(golden * float(i)), 1.5f, std::sin(golden * float(i))));
+  const glm::vec3 axis =
+      glm::normalize(glm::vec3(std::cos(golden * float(i)), 1.5f, std::sin(golden * float(i))));
   return glm::translate(glm::mat4(1.0f), centre) *
          glm::rotate(glm::mat4(1.0f), golden * float(i + 1), axis) *
          glm::translate(glm::mat4(1.0f), -mesh.bounds.center());
 }
 
 // A top-level scene of the lattice's instances of `object`; the device's bytes it added.
-RTCScene instanceScene(EmbreeDevice& device, RTCScene object, const std::vector<glm::mat4>& to_world,
-                       int64_t& bytes) {
+RTCScene instanceScene(EmbreeDevice& device, RTCScene object,
+                       const std::vector<glm::mat4>& to_world, int64_t& bytes) {
   const int64_t before = device.bytesInUse();
   RTCScene top = rtcNewScene(device.get());
   for (const glm::mat4& m : to_world) attachInstance(device.get(), top, object, m);

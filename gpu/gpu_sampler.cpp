@@ -9,9 +9,9 @@
 #include <string>
 
 #include <cuberelief/cells/cases.h>
-#include <cuberelief/util/error.h>
 #include <cuberelief/gpu/gpu_sampler_layout.h>
 #include <cuberelief/representation/representation.h>
+#include <cuberelief/util/error.h>
 #include <cuberelief/util/stopwatch.h>
 
 namespace cr {
@@ -53,12 +53,11 @@ GlProgram buildSamplerProgram(bool axial) {
     return buildEmbeddedProgram("GPU sampler (perspective, planar, parallel cells)",
                                 {{GL_VERTEX_SHADER, withCommon(kCommonFiles, "sampler.vert")},
                                  {GL_FRAGMENT_SHADER, fragment}});
-  return buildEmbeddedProgram(
-      "GPU sampler (axial cells)",
-      {{GL_VERTEX_SHADER, {"sampler_layout.glsl", "sampler_axial.vert"}},
-       {GL_GEOMETRY_SHADER, withCommon(kCommonFiles, "sampler_axial.geom")},
-       {GL_FRAGMENT_SHADER, fragment}},
-      {{"SAMPLER_AXIAL", ""}});
+  return buildEmbeddedProgram("GPU sampler (axial cells)",
+                              {{GL_VERTEX_SHADER, {"sampler_layout.glsl", "sampler_axial.vert"}},
+                               {GL_GEOMETRY_SHADER, withCommon(kCommonFiles, "sampler_axial.geom")},
+                               {GL_FRAGMENT_SHADER, fragment}},
+                              {{"SAMPLER_AXIAL", ""}});
 }
 
 // The cell-local coordinate `b` of a world point in `cell`, as sampler_common.glsl computes it.
@@ -160,8 +159,7 @@ void collectBatch(const ClassifiedGrid& grid, const std::vector<glm::vec3>& posi
       for (uint32_t e = offset; e < offset + count; ++e) {
         const uint32_t t = cells.triangleIndices[e];
         const glm::uvec3 tri = triangles[t];
-        if (!imageMayCoverFace(f, cells.grid, positions[tri.x], positions[tri.y],
-                               positions[tri.z]))
+        if (!imageMayCoverFace(f, cells.grid, positions[tri.x], positions[tri.y], positions[tri.z]))
           continue;
         b.triangles.push_back(t);
         b.indices.insert(b.indices.end(), {tri.x, tri.y, tri.z});
@@ -248,17 +246,17 @@ GpuSampler::GpuSampler(GlContext& context, const Mesh& mesh, const GpuSamplerOpt
   const size_t vertexBytes = vertices.size() * sizeof(glsl::SamplerGpuVertex);
   const size_t indexBytes = indices.size() * sizeof(uint32_t);
   if (vertexBytes > maxBlock || indexBytes > maxBlock)
-    throw Error(ExitCode::Failure,
-                "The mesh (" + std::to_string(vertices.size()) + " vertices, " +
-                    std::to_string(mesh.triangles.size()) + " triangles) is larger than this "
-                    "GL's storage blocks (GL_MAX_SHADER_STORAGE_BLOCK_SIZE " +
-                    std::to_string(maxBlock) + " bytes); use --sampler cpu.");
+    throw Error(ExitCode::Failure, "The mesh (" + std::to_string(vertices.size()) + " vertices, " +
+                                       std::to_string(mesh.triangles.size()) +
+                                       " triangles) is larger than this "
+                                       "GL's storage blocks (GL_MAX_SHADER_STORAGE_BLOCK_SIZE " +
+                                       std::to_string(maxBlock) + " bytes); use --sampler cpu.");
   if (vertices.empty() || indices.empty())
     throw Error(ExitCode::Failure, "The GPU sampler was given a mesh without triangles.");
   vertices_ = GlBuffer::fromSpan(std::span<const glsl::SamplerGpuVertex>(vertices),
                                  GL_DYNAMIC_STORAGE_BIT, "sampler vertices");
-  triangles_buffer_ = GlBuffer::fromSpan(std::span<const uint32_t>(indices),
-                                         GL_DYNAMIC_STORAGE_BIT, "sampler triangles");
+  triangles_buffer_ = GlBuffer::fromSpan(std::span<const uint32_t>(indices), GL_DYNAMIC_STORAGE_BIT,
+                                         "sampler triangles");
 
   // As LineTracer: a mesh whose vertices all have one color (most: white) gets that color's code
   // on every texel, without interpolation.
@@ -281,8 +279,7 @@ GpuSampler::GpuSampler(GlContext& context, const Mesh& mesh, const GpuSamplerOpt
   glVertexArrayAttribFormat(triangle_array_, GLuint(glsl::kSamplerPositionLocation), 3, GL_FLOAT,
                             GL_FALSE, GLuint(offsetof(glsl::SamplerGpuVertex, position)));
   glVertexArrayAttribBinding(triangle_array_, GLuint(glsl::kSamplerPositionLocation), 0);
-  glVertexArrayVertexBuffer(triangle_array_, 0, vertices_.id(), 0,
-                            sizeof(glsl::SamplerGpuVertex));
+  glVertexArrayVertexBuffer(triangle_array_, 0, vertices_.id(), 0, sizeof(glsl::SamplerGpuVertex));
   glEnableVertexArrayAttrib(triangle_array_, GLuint(glsl::kSamplerSlotLocation));
   glVertexArrayAttribIFormat(triangle_array_, GLuint(glsl::kSamplerSlotLocation), 1,
                              GL_UNSIGNED_INT, 0);
@@ -291,8 +288,8 @@ GpuSampler::GpuSampler(GlContext& context, const Mesh& mesh, const GpuSamplerOpt
   // The axial cells' points (binding 0).
   glCreateVertexArrays(1, &point_array_);
   glEnableVertexArrayAttrib(point_array_, GLuint(glsl::kSamplerPointLocation));
-  glVertexArrayAttribIFormat(point_array_, GLuint(glsl::kSamplerPointLocation), 4,
-                             GL_UNSIGNED_INT, 0);
+  glVertexArrayAttribIFormat(point_array_, GLuint(glsl::kSamplerPointLocation), 4, GL_UNSIGNED_INT,
+                             0);
   glVertexArrayAttribBinding(point_array_, GLuint(glsl::kSamplerPointLocation), 0);
   glCreateFramebuffers(1, &framebuffer_);
   checkGlError("setting up the GPU sampler");
@@ -364,10 +361,9 @@ void GpuSampler::ensureAtlas(int mapSize, size_t faces) {
   glNamedFramebufferReadBuffer(framebuffer_, buffer);
   const GLenum status = glCheckNamedFramebufferStatus(framebuffer_, GL_FRAMEBUFFER);
   if (status != GL_FRAMEBUFFER_COMPLETE)
-    throw Error(ExitCode::Failure, "The GPU sampler's " + std::to_string(size.x) + "x" +
-                                       std::to_string(size.y) +
-                                       " framebuffer is incomplete (status " +
-                                       std::to_string(status) + ").");
+    throw Error(ExitCode::Failure,
+                "The GPU sampler's " + std::to_string(size.x) + "x" + std::to_string(size.y) +
+                    " framebuffer is incomplete (status " + std::to_string(status) + ").");
   atlas_map_size_ = mapSize;
   atlas_tiles_ = tiles;
 }
@@ -375,8 +371,8 @@ void GpuSampler::ensureAtlas(int mapSize, size_t faces) {
 void GpuSampler::ensurePointBuffer(size_t points) {
   if (points <= points_capacity_ && points_.id() != 0) return;
   const size_t capacity = std::max<size_t>(points, 1024);
-  points_ = GlBuffer(capacity * sizeof(glm::uvec4), nullptr, GL_DYNAMIC_STORAGE_BIT,
-                     "sampler points");
+  points_ =
+      GlBuffer(capacity * sizeof(glm::uvec4), nullptr, GL_DYNAMIC_STORAGE_BIT, "sampler points");
   points_capacity_ = capacity;
 }
 
@@ -402,17 +398,17 @@ SingleLayerMaps GpuSampler::sample(const ClassifiedGrid& grid, int mapSize,
   std::vector<int64_t> copInside(cells.greyCount(), 0);
   for (uint32_t t : cells.triangleIndices)
     if (t >= triangle_count_)
-      throw Error(ExitCode::Failure,
-                  "The GPU sampler was given a grid of another mesh (triangle " +
-                      std::to_string(t) + " of " + std::to_string(triangle_count_) + ").");
+      throw Error(ExitCode::Failure, "The GPU sampler was given a grid of another mesh (triangle " +
+                                         std::to_string(t) + " of " +
+                                         std::to_string(triangle_count_) + ").");
 
   if (!faces.empty()) {
     // The atlas only grows (per map size): allocating one costs about as much as clearing it
     // (llvmpipe: 0.1 s for 32 MiB of fresh memory), and a draw clears and reads only the rows
     // it uses.
     ensureAtlas(mapSize, std::min(faces.size(), facesPerDraw(mapSize)));
-    const size_t perDraw = std::min({faces.size(), facesPerDraw(mapSize),
-                                     size_t(atlas_tiles_.x) * size_t(atlas_tiles_.y)});
+    const size_t perDraw = std::min(
+        {faces.size(), facesPerDraw(mapSize), size_t(atlas_tiles_.x) * size_t(atlas_tiles_.y)});
     const glm::ivec2 atlasSize = atlas_tiles_ * mapSize;
     for (const GlProgram* p : {&linear_, &axial_}) {
       p->setUniform("uGridLo", cells.grid.lo);
@@ -475,8 +471,8 @@ SingleLayerMaps GpuSampler::sample(const ClassifiedGrid& grid, int mapSize,
           const size_t capacity = std::max<size_t>(batch.triangles.size(), 1 << 16);
           draw_triangles_ = GlBuffer(capacity * sizeof(uint32_t), nullptr, GL_DYNAMIC_STORAGE_BIT,
                                      "sampler draw triangles");
-          draw_indices_ = GlBuffer(3 * capacity * sizeof(uint32_t), nullptr,
-                                   GL_DYNAMIC_STORAGE_BIT, "sampler draw indices");
+          draw_indices_ = GlBuffer(3 * capacity * sizeof(uint32_t), nullptr, GL_DYNAMIC_STORAGE_BIT,
+                                   "sampler draw indices");
         }
         draw_triangles_.upload(std::span<const uint32_t>(batch.triangles));
         draw_indices_.upload(std::span<const uint32_t>(batch.indices));

@@ -5,10 +5,10 @@
 #include <chrono>
 #include <climits>
 
+#include <cuberelief/cells/octahedral.h>
 #include <cuberelief/lod/distance_lod.h>
 #include <cuberelief/util/error.h>
 #include <cuberelief/util/glsl_compat.h>
-#include <cuberelief/cells/octahedral.h>
 #include <cuberelief/util/stopwatch.h>
 
 namespace cr {
@@ -71,7 +71,8 @@ MeshRasterBackend::MeshRasterBackend(GlContext& /*context: current, as the const
   distance_ = makeDistanceCodeBuffer(level.distance, "mesh raster distance level");
   normal_codes_ = makeCodeBuffer(level.normal, "mesh raster normal level");
   distance_texture_ = GlTexture::createBuffer(GL_R16UI, distance_, "mesh raster distance level");
-  normal_code_texture_ = GlTexture::createBuffer(GL_R32UI, normal_codes_, "mesh raster normal level");
+  normal_code_texture_ =
+      GlTexture::createBuffer(GL_R32UI, normal_codes_, "mesh raster normal level");
   std::vector<glm::uvec4> layers;
   for (const DistanceLayerInfo& li : distanceLayerInfo(rep))
     layers.emplace_back(li.face_layer, li.grey, uint32_t(li.face), uint32_t(li.crossing));

@@ -9,8 +9,8 @@
 
 #include <glm/gtc/matrix_transform.hpp>
 
-#include <cuberelief/util/error.h>
 #include <cuberelief/gpu/relief_gpu_layout.h>
+#include <cuberelief/util/error.h>
 #include <cuberelief/util/stopwatch.h>
 
 namespace cr {
@@ -138,7 +138,8 @@ ReliefGpuBackend::ReliefGpuBackend(GlContext& context, const Representation& rep
   // (reliefMaxLinearSamples in relief_trace.glsl, plus the refinement), not by typical rays: the
   // skip search samples a subset of the linear search's points, then refines by at most
   // kSkipMaxRefinements.
-  const int refinement = options.search == ReliefSearch::Skip ? kSkipMaxRefinements : options.binary_steps;
+  const int refinement =
+      options.search == ReliefSearch::Skip ? kSkipMaxRefinements : options.binary_steps;
   const size_t maxSamplesPerRay =
       size_t(2 * rep.grid_n * (options.linear_steps + 3) + 4 + refinement);
   rays_per_dispatch_ = std::clamp<size_t>(kMaxSamplesPerDispatch / maxSamplesPerRay, kLocalSize,
@@ -291,9 +292,9 @@ ImageProjection imageProjection(const Camera& camera, glm::vec3 grid_lo, float g
   }
   ImageProjection p;
   p.far = kFarPlaneMargin * farthest + pad;
-  glm::mat4 projection = glm::perspective(glm::radians(camera.fov_y_deg),
-                                          float(camera.width) / float(camera.height),
-                                          kNearPlaneFraction * p.far, p.far);
+  glm::mat4 projection =
+      glm::perspective(glm::radians(camera.fov_y_deg), float(camera.width) / float(camera.height),
+                       kNearPlaneFraction * p.far, p.far);
   // Image rows run down (camera.h) and GL's window rows up: flipping clip-space y makes
   // framebuffer row r image row r, so the read-back needs no reordering.
   projection[1][1] = -projection[1][1];
@@ -489,7 +490,8 @@ double ReliefGpuBackend::timeSamples(std::span<const SampleProbe> probes, int sa
   rays_.bindBase(GL_SHADER_STORAGE_BUFFER, GLuint(glsl::kReliefRayBinding));
   hits_.bindBase(GL_SHADER_STORAGE_BUFFER, GLuint(glsl::kReliefHitBinding));
   const Clock::time_point t0 = Clock::now();
-  dispatchCompute(workGroupsFor(glm::uvec3(unsigned(probes.size()), 1, 1), glm::uvec3(kLocalSize, 1, 1)));
+  dispatchCompute(
+      workGroupsFor(glm::uvec3(unsigned(probes.size()), 1, 1), glm::uvec3(kLocalSize, 1, 1)));
   glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT);
   GlFence().wait("the sample benchmark's dispatch");
   return secondsSince(t0);
@@ -501,8 +503,8 @@ bool ReliefGpuBackend::startsOutsideGrid(std::span<const Ray> rays) const {
   const float margin = 1e-3f * cell_size_;
   const glm::vec3 lo = grid_lo_ - margin, hi = grid_lo_ + cell_size_ * float(grid_n_) + margin;
   for (const Ray& r : rays)
-    if (r.tmax > r.tmin &&
-        !(r.tmin <= 0.0f && (glm::any(glm::lessThan(r.o, lo)) || glm::any(glm::greaterThan(r.o, hi)))))
+    if (r.tmax > r.tmin && !(r.tmin <= 0.0f && (glm::any(glm::lessThan(r.o, lo)) ||
+                                                glm::any(glm::greaterThan(r.o, hi)))))
       return false;
   return true;
 }
@@ -611,8 +613,8 @@ void ReliefGpuBackend::traceFragment(const Camera& camera, std::span<const Ray> 
                     "on this GPU (GL_MAX_SHADER_STORAGE_BLOCK_SIZE " +
                     std::to_string(maxBlock) + " bytes); use the compute path.");
   // An eye outside the grid is outside every cell's box: the program without the start rule.
-  const bool outside = options_.search == ReliefSearch::Skip && !two_sided_ &&
-                       startsOutsideGrid(rays);
+  const bool outside =
+      options_.search == ReliefSearch::Skip && !two_sided_ && startsOutsideGrid(rays);
   GlProgram& program = outside ? fragment_outside_ : fragment_;
   if (program.id() == 0) {
     // Built on first use: a compute-only run (secondary rays, tests) never pays for it.

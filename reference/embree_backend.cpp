@@ -65,13 +65,23 @@ void EmbreeBackend::trace(std::span<const Ray> rays, std::span<Hit> hits, const 
 namespace {
 
 EmbreeHitRecord record(const RTCRayHit& rh) {
-  return {rh.ray.tfar, rh.hit.geomID, rh.hit.primID, rh.hit.instID[0], rh.hit.u, rh.hit.v,
+  return {rh.ray.tfar,
+          rh.hit.geomID,
+          rh.hit.primID,
+          rh.hit.instID[0],
+          rh.hit.u,
+          rh.hit.v,
           glm::vec3(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z)};
 }
 
 EmbreeHitRecord record(const RTCRayHit16& rh, int k) {
-  return {rh.ray.tfar[k], rh.hit.geomID[k], rh.hit.primID[k], rh.hit.instID[0][k], rh.hit.u[k],
-          rh.hit.v[k], glm::vec3(rh.hit.Ng_x[k], rh.hit.Ng_y[k], rh.hit.Ng_z[k])};
+  return {rh.ray.tfar[k],
+          rh.hit.geomID[k],
+          rh.hit.primID[k],
+          rh.hit.instID[0][k],
+          rh.hit.u[k],
+          rh.hit.v[k],
+          glm::vec3(rh.hit.Ng_x[k], rh.hit.Ng_y[k], rh.hit.Ng_z[k])};
 }
 
 void traceSingle(RTCScene scene, std::span<const Ray> rays, std::span<Hit> hits,
@@ -85,8 +95,7 @@ void traceSingle(RTCScene scene, std::span<const Ray> rays, std::span<Hit> hits,
       RTCRayHit rh;
       setRtcRay(rh, rays[i].o, rays[i].d, rays[i].tmin, rays[i].tmax);
       rtcIntersect1(scene, &ctx, &rh);
-      if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID)
-        sink.fill(rays[i], record(rh), hits[i]);
+      if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID) sink.fill(rays[i], record(rh), hits[i]);
     }
   });
 }
@@ -166,12 +175,8 @@ void traceEmbreeScene(RTCScene scene, EmbreeCall call, std::span<const Ray> rays
     case EmbreeCall::Packet16:
       tracePackets(scene, rays, hits, hints.coherent ? hints.image_width : 0, sink);
       break;
-    case EmbreeCall::Stream:
-      traceStream(scene, rays, hits, sink);
-      break;
-    default:
-      traceSingle(scene, rays, hits, sink);
-      break;
+    case EmbreeCall::Stream: traceStream(scene, rays, hits, sink); break;
+    default: traceSingle(scene, rays, hits, sink); break;
   }
 }
 

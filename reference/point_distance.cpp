@@ -66,10 +66,10 @@ PointDistance::PointDistance(EmbreeDevice& device, const std::vector<glm::vec3>&
   }
   RTCGeometry geom = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE);
   // Embree's own (padded) buffers, which the callback then reads the triangles from.
-  auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                                        3 * sizeof(float), positions.size()));
-  auto* idx = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                                             3 * sizeof(uint32_t), triangles.size()));
+  auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(
+      geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), positions.size()));
+  auto* idx = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(
+      geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(uint32_t), triangles.size()));
   device.throwIfError("cannot allocate the Embree buffers for point queries");
   std::memcpy(v, positions.data(), positions.size() * sizeof(glm::vec3));
   std::memcpy(idx, triangles.data(), triangles.size() * sizeof(glm::uvec3));
@@ -94,7 +94,8 @@ bool PointDistance::query(RTCPointQueryFunctionArguments* args) {
     return glm::vec3(f[0], f[1], f[2]);
   };
   const glm::vec3 p(args->query->x, args->query->y, args->query->z);
-  const float d = glm::length(closestPointOnTriangle(p, vertex(t[0]), vertex(t[1]), vertex(t[2])) - p);
+  const float d =
+      glm::length(closestPointOnTriangle(p, vertex(t[0]), vertex(t[1]), vertex(t[2])) - p);
   if (!(d < args->query->radius)) return false;
   args->query->radius = d;  // shrinks the search: Embree culls what lies farther
   return true;
@@ -137,8 +138,8 @@ std::vector<glm::vec3> samplePointsOnMesh(const Mesh& mesh, size_t count, uint64
   out.reserve(count);
   for (size_t k = 0; k < count; ++k) {
     const double r = uniform(rng) * total;
-    const size_t t = std::min(size_t(std::upper_bound(cdf.begin(), cdf.end(), r) - cdf.begin()),
-                              cdf.size() - 1);
+    const size_t t =
+        std::min(size_t(std::upper_bound(cdf.begin(), cdf.end(), r) - cdf.begin()), cdf.size() - 1);
     // Uniform on the triangle: sqrt of one variable folds the unit square onto it without bias.
     const double s = std::sqrt(uniform(rng)), w = uniform(rng);
     const glm::uvec3 tri = mesh.triangles[t];
@@ -161,26 +162,31 @@ DistanceStats distanceStats(std::vector<float> distances, double scale) {
 
 namespace {
 
-nlohmann::json finiteOrNull(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+nlohmann::json finiteOrNull(double v) {
+  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
+}
 
 }  // namespace
 
 nlohmann::json distanceStatsJson(const DistanceStats& s) {
-  return {{"points", s.points}, {"mean", finiteOrNull(s.mean)}, {"p99", finiteOrNull(s.p99)},
+  return {{"points", s.points},
+          {"mean", finiteOrNull(s.mean)},
+          {"p99", finiteOrNull(s.p99)},
           {"max", finiteOrNull(s.max)}};
 }
 
 SurfaceDistance measureSurfaceDistance(EmbreeDevice& device, const Mesh& original,
-                                       const PointDistance& original_bvh, const Mesh& reconstruction,
-                                       size_t samples, uint64_t seed) {
+                                       const PointDistance& original_bvh,
+                                       const Mesh& reconstruction, size_t samples, uint64_t seed) {
   const auto t0 = std::chrono::steady_clock::now();
   const double diagonal = double(original.bounds.diagonal());
   SurfaceDistance out;
   out.to_original = distanceStats(original_bvh.distances(reconstruction.positions), diagonal);
-  out.surface_to_original =
-      distanceStats(original_bvh.distances(samplePointsOnMesh(reconstruction, samples, seed)), diagonal);
+  out.surface_to_original = distanceStats(
+      original_bvh.distances(samplePointsOnMesh(reconstruction, samples, seed)), diagonal);
   const PointDistance rec(device, reconstruction.positions, reconstruction.triangles);
-  out.from_original = distanceStats(rec.distances(samplePointsOnMesh(original, samples, seed)), diagonal);
+  out.from_original =
+      distanceStats(rec.distances(samplePointsOnMesh(original, samples, seed)), diagonal);
   out.seconds = secondsSince(t0);
   return out;
 }
@@ -199,7 +205,8 @@ CrackStats measureCracks(EmbreeDevice& device, const ReconstructedMesh& rec) {
     const glm::vec3 a = m.positions[boundary[k].a], b = m.positions[boundary[k].b];
     const uint32_t patch = boundary[k].layer;
     float g = 0.0f;
-    for (const glm::vec3& p : {a, b, 0.5f * (a + b)}) g = std::max(g, std::min(others.distance(p, radius, patch), radius));
+    for (const glm::vec3& p : {a, b, 0.5f * (a + b)})
+      g = std::max(g, std::min(others.distance(p, radius, patch), radius));
     gap[k] = g / texel;
   });
   double crackSum = 0.0;
@@ -216,8 +223,11 @@ CrackStats measureCracks(EmbreeDevice& device, const ReconstructedMesh& rec) {
 }
 
 nlohmann::json crackStatsJson(const CrackStats& s) {
-  return {{"boundary_edges", s.boundary_edges}, {"cracks", s.cracks}, {"max_texels", s.max_texels},
-          {"p99_texels", s.p99_texels}, {"mean_crack_texels", s.mean_crack_texels}};
+  return {{"boundary_edges", s.boundary_edges},
+          {"cracks", s.cracks},
+          {"max_texels", s.max_texels},
+          {"p99_texels", s.p99_texels},
+          {"mean_crack_texels", s.mean_crack_texels}};
 }
 
 nlohmann::json reconstructionLevelJson(const ReconstructedMesh& rec, const CrackStats& cracks,
@@ -244,8 +254,9 @@ nlohmann::json reconstructionLevelJson(const ReconstructedMesh& rec, const Crack
   return j;
 }
 
-nlohmann::json reconstructionJson(EmbreeDevice& device, const Representation& rep, const Mesh& original,
-                                  size_t samples, uint64_t seed, bool progress) {
+nlohmann::json reconstructionJson(EmbreeDevice& device, const Representation& rep,
+                                  const Mesh& original, size_t samples, uint64_t seed,
+                                  bool progress) {
   const auto t0 = std::chrono::steady_clock::now();
   const PointDistance originalBvh(device, original.positions, original.triangles);
   const std::vector<DistanceLevel> levels = buildDistanceLevels(rep, maxDistanceLevels(rep));
@@ -260,14 +271,17 @@ nlohmann::json reconstructionJson(EmbreeDevice& device, const Representation& re
   for (size_t l = 0; l < levels.size(); ++l) {
     const ReconstructedMesh rec = reconstructMesh(rep, levels[l], int(l));
     const CrackStats cracks = measureCracks(device, rec);
-    const SurfaceDistance d = measureSurfaceDistance(device, original, originalBvh, rec.mesh, samples, seed);
+    const SurfaceDistance d =
+        measureSurfaceDistance(device, original, originalBvh, rec.mesh, samples, seed);
     out["levels"].push_back(reconstructionLevelJson(rec, cracks, d));
     if (progress)
-      std::fprintf(stderr, "  level %zu (%d x %d): %zu faces, %llu cracks, p99 to original %.2e (vertices) %.2e (surface), "
+      std::fprintf(stderr,
+                   "  level %zu (%d x %d): %zu faces, %llu cracks, p99 to original %.2e (vertices) "
+                   "%.2e (surface), "
                    "from original %.2e\n",
                    l, rec.size, rec.size, rec.mesh.triangles.size(),
-                   static_cast<unsigned long long>(cracks.cracks), d.to_original.p99, d.surface_to_original.p99,
-                   d.from_original.p99);
+                   static_cast<unsigned long long>(cracks.cracks), d.to_original.p99,
+                   d.surface_to_original.p99, d.from_original.p99);
   }
   return out;
 }

@@ -52,7 +52,8 @@ unsigned ReliefGeometry::attach(RTCDevice device, RTCScene scene) const {
 
 bool ReliefGeometry::searched(unsigned g, const glm::ivec3& sub) const {
   const int b = skip_.subcells;
-  const uint8_t code = skip_.codes[size_t(g) * size_t(b * b * b) + size_t(sub.x + b * (sub.y + b * sub.z))];
+  const uint8_t code =
+      skip_.codes[size_t(g) * size_t(b * b * b) + size_t(sub.x + b * (sub.y + b * sub.z))];
   if ((code & kSubcellReachMask) == 0) return true;  // occupied
   // An empty sub-cell on a face of its cell whose state differs from the W or B cell beyond that
   // face (outside the grid: outside): the whole-grid search finds a jump of state there, at the
@@ -128,7 +129,7 @@ bool ReliefGeometry::intersectPrimitive(unsigned prim, const glm::vec3& o, const
   if (!(std::max(ta, tn) < std::min(tb, tf))) return false;
   const glm::vec3 clo = cellLo(rep_, region.g);
   const glm::vec2 tc = env.reliefBoxInterval(clo, clo + glm::vec3(cell), o, u);  // the ray in the
-  const float tc0 = tc.x, tc1 = tc.y;                                           // region's G cell
+  const float tc0 = tc.x, tc1 = tc.y;                                            // region's G cell
 
   // The whole-grid search's linear steps run on through consecutive G cells from where they
   // started: the ray's start in the grid, or a nudge past the W or B box it left before them
@@ -200,9 +201,10 @@ bool ReliefGeometry::intersectPrimitive(unsigned prim, const glm::vec3& o, const
   if (g >= 0) {
     const int r = regionsPerSide_;
     const glm::vec3 q = (ph - rep_.grid_lo) / cell - glm::vec3(hc);
-    const glm::ivec3 rc = glm::clamp(glm::ivec3(glm::floor(q * float(r))), glm::ivec3(0),
-                                     glm::ivec3(r - 1));
-    const int32_t owner = regionOf_[size_t(g) * size_t(r * r * r) + size_t(rc.x + r * (rc.y + r * rc.z))];
+    const glm::ivec3 rc =
+        glm::clamp(glm::ivec3(glm::floor(q * float(r))), glm::ivec3(0), glm::ivec3(r - 1));
+    const int32_t owner =
+        regionOf_[size_t(g) * size_t(r * r * r) + size_t(rc.x + r * (rc.y + r * rc.z))];
     const auto inBox = [&](const Region& r) {
       return glm::all(glm::greaterThanEqual(ph, r.lo)) && glm::all(glm::lessThanEqual(ph, r.hi));
     };

@@ -6,16 +6,16 @@
 #include <filesystem>
 #include <limits>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/type_ptr.hpp>
 #include <nlohmann/json.hpp>
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
 
+#include <cuberelief/mesh/mesh.h>
 #include <cuberelief/representation/ccr_format.h>
 #include <cuberelief/util/error.h>
 #include <cuberelief/util/fileutil.h>
-#include <cuberelief/mesh/mesh.h>
 #include <cuberelief/util/stopwatch.h>
 
 namespace cr {
@@ -60,14 +60,17 @@ struct Where {
   [[noreturn]] void fail(const std::string& what) const {
     throw Error(ExitCode::BadInput, path + ": " + (at.empty() ? "" : at + ": ") + what);
   }
-  Where sub(const std::string& field) const { return {path, at.empty() ? field : at + ": " + field}; }
+  Where sub(const std::string& field) const {
+    return {path, at.empty() ? field : at + ": " + field};
+  }
 };
 
 float number(const json& v, const Where& w) {
   if (!v.is_number()) w.fail("expected a number, found " + v.dump());
   const double d = v.get<double>();
   // Scene coordinates share the mesh reader's bound on magnitudes (and no NaN or Inf).
-  if (!std::isfinite(d) || std::abs(d) > 1e15) w.fail("expected a finite number, found " + v.dump());
+  if (!std::isfinite(d) || std::abs(d) > 1e15)
+    w.fail("expected a finite number, found " + v.dump());
   return float(d);
 }
 
@@ -98,21 +101,27 @@ SceneMaterial parseMaterial(const json& m, const Where& w) {
   SceneMaterial mat;
   if (m.contains("type")) {
     const json& t = m["type"];
-    if (t == "diffuse") mat.type = MaterialType::Diffuse;
-    else if (t == "mirror") mat.type = MaterialType::Mirror;
-    else if (t == "glass") mat.type = MaterialType::Glass;
-    else w.sub("type").fail("expected \"diffuse\", \"mirror\" or \"glass\", found " + t.dump());
+    if (t == "diffuse")
+      mat.type = MaterialType::Diffuse;
+    else if (t == "mirror")
+      mat.type = MaterialType::Mirror;
+    else if (t == "glass")
+      mat.type = MaterialType::Glass;
+    else
+      w.sub("type").fail("expected \"diffuse\", \"mirror\" or \"glass\", found " + t.dump());
   }
   if (m.contains("color")) {
     const glm::vec3 c = vec3(m["color"], w.sub("color"));
-    if (glm::any(glm::lessThan(c, glm::vec3(0.0f))) || glm::any(glm::greaterThan(c, glm::vec3(1.0f))))
+    if (glm::any(glm::lessThan(c, glm::vec3(0.0f))) ||
+        glm::any(glm::greaterThan(c, glm::vec3(1.0f))))
       w.sub("color").fail("expected components in [0, 1], found " + m["color"].dump());
     mat.color = c;
   }
   if (m.contains("ior")) {
     mat.ior = number(m["ior"], w.sub("ior"));
     // The range the CLI's --ior accepts: vacuum to beyond diamond.
-    if (mat.ior < 1.0f || mat.ior > 4.0f) w.sub("ior").fail("expected a value in [1, 4], found " + m["ior"].dump());
+    if (mat.ior < 1.0f || mat.ior > 4.0f)
+      w.sub("ior").fail("expected a value in [1, 4], found " + m["ior"].dump());
   }
   return mat;
 }
@@ -127,8 +136,10 @@ glm::mat4 parseTransform(const json& t, const Where& w) {
     if (!m.is_array() || m.size() != 4) wm.fail("expected 4 rows of 4 numbers");
     glm::mat4 out(1.0f);
     for (int r = 0; r < 4; ++r) {
-      if (!m[size_t(r)].is_array() || m[size_t(r)].size() != 4) wm.fail("expected 4 rows of 4 numbers");
-      for (int c = 0; c < 4; ++c) out[c][r] = number(m[size_t(r)][size_t(c)], wm);  // rows as written
+      if (!m[size_t(r)].is_array() || m[size_t(r)].size() != 4)
+        wm.fail("expected 4 rows of 4 numbers");
+      for (int c = 0; c < 4; ++c)
+        out[c][r] = number(m[size_t(r)][size_t(c)], wm);  // rows as written
     }
     if (out[0][3] != 0.0f || out[1][3] != 0.0f || out[2][3] != 0.0f || out[3][3] != 1.0f)
       wm.fail("expected an affine matrix (last row 0 0 0 1)");
@@ -138,15 +149,16 @@ glm::mat4 parseTransform(const json& t, const Where& w) {
   glm::mat4 s(1.0f), r(1.0f), tr(1.0f);
   if (t.contains("scale")) {
     const json& v = t["scale"];
-    s = glm::scale(glm::mat4(1.0f), v.is_array() ? vec3(v, w.sub("scale"))
-                                                 : glm::vec3(number(v, w.sub("scale"))));
+    s = glm::scale(glm::mat4(1.0f),
+                   v.is_array() ? vec3(v, w.sub("scale")) : glm::vec3(number(v, w.sub("scale"))));
   }
   if (t.contains("rotate_deg")) {
     const json& v = t["rotate_deg"];
     const Where wr = w.sub("rotate_deg");
     if (v.is_object()) {
       checkKeys(v, {"axis", "angle"}, wr);
-      if (!v.contains("axis") || !v.contains("angle")) wr.fail("expected {\"axis\": [x, y, z], \"angle\": degrees}");
+      if (!v.contains("axis") || !v.contains("angle"))
+        wr.fail("expected {\"axis\": [x, y, z], \"angle\": degrees}");
       r = glm::rotate(glm::mat4(1.0f), glm::radians(number(v["angle"], wr.sub("angle"))),
                       unitVec3(v["axis"], wr.sub("axis")));
     } else {
@@ -157,7 +169,8 @@ glm::mat4 parseTransform(const json& t, const Where& w) {
           glm::rotate(glm::mat4(1.0f), e.x, glm::vec3(1, 0, 0));
     }
   }
-  if (t.contains("translate")) tr = glm::translate(glm::mat4(1.0f), vec3(t["translate"], w.sub("translate")));
+  if (t.contains("translate"))
+    tr = glm::translate(glm::mat4(1.0f), vec3(t["translate"], w.sub("translate")));
   return tr * r * s;
 }
 
@@ -172,7 +185,8 @@ void checkInvertible(const glm::mat4& m, const Where& w) {
 }
 
 std::string resolvePath(const json& v, const std::string& base, const Where& w) {
-  if (!v.is_string() || v.get<std::string>().empty()) w.fail("expected a file path, found " + v.dump());
+  if (!v.is_string() || v.get<std::string>().empty())
+    w.fail("expected a file path, found " + v.dump());
   const fs::path p(v.get<std::string>());
   return (p.is_absolute() ? p : fs::path(base) / p).lexically_normal().string();
 }
@@ -212,13 +226,15 @@ SceneDesc parseScene(const json& j, const std::string& path, const std::string& 
       checkKeys(c, {"view"}, wc);
       const json& v = c["view"];
       if (!v.is_number_integer() || v.get<int64_t>() < 0 || v.get<int64_t>() >= kStandardViewCount)
-        wc.sub("view").fail("expected a standard view 0.." + std::to_string(kStandardViewCount - 1) +
-                            ", found " + v.dump());
+        wc.sub("view").fail("expected a standard view 0.." +
+                            std::to_string(kStandardViewCount - 1) + ", found " + v.dump());
       d.view = int(v.get<int64_t>());
     } else {
       checkKeys(c, {"eye", "target", "up", "fov_deg"}, wc);
       if (!c.contains("eye") || !c.contains("target"))
-        wc.fail("expected {\"view\": K} or {\"eye\": [..], \"target\": [..], \"up\": [..], \"fov_deg\": ..}");
+        wc.fail(
+            "expected {\"view\": K} or {\"eye\": [..], \"target\": [..], \"up\": [..], "
+            "\"fov_deg\": ..}");
       Camera cam;
       cam.eye = vec3(c["eye"], wc.sub("eye"));
       cam.target = vec3(c["target"], wc.sub("target"));
@@ -260,7 +276,8 @@ SceneDesc parseScene(const json& j, const std::string& path, const std::string& 
     if (!g.is_object()) wg.fail("expected an object, found " + g.dump());
     checkKeys(g, {"height", "point", "normal", "size", "material"}, wg);
     SceneGround ground;
-    if (g.contains("height") && g.contains("point")) wg.fail("'height' and 'point' exclude each other");
+    if (g.contains("height") && g.contains("point"))
+      wg.fail("'height' and 'point' exclude each other");
     if (g.contains("height")) ground.point = {0.0f, number(g["height"], wg.sub("height")), 0.0f};
     if (g.contains("point")) ground.point = vec3(g["point"], wg.sub("point"));
     if (g.contains("normal")) ground.normal = unitVec3(g["normal"], wg.sub("normal"));
@@ -321,7 +338,8 @@ namespace {
 Bounds3 transformBounds(const Bounds3& b, const glm::mat4& m) {
   Bounds3 out;
   for (int k = 0; k < 8; ++k) {
-    const glm::vec3 c((k & 1) ? b.hi.x : b.lo.x, (k & 2) ? b.hi.y : b.lo.y, (k & 4) ? b.hi.z : b.lo.z);
+    const glm::vec3 c((k & 1) ? b.hi.x : b.lo.x, (k & 2) ? b.hi.y : b.lo.y,
+                      (k & 4) ? b.hi.z : b.lo.z);
     out.extend(glm::vec3(m * glm::vec4(c, 1.0f)));
   }
   return out;
@@ -329,7 +347,8 @@ Bounds3 transformBounds(const Bounds3& b, const glm::mat4& m) {
 
 }  // namespace
 
-SceneBackend::SceneBackend(EmbreeDevice& device, const SceneDesc& desc, SceneMode mode, EmbreeCall call)
+SceneBackend::SceneBackend(EmbreeDevice& device, const SceneDesc& desc, SceneMode mode,
+                           EmbreeCall call)
     : device_(device), desc_(desc), mode_(mode), call_(call) {
   const auto t0 = std::chrono::steady_clock::now();
   instances_.resize(desc_.objects.size());
@@ -387,9 +406,9 @@ SceneBackend::SceneBackend(EmbreeDevice& device, const SceneDesc& desc, SceneMod
   scene_ = rtcNewScene(device.get());
   for (size_t i = 0; i < instances_.size(); ++i) {
     const Instance& inst = instances_[i];
-    const unsigned id = attachInstance(device.get(), scene_,
-                                       inst.relief ? inst.model->scene : inst.mesh->scene->get(),
-                                       inst.xf.toWorld);
+    const unsigned id =
+        attachInstance(device.get(), scene_,
+                       inst.relief ? inst.model->scene : inst.mesh->scene->get(), inst.xf.toWorld);
     objectOfInst_[id] = uint32_t(i);
   }
   if (desc_.ground) {
@@ -412,8 +431,8 @@ SceneBackend::SceneBackend(EmbreeDevice& device, const SceneDesc& desc, SceneMod
                                   c - h * a + h * b};
     for (int k = 0; k < 4; ++k)
       for (int m = 0; m < 3; ++m) v[3 * k + m] = corners[k][m];
-    auto* idx = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0,
-                                                               RTC_FORMAT_UINT3, 3 * sizeof(unsigned), 2));
+    auto* idx = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
+        geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), 2));
     // Counter-clockwise seen from the normal's side: (a, b, n) is right-handed.
     const unsigned tris[6] = {0, 1, 2, 0, 2, 3};
     std::copy(tris, tris + 6, idx);
@@ -494,7 +513,8 @@ void SceneBackend::fill(const Ray& ray, const EmbreeHitRecord& rec, Hit& hit) co
     const float w = 1.0f - rec.u - rec.v;
     hit.p = glm::vec3(inst.xf.toWorld * glm::vec4(w * p0 + rec.u * p1 + rec.v * p2, 1.0f));
     hit.ng = glm::normalize(inst.xf.normalToWorld * glm::cross(p1 - p0, p2 - p0));
-    const glm::vec3 n = inst.xf.normalToWorld * inst.mesh->scene->interpolate(m.normals, rec.prim, rec.u, rec.v);
+    const glm::vec3 n =
+        inst.xf.normalToWorld * inst.mesh->scene->interpolate(m.normals, rec.prim, rec.u, rec.v);
     const float len = glm::length(n);
     hit.n = len > 0.0f ? n / len : hit.ng;
     hit.color = inst.mesh->scene->interpolate(m.colors, rec.prim, rec.u, rec.v);
@@ -588,18 +608,20 @@ json sceneJson(const SceneBackend& scene) {
                        {"material", materialTypeName(o.material.type)},
                        {"ior", o.material.ior}});
   }
-  return {{"file", scene.desc().path},
-          {"mode", sceneModeName(scene.mode())},
-          {"backend", scene.name()},
-          {"objects", objects},
-          {"ground", scene.desc().ground.has_value()},
-          {"ground_object", scene.desc().ground ? json(scene.desc().objects.size()) : json(nullptr)},
-          {"mesh_files", scene.meshFiles()},
-          {"model_files", scene.modelFiles()},
-          {"triangles", scene.triangles()},
-          {"build_seconds", scene.buildSeconds()},
-          {"bounds", {{"lo", {scene.bounds().lo.x, scene.bounds().lo.y, scene.bounds().lo.z}},
-                      {"hi", {scene.bounds().hi.x, scene.bounds().hi.y, scene.bounds().hi.z}}}}};
+  return {
+      {"file", scene.desc().path},
+      {"mode", sceneModeName(scene.mode())},
+      {"backend", scene.name()},
+      {"objects", objects},
+      {"ground", scene.desc().ground.has_value()},
+      {"ground_object", scene.desc().ground ? json(scene.desc().objects.size()) : json(nullptr)},
+      {"mesh_files", scene.meshFiles()},
+      {"model_files", scene.modelFiles()},
+      {"triangles", scene.triangles()},
+      {"build_seconds", scene.buildSeconds()},
+      {"bounds",
+       {{"lo", {scene.bounds().lo.x, scene.bounds().lo.y, scene.bounds().lo.z}},
+        {"hi", {scene.bounds().hi.x, scene.bounds().hi.y, scene.bounds().hi.z}}}}};
 }
 
 }  // namespace cr

@@ -87,7 +87,8 @@ void expectSameRepresentation(const Representation& a, const Representation& b) 
     EXPECT_EQ(x.truncated_lines, y.truncated_lines);
     EXPECT_EQ(bits(x.overlap_ratio), bits(y.overlap_ratio));
     EXPECT_EQ(x.has_other_rule, y.has_other_rule);
-    for (const auto& [e, f] : {std::pair{x.error, y.error}, std::pair{x.other_rule_error, y.other_rule_error}}) {
+    for (const auto& [e, f] :
+         {std::pair{x.error, y.error}, std::pair{x.other_rule_error, y.other_rule_error}}) {
       EXPECT_EQ(e.rays, f.rays);
       EXPECT_EQ(e.hit_rays, f.hit_rays);
       EXPECT_EQ(e.relief_only, f.relief_only);
@@ -167,8 +168,9 @@ std::string decodeError(const std::string& bytes, const std::string& name = "mod
 class CcrFile : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("cuberelief-ccr-" + std::to_string(::getpid()) + "-" +
-                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ = fs::temp_directory_path() /
+           ("cuberelief-ccr-" + std::to_string(::getpid()) + "-" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
@@ -192,7 +194,8 @@ TEST(Checksum, KnownValues) {
 TEST(Checksum, PiecesChain) {
   const std::string text = "relief mapping on cubic cell complexes";
   for (size_t cut = 0; cut <= text.size(); ++cut) {
-    const std::string_view a = std::string_view(text).substr(0, cut), b = std::string_view(text).substr(cut);
+    const std::string_view a = std::string_view(text).substr(0, cut),
+                           b = std::string_view(text).substr(cut);
     EXPECT_EQ(crc32(b, crc32(a)), crc32(text)) << "cut " << cut;
     EXPECT_EQ(fnv1a64(b, fnv1a64(a)), fnv1a64(text)) << "cut " << cut;
   }
@@ -294,7 +297,8 @@ TEST_F(CcrFile, LayoutMatchesTheDocumentedSizes) {
   EXPECT_EQ(getU32(b, p + kCcrRecordCell), rep.cells[0].cell);
   EXPECT_EQ(getU32(b, p + kCcrCellRecordBytes + kCcrRecordFirstLayer), rep.cells[1].first_layer);
   EXPECT_EQ(getU32(b, p + kCcrCellRecordBytes + kCcrRecordCrossings), rep.cells[1].crossings);
-  EXPECT_EQ(getU32(b, p + kCcrCellRecordBytes + kCcrRecordHiddenCrossings), rep.cells[1].hidden_crossings);
+  EXPECT_EQ(getU32(b, p + kCcrCellRecordBytes + kCcrRecordHiddenCrossings),
+            rep.cells[1].hidden_crossings);
   const size_t black = p + kCcrCellRecordBytes * rep.cells.size();
   EXPECT_EQ(getU32(b, black), rep.black_cells[0]);
   // The face layer words right after the B cells, then the first distance code, little-endian.
@@ -436,17 +440,22 @@ TEST(CcrDecode, InvalidContent) {
   const uint32_t cells_in_grid = uint32_t(rep.grid_n * rep.grid_n * rep.grid_n);
   EXPECT_CONTAINS(decodeError(patched(record(2, kCcrRecordCell), cells_in_grid)),
                   "G cell #2: cell index " + std::to_string(cells_in_grid) + " >= N^3");
-  EXPECT_CONTAINS(decodeError(patched(record(1, kCcrRecordCell), rep.cells[0].cell)), "not increasing");
-  EXPECT_CONTAINS(decodeError(patched(record(2, kCcrRecordFirstLayer), rep.layer_count)), "beyond the");
+  EXPECT_CONTAINS(decodeError(patched(record(1, kCcrRecordCell), rep.cells[0].cell)),
+                  "not increasing");
+  EXPECT_CONTAINS(decodeError(patched(record(2, kCcrRecordFirstLayer), rep.layer_count)),
+                  "beyond the");
   EXPECT_CONTAINS(decodeError(patched(record(0, kCcrRecordFirstLayer), rep.cells[1].first_layer)),
                   "already belongs to another G cell");
-  EXPECT_CONTAINS(decodeError(patched(record(0, kCcrRecordOrigin), std::bit_cast<uint32_t>(std::nanf("")))),
-                  "NaN");
-  EXPECT_CONTAINS(decodeError(patched(record(1, kCcrRecordOrigin + 4),
-                                      std::bit_cast<uint32_t>(std::numeric_limits<float>::infinity()))),
-                  "NaN or infinite");
-  EXPECT_CONTAINS(decodeError(patched(record(1, kCcrRecordHiddenCrossings), rep.cells[1].crossings + 1)),
-                  "more hidden crossings");
+  EXPECT_CONTAINS(
+      decodeError(patched(record(0, kCcrRecordOrigin), std::bit_cast<uint32_t>(std::nanf("")))),
+      "NaN");
+  EXPECT_CONTAINS(
+      decodeError(patched(record(1, kCcrRecordOrigin + 4),
+                          std::bit_cast<uint32_t>(std::numeric_limits<float>::infinity()))),
+      "NaN or infinite");
+  EXPECT_CONTAINS(
+      decodeError(patched(record(1, kCcrRecordHiddenCrossings), rep.cells[1].crossings + 1)),
+      "more hidden crossings");
   std::string b = good;
   b[record(0, kCcrRecordKind)] = 7;
   resign(b);
@@ -464,13 +473,14 @@ TEST(CcrDecode, InvalidContent) {
   resign(b);
   EXPECT_CONTAINS(decodeError(b), "cell size");
   // Face layer words: a face with no crossing layer, and extra layers that do not follow on.
-  const size_t faces = p + kCcrCellRecordBytes * rep.cells.size() +
-                       kCcrBlackCellBytes * rep.black_cells.size();
+  const size_t faces =
+      p + kCcrCellRecordBytes * rep.cells.size() + kCcrBlackCellBytes * rep.black_cells.size();
   ASSERT_GE(rep.layer_count, 2u);
   EXPECT_CONTAINS(decodeError(patched(faces, packFaceLayers(0, 0))), "0 crossing layers");
-  EXPECT_CONTAINS(decodeError(patched(faces + kCcrFaceLayersBytes,
-                                      packFaceLayers(rep.extraFirst(1) + 1, rep.crossingLayers(1)))),
-                  "extra layers start at");
+  EXPECT_CONTAINS(
+      decodeError(patched(faces + kCcrFaceLayersBytes,
+                          packFaceLayers(rep.extraFirst(1) + 1, rep.crossingLayers(1)))),
+      "extra layers start at");
 }
 
 TEST(CcrDecode, InvalidBlackCells) {

@@ -13,8 +13,8 @@
 #include <tbb/task_arena.h>
 
 #include <cuberelief/cells/cells.h>
-#include <cuberelief/util/error.h>
 #include <cuberelief/mesh/procedural.h>
+#include <cuberelief/util/error.h>
 
 #include "test_util.h"
 
@@ -168,8 +168,8 @@ TEST(TriangleBoxOverlap, AgreesWithClippingOnRandomTriangles) {
       ++counts[got];
       bool mustHit = clipReferenceOverlaps(lo + margin, hi - margin, t);
       bool mayHit = clipReferenceOverlaps(lo - margin, hi + margin, t);
-      EXPECT_TRUE(got || !mustHit) << "missed overlap, kind " << kind << " iteration " << i
-                                   << ": " << str(t[0]) << str(t[1]) << str(t[2]);
+      EXPECT_TRUE(got || !mustHit) << "missed overlap, kind " << kind << " iteration " << i << ": "
+                                   << str(t[0]) << str(t[1]) << str(t[2]);
       EXPECT_TRUE(!got || mayHit) << "false overlap, kind " << kind << " iteration " << i << ": "
                                   << str(t[0]) << str(t[1]) << str(t[2]);
     }
@@ -452,7 +452,8 @@ TEST(CellComplex, ACavityOutsideAClosedMeshIsWhite) {
   addSphere(m, glm::vec3(0.0f), 1.0f, 32, 16);
   for (size_t t = outer; t < m.triangles.size(); ++t) std::swap(m.triangles[t].y, m.triangles[t].z);
   // Conservative radii of the tessellations (between r cos(half-angle) and r).
-  const float cavity = 1.0f * std::cos(float(M_PI) / 16.0f), shellLo = 1.0f, shellHi = 2.0f * std::cos(float(M_PI) / 24.0f);
+  const float cavity = 1.0f * std::cos(float(M_PI) / 16.0f), shellLo = 1.0f,
+              shellHi = 2.0f * std::cos(float(M_PI) / 24.0f);
   for (int n : {8, 16}) {
     SCOPED_TRACE("N = " + std::to_string(n));
     CellComplex cx = buildCellComplex(m, n);

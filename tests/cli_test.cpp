@@ -24,7 +24,8 @@ constexpr int kExitOutputError = 5;
 
 std::string cli() { return shellQuote(CUBERELIEF_CLI); }
 
-std::string subdivideCommand(const std::string& in, const std::string& out, const std::string& levels = "1") {
+std::string subdivideCommand(const std::string& in, const std::string& out,
+                             const std::string& levels = "1") {
   return cli() + " subdivide " + shellQuote(in) + " -o " + shellQuote(out) + " --levels " + levels;
 }
 
@@ -49,7 +50,8 @@ TEST(CliSubdivide, BadInputsExitWithCode3AndNameTheFile) {
       {writeFile(dir.file("nofaces.off"), "OFF\n3 0 0\n0 0 0\n1 0 0\n0 1 0\n"), "no faces"},
       {writeFile(dir.file("nan.off"), cubeWith("\n1 1 1\n", "\nnan 1 1\n")), "NaN"},
       {writeFile(dir.file("absurd.off"), cubeWith("8 12 0", "8000000000000 12 0")), "header says"},
-      {writeFile(dir.file("truncated.off"), kCubeOff.substr(0, kCubeOff.find("1 0 1\n"))), "truncated"},
+      {writeFile(dir.file("truncated.off"), kCubeOff.substr(0, kCubeOff.find("1 0 1\n"))),
+       "truncated"},
   };
   for (const auto& [path, word] : cases) {
     SCOPED_TRACE(path);
@@ -76,7 +78,9 @@ TEST(CliSubdivide, SubdividesAndReports) {
   EXPECT_EQ(fine.faceCount(), 1280u);
   EXPECT_EQ(fine.report.boundary_edges, 0);
   // Level 1 is the default.
-  ASSERT_EQ(runCommand(cli() + " subdivide " + shellQuote(in) + " -o " + shellQuote(out), dir).exit_code, 0);
+  ASSERT_EQ(
+      runCommand(cli() + " subdivide " + shellQuote(in) + " -o " + shellQuote(out), dir).exit_code,
+      0);
   EXPECT_EQ(loadMesh(out).faceCount(), 320u);
 }
 

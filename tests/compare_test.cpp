@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
-// The comparison metrics (src/cuberelief/eval/compare.h) and the gate's rule (src/cuberelief/eval/gate.h) on hand-made passes,
-// where every count and error is known in advance.
+// The comparison metrics (src/cuberelief/eval/compare.h) and the gate's rule
+// (src/cuberelief/eval/gate.h) on hand-made passes, where every count and error is known in
+// advance.
 #include <cmath>
 #include <limits>
 #include <map>
@@ -10,10 +11,10 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include <cuberelief/render/camera.h>
 #include <cuberelief/eval/compare.h>
-#include <cuberelief/util/error.h>
 #include <cuberelief/eval/gate.h>
+#include <cuberelief/render/camera.h>
+#include <cuberelief/util/error.h>
 
 namespace cr {
 namespace {
@@ -89,10 +90,10 @@ TEST(Compare, ReportBlockHasTheDocumentedKeysAndRates) {
   Fixture f;
   KindComparison c = compareKind(f.ref, f.rel, 2.0);
   const nlohmann::json j = c.toJson();
-  for (const char* key : {"rays", "both_hit", "both_miss", "relief_only", "reference_only",
-                          "hit_agreement", "position_error", "t_error", "normal_error_deg",
-                          "relief_rays_per_second", "reference_rays_per_second",
-                          "samples_per_ray", "position_error_cdf"})
+  for (const char* key :
+       {"rays", "both_hit", "both_miss", "relief_only", "reference_only", "hit_agreement",
+        "position_error", "t_error", "normal_error_deg", "relief_rays_per_second",
+        "reference_rays_per_second", "samples_per_ray", "position_error_cdf"})
     EXPECT_TRUE(j.contains(key)) << key;
   EXPECT_DOUBLE_EQ(j["reference_rays_per_second"].get<double>(), 5 / 0.5);
   EXPECT_DOUBLE_EQ(j["relief_rays_per_second"].get<double>(), 5 / 2.0);
@@ -145,7 +146,7 @@ TEST(Compare, HeatmapScaleIsFixedAndOutcomesHaveTheirOwnColours) {
   EXPECT_EQ(heatmapColor(kHeatmapMin), stops.front());
   EXPECT_EQ(heatmapColor(kHeatmapMin / 10), stops.front());  // clamped below
   EXPECT_EQ(heatmapColor(kHeatmapMax), stops.back());
-  EXPECT_EQ(heatmapColor(1.0), stops.back());                // clamped above
+  EXPECT_EQ(heatmapColor(1.0), stops.back());  // clamped above
   // Brightness grows with the error, so the scale reads in grey too.
   double prev = -1.0;
   for (double e = kHeatmapMin; e <= kHeatmapMax * 1.0001; e *= 3.0) {
@@ -194,11 +195,12 @@ nlohmann::json summaryBlock(double agreement, nlohmann::json p99, double rays = 
 TEST(Gate, PassesAndFailsEachMetricAgainstItsThreshold) {
   const nlohmann::json summary = {{"primary", summaryBlock(0.999, 0.004)},
                                   {"reflected_same_rays", summaryBlock(0.95, 0.2)}};
-  const nlohmann::json thresholds = {
-      {"primary",
-       {{"min_hit_agreement", 0.995}, {"max_position_p99", 0.005}, {"max_normal_p90_deg", 5},
-        {"max_samples_per_ray", 8}}},
-      {"reflected_same_rays", {{"min_hit_agreement", 0.99}}}};
+  const nlohmann::json thresholds = {{"primary",
+                                      {{"min_hit_agreement", 0.995},
+                                       {"max_position_p99", 0.005},
+                                       {"max_normal_p90_deg", 5},
+                                       {"max_samples_per_ray", 8}}},
+                                     {"reflected_same_rays", {{"min_hit_agreement", 0.99}}}};
   const std::vector<GateCheck> checks = evaluateGate(thresholds, summary, "m", "gate.json");
   ASSERT_EQ(checks.size(), 5u);
   std::map<std::string, bool> pass;
@@ -217,7 +219,8 @@ TEST(Gate, PassesAndFailsEachMetricAgainstItsThreshold) {
 
 TEST(Gate, AMissingMeasurementFailsOnlyWhereThereWereRays) {
   const nlohmann::json thresholds = {{"primary", {{"max_position_p99", 0.005}}}};
-  EXPECT_FALSE(evaluateGate(thresholds, {{"primary", summaryBlock(1.0, nullptr)}}, "m", "g")[0].pass);
+  EXPECT_FALSE(
+      evaluateGate(thresholds, {{"primary", summaryBlock(1.0, nullptr)}}, "m", "g")[0].pass);
   EXPECT_TRUE(
       evaluateGate(thresholds, {{"primary", summaryBlock(1.0, nullptr, 0)}}, "m", "g")[0].pass);
 }
@@ -287,22 +290,24 @@ TEST(GateFile, RefusesABadFieldInAnyModelNamingIt) {
   };
   const std::string base = R"("name": "b", "mesh": "b.off")";
   for (const std::string& bad :
-       {"{" + base + "}",                                                    // no thresholds
-        "{" + base + R"(, "thresholds": {"primry": {}}})",                   // unknown kind
-        "{" + base + R"(, "thresholds": {"primary": {"max_p99": 1}}})",      // unknown metric
-        "{" + base + R"(, "grid": 0, "thresholds": {}})",                    // grid out of range
-        "{" + base + R"(, "grid": "8x", "thresholds": {}})",                 // grid not a number
-        "{" + base + R"(, "tex": 4, "thresholds": {}})",                     // tex out of range
-        "{" + base + R"(, "views": "0-99", "thresholds": {}})",              // views out of range
-        "{" + base + R"(, "size": "0x5", "thresholds": {}})",                // size out of range
-        "{" + base + R"(, "ior": "glass", "thresholds": {}})",               // ior not a number
-        std::string(R"({"name": 3, "mesh": "b.off", "thresholds": {}})"),    // name not a string
-        std::string(R"("b")")}) {                                            // not an object
+       {"{" + base + "}",                                                  // no thresholds
+        "{" + base + R"(, "thresholds": {"primry": {}}})",                 // unknown kind
+        "{" + base + R"(, "thresholds": {"primary": {"max_p99": 1}}})",    // unknown metric
+        "{" + base + R"(, "grid": 0, "thresholds": {}})",                  // grid out of range
+        "{" + base + R"(, "grid": "8x", "thresholds": {}})",               // grid not a number
+        "{" + base + R"(, "tex": 4, "thresholds": {}})",                   // tex out of range
+        "{" + base + R"(, "views": "0-99", "thresholds": {}})",            // views out of range
+        "{" + base + R"(, "size": "0x5", "thresholds": {}})",              // size out of range
+        "{" + base + R"(, "ior": "glass", "thresholds": {}})",             // ior not a number
+        std::string(R"({"name": 3, "mesh": "b.off", "thresholds": {}})"),  // name not a string
+        std::string(R"("b")")}) {                                          // not an object
     const std::string m = message(bad);
     EXPECT_NE(m.find("g.json: models[1]"), std::string::npos) << bad << " -> " << m;
   }
-  EXPECT_EQ(message("{" + base + ", \"thresholds\": {}}"), "(accepted)") << "the same model, well formed";
-  for (const char* bad : {"", "[]", "{}", R"({"models": []})", R"({"models": 3})", "{\"models\": [{"}) {
+  EXPECT_EQ(message("{" + base + ", \"thresholds\": {}}"), "(accepted)")
+      << "the same model, well formed";
+  for (const char* bad :
+       {"", "[]", "{}", R"({"models": []})", R"({"models": 3})", "{\"models\": [{"}) {
     try {
       parseGateFile(bad, "g.json");
       ADD_FAILURE() << "accepted: " << bad;
@@ -314,7 +319,8 @@ TEST(GateFile, RefusesABadFieldInAnyModelNamingIt) {
 }
 
 TEST(GateFile, TheProjectsGateParses) {
-  const std::vector<GateModel> models = readGateFile(std::string(CUBERELIEF_SOURCE_DIR) + "/results/gate.json");
+  const std::vector<GateModel> models =
+      readGateFile(std::string(CUBERELIEF_SOURCE_DIR) + "/results/gate.json");
   EXPECT_GE(models.size(), 3u);
   for (const GateModel& m : models) EXPECT_FALSE(m.thresholds.empty()) << m.name;
 }

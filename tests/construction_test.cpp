@@ -16,12 +16,12 @@
 #include <gtest/gtest.h>
 #include <tbb/task_arena.h>
 
-#include <cuberelief/representation/ccr_format.h>
-#include <cuberelief/util/checksum.h>
 #include <cuberelief/construction/construction.h>
 #include <cuberelief/construction/embree_scene.h>
-#include <cuberelief/util/error.h>
 #include <cuberelief/mesh/procedural.h>
+#include <cuberelief/representation/ccr_format.h>
+#include <cuberelief/util/checksum.h>
+#include <cuberelief/util/error.h>
 
 namespace cr {
 namespace {
@@ -75,7 +75,8 @@ TEST(GridSelection, StopsAtTheFirstPowerOfTwoMeetingTheBudget) {
     }
     EXPECT_LE(report.trials.back().error.score(budget, budget), 1.0);
     EXPECT_EQ(rep.grid_n, report.trials.back().n);
-    EXPECT_NE(report.stop_reason.find("meets the error budget"), std::string::npos) << report.stop_reason;
+    EXPECT_NE(report.stop_reason.find("meets the error budget"), std::string::npos)
+        << report.stop_reason;
     // The file keeps the trials and the reason.
     ASSERT_EQ(rep.grid_trials.size(), report.trials.size());
     EXPECT_EQ(rep.grid_trials.back().error.p99, report.trials.back().error.p99);
@@ -95,7 +96,7 @@ TEST(GridSelection, StopsAtMaxGrid) {
   BuildOptions o = smallOptions(0);
   o.error_p99 = 1e-7f;  // below the maps' 16-bit quantum: never met
   o.error_disagreement = 1e-7f;
-  o.max_grid = 6;       // not a power of two: the last N tried is 4
+  o.max_grid = 6;  // not a power of two: the last N tried is 4
   BuildReport report;
   const Representation rep = buildRepresentation(mesh, o, device(), {}, &report);
   ASSERT_EQ(report.trials.size(), 3u);
@@ -158,8 +159,10 @@ TEST(SurfaceRule, AutoKeepsASmallHoleSolidAndASheetTwoSided) {
   // two-sided it is ten times closer (2.2%: the sheet's rim, results/open_meshes).
   EXPECT_LE(a.chosen.error.score(o.error_p99, o.error_disagreement), 1.0) << solid.surface_reason;
   EXPECT_GT(b.chosen.other_rule_error.p99, 5.0f * b.chosen.error.p99) << sheet.surface_reason;
-  EXPECT_NE(solid.surface_reason.find("solid meets the budget"), std::string::npos) << solid.surface_reason;
-  EXPECT_NE(sheet.surface_reason.find("two-sided measured better"), std::string::npos) << sheet.surface_reason;
+  EXPECT_NE(solid.surface_reason.find("solid meets the budget"), std::string::npos)
+      << solid.surface_reason;
+  EXPECT_NE(sheet.surface_reason.find("two-sided measured better"), std::string::npos)
+      << sheet.surface_reason;
   // Forced, the rule is the one asked for, one rule tried.
   o.surface = SurfaceRule::TwoSided;
   BuildReport c;
@@ -322,8 +325,9 @@ TEST(BuildCommand, WritesAModelAndTheSummary) {
   saveMesh(makeTorus(1.0f, 0.3f, 48, 24), mesh);
   std::string out;
   ASSERT_EQ(runCli("build '" + mesh + "' -o '" + model + "' --tex 16", &out), 0) << out;
-  for (const char* field : {"faces", "G cells", "domain", "overlap", "N = 1 ", "wrote",
-                            "of rays disagree", "meets the error budget", "surface solid: closed mesh"})
+  for (const char* field :
+       {"faces", "G cells", "domain", "overlap", "N = 1 ", "wrote", "of rays disagree",
+        "meets the error budget", "surface solid: closed mesh"})
     EXPECT_NE(out.find(field), std::string::npos) << "missing '" << field << "' in\n" << out;
   const Representation rep = loadRepresentation(model);
   EXPECT_EQ(rep.source_name, "torus.off");
@@ -334,14 +338,18 @@ TEST(BuildCommand, WritesAModelAndTheSummary) {
 
   // The budget as percentages or fractions, one figure for both; bad ones refused.
   out.clear();
-  ASSERT_EQ(runCli("build '" + mesh + "' -o '" + model + "' --tex 16 --error-budget 0.5%,0.002", &out), 0) << out;
+  ASSERT_EQ(
+      runCli("build '" + mesh + "' -o '" + model + "' --tex 16 --error-budget 0.5%,0.002", &out), 0)
+      << out;
   const Representation loose = loadRepresentation(model);
   EXPECT_FLOAT_EQ(loose.options.error_p99, 0.005f);
   EXPECT_FLOAT_EQ(loose.options.error_disagreement, 0.002f);
   EXPECT_LE(loose.grid_n, rep.grid_n);
   for (const char* bad : {"0", "2", "abc", "0.1%,x", "-1%"}) {
     out.clear();
-    EXPECT_EQ(runCli("build '" + mesh + "' -o '" + model + "' --error-budget '" + bad + "'", &out), 2) << bad << out;
+    EXPECT_EQ(runCli("build '" + mesh + "' -o '" + model + "' --error-budget '" + bad + "'", &out),
+              2)
+        << bad << out;
     EXPECT_NE(out.find("--error-budget"), std::string::npos) << out;
   }
 

@@ -12,17 +12,17 @@
 #include <string>
 
 #include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <nlohmann/json.hpp>
 
 #include <cuberelief/cells/cases.h>
-#include <cuberelief/representation/ccr_format.h>
 #include <cuberelief/cells/cells.h>
-#include <cuberelief/util/error.h>
-#include <cuberelief/util/image_io.h>
 #include <cuberelief/cells/projection.h>
 #include <cuberelief/construction/sampling.h>
+#include <cuberelief/representation/ccr_format.h>
+#include <cuberelief/util/error.h>
+#include <cuberelief/util/image_io.h>
 #include "synthetic_representation.h"
 
 namespace cr {
@@ -43,8 +43,9 @@ struct CliResult {
 // Runs the cuberelief binary, after `env` assignments where given; stderr joins stdout only when
 // asked, so JSON stays parseable.
 CliResult runCli(const std::string& args, bool with_stderr = false, const std::string& env = "") {
-  const std::string command = (env.empty() ? "" : "env " + env + " ") + std::string(CUBERELIEF_CLI) + " " +
-                              args + (with_stderr ? " 2>&1" : " 2>/dev/null");
+  const std::string command = (env.empty() ? "" : "env " + env + " ") +
+                              std::string(CUBERELIEF_CLI) + " " + args +
+                              (with_stderr ? " 2>&1" : " 2>/dev/null");
   CliResult r;
   std::FILE* pipe = ::popen(command.c_str(), "r");
   if (!pipe) return r;
@@ -61,8 +62,9 @@ std::string quoted(const fs::path& p) { return "'" + p.string() + "'"; }
 class CliOnCcr : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("cuberelief-cli-" + std::to_string(::getpid()) + "-" +
-                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ = fs::temp_directory_path() /
+           ("cuberelief-cli-" + std::to_string(::getpid()) + "-" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     rep_ = testing::makeSyntheticRepresentation(3, 5, 6, 17);
@@ -132,7 +134,8 @@ TEST_F(CliOnCcr, InfoTextShowsTheTable) {
   const CliResult r = runCli("info " + quoted(model_) + " --cells");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("# domain"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("16.5K"), std::string::npos) << "faces as the paper writes them:\n" << r.output;
+  EXPECT_NE(r.output.find("16.5K"), std::string::npos) << "faces as the paper writes them:\n"
+                                                       << r.output;
   EXPECT_NE(r.output.find(rep_.source_name), std::string::npos) << r.output;
 }
 
@@ -178,7 +181,8 @@ TEST_F(CliOnCcr, ExportMapsWritesAtlasesThatOpen) {
   const int T = rep_.texture_size;
   const int columns = int(std::ceil(std::sqrt(double(rep_.layer_count))));
   const int rows = int((rep_.layer_count + uint32_t(columns) - 1) / uint32_t(columns));
-  for (const char* name : {"distance.exr", "normal.exr", "distance.png", "normal.png", "color.png"}) {
+  for (const char* name :
+       {"distance.exr", "normal.exr", "distance.png", "normal.png", "color.png"}) {
     SCOPED_TRACE(name);
     const ImageRead img = readImageFile(out / name);
     EXPECT_EQ(img.width, columns * T);
@@ -230,7 +234,8 @@ TEST_F(CliOnCcr, ExportMapsWritesAtlasesThatOpen) {
           }
           ++full;
           const float line =
-              glsl::projectionLine(cell.projection, f, glsl::texelCenterUV(glm::ivec2(i, j), T)).length;
+              glsl::projectionLine(cell.projection, f, glsl::texelCenterUV(glm::ivec2(i, j), T))
+                  .length;
           EXPECT_FLOAT_EQ(v[kn], float(rep_.distance[t]) / float(kDistanceMaxCode));
           EXPECT_NEAR(v[kd], decodeDistance(rep_.distance[t], line) * rep_.cell_size, kDistanceTol);
           EXPECT_EQ(v[ka], 1.0f);
@@ -252,8 +257,8 @@ TEST_F(CliOnCcr, ExportMapsOfAMissingModelFails) {
   EXPECT_FALSE(fs::exists(dir_ / "x")) << "nothing is written for a model that does not load";
 }
 
-// Images go through a module loaded at run time (src/cuberelief/util/image_io.h); where it cannot be loaded, the
-// command says where it looked and stops before it writes anything.
+// Images go through a module loaded at run time (src/cuberelief/util/image_io.h); where it cannot
+// be loaded, the command says where it looked and stops before it writes anything.
 TEST_F(CliOnCcr, ExportMapsWithoutTheImageModuleFailsBeforeWriting) {
   const fs::path module = dir_ / "no-such-module.so";
   const fs::path out = dir_ / "maps";

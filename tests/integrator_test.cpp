@@ -32,7 +32,7 @@ TEST(Integrator, ReflectionObeysMirrorLaw) {
     if (glm::dot(d, n) > 0.0f) d = -d;
     const glm::vec3 r = reflectDirection(d, n);
     EXPECT_NEAR(glm::length(r), 1.0f, kDirTol) << "seed " << i;
-    EXPECT_NEAR(glm::dot(r, n), -glm::dot(d, n), kDirTol) << "seed " << i;  // equal angles
+    EXPECT_NEAR(glm::dot(r, n), -glm::dot(d, n), kDirTol) << "seed " << i;      // equal angles
     EXPECT_NEAR(glm::dot(glm::cross(d, n), r), 0.0f, kDirTol) << "seed " << i;  // coplanar
   }
 }

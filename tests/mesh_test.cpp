@@ -15,10 +15,10 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include <cuberelief/util/error.h>
-#include <cuberelief/util/fileutil.h>
 #include <cuberelief/mesh/mesh.h>
 #include <cuberelief/mesh/procedural.h>
+#include <cuberelief/util/error.h>
+#include <cuberelief/util/fileutil.h>
 #include <random>
 #include "test_util.h"
 
@@ -46,8 +46,18 @@ struct Soup {
 // (a right angle) on the bottom and two (45 degrees each) on each of the other two faces.
 Soup cube() {
   return {{{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}},
-          {{0, 3, 1}, {1, 3, 2}, {4, 5, 6}, {4, 6, 7}, {0, 1, 5}, {0, 5, 4},
-           {3, 7, 6}, {3, 6, 2}, {0, 4, 7}, {0, 7, 3}, {1, 2, 6}, {1, 6, 5}}};
+          {{0, 3, 1},
+           {1, 3, 2},
+           {4, 5, 6},
+           {4, 6, 7},
+           {0, 1, 5},
+           {0, 5, 4},
+           {3, 7, 6},
+           {3, 6, 2},
+           {0, 4, 7},
+           {0, 7, 3},
+           {1, 2, 6},
+           {1, 6, 5}}};
 }
 
 Soup soupOf(const Mesh& m) {
@@ -76,7 +86,8 @@ std::string indexList(const std::vector<int>& f, int base = 0) {
 
 std::string offText(const Soup& s, const std::string& extraVertexText = "") {
   std::string t = "OFF\n" + std::to_string(s.v.size()) + " " + std::to_string(s.f.size()) + " 0\n";
-  for (const glm::vec3& p : s.v) t += num(p.x) + " " + num(p.y) + " " + num(p.z) + extraVertexText + "\n";
+  for (const glm::vec3& p : s.v)
+    t += num(p.x) + " " + num(p.y) + " " + num(p.z) + extraVertexText + "\n";
   for (const auto& f : s.f) {
     t += std::to_string(f.size()) + indexList(f) + "\n";
   }
@@ -96,7 +107,8 @@ std::string objText(const Soup& s) {
 std::string plyAsciiText(const Soup& s) {
   std::string t = "ply\nformat ascii 1.0\nelement vertex " + std::to_string(s.v.size()) +
                   "\nproperty float x\nproperty float y\nproperty float z\nelement face " +
-                  std::to_string(s.f.size()) + "\nproperty list uchar int vertex_indices\nend_header\n";
+                  std::to_string(s.f.size()) +
+                  "\nproperty list uchar int vertex_indices\nend_header\n";
   for (const glm::vec3& p : s.v) t += num(p.x) + " " + num(p.y) + " " + num(p.z) + "\n";
   for (const auto& f : s.f) {
     t += std::to_string(f.size()) + indexList(f) + "\n";
@@ -121,9 +133,10 @@ void appendPositions(std::string& t, const Soup& s) {
 }
 
 std::string plyBinary(const Soup& s) {
-  std::string t = "ply\nformat binary_little_endian 1.0\nelement vertex " + std::to_string(s.v.size()) +
-                  "\nproperty float x\nproperty float y\nproperty float z\nelement face " +
-                  std::to_string(s.f.size()) + "\nproperty list uchar int vertex_indices\nend_header\n";
+  std::string t =
+      "ply\nformat binary_little_endian 1.0\nelement vertex " + std::to_string(s.v.size()) +
+      "\nproperty float x\nproperty float y\nproperty float z\nelement face " +
+      std::to_string(s.f.size()) + "\nproperty list uchar int vertex_indices\nend_header\n";
   appendPositions(t, s);
   for (const auto& f : s.f) {
     appendBytes(t, uint8_t(f.size()));
@@ -132,7 +145,8 @@ std::string plyBinary(const Soup& s) {
   return t;
 }
 
-// Binary OFF in OpenMesh's layout: int32 counts, float32 vertices, int32 count and indices per face.
+// Binary OFF in OpenMesh's layout: int32 counts, float32 vertices, int32 count and indices per
+// face.
 std::string offBinary(const Soup& s) {
   std::string t = "OFF BINARY\n";
   for (int32_t c : {int32_t(s.v.size()), int32_t(s.f.size()), 0}) appendBytes(t, c);
@@ -170,7 +184,8 @@ void expectLoadError(const std::string& path, std::initializer_list<const char*>
     EXPECT_EQ(e.code(), ExitCode::BadInput) << msg;
     EXPECT_NE(msg.find(path), std::string::npos) << "message does not name the file: " << msg;
     EXPECT_EQ(msg.find('\n'), std::string::npos) << "message is not one line: " << msg;
-    for (const char* w : words) EXPECT_NE(msg.find(w), std::string::npos) << "no '" << w << "' in: " << msg;
+    for (const char* w : words)
+      EXPECT_NE(msg.find(w), std::string::npos) << "no '" << w << "' in: " << msg;
   }
 }
 
@@ -239,7 +254,8 @@ TEST(MeshLoad, InfinityInTextAndBinary) {
   expectLoadError(writeFile(dir.file("inf.ply"), plyBinary(s)), {"vertex 6", "infinite"});
   s.v[6].y = std::numeric_limits<float>::quiet_NaN();
   expectLoadError(writeFile(dir.file("nan.ply"), plyBinary(s)), {"vertex 6", "NaN"});
-  expectLoadError(writeFile(dir.file("nan.stl"), stlBinary(s, uint32_t(s.f.size()))), {"corner", "NaN"});
+  expectLoadError(writeFile(dir.file("nan.stl"), stlBinary(s, uint32_t(s.f.size()))),
+                  {"corner", "NaN"});
 }
 
 TEST(MeshLoad, CoordinateBeyondEmbreeLimit) {
@@ -270,14 +286,17 @@ TEST(MeshLoad, AbsurdHeaderCountsAreRefusedBeforeReading) {
   const auto start = std::chrono::steady_clock::now();
   std::string off = offText(cube());
   off.replace(off.find("8 12 0"), 6, "1000000000000 12 0");
-  expectLoadError(writeFile(dir.file("absurd.off"), off), {"header says", "1000000000000 vertices", "bytes"});
+  expectLoadError(writeFile(dir.file("absurd.off"), off),
+                  {"header says", "1000000000000 vertices", "bytes"});
   std::string ply = plyAsciiText(cube());
   ply.replace(ply.find("element face 12"), 15, "element face 99999999999");
   expectLoadError(writeFile(dir.file("absurd.ply"), ply), {"header says", "99999999999 face"});
   std::string bin = plyBinary(cube());
   bin.replace(bin.find("element vertex 8"), 16, "element vertex 4000000000");
-  expectLoadError(writeFile(dir.file("absurd-binary.ply"), bin), {"header says", "4000000000 vertex"});
-  expectLoadError(writeFile(dir.file("absurd.stl"), stlBinary(cube(), 1'000'000'000)), {"header says", "1000000000 triangles"});
+  expectLoadError(writeFile(dir.file("absurd-binary.ply"), bin),
+                  {"header says", "4000000000 vertex"});
+  expectLoadError(writeFile(dir.file("absurd.stl"), stlBinary(cube(), 1'000'000'000)),
+                  {"header says", "1000000000 triangles"});
   // Nothing was reserved for those counts: this takes milliseconds, not the seconds (or the
   // bad_alloc) of reserving 10^12 vertices.
   EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 1.0);
@@ -307,7 +326,8 @@ TEST(MeshLoad, BinaryOff) {
   EXPECT_EQ(h.faceCount(), 319u);
   std::string negative = bin;
   std::memcpy(negative.data() + lastFace, "\xff\xff\xff\xff", 4);
-  expectLoadError(writeFile(dir.file("negative.off"), negative), {"face 319", "negative number of corners"});
+  expectLoadError(writeFile(dir.file("negative.off"), negative),
+                  {"face 319", "negative number of corners"});
   // An index past the vertices refuses that face, counted.
   std::string bad = bin;
   const int32_t past = 162;
@@ -316,7 +336,8 @@ TEST(MeshLoad, BinaryOff) {
   EXPECT_EQ(b.report.dropped_invalid, 1);
   EXPECT_EQ(b.faceCount(), 319u);
   expectLoadError(writeFile(dir.file("c.off"), "C" + bin), {"binary OFF with colors"});
-  expectLoadError(writeFile(dir.file("short.off"), bin.substr(0, 11 + 12 + 100)), {"truncated", "162 vertices"});
+  expectLoadError(writeFile(dir.file("short.off"), bin.substr(0, 11 + 12 + 100)),
+                  {"truncated", "162 vertices"});
 }
 
 // OBJ corners are checked before OpenMesh reads the file: its reader asserts on a corner without
@@ -326,15 +347,21 @@ TEST(MeshLoad, ObjCornersAreChecked) {
   const std::string v = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nvn 0 0 1\n";
   const Mesh ok = loadMesh(writeFile(dir.file("ok.obj"), v + "f 1//1 2//1 3//1\nf -4 -3 -1\n"));
   EXPECT_EQ(ok.faceCount(), 2u);
-  expectLoadError(writeFile(dir.file("a.obj"), v + "f /1/1 2 3\n"), {"line 6", "'/1/1'", "no vertex index"});
-  // A vertex index out of range is OpenMesh's to refuse with its face (CountsFacesWithInvalidIndices).
-  EXPECT_EQ(loadMesh(writeFile(dir.file("b.obj"), v + "f 1 2 5\nf 1 2 4\n")).report.dropped_invalid, 1);
+  expectLoadError(writeFile(dir.file("a.obj"), v + "f /1/1 2 3\n"),
+                  {"line 6", "'/1/1'", "no vertex index"});
+  // A vertex index out of range is OpenMesh's to refuse with its face
+  // (CountsFacesWithInvalidIndices).
+  EXPECT_EQ(loadMesh(writeFile(dir.file("b.obj"), v + "f 1 2 5\nf 1 2 4\n")).report.dropped_invalid,
+            1);
   expectLoadError(writeFile(dir.file("d.obj"), v + "f 1 0 2\n"), {"'0'", "non-zero"});
-  expectLoadError(writeFile(dir.file("e.obj"), v + "f 1//2 2//1 3//1\n"), {"normal 2", "1 are defined"});
-  expectLoadError(writeFile(dir.file("f.obj"), v + "f 1/1 2 3\n"), {"texture coordinate 1", "0 are defined"});
+  expectLoadError(writeFile(dir.file("e.obj"), v + "f 1//2 2//1 3//1\n"),
+                  {"normal 2", "1 are defined"});
+  expectLoadError(writeFile(dir.file("f.obj"), v + "f 1/1 2 3\n"),
+                  {"texture coordinate 1", "0 are defined"});
   expectLoadError(writeFile(dir.file("g.obj"), v + "f 1 2\n"), {"fewer than 3 corners"});
   expectLoadError(writeFile(dir.file("h.obj"), v + "f 1/1/1/1 2 3\n"), {"more than three indices"});
-  expectLoadError(writeFile(dir.file("i.obj"), v + "vn 0 up 1\nf 1 2 3\n"), {"normal 1 (line 6)", "'up'", "not a number"});
+  expectLoadError(writeFile(dir.file("i.obj"), v + "vn 0 up 1\nf 1 2 3\n"),
+                  {"normal 1 (line 6)", "'up'", "not a number"});
 }
 
 TEST(MeshLoad, TruncatedVerticesAreAnError) {
@@ -343,13 +370,16 @@ TEST(MeshLoad, TruncatedVerticesAreAnError) {
   std::string off = offText(s);
   size_t cut = 0;
   for (int line = 0; line < 2 + 150; ++line) cut = off.find('\n', cut) + 1;
-  expectLoadError(writeFile(dir.file("cut.off"), off.substr(0, cut + 4)), {"truncated", "162 vertices"});
+  expectLoadError(writeFile(dir.file("cut.off"), off.substr(0, cut + 4)),
+                  {"truncated", "162 vertices"});
   const std::string obj = objText(s);
-  expectLoadError(writeFile(dir.file("cut.obj"), obj.substr(0, obj.find("\nv ", 200) + 4)), {"truncated"});
+  expectLoadError(writeFile(dir.file("cut.obj"), obj.substr(0, obj.find("\nv ", 200) + 4)),
+                  {"truncated"});
   std::string ply = plyAsciiText(s);
   cut = ply.find("end_header\n") + 11;
   for (int line = 0; line < 150; ++line) cut = ply.find('\n', cut) + 1;
-  expectLoadError(writeFile(dir.file("cut.ply"), ply.substr(0, cut)), {"truncated", "162 vertices"});
+  expectLoadError(writeFile(dir.file("cut.ply"), ply.substr(0, cut)),
+                  {"truncated", "162 vertices"});
 }
 
 TEST(MeshLoad, TruncatedFacesAreReportedAsMissing) {
@@ -380,27 +410,33 @@ TEST(MeshLoad, TruncatedFacesAreReportedAsMissing) {
 
   // Binary STL has no records to count but its size: a short file is refused.
   const std::string stl = stlBinary(s, uint32_t(s.f.size()));
-  expectLoadError(writeFile(dir.file("cut.stl"), stl.substr(0, stl.size() - 70)), {"header says", "320 triangles"});
+  expectLoadError(writeFile(dir.file("cut.stl"), stl.substr(0, stl.size() - 70)),
+                  {"header says", "320 triangles"});
 }
 
 // --- what is dropped and counted --------------------------------------------------------------
 
 TEST(MeshLoad, CleanCubeHasNothingToReport) {
   TempDir dir;
-  for (const auto& [name, text] : {std::pair{"cube.off", offText(cube())}, {"cube.obj", objText(cube())},
-                                   {"cube.ply", plyAsciiText(cube())}, {"cube-bin.ply", plyBinary(cube())},
+  for (const auto& [name, text] : {std::pair{"cube.off", offText(cube())},
+                                   {"cube.obj", objText(cube())},
+                                   {"cube.ply", plyAsciiText(cube())},
+                                   {"cube-bin.ply", plyBinary(cube())},
                                    {"cube.stl", stlBinary(cube(), 12)}}) {
     SCOPED_TRACE(name);
     const Mesh m = loadMesh(writeFile(dir.file(name), text));
     EXPECT_EQ(m.faceCount(), 12u);
     EXPECT_EQ(m.positions.size(), 8u);
-    EXPECT_EQ(m.report.dropped_invalid + m.report.dropped_degenerate + m.report.dropped_duplicate, 0);
-    EXPECT_EQ(m.report.boundary_edges + m.report.inconsistent_edges + m.report.nonmanifold_edges, 0);
+    EXPECT_EQ(m.report.dropped_invalid + m.report.dropped_degenerate + m.report.dropped_duplicate,
+              0);
+    EXPECT_EQ(m.report.boundary_edges + m.report.inconsistent_edges + m.report.nonmanifold_edges,
+              0);
     EXPECT_EQ(m.report.truncated_faces, 0);
     EXPECT_NEAR(signedVolume(m), 1.0, 1e-6);
     EXPECT_EQ(m.bounds.lo, glm::vec3(0.0f));
     EXPECT_EQ(m.bounds.hi, glm::vec3(1.0f));
-    EXPECT_EQ(formatLoadReport(m.report).find("warning"), std::string::npos) << formatLoadReport(m.report);
+    EXPECT_EQ(formatLoadReport(m.report).find("warning"), std::string::npos)
+        << formatLoadReport(m.report);
   }
 }
 
@@ -409,7 +445,8 @@ TEST(MeshLoad, CountsFacesWithInvalidIndices) {
   Soup s = cube();
   s.f.push_back({0, 1, 99});
   s.f.push_back({2, 3, 8});
-  for (const auto& [name, text] : {std::pair{"bad-index.off", offText(s)}, {"bad-index.ply", plyBinary(s)},
+  for (const auto& [name, text] : {std::pair{"bad-index.off", offText(s)},
+                                   {"bad-index.ply", plyBinary(s)},
                                    {"bad-index.obj", objText(s)}}) {
     SCOPED_TRACE(name);
     const Mesh m = loadMesh(writeFile(dir.file(name), text));
@@ -422,13 +459,13 @@ TEST(MeshLoad, CountsFacesWithInvalidIndices) {
 TEST(MeshLoad, CountsDegenerateAndDuplicateTriangles) {
   TempDir dir;
   Soup s = cube();
-  s.v.push_back({0, 0, 0});        // 8: same point as 0
-  s.v.push_back({0.5f, 0, 0});     // 9: on the edge 0-1
-  s.f.push_back({8, 0, 1});        // the same point twice (two indices, one position)
-  s.f.push_back({0, 9, 1});        // zero area
-  s.f.push_back({1, 2, 6});        // repeats a face exactly
-  s.f.push_back({6, 2, 1});        // the same face, other orientation
-  s.f.push_back({8, 3, 1});        // the first bottom face, through the copy of vertex 0
+  s.v.push_back({0, 0, 0});     // 8: same point as 0
+  s.v.push_back({0.5f, 0, 0});  // 9: on the edge 0-1
+  s.f.push_back({8, 0, 1});     // the same point twice (two indices, one position)
+  s.f.push_back({0, 9, 1});     // zero area
+  s.f.push_back({1, 2, 6});     // repeats a face exactly
+  s.f.push_back({6, 2, 1});     // the same face, other orientation
+  s.f.push_back({8, 3, 1});     // the first bottom face, through the copy of vertex 0
   const Mesh m = loadMesh(writeFile(dir.file("messy.off"), offText(s)));
   EXPECT_EQ(m.report.dropped_degenerate, 2);
   EXPECT_EQ(m.report.dropped_duplicate, 3);
@@ -445,8 +482,10 @@ TEST(MeshLoad, NonManifoldFacesKeepTheFileVertices) {
   TempDir dir;
   // Three triangles on the edge 0-1. The readers keep the file's indices as they are (OpenMesh's
   // re-added the third with copied vertices, which were mapped back).
-  const Soup s{{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}, {0, -1, 0}}, {{0, 1, 2}, {1, 0, 3}, {0, 1, 4}}};
-  for (const auto& [name, text, copies] : {std::tuple{"fin.off", offText(s), false}, {"fin.ply", plyBinary(s), false},
+  const Soup s{{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}, {0, -1, 0}},
+               {{0, 1, 2}, {1, 0, 3}, {0, 1, 4}}};
+  for (const auto& [name, text, copies] : {std::tuple{"fin.off", offText(s), false},
+                                           {"fin.ply", plyBinary(s), false},
                                            {"fin.obj", objText(s), false}}) {
     SCOPED_TRACE(name);
     const Mesh m = loadMesh(writeFile(dir.file(name), text));
@@ -535,9 +574,11 @@ TEST(MeshLoad, ShuffledWindingsAreMadeConsistentAndOutward) {
 
 TEST(MeshLoad, PolygonsAreFanTriangulated) {
   TempDir dir;
-  const Soup quads{{{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}},
-                   {{0, 3, 2, 1}, {4, 5, 6, 7}, {0, 1, 5, 4}, {3, 7, 6, 2}, {0, 4, 7, 3}, {1, 2, 6, 5}}};
-  for (const auto& [name, text] : {std::pair{"quads.off", offText(quads)}, {"quads.obj", objText(quads)},
+  const Soup quads{
+      {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}},
+      {{0, 3, 2, 1}, {4, 5, 6, 7}, {0, 1, 5, 4}, {3, 7, 6, 2}, {0, 4, 7, 3}, {1, 2, 6, 5}}};
+  for (const auto& [name, text] : {std::pair{"quads.off", offText(quads)},
+                                   {"quads.obj", objText(quads)},
                                    {"quads.ply", plyAsciiText(quads)}}) {
     SCOPED_TRACE(name);
     const Mesh m = loadMesh(writeFile(dir.file(name), text));
@@ -553,7 +594,8 @@ TEST(MeshLoad, OffWithCommentsCountsOnTheHeaderLineAndFaceColors) {
   // OpenMesh's OFF reader knows neither; CGAL's data files have both kinds of comment.
   std::string text = "# made by hand\nOFF 8 12 0\n# vertices\n";
   const Soup s = cube();
-  for (const glm::vec3& p : s.v) text += num(p.x) + "  " + num(p.y) + "\t" + num(p.z) + "   # a corner\n";
+  for (const glm::vec3& p : s.v)
+    text += num(p.x) + "  " + num(p.y) + "\t" + num(p.z) + "   # a corner\n";
   text += "\n";
   // A face color, which OFF allows without a C header; OpenMesh would read it as the next face.
   for (const auto& f : s.f) text += std::to_string(f.size()) + indexList(f) + " 0.7 0 0\r\n";
@@ -569,9 +611,11 @@ TEST(MeshLoad, KeepsVertexColors) {
   const Soup s = cube();
   std::string coff = offText(s, " 255 0 0");
   coff.replace(0, 3, "COFF");
-  std::string ply = "ply\nformat ascii 1.0\nelement vertex 8\nproperty float x\nproperty float y\nproperty float z\n"
-                    "property uchar red\nproperty uchar green\nproperty uchar blue\nelement face 12\n"
-                    "property list uchar int vertex_indices\nend_header\n";
+  std::string ply =
+      "ply\nformat ascii 1.0\nelement vertex 8\nproperty float x\nproperty float y\nproperty float "
+      "z\n"
+      "property uchar red\nproperty uchar green\nproperty uchar blue\nelement face 12\n"
+      "property list uchar int vertex_indices\nend_header\n";
   std::string obj;
   for (const glm::vec3& p : s.v) {
     ply += num(p.x) + " " + num(p.y) + " " + num(p.z) + " 255 0 0\n";
@@ -582,7 +626,8 @@ TEST(MeshLoad, KeepsVertexColors) {
     obj += 'f';
     obj += indexList(f, 1) + "\n";
   }
-  for (const auto& [name, text] : {std::pair{"red.off", coff}, {"red.ply", ply}, {"red.obj", obj}}) {
+  for (const auto& [name, text] :
+       {std::pair{"red.off", coff}, {"red.ply", ply}, {"red.obj", obj}}) {
     SCOPED_TRACE(name);
     const Mesh m = loadMesh(writeFile(dir.file(name), text));
     EXPECT_TRUE(m.report.file_colors);
@@ -603,7 +648,8 @@ TEST(MeshNormals, AngleWeightedAtACubeCorner) {
   // the angle-weighted normal is the diagonal. Corner 0 is split unevenly (see cube()): an
   // unweighted or area-weighted sum would tilt towards the two faces split there.
   const glm::vec3 diagonal = glm::normalize(glm::vec3(-1, -1, -1));
-  EXPECT_NEAR(glm::distance(m.normals[0], diagonal), 0.0f, 1e-6f) << m.normals[0].x << " " << m.normals[0].y << " " << m.normals[0].z;
+  EXPECT_NEAR(glm::distance(m.normals[0], diagonal), 0.0f, 1e-6f)
+      << m.normals[0].x << " " << m.normals[0].y << " " << m.normals[0].z;
   for (size_t i = 0; i < m.positions.size(); ++i) {
     const glm::vec3 expected = glm::normalize(m.positions[i] - glm::vec3(0.5f));
     EXPECT_NEAR(glm::distance(m.normals[i], expected), 0.0f, 1e-6f) << "vertex " << i;
@@ -643,7 +689,8 @@ TEST(MeshLoad, UsesFileNormals) {
   noff.replace(0, 3, "NOFF");
   const Mesh m = loadMesh(writeFile(dir.file("normals.off"), noff));
   EXPECT_TRUE(m.report.file_normals);
-  for (const glm::vec3& n : m.normals) EXPECT_NEAR(glm::distance(n, glm::vec3(0, 0.6f, 0.8f)), 0.0f, 1e-6f);
+  for (const glm::vec3& n : m.normals)
+    EXPECT_NEAR(glm::distance(n, glm::vec3(0, 0.6f, 0.8f)), 0.0f, 1e-6f);
 }
 
 // --- saving -----------------------------------------------------------------------------------
@@ -678,8 +725,10 @@ TEST(MeshSave, RoundTripEveryFormat) {
     EXPECT_EQ(back.report.file_colors, e != "obj");  // OpenMesh's OBJ writer has no colors
     const float positionTolerance = e == "obj" ? kObjPositionTolerance : 0.0f;
     for (size_t i = 0; i < original.positions.size(); ++i) {
-      ASSERT_LE(glm::distance(back.positions[i], original.positions[i]), positionTolerance) << "vertex " << i;
-      ASSERT_LE(glm::distance(back.normals[i], original.normals[i]), kNormalTolerance) << "vertex " << i;
+      ASSERT_LE(glm::distance(back.positions[i], original.positions[i]), positionTolerance)
+          << "vertex " << i;
+      ASSERT_LE(glm::distance(back.normals[i], original.normals[i]), kNormalTolerance)
+          << "vertex " << i;
       if (e != "obj") {
         const glm::vec3 d = glm::abs(back.colors[i] - original.colors[i]);
         ASSERT_LE(std::max({d.x, d.y, d.z}), kColorTolerance) << "vertex " << i;
@@ -688,12 +737,14 @@ TEST(MeshSave, RoundTripEveryFormat) {
     for (size_t t = 0; t < original.triangles.size(); ++t) {
       // The same corners in the same cyclic order; OpenMesh may start a face at another corner.
       const glm::uvec3 a = original.triangles[t], b = back.triangles[t];
-      ASSERT_TRUE(b == a || b == glm::uvec3(a.y, a.z, a.x) || b == glm::uvec3(a.z, a.x, a.y)) << "triangle " << t;
+      ASSERT_TRUE(b == a || b == glm::uvec3(a.y, a.z, a.x) || b == glm::uvec3(a.z, a.x, a.y))
+          << "triangle " << t;
     }
   }
   // Nothing but the outputs: no temporary file left behind.
   int files = 0;
-  for (const auto& entry : std::filesystem::directory_iterator(dir.path())) files += entry.is_regular_file();
+  for (const auto& entry : std::filesystem::directory_iterator(dir.path()))
+    files += entry.is_regular_file();
   EXPECT_EQ(files, 5);
 }
 
@@ -720,7 +771,8 @@ TEST(MeshSave, ManyFacesOnOneEdgeKeepTheirPositions) {
   ASSERT_EQ(back.faceCount(), fan.faceCount());
   for (size_t t = 0; t < fan.triangles.size(); t += 997)
     for (int c = 0; c < 3; ++c)
-      ASSERT_EQ(back.positions[back.triangles[t][c]], fan.positions[fan.triangles[t][c]]) << "face " << t;
+      ASSERT_EQ(back.positions[back.triangles[t][c]], fan.positions[fan.triangles[t][c]])
+          << "face " << t;
 }
 
 TEST(MeshSave, ErrorsNameTheFile) {
@@ -815,7 +867,9 @@ TEST(MeshSubdivide, HighValenceVertex) {
   EXPECT_GT(signedVolume(fine), 0.0);
 }
 
-TEST(MeshSubdivide, RejectsNegativeLevels) { EXPECT_THROW(subdivideLoop(makeIcosphere(0), -1), std::invalid_argument); }
+TEST(MeshSubdivide, RejectsNegativeLevels) {
+  EXPECT_THROW(subdivideLoop(makeIcosphere(0), -1), std::invalid_argument);
+}
 
 // --- real meshes ------------------------------------------------------------------------------
 
@@ -824,7 +878,8 @@ TEST(MeshSubdivide, RejectsNegativeLevels) { EXPECT_THROW(subdivideLoop(makeIcos
 TEST(MeshLoad, CgalBunny) {
   const char* data = std::getenv("CUBERELIEF_DATA");
   const std::string path =
-      (data && *data ? std::string(data) : std::string(CUBERELIEF_SOURCE_DIR) + "/data") + "/meshes/bunny00.off";
+      (data && *data ? std::string(data) : std::string(CUBERELIEF_SOURCE_DIR) + "/data") +
+      "/meshes/bunny00.off";
   ASSERT_TRUE(std::filesystem::exists(path)) << path << " is missing: run scripts/fetch-data.sh";
   const Mesh m = loadMesh(path);
   EXPECT_EQ(m.faceCount(), 75408u);

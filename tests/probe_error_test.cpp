@@ -88,7 +88,8 @@ TEST(MeasureError, SmallOnAGoodModelAndLargeWhereTheMapsAreWrong) {
   // Every stored distance moved 2% of its line further in: hits fall behind the sphere by about
   // that (a line is about a cell, 14% of the diagonal, long).
   for (uint16_t& d : rep.distance)
-    if (d != kDistanceEmpty) d = uint16_t(std::min<int>(kDistanceMaxCode, d + kDistanceMaxCode / 50));
+    if (d != kDistanceEmpty)
+      d = uint16_t(std::min<int>(kDistanceMaxCode, d + kDistanceMaxCode / 50));
   const MeasuredError bad = measureError(rep, ref);
   EXPECT_GT(bad.p50, 10.0f * good.p50);
   EXPECT_GT(bad.p99, 1e-3f);

@@ -90,7 +90,8 @@ TEST(Procedural, TorusIsClosedOutwardAndHasItsVolume) {
     ASSERT_NEAR(glm::distance(m.normals[i], (p - ring) / r), 0.0f, 1e-4f);
   }
   for (const glm::uvec3& t : m.triangles) {
-    const glm::vec3 ng = glm::cross(m.positions[t.y] - m.positions[t.x], m.positions[t.z] - m.positions[t.x]);
+    const glm::vec3 ng =
+        glm::cross(m.positions[t.y] - m.positions[t.x], m.positions[t.z] - m.positions[t.x]);
     for (int k = 0; k < 3; ++k) ASSERT_GT(glm::dot(ng, m.normals[t[k]]), 0.0f);
   }
   // Inscribed polygons lose area: 32 sides keep sin(2pi/32) 32/(2pi) = 99.36% of the tube's
@@ -113,8 +114,8 @@ TEST(Procedural, BoxIsClosedByPositionWithFlatNormals) {
     EXPECT_EQ(m.bounds.hi, hi);
     // Each vertex belongs to one face and carries that face's normal exactly.
     for (const glm::uvec3& t : m.triangles) {
-      const glm::vec3 ng = glm::normalize(glm::cross(m.positions[t.y] - m.positions[t.x],
-                                                     m.positions[t.z] - m.positions[t.x]));
+      const glm::vec3 ng = glm::normalize(
+          glm::cross(m.positions[t.y] - m.positions[t.x], m.positions[t.z] - m.positions[t.x]));
       for (int k = 0; k < 3; ++k) ASSERT_NEAR(glm::distance(ng, m.normals[t[k]]), 0.0f, 1e-6f);
     }
   }
@@ -144,7 +145,8 @@ TEST(Procedural, BumpySphereHasAnalyticNormals) {
   // And the bumps are there: the normals are not the radial ones.
   double maxTilt = 0.0;
   for (size_t i = 0; i < m.normals.size(); ++i)
-    maxTilt = std::max(maxTilt, 1.0 - double(glm::dot(m.normals[i], glm::normalize(m.positions[i]))));
+    maxTilt =
+        std::max(maxTilt, 1.0 - double(glm::dot(m.normals[i], glm::normalize(m.positions[i]))));
   EXPECT_GT(maxTilt, 0.01);
 }
 

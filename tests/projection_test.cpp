@@ -30,8 +30,8 @@ constexpr float kRoundTripTol = 1e-5f;
 // The same bound for distances and (u,v) along a projection line.
 constexpr float kLineTol = 1e-5f;
 constexpr int kPointsPerConfiguration = 20000;
-constexpr int kLineMapSize = 8;    // texels per side when walking projection lines
-constexpr int kLineSamples = 16;   // points per projection line
+constexpr int kLineMapSize = 8;   // texels per side when walking projection lines
+constexpr int kLineSamples = 16;  // points per projection line
 
 std::string str(const glm::vec3& v) {
   std::ostringstream os;
@@ -140,8 +140,8 @@ void checkProjectionLines(const CellProjection& c, float minLength) {
       for (int i = 0; i < kLineMapSize; ++i) {
         glm::vec2 uv = glsl::texelCenterUV(glm::ivec2(i, j), kLineMapSize);
         glsl::ProjectionLine line = glsl::projectionLine(c, f, uv);
-        ASSERT_GE(line.length, minLength) << describe(c) << " face " << f << " texel " << i << ","
-                                          << j;
+        ASSERT_GE(line.length, minLength)
+            << describe(c) << " face " << f << " texel " << i << "," << j;
         EXPECT_NEAR(glm::length(line.dir), 1.0f, kLineTol);
         // Strictly inside the segment: its end is the CoP, the axis or the plane, where the
         // direction is undefined or the tie rule applies.
@@ -152,10 +152,9 @@ void checkProjectionLines(const CellProjection& c, float minLength) {
           EXPECT_TRUE(r.face == f && glm::length(r.uv - uv) <= kLineTol &&
                       std::abs(r.dist - s) <= kLineTol &&
                       std::abs(r.lineLength - line.length) <= kLineTol)
-              << describe(c) << " face " << f << " texel " << i << "," << j << " s " << s
-              << " q " << str(q) << " -> face " << r.face << " uv (" << r.uv.x << ", " << r.uv.y
-              << ") dist " << r.dist << " L " << r.lineLength << " (line L " << line.length
-              << ")";
+              << describe(c) << " face " << f << " texel " << i << "," << j << " s " << s << " q "
+              << str(q) << " -> face " << r.face << " uv (" << r.uv.x << ", " << r.uv.y << ") dist "
+              << r.dist << " L " << r.lineLength << " (line L " << line.length << ")";
         }
       }
   }

@@ -7,14 +7,14 @@
 
 #include <gtest/gtest.h>
 
-#include <cuberelief/representation/ccr_format.h>
 #include <cuberelief/construction/construction.h>
-#include <cuberelief/lod/distance_lod.h>
 #include <cuberelief/construction/embree_scene.h>
-#include <cuberelief/util/error.h>
-#include <cuberelief/reference/point_distance.h>
-#include <cuberelief/mesh/procedural.h>
+#include <cuberelief/lod/distance_lod.h>
 #include <cuberelief/lod/reconstruct.h>
+#include <cuberelief/mesh/procedural.h>
+#include <cuberelief/reference/point_distance.h>
+#include <cuberelief/representation/ccr_format.h>
+#include <cuberelief/util/error.h>
 #include "test_util.h"
 
 namespace cr {
@@ -48,7 +48,8 @@ TEST(ClosestPoint, MatchesBruteForceOnTheTrianglesPlaneAndEdges) {
     float best = 1e30f;
     for (int i = 0; i <= 400; ++i)
       for (int j = 0; i + j <= 400; ++j)
-        best = std::min(best, glm::length(a + (float(i) / 400.0f) * (b - a) + (float(j) / 400.0f) * (c - a) - p));
+        best = std::min(best, glm::length(a + (float(i) / 400.0f) * (b - a) +
+                                          (float(j) / 400.0f) * (c - a) - p));
     const float d = glm::length(closestPointOnTriangle(p, a, b, c) - p);
     ASSERT_LE(d, best + 1e-5f) << "p = " << p.x << " " << p.y << " " << p.z;
     ASSERT_GE(d, best - 2.0f / 400.0f) << "p = " << p.x << " " << p.y << " " << p.z;
@@ -105,7 +106,8 @@ TEST(Reconstruct, SphereInOneCellLiesWithinTheQuantizationError) {
   // distance: off the sphere by the linear extrapolation's error over half a texel, second order
   // in the pitch (measured 0.011 texels here); a tenth of a texel leaves a ninefold margin.
   float worstBorder = 0.0f;
-  for (float d : original.distances(bordered.mesh.positions)) worstBorder = std::max(worstBorder, d);
+  for (float d : original.distances(bordered.mesh.positions))
+    worstBorder = std::max(worstBorder, d);
   EXPECT_LE(worstBorder, 0.1f * bordered.texel_world);
 }
 
@@ -114,20 +116,23 @@ TEST(Reconstruct, ClosedMeshAtLevelZeroHasNoCrackAboveOneTexel) {
   // or the next cell's patch starts on the same extrapolated surface: measured at most 0.07 texels
   // apart on these meshes at N = 1 to 4 (16 to 64 texels per face). Without them each patch stops
   // half a texel inside its face, and two neighbours end up to one texel apart, over one where the
-  // seam is not at right angles to both faces' texel rows (N = 3: 816 and 864 cracks of 1.02 texels).
-  // Contours seen along the lines are another matter (a torus' inner equator seen from the faces
-  // above and below it: results/reconstruction/README.md); these spheres have none inside a face.
+  // seam is not at right angles to both faces' texel rows (N = 3: 816 and 864 cracks of 1.02
+  // texels). Contours seen along the lines are another matter (a torus' inner equator seen from the
+  // faces above and below it: results/reconstruction/README.md); these spheres have none inside a
+  // face.
   for (const auto& [name, mesh] : {std::pair<const char*, Mesh>{"sphere", makeIcosphere(4, 0.8f)},
                                    {"bumpy sphere", makeBumpySphere(4, 0.8f, 0.05f, 3.0f)}}) {
     for (int grid : {1, 2, 3, 4}) {
       const Representation rep = build(mesh, grid, 32);
       const CrackStats cracks = measureCracks(device(), reconstructMesh(rep, 0));
-      EXPECT_GT(cracks.boundary_edges, 0u) << name;  // the patches are not welded: their borders are seams
-      EXPECT_LE(cracks.max_texels, 1.0) << name << " N = " << grid << ": " << cracks.cracks << " cracks of "
-                                        << cracks.boundary_edges;
+      EXPECT_GT(cracks.boundary_edges, 0u)
+          << name;  // the patches are not welded: their borders are seams
+      EXPECT_LE(cracks.max_texels, 1.0) << name << " N = " << grid << ": " << cracks.cracks
+                                        << " cracks of " << cracks.boundary_edges;
       EXPECT_EQ(cracks.cracks, 0u) << name << " N = " << grid;
       if (grid == 3) {  // the cracks the border groups close
-        const CrackStats before = measureCracks(device(), reconstructMesh(rep, 0, withoutBorderGroups()));
+        const CrackStats before =
+            measureCracks(device(), reconstructMesh(rep, 0, withoutBorderGroups()));
         EXPECT_GT(before.cracks, 0u) << name;
         EXPECT_GT(before.max_texels, 1.0) << name;
       }
@@ -191,9 +196,12 @@ TEST(DistanceLevels, NeverAveragesAcrossAJump) {
         for (int i = 0; i < lv.size; ++i) {
           const uint16_t code = lv.distance[lv.index(uint32_t(layer), i, j)];
           if (code == kDistanceEmpty) continue;
-          const glm::vec3 q = texelSurfacePoint(cell.projection, info[layer].face, {i, j}, lv.size, code);
-          const glm::vec3 p = glsl::cellLocalToWorld(rep.grid_lo, rep.cell_size, g.coords(cell.cell), q);
-          ASSERT_LE(original.distance(p), rep.cell_size / float(lv.size)) << "level " << l << " layer " << layer;
+          const glm::vec3 q =
+              texelSurfacePoint(cell.projection, info[layer].face, {i, j}, lv.size, code);
+          const glm::vec3 p =
+              glsl::cellLocalToWorld(rep.grid_lo, rep.cell_size, g.coords(cell.cell), q);
+          ASSERT_LE(original.distance(p), rep.cell_size / float(lv.size))
+              << "level " << l << " layer " << layer;
         }
     }
   }
@@ -235,31 +243,38 @@ TEST(ExtractCli, WritesAMeshAndRefusesBadInput) {
   saveRepresentation(rep, model);
   const std::string cli = test::shellQuote(CUBERELIEF_CLI);
   const test::CommandResult ok = test::runCommand(
-      cli + " extract " + test::shellQuote(model) + " --lod 1 -o " + test::shellQuote(dir.file("out.off")) +
-          " --measure " + test::shellQuote(meshPath) + " --json " + test::shellQuote(dir.file("m.json")),
+      cli + " extract " + test::shellQuote(model) + " --lod 1 -o " +
+          test::shellQuote(dir.file("out.off")) + " --measure " + test::shellQuote(meshPath) +
+          " --json " + test::shellQuote(dir.file("m.json")),
       dir);
   ASSERT_EQ(ok.exit_code, 0) << ok.err;
   const Mesh out = loadMesh(dir.file("out.off"));
-  // Level 1: 8 x 8 texels per face, all on the sphere: 9 x 9 quads with the border groups, 7 x 7 without.
+  // Level 1: 8 x 8 texels per face, all on the sphere: 9 x 9 quads with the border groups, 7 x 7
+  // without.
   EXPECT_EQ(out.faceCount(), size_t(2 * 6 * 9 * 9));
-  const test::CommandResult inner = test::runCommand(
-      cli + " extract " + test::shellQuote(model) + " --lod 1 --no-border-groups -o " +
-          test::shellQuote(dir.file("inner.off")),
-      dir);
+  const test::CommandResult inner = test::runCommand(cli + " extract " + test::shellQuote(model) +
+                                                         " --lod 1 --no-border-groups -o " +
+                                                         test::shellQuote(dir.file("inner.off")),
+                                                     dir);
   ASSERT_EQ(inner.exit_code, 0) << inner.err;
   EXPECT_EQ(loadMesh(dir.file("inner.off")).faceCount(), size_t(2 * 6 * 7 * 7));
   EXPECT_NE(ok.out.find("cracks"), std::string::npos);
   EXPECT_NE(test::readFile(dir.file("m.json")).find("from_original"), std::string::npos);
   const test::CommandResult badLod =
-      test::runCommand(cli + " extract " + test::shellQuote(model) + " --lod 4 -o " + test::shellQuote(dir.file("x.ply")), dir);
+      test::runCommand(cli + " extract " + test::shellQuote(model) + " --lod 4 -o " +
+                           test::shellQuote(dir.file("x.ply")),
+                       dir);
   EXPECT_EQ(badLod.exit_code, int(ExitCode::Usage));
   EXPECT_NE(badLod.err.find("--lod 4"), std::string::npos) << badLod.err;
   const test::CommandResult badFile = test::runCommand(
-      cli + " extract " + test::shellQuote(meshPath) + " -o " + test::shellQuote(dir.file("x.ply")), dir);
+      cli + " extract " + test::shellQuote(meshPath) + " -o " + test::shellQuote(dir.file("x.ply")),
+      dir);
   EXPECT_EQ(badFile.exit_code, int(ExitCode::BadInput));
   saveMesh(makeIcosphere(2, 0.8f), dir.file("other.ply"));
-  const test::CommandResult otherMesh = test::runCommand(
-      cli + " extract " + test::shellQuote(model) + " --measure " + test::shellQuote(dir.file("other.ply")), dir);
+  const test::CommandResult otherMesh =
+      test::runCommand(cli + " extract " + test::shellQuote(model) + " --measure " +
+                           test::shellQuote(dir.file("other.ply")),
+                       dir);
   EXPECT_EQ(otherMesh.exit_code, int(ExitCode::BadInput));
   EXPECT_NE(otherMesh.err.find("built from another mesh"), std::string::npos) << otherMesh.err;
 }

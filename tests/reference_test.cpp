@@ -7,9 +7,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cuberelief/mesh/procedural.h>
 #include <cuberelief/reference/embree_backend.h>
 #include <cuberelief/render/integrator.h>
-#include <cuberelief/mesh/procedural.h>
 
 namespace cr {
 namespace {
@@ -78,7 +78,8 @@ TEST_F(ReferenceSphere, HitsLieOnTheSphereWithinTessellation) {
   for (size_t i = 0; i < rays.size(); ++i) {
     std::mt19937 rng{uint32_t(i)};
     const glm::vec3 o = 3.0f * randomUnit(rng);
-    const glm::vec3 aim = 0.9f * kRadius * std::cbrt(std::uniform_real_distribution<float>()(rng)) * randomUnit(rng);
+    const glm::vec3 aim =
+        0.9f * kRadius * std::cbrt(std::uniform_real_distribution<float>()(rng)) * randomUnit(rng);
     rays[i].o = o;
     rays[i].d = glm::normalize(aim - o);
     rays[i].tmin = 0.0f;

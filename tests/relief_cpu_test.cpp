@@ -4,19 +4,19 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <string>
-#include <vector>
 #include <functional>
 #include <limits>
 #include <random>
+#include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
 #include <cuberelief/construction/construction.h>
-#include <cuberelief/reference/embree_backend.h>
-#include <cuberelief/render/integrator.h>
 #include <cuberelief/mesh/mesh.h>
 #include <cuberelief/mesh/procedural.h>
+#include <cuberelief/reference/embree_backend.h>
+#include <cuberelief/render/integrator.h>
 #include <cuberelief/search/relief_cpu.h>
 #include "sphere_model.h"
 
@@ -112,10 +112,12 @@ TEST(ReliefCpu, RaysStartingInsideTheSphereExitWhereTheAnalyticAnswerSays) {
   relief.trace(rays, hits, BatchHints{});
   for (size_t i = 0; i < rays.size(); ++i) {
     const float b = glm::dot(rays[i].o, rays[i].d);
-    const float t_exit = -b + std::sqrt(b * b - (glm::dot(rays[i].o, rays[i].o) - kRadius * kRadius));
+    const float t_exit =
+        -b + std::sqrt(b * b - (glm::dot(rays[i].o, rays[i].o) - kRadius * kRadius));
     ASSERT_TRUE(hits[i].hit) << "ray " << i;
     EXPECT_NEAR(hits[i].t, t_exit, 2.0f * tol) << "ray " << i;  // oblique exits: / cos, up to 2x
-    EXPECT_GT(glm::dot(hits[i].n, rays[i].d), 0.0f) << "the exit sees the outward normal, ray " << i;
+    EXPECT_GT(glm::dot(hits[i].n, rays[i].d), 0.0f)
+        << "the exit sees the outward normal, ray " << i;
   }
 }
 
@@ -197,8 +199,8 @@ RayAgreement agreeWithEmbree(const Mesh& mesh, const Representation& rep, RayKin
     }
   }
   std::printf("%s rays: %zu, agreement %.5f, close %.5f, error p50 %.2e p90 %.2e p99 %.2e\n",
-              rayKindName(kind), r.rays, r.agreement(), r.closeFraction(), r.quantile(0.5), r.quantile(0.9),
-              r.quantile(0.99));
+              rayKindName(kind), r.rays, r.agreement(), r.closeFraction(), r.quantile(0.5),
+              r.quantile(0.9), r.quantile(0.99));
   return r;
 }
 
@@ -279,7 +281,8 @@ TEST(ReliefCpu, ASmallHoleDoesNotSpoilTheSolid) {
     o.grid = 4;
     o.surface = surface;
     const Representation rep = buildRepresentation(mesh, o, device);
-    EXPECT_EQ(rep.surface, surface == SurfaceRule::Auto ? SurfaceRule::Solid : surface) << rep.surface_reason;
+    EXPECT_EQ(rep.surface, surface == SurfaceRule::Auto ? SurfaceRule::Solid : surface)
+        << rep.surface_reason;
     // Measured with both rules: every ray agrees, error p99 5.0e-5 (primary) and 2.1e-5 (inside
     // legs) of the diagonal. Bounds: one ray in a thousand (inside legs may leave through the hole
     // in the mesh but never through the relief's solid), 4x the p99.
@@ -360,7 +363,8 @@ TEST(ReliefCpu, SecondaryRaysLeaveTheSurfaceTheyStartOn) {
 }
 
 // The rays through `rep` by the CPU relief backend with `search`.
-std::vector<Hit> traceOnCpu(const Representation& rep, ReliefSearch search, const std::vector<Ray>& rays) {
+std::vector<Hit> traceOnCpu(const Representation& rep, ReliefSearch search,
+                            const std::vector<Ray>& rays) {
   ReliefSearchOptions so;
   so.search = search;
   ReliefCpuBackend relief(rep, so);
@@ -406,16 +410,17 @@ TEST(ReliefCpu, SecondaryRaysMeetASheetWithinTheirStartBand) {
   const float cell = 0.5f;  // the two slabs' bounds are the unit cube
   const float band = 2.0f * cell / float(T);
   const float gap = 0.6f * band, top = 0.45f;
-  const std::pair<glm::vec3, glm::vec3> slabs[] = {{glm::vec3(0.0f), glm::vec3(1.0f, 1.0f, top)},
-                                                  {glm::vec3(0.0f, 0.0f, top + gap), glm::vec3(1.0f)}};
+  const std::pair<glm::vec3, glm::vec3> slabs[] = {
+      {glm::vec3(0.0f), glm::vec3(1.0f, 1.0f, top)},
+      {glm::vec3(0.0f, 0.0f, top + gap), glm::vec3(1.0f)}};
   const Mesh mesh = makeBoxes(slabs, 4);
   static EmbreeDevice device;
   const Representation rep = buildRepresentation(mesh, options, device);
   ASSERT_EQ(rep.grid_n, 2);
   ASSERT_NEAR(rep.cell_size, cell, 0.05f * cell);
   using U = std::uniform_real_distribution<float>;
-  const std::vector<Ray> rays =
-      raysLeavingAPlane(400, 14, top, U(0.25f, 0.75f), U(0.25f, 0.75f), U(0.0f, 6.2831853f), U(0.35f, 1.22f));
+  const std::vector<Ray> rays = raysLeavingAPlane(400, 14, top, U(0.25f, 0.75f), U(0.25f, 0.75f),
+                                                  U(0.0f, 6.2831853f), U(0.35f, 1.22f));
   for (ReliefSearch search : {ReliefSearch::Skip, ReliefSearch::Linear}) {
     SCOPED_TRACE(reliefSearchName(search));
     const std::vector<Hit> hits = traceOnCpu(rep, search, rays);
@@ -452,8 +457,8 @@ TEST(ReliefCpu, GrazingSecondaryRaysMeetTheNextFacetUpAConcaveCrease) {
   options.grid = 2;
   const float top = 0.5f, crease = 0.5f, rise = std::tan(glm::radians(8.0f));
   // The profile in x-z, extruded along y over [0, 1]: counter-clockwise seen from -y.
-  const std::vector<glm::vec2> profile = {{0.0f, 0.0f}, {1.0f, 0.0f}, {1.0f, top + (1.0f - crease) * rise},
-                                          {crease, top}, {0.0f, top}};
+  const std::vector<glm::vec2> profile = {
+      {0.0f, 0.0f}, {1.0f, 0.0f}, {1.0f, top + (1.0f - crease) * rise}, {crease, top}, {0.0f, top}};
   Mesh mesh;
   const uint32_t m = uint32_t(profile.size());
   for (float y : {0.0f, 1.0f})

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
-// The relief model as an Embree user geometry (reference/cuberelief/reference/relief_geometry.h) against
-// the CPU relief backend it must reproduce: the same search, run by Embree cell by cell instead
-// of by the search's own walk through the grid.
+// The relief model as an Embree user geometry (reference/cuberelief/reference/relief_geometry.h)
+// against the CPU relief backend it must reproduce: the same search, run by Embree cell by cell
+// instead of by the search's own walk through the grid.
 //
 // The cell-by-cell search takes the whole-grid search's points: it walks back over the G cells
 // before its own to find where the linear steps started, starts at the last of them before the
@@ -21,13 +21,13 @@
 #include <gtest/gtest.h>
 #include <glm/gtc/matrix_transform.hpp>
 
-#include <cuberelief/render/camera.h>
 #include <cuberelief/construction/construction.h>
-#include <cuberelief/reference/embree_backend.h>
 #include <cuberelief/mesh/mesh.h>
 #include <cuberelief/mesh/procedural.h>
-#include <cuberelief/search/relief_cpu.h>
+#include <cuberelief/reference/embree_backend.h>
 #include <cuberelief/reference/relief_geometry.h>
+#include <cuberelief/render/camera.h>
+#include <cuberelief/search/relief_cpu.h>
 #include "same_rays.h"
 #include "test_util.h"
 
@@ -69,10 +69,10 @@ struct Agreement {
 };
 
 void expectAgreement(const Agreement& a, const std::string& what, size_t minRays) {
-  std::printf("%s: %zu rays, hit or miss the same %.6f, t within %g of the diagonal on %.6f of "
-              "%zu common hits, largest %.3g\n",
-              what.c_str(), a.rays, a.sameFraction(), kMaxTError, a.closeFraction(), a.both,
-              a.worst);
+  std::printf(
+      "%s: %zu rays, hit or miss the same %.6f, t within %g of the diagonal on %.6f of "
+      "%zu common hits, largest %.3g\n",
+      what.c_str(), a.rays, a.sameFraction(), kMaxTError, a.closeFraction(), a.both, a.worst);
   SCOPED_TRACE(what);
   EXPECT_GE(a.rays, minRays);
   EXPECT_GE(a.sameFraction(), kMinHitAgreement);
@@ -81,7 +81,8 @@ void expectAgreement(const Agreement& a, const std::string& what, size_t minRays
 
 Mesh loadDefaultModel(const std::string& name) {
   const std::string path = std::string(CUBERELIEF_SOURCE_DIR) + "/data/meshes/" + name + ".off";
-  if (!std::filesystem::exists(path)) ADD_FAILURE() << path << " missing: run scripts/fetch-data.sh";
+  if (!std::filesystem::exists(path))
+    ADD_FAILURE() << path << " missing: run scripts/fetch-data.sh";
   return loadMesh(path);
 }
 
@@ -297,7 +298,8 @@ TEST(ReliefGeometry, RaysOfAnyDirectionLength) {
     for (unsigned g = 0; g < geometry.primitiveCount(); ++g) {
       float t = 0.0f;
       glm::vec3 n(0.0f);
-      if (geometry.intersectPrimitive(g, r.o, r.d, 0.0f, h1 ? t1 : 1e30f, t, n)) h1 = true, t1 = t, n1 = n;
+      if (geometry.intersectPrimitive(g, r.o, r.d, 0.0f, h1 ? t1 : 1e30f, t, n))
+        h1 = true, t1 = t, n1 = n;
       if (geometry.intersectPrimitive(g, r.o, 3.0f * r.d, 0.0f, h3 ? t3 : 1e30f, t, n))
         h3 = true, t3 = t, n3 = n;
     }

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // The skip search (shaders/relief_skip.glsl) against the linear search it replaced
-// (relief_trace.glsl's traceRelief), and the skip tables (src/cuberelief/search/skip_grid.h) against the inside test
-// they summarize.
+// (relief_trace.glsl's traceRelief), and the skip tables (src/cuberelief/search/skip_grid.h)
+// against the inside test they summarize.
 //
 // The skip search visits the linear search's lattice points, takes the state of those in empty
 // boxes from the tables (proved constant there) and refines by regula falsi instead of bisection.
@@ -18,11 +18,11 @@
 
 #include <gtest/gtest.h>
 
-#include <cuberelief/render/camera.h>
 #include <cuberelief/construction/construction.h>
-#include <cuberelief/reference/embree_backend.h>
-#include <cuberelief/render/integrator.h>
 #include <cuberelief/mesh/mesh.h>
+#include <cuberelief/reference/embree_backend.h>
+#include <cuberelief/render/camera.h>
+#include <cuberelief/render/integrator.h>
 #include <cuberelief/search/relief_cpu.h>
 #include <cuberelief/search/relief_cpu_env.h>
 #include <cuberelief/search/skip_grid.h>
@@ -85,7 +85,8 @@ EmbreeDevice& device() {
 
 Mesh loadDefaultModel(const std::string& name) {
   const std::string path = std::string(CUBERELIEF_SOURCE_DIR) + "/data/meshes/" + name + ".off";
-  if (!std::filesystem::exists(path)) ADD_FAILURE() << path << " missing: run scripts/fetch-data.sh";
+  if (!std::filesystem::exists(path))
+    ADD_FAILURE() << path << " missing: run scripts/fetch-data.sh";
   return loadMesh(path);
 }
 
@@ -118,10 +119,11 @@ TEST_P(ReliefSkipAgrees, WithTheLinearSearchOnTheDefaultModels) {
     const double same = double(a.same) / double(std::max<size_t>(1, a.rays));
     const double close = double(a.close) / double(std::max<size_t>(1, a.both));
     const double p99Linear = percentile99(a.linearErrors), p99Skip = percentile99(a.skipErrors);
-    std::printf("%s %s: %zu rays, hit or miss the same %.5f, within %g of the diagonal %.4f, "
-                "p99 to Embree %.3g (linear) %.3g (skip), samples per ray %.2f -> %.2f\n",
-                GetParam().c_str(), rayKindName(RayKind(k)), a.rays, same, kMaxPositionError, close,
-                p99Linear, p99Skip, a.samplesLinear / double(a.rays), a.samplesSkip / double(a.rays));
+    std::printf(
+        "%s %s: %zu rays, hit or miss the same %.5f, within %g of the diagonal %.4f, "
+        "p99 to Embree %.3g (linear) %.3g (skip), samples per ray %.2f -> %.2f\n",
+        GetParam().c_str(), rayKindName(RayKind(k)), a.rays, same, kMaxPositionError, close,
+        p99Linear, p99Skip, a.samplesLinear / double(a.rays), a.samplesSkip / double(a.rays));
     SCOPED_TRACE(rayKindName(RayKind(k)));
     ASSERT_GT(a.rays, 20000u);
     EXPECT_GE(same, kMinHitAgreement);
@@ -161,9 +163,10 @@ TEST(SkipGrid, EmptySubcellsHoldTheInsideTestsAnswer) {
       const glm::ivec3 cell(int(c % uint32_t(n)), int(c / uint32_t(n) % uint32_t(n)),
                             int(c / uint32_t(n * n)));
       const glm::vec3 q(u(rng), u(rng), u(rng));
-      const glm::ivec3 s = glm::clamp(glm::ivec3(glm::floor(q * float(b))), glm::ivec3(0),
-                                      glm::ivec3(b - 1));
-      const uint8_t code = grid.codes[size_t(g) * size_t(b * b * b) + size_t(s.x + b * (s.y + b * s.z))];
+      const glm::ivec3 s =
+          glm::clamp(glm::ivec3(glm::floor(q * float(b))), glm::ivec3(0), glm::ivec3(b - 1));
+      const uint8_t code =
+          grid.codes[size_t(g) * size_t(b * b * b) + size_t(s.x + b * (s.y + b * s.z))];
       if ((code & kSubcellReachMask) == 0) continue;
       ++empty;
       wrong += bool(code & kSubcellInside) != env.skipInsideAt(params, int(g), cell, q);
@@ -184,8 +187,8 @@ TEST(SkipGrid, EmptySubcellsHoldTheInsideTestsAnswer) {
                       glm::any(glm::greaterThanEqual(p, glm::ivec3(b))))
                     continue;
                   ASSERT_NE(codes[p.x + b * (p.y + b * p.z)] & kSubcellReachMask, 0)
-                      << "B = " << b << ", G cell " << g << ", sub-cell (" << x << ", " << y
-                      << ", " << z << ") reach " << r;
+                      << "B = " << b << ", G cell " << g << ", sub-cell (" << x << ", " << y << ", "
+                      << z << ") reach " << r;
                 }
           }
     }
@@ -203,7 +206,8 @@ TEST(SkipGrid, EmptySubcellsHoldTheInsideTestsAnswer) {
             for (int dy = -reach; dy <= reach; ++dy)
               for (int dx = -reach; dx <= reach; ++dx) {
                 const glm::ivec3 p(x + dx, y + dy, z + dz);
-                if (glm::any(glm::lessThan(p, glm::ivec3(0))) || glm::any(glm::greaterThanEqual(p, glm::ivec3(n))))
+                if (glm::any(glm::lessThan(p, glm::ivec3(0))) ||
+                    glm::any(glm::greaterThanEqual(p, glm::ivec3(n))))
                   continue;
                 ASSERT_EQ(kinds[size_t(p.x + n * (p.y + n * p.z))], kind)
                     << "cell (" << x << ", " << y << ", " << z << ") reach " << reach;

@@ -4,8 +4,8 @@
 #pragma once
 #include <vector>
 
-#include <cuberelief/render/camera.h>
 #include <cuberelief/reference/embree_backend.h>
+#include <cuberelief/render/camera.h>
 #include <cuberelief/render/integrator.h>
 #include <cuberelief/render/ray.h>
 

@@ -17,13 +17,13 @@
 
 #include <cuberelief/cells/cases.h>
 #include <cuberelief/cells/cells.h>
+#include <cuberelief/cells/octahedral.h>
 #include <cuberelief/construction/construction.h>
 #include <cuberelief/construction/embree_scene.h>
+#include <cuberelief/construction/sampling.h>
 #include <cuberelief/mesh/mesh.h>
-#include <cuberelief/cells/octahedral.h>
 #include <cuberelief/mesh/procedural.h>
 #include <cuberelief/representation/representation.h>
-#include <cuberelief/construction/sampling.h>
 
 namespace cr {
 namespace {
@@ -224,7 +224,8 @@ TEST(SampleSphere, SingleCellPerspectiveMatchesClosedForm) {
             << "face " << f.face << " texel " << i << "," << j;
         worstAngle = std::max(worstAngle, angle);
         // White mesh; the face point outside, decided by the first crossing (a front face).
-        EXPECT_EQ(s.maps.color[texel], withFacePointStatus(0xffffffffu, false, StatusRule::FirstCrossing));
+        EXPECT_EQ(s.maps.color[texel],
+                  withFacePointStatus(0xffffffffu, false, StatusRule::FirstCrossing));
       }
   RecordProperty("worst_distance_cells", std::to_string(worstDist));
   RecordProperty("tessellation_bound_cells", std::to_string(tessellation));
@@ -264,7 +265,8 @@ TEST(SampleMultiLayer, StackedBoxesMatchClosedForm) {
       const uint32_t extraFirst = packed >> 4, stored = packed & 0xfu;
       for (int j = 0; j < T; ++j)
         for (int i = 0; i < T; ++i) {
-          const glsl::ProjectionLine line = glsl::projectionLine(f.projection, f.face, glsl::texelCenterUV({i, j}, T));
+          const glsl::ProjectionLine line =
+              glsl::projectionLine(f.projection, f.face, glsl::texelCenterUV({i, j}, T));
           // The line in world units: cell-local coordinates are in cells from the cell's corner.
           const glm::dvec3 o = glm::dvec3(g.lo) + double(g.cellSize) * glm::dvec3(line.start);
           const glm::dvec3 d = double(g.cellSize) * glm::dvec3(line.dir);
@@ -289,16 +291,20 @@ TEST(SampleMultiLayer, StackedBoxesMatchClosedForm) {
             const size_t layer = k == 0 ? f.layer : faces + extraFirst + k - 1;
             const uint16_t code = m.distance[layer * texels + t];
             if (k >= expected.size()) {
-              EXPECT_EQ(code, kDistanceEmpty) << "face " << f.face << " texel " << i << "," << j << " rank " << k;
+              EXPECT_EQ(code, kDistanceEmpty)
+                  << "face " << f.face << " texel " << i << "," << j << " rank " << k;
               continue;
             }
-            ASSERT_NE(code, kDistanceEmpty) << "face " << f.face << " texel " << i << "," << j << " rank " << k;
-            EXPECT_NEAR(decodeDistance(code, line.length), expected[k], halfCode(line.length) + kFloatSlackCells)
+            ASSERT_NE(code, kDistanceEmpty)
+                << "face " << f.face << " texel " << i << "," << j << " rank " << k;
+            EXPECT_NEAR(decodeDistance(code, line.length), expected[k],
+                        halfCode(line.length) + kFloatSlackCells)
                 << "face " << f.face << " texel " << i << "," << j << " rank " << k;
             second += k >= 1 ? 1 : 0;
           }
           if (K == 4) {
-            EXPECT_GE(stored, std::min<uint32_t>(uint32_t(expected.size()), 4u)) << "face " << f.face;
+            EXPECT_GE(stored, std::min<uint32_t>(uint32_t(expected.size()), 4u))
+                << "face " << f.face;
           }
         }
     }
@@ -532,11 +538,12 @@ TEST(Sampling, FacePointsNextToBlackCellsAreInsideAsTheirRaysSay) {
         const size_t t = size_t(face.layer) * T * T + size_t(j) * T + size_t(i);
         if (maps.distance[t] != kDistanceEmpty) continue;
         ++lines;
-        EXPECT_TRUE(facePointInside(maps.color[t])) << "layer " << face.layer << " texel " << i << "," << j;
+        EXPECT_TRUE(facePointInside(maps.color[t]))
+            << "layer " << face.layer << " texel " << i << "," << j;
         EXPECT_EQ(statusRule(maps.color[t]), StatusRule::BeyondCell);
         int found = 0;
-        const glsl::ProjectionLine line = glsl::projectionLine(
-            face.projection, face.face, glsl::texelCenterUV({i, j}, T));
+        const glsl::ProjectionLine line =
+            glsl::projectionLine(face.projection, face.face, glsl::texelCenterUV({i, j}, T));
         EXPECT_TRUE(tracer.lineStartInside(face.cell, line, &found))
             << "layer " << face.layer << " texel " << i << "," << j;
         EXPECT_EQ(found, 1);

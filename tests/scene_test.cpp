@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
-// Scenes (reference/cuberelief/reference/scene.h): the file's errors name the object, one object under the
-// identity traces as its single-model backend does, instances go where their transforms put them,
-// and the two commands write what they promise. Small on purpose (ASan/UBSan runs): icospheres of
-// a few hundred triangles, models at grid 4, images of 32x32.
+// Scenes (reference/cuberelief/reference/scene.h): the file's errors name the object, one object
+// under the identity traces as its single-model backend does, instances go where their transforms
+// put them, and the two commands write what they promise. Small on purpose (ASan/UBSan runs):
+// icospheres of a few hundred triangles, models at grid 4, images of 32x32.
 #include <cmath>
 #include <filesystem>
 #include <string>
@@ -11,15 +11,15 @@
 #include <glm/gtc/matrix_transform.hpp>
 #include <nlohmann/json.hpp>
 
-#include <cuberelief/render/aov.h>
-#include <cuberelief/representation/ccr_format.h>
 #include <cuberelief/construction/construction.h>
-#include <cuberelief/reference/embree_backend.h>
-#include <cuberelief/util/error.h>
 #include <cuberelief/mesh/mesh.h>
 #include <cuberelief/mesh/procedural.h>
+#include <cuberelief/reference/embree_backend.h>
 #include <cuberelief/reference/relief_geometry.h>
 #include <cuberelief/reference/scene.h>
+#include <cuberelief/render/aov.h>
+#include <cuberelief/representation/ccr_format.h>
+#include <cuberelief/util/error.h>
 #include "test_util.h"
 
 namespace cr {
@@ -68,11 +68,13 @@ TEST(SceneFile, ErrorsNameTheFileAndTheObject) {
   EXPECT_NE(e.find("object 1 (\"lamp\")"), std::string::npos) << e;
   EXPECT_NE(e.find("neither a mesh nor a model"), std::string::npos) << e;
   // A bad number.
-  e = errorOf({{"objects", {ok, ok, {{"mesh", "b.off"}, {"transform", {{"translate", {1, "x", 2}}}}}}}},
-              "s.json");
+  e = errorOf(
+      {{"objects", {ok, ok, {{"mesh", "b.off"}, {"transform", {{"translate", {1, "x", 2}}}}}}}},
+      "s.json");
   EXPECT_NE(e.find("object 2: transform: translate"), std::string::npos) << e;
   // A non-invertible transform.
-  e = errorOf({{"objects", {{{"mesh", "b.off"}, {"transform", {{"scale", {1, 0, 1}}}}}}}}, "s.json");
+  e = errorOf({{"objects", {{{"mesh", "b.off"}, {"transform", {{"scale", {1, 0, 1}}}}}}}},
+              "s.json");
   EXPECT_NE(e.find("object 0: transform"), std::string::npos) << e;
   EXPECT_NE(e.find("not invertible"), std::string::npos) << e;
   // Bad material, unknown key, no objects.
@@ -133,7 +135,8 @@ void expectSameHits(const RenderResult& a, const RenderResult& b, float diagonal
       ++hits;
       EXPECT_LE(glm::length(pa.hits[i].p - pb.hits[i].p), tolerance * diagonal)
           << rayKindName(RayKind(k)) << " ray " << i;
-      EXPECT_GT(glm::dot(pa.hits[i].n, pb.hits[i].n), 0.9999f) << rayKindName(RayKind(k)) << " ray " << i;
+      EXPECT_GT(glm::dot(pa.hits[i].n, pb.hits[i].n), 0.9999f)
+          << rayKindName(RayKind(k)) << " ray " << i;
       EXPECT_EQ(pb.hits[i].object, 0u);
     }
     if (k == 0) {
@@ -164,8 +167,9 @@ TEST(SceneBackend, OneObjectUnderTheIdentityTracesAsItsBackend) {
   const ReliefGeometry geometry(rep);
   ReliefEmbreeBackend reliefRef(device(), geometry);
   SceneBackend reliefScene(device(), d, SceneMode::Relief);
-  expectSameHits(renderAll(reliefRef, cam, {}), renderAll(reliefScene, cam, reliefScene.integrator()),
-                 mesh.bounds.diagonal(), kIdentityTolerance);
+  expectSameHits(renderAll(reliefRef, cam, {}),
+                 renderAll(reliefScene, cam, reliefScene.integrator()), mesh.bounds.diagonal(),
+                 kIdentityTolerance);
 }
 
 TEST(SceneBackend, TwoInstancesGoWhereTheirTransformsPutThem) {
@@ -176,7 +180,8 @@ TEST(SceneBackend, TwoInstancesGoWhereTheirTransformsPutThem) {
       {{"objects",
         {{{"mesh", meshPath}, {"transform", {{"translate", {-2, 0, 0}}}}},
          {{"mesh", meshPath},
-          {"transform", {{"translate", {2, 0, 0}}, {"scale", {0.5, 1.0, 0.5}}, {"rotate_deg", {0, 0, 90}}}}}}},
+          {"transform",
+           {{"translate", {2, 0, 0}}, {"scale", {0.5, 1.0, 0.5}}, {"rotate_deg", {0, 0, 90}}}}}}},
        {"ground", {{"point", {0, 0, -3}}, {"normal", {0, 0, 1}}}}},  // behind both, facing the rays
       "s.json", "");
   SceneBackend scene(device(), d, SceneMode::Mesh);
@@ -190,7 +195,8 @@ TEST(SceneBackend, TwoInstancesGoWhereTheirTransformsPutThem) {
     const uint32_t base = uint32_t(baked.positions.size());
     for (size_t i = 0; i < sphere.positions.size(); ++i) {
       baked.positions.push_back(glm::vec3(m * glm::vec4(sphere.positions[i], 1.0f)));
-      baked.normals.push_back(glm::normalize(glm::transpose(glm::inverse(glm::mat3(m))) * sphere.normals[i]));
+      baked.normals.push_back(
+          glm::normalize(glm::transpose(glm::inverse(glm::mat3(m))) * sphere.normals[i]));
       baked.colors.push_back(sphere.colors[i]);
       baked.bounds.extend(baked.positions.back());
     }
@@ -203,8 +209,9 @@ TEST(SceneBackend, TwoInstancesGoWhereTheirTransformsPutThem) {
   std::vector<Ray> rays;
   for (int y = 0; y < 16; ++y)
     for (int x = 0; x < 64; ++x)
-      rays.push_back(Ray{glm::vec3(-3.2f + 6.4f * (x + 0.5f) / 64.0f, -0.95f + 1.9f * (y + 0.5f) / 16.0f, 5.0f),
-                         0.0f, glm::vec3(0, 0, -1), 100.0f});
+      rays.push_back(Ray{
+          glm::vec3(-3.2f + 6.4f * (x + 0.5f) / 64.0f, -0.95f + 1.9f * (y + 0.5f) / 16.0f, 5.0f),
+          0.0f, glm::vec3(0, 0, -1), 100.0f});
   std::vector<Hit> a(rays.size()), b(rays.size());
   scene.trace(rays, a, {});
   bakedRef.trace(rays, b, {});
@@ -234,17 +241,21 @@ std::string cli() { return test::shellQuote(CUBERELIEF_CLI); }
 
 std::string writeSmallScene(const test::TempDir& dir) {
   const Files f = writeSphere(dir);
-  const json scene = {
-      {"camera", {{"view", 6}}},
-      {"size", "32x32"},
-      {"light", {-0.3, -1, -0.2}},
-      {"objects",
-       {{{"name", "left"}, {"mesh", "sphere.off"}, {"model", "sphere.ccr"},
-         {"transform", {{"translate", {-1.2, 0, 0}}}}, {"material", {{"type", "mirror"}}}},
-        {{"name", "right"}, {"mesh", "sphere.off"}, {"model", "sphere.ccr"},
-         {"transform", {{"translate", {1.2, 0, 0}}, {"scale", 0.8}}},
-         {"material", {{"type", "glass"}, {"ior", 1.33}}}}}},
-      {"ground", {{"height", -1.0}, {"material", {{"color", {0.6, 0.6, 0.6}}}}}}};
+  const json scene = {{"camera", {{"view", 6}}},
+                      {"size", "32x32"},
+                      {"light", {-0.3, -1, -0.2}},
+                      {"objects",
+                       {{{"name", "left"},
+                         {"mesh", "sphere.off"},
+                         {"model", "sphere.ccr"},
+                         {"transform", {{"translate", {-1.2, 0, 0}}}},
+                         {"material", {{"type", "mirror"}}}},
+                        {{"name", "right"},
+                         {"mesh", "sphere.off"},
+                         {"model", "sphere.ccr"},
+                         {"transform", {{"translate", {1.2, 0, 0}}, {"scale", 0.8}}},
+                         {"material", {{"type", "glass"}, {"ior", 1.33}}}}}},
+                      {"ground", {{"height", -1.0}, {"material", {{"color", {0.6, 0.6, 0.6}}}}}}};
   return test::writeFile(dir.file("scene.json"), scene.dump(2));
 }
 
@@ -256,7 +267,8 @@ TEST(SceneCli, TraceSceneWritesAllOutputs) {
       cli() + " trace-scene " + test::shellQuote(scene) + " -o " + test::shellQuote(out), dir);
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
   EXPECT_NE(r.out.find("2 objects and a ground plane"), std::string::npos) << r.out;
-  for (const char* f : {"camera.json", "primary.exr", "reflected.exr", "refracted.exr", "shaded.png", "stats.json"})
+  for (const char* f :
+       {"camera.json", "primary.exr", "reflected.exr", "refracted.exr", "shaded.png", "stats.json"})
     EXPECT_TRUE(fs::is_regular_file(fs::path(out) / f)) << f;
   int w = 0, h = 0;
   const RayPass primary = readRayPassExr((fs::path(out) / "primary.exr").string(), w, h);
@@ -271,14 +283,18 @@ TEST(SceneCli, TraceSceneWritesAllOutputs) {
   EXPECT_EQ(stats["scene"]["model_files"], 1);  // two instances, one model
 
   // --as mesh on the same scene, and --as relief on a scene whose object lacks a model.
-  const test::CommandResult m = test::runCommand(
-      cli() + " trace-scene " + test::shellQuote(scene) + " --as mesh --size 16x8 -o " +
-          test::shellQuote(dir.file("mesh")), dir);
+  const test::CommandResult m =
+      test::runCommand(cli() + " trace-scene " + test::shellQuote(scene) +
+                           " --as mesh --size 16x8 -o " + test::shellQuote(dir.file("mesh")),
+                       dir);
   ASSERT_EQ(m.exit_code, 0) << m.out << m.err;
   EXPECT_NE(m.out.find("16x8"), std::string::npos) << m.out;
-  const std::string noModel = test::writeFile(dir.file("nomodel.json"), R"({"objects": [{"mesh": "sphere.off"}]})");
-  const test::CommandResult e = test::runCommand(
-      cli() + " trace-scene " + test::shellQuote(noModel) + " --as relief -o " + test::shellQuote(dir.file("x")), dir);
+  const std::string noModel =
+      test::writeFile(dir.file("nomodel.json"), R"({"objects": [{"mesh": "sphere.off"}]})");
+  const test::CommandResult e =
+      test::runCommand(cli() + " trace-scene " + test::shellQuote(noModel) + " --as relief -o " +
+                           test::shellQuote(dir.file("x")),
+                       dir);
   EXPECT_EQ(e.exit_code, int(ExitCode::BadInput)) << e.out << e.err;
   EXPECT_NE(e.err.find("nomodel.json: object 0 has no model"), std::string::npos) << e.err;
 }
@@ -295,8 +311,10 @@ TEST(SceneCli, CompareSceneAgreesOnASmallScene) {
   test::TempDir dir;
   const std::string scene = writeSmallScene(dir);
   const std::string out = dir.file("cmp");
-  const test::CommandResult r = test::runCommand(
-      cli() + " compare-scene " + test::shellQuote(scene) + " --no-html -o " + test::shellQuote(out), dir);
+  const test::CommandResult r =
+      test::runCommand(cli() + " compare-scene " + test::shellQuote(scene) + " --no-html -o " +
+                           test::shellQuote(out),
+                       dir);
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
   const json report = json::parse(test::readFile((fs::path(out) / "report.json").string()));
   const json& p = report["summary"]["primary"];

@@ -31,7 +31,8 @@ inline Representation makeSyntheticRepresentation(uint32_t seed, int grid_n, int
     GreyCellRecord c;
     c.cell = uint32_t(g) * stride + (stride > 1 ? uint32_t(g) % 2 : 0);
     const BaseCase base = BaseCase(g % kBaseCaseCount);
-    c.external_faces = rotateFaceMask(cubeRotations()[size_t(g * 7) % 24], canonicalExternalMask(base));
+    c.external_faces =
+        rotateFaceMask(cubeRotations()[size_t(g * 7) % 24], canonicalExternalMask(base));
     const FaceConfiguration& fc = classifyFaces(c.external_faces);
     c.base_case = uint8_t(fc.baseCase);
     c.rotation = fc.rotation;
@@ -45,13 +46,15 @@ inline Representation makeSyntheticRepresentation(uint32_t seed, int grid_n, int
   // B cells: every third cell between G cells (which sit at g * stride and g * stride + 1).
   for (uint32_t cell = 0; cell < total; ++cell) {
     const uint32_t offset = stride > 0 ? cell % stride : 0;
-    if (offset >= 2 && cell % 3 == 0 && cell < uint32_t(cell_count) * stride) rep.black_cells.push_back(cell);
+    if (offset >= 2 && cell % 3 == 0 && cell < uint32_t(cell_count) * stride)
+      rep.black_cells.push_back(cell);
   }
   const size_t texels = size_t(rep.layer_count) * rep.texelsPerLayer();
   std::normal_distribution<float> gauss;
   for (size_t t = 0; t < texels; ++t) {
     const bool empty = rng() % kSyntheticEmptyOneIn == 0;
-    rep.distance.push_back(empty ? kDistanceEmpty : uint16_t(rng() % (uint32_t(kDistanceMaxCode) + 1)));
+    rep.distance.push_back(empty ? kDistanceEmpty
+                                 : uint16_t(rng() % (uint32_t(kDistanceMaxCode) + 1)));
     glm::vec3 n{gauss(rng), gauss(rng), gauss(rng)};
     if (glm::length(n) < 1e-3f) n = {0.0f, 0.0f, 1.0f};
     rep.normal.push_back(glsl::octPackPrecise(n));

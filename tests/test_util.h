@@ -37,7 +37,8 @@ struct SplitMix64 {
 class TempDir {
  public:
   TempDir() {
-    std::string pattern = (std::filesystem::temp_directory_path() / "cuberelief-test-XXXXXX").string();
+    std::string pattern =
+        (std::filesystem::temp_directory_path() / "cuberelief-test-XXXXXX").string();
     if (!::mkdtemp(pattern.data())) throw std::runtime_error("mkdtemp failed for " + pattern);
     path_ = pattern;
   }
@@ -87,7 +88,8 @@ struct CommandResult {
 inline CommandResult runCommand(const std::string& command, const TempDir& scratch) {
   static int counter = 0;
   const std::string tag = std::to_string(::getpid()) + "-" + std::to_string(counter++);
-  const std::string outPath = scratch.file("stdout-" + tag), errPath = scratch.file("stderr-" + tag);
+  const std::string outPath = scratch.file("stdout-" + tag),
+                    errPath = scratch.file("stderr-" + tag);
   const std::string line = command + " >" + shellQuote(outPath) + " 2>" + shellQuote(errPath);
   const int status = std::system(line.c_str());
   CommandResult r;

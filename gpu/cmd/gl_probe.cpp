@@ -1,16 +1,16 @@
 // SPDX-License-Identifier: MIT
 // cuberelief_gl_probe: can this machine run the relief backend? Creates the same headless GL
 // context the renderer would (same device choice, CUBERELIEF_GL_DEVICE included), prints what it
-// got, and runs shaders/smoke.comp. Exit codes as cuberelief's (src/cuberelief/util/error.h): 0 works, 4 (NoGL) no
-// EGL, no device or no GL 4.5 with working compute shaders.
+// got, and runs shaders/smoke.comp. Exit codes as cuberelief's (src/cuberelief/util/error.h): 0
+// works, 4 (NoGL) no EGL, no device or no GL 4.5 with working compute shaders.
 #include <cstdio>
 #include <exception>
 
 #include <CLI/CLI.hpp>
 
-#include <cuberelief/util/error.h>
 #include <cuberelief/gl/gl_context.h>
 #include <cuberelief/gl/gl_smoke.h>
+#include <cuberelief/util/error.h>
 
 int main(int argc, char** argv) {
   CLI::App app{

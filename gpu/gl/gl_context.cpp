@@ -82,7 +82,8 @@ std::map<EGLDisplay, int> gDisplayUsers;
 void pinLoadedLibraries() {
   dl_iterate_phdr(
       [](dl_phdr_info* info, size_t, void*) {
-        if (info->dlpi_name && *info->dlpi_name) (void)dlopen(info->dlpi_name, RTLD_NOW | RTLD_NOLOAD | RTLD_NODELETE);
+        if (info->dlpi_name && *info->dlpi_name)
+          (void)dlopen(info->dlpi_name, RTLD_NOW | RTLD_NOLOAD | RTLD_NODELETE);
         return 0;
       },
       nullptr);

@@ -4,9 +4,9 @@
 #include <algorithm>
 #include <string>
 
-#include <cuberelief/util/error.h>
 #include <cuberelief/gl/gl_program.h>
 #include <cuberelief/gl/gl_util.h>
+#include <cuberelief/util/error.h>
 
 namespace cr {
 

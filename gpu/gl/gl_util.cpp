@@ -8,8 +8,8 @@
 #include <thread>
 #include <utility>
 
-#include <cuberelief/util/error.h>
 #include <cuberelief/gl/gl_context.h>
+#include <cuberelief/util/error.h>
 
 namespace cr {
 
@@ -195,8 +195,8 @@ GlBuffer::GlBuffer(std::size_t bytes, const void* data, GLbitfield flags, std::s
     std::memcpy(padded.data(), data, bytes);
     data = padded.data();
   }
-  glNamedBufferStorage(id_, static_cast<GLsizeiptr>(std::max(bytes, kMinBytes)), bytes > 0 ? data : nullptr,
-                       flags);
+  glNamedBufferStorage(id_, static_cast<GLsizeiptr>(std::max(bytes, kMinBytes)),
+                       bytes > 0 ? data : nullptr, flags);
   std::string what = "a buffer of " + std::to_string(bytes) + " bytes" +
                      (label.empty() ? std::string() : " (" + std::string(label) + ")");
   if (std::optional<Error> error = allocationError(what)) {
@@ -356,12 +356,16 @@ std::size_t bufferTexelBytes(GLenum internalFormat) {
   switch (internalFormat) {
     case GL_R8UI: return 1;
     case GL_R16UI: return 2;
-    case GL_R32UI: case GL_R32I: case GL_R32F: return 4;
+    case GL_R32UI:
+    case GL_R32I:
+    case GL_R32F: return 4;
     case GL_RGBA16UI: return 8;
-    case GL_RGBA32UI: case GL_RGBA32F: return 16;
+    case GL_RGBA32UI:
+    case GL_RGBA32F: return 16;
     default: break;
   }
-  throw Error(ExitCode::Failure, "No buffer texture format " + std::to_string(internalFormat) + " here.");
+  throw Error(ExitCode::Failure,
+              "No buffer texture format " + std::to_string(internalFormat) + " here.");
 }
 
 }  // namespace

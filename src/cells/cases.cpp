@@ -16,30 +16,51 @@ constexpr uint8_t kNone = 0;
 // The canonical form of each base case (the table in cases.h), in the order of BaseCase.
 struct CanonicalCase {
   const char* name;
-  uint8_t external;   // external faces
-  int kind;           // glsl::kProjection*
-  glm::vec3 origin;   // paper default: CoP / point on the axis / point on the plane
-  glm::bvec3 free;    // coordinates of origin a fitted projection may move
+  uint8_t external;  // external faces
+  int kind;          // glsl::kProjection*
+  glm::vec3 origin;  // paper default: CoP / point on the axis / point on the plane
+  glm::bvec3 free;   // coordinates of origin a fitted projection may move
 };
 
 const CanonicalCase kCanonical[kBaseCaseCount] = {
     {"0", kAllFaces, glsl::kProjectionPerspective, {0.5f, 0.5f, 0.5f}, {true, true, true}},
-    {"1", uint8_t(kAllFaces & ~faceBit(4)), glsl::kProjectionPerspective, {0.5f, 0.5f, 0.0f},
+    {"1",
+     uint8_t(kAllFaces & ~faceBit(4)),
+     glsl::kProjectionPerspective,
+     {0.5f, 0.5f, 0.0f},
      {true, true, false}},
-    {"2a", uint8_t(kAllFaces & ~(faceBit(0) | faceBit(2))), glsl::kProjectionPerspective,
-     {0.0f, 0.0f, 0.5f}, {false, false, true}},
+    {"2a",
+     uint8_t(kAllFaces & ~(faceBit(0) | faceBit(2))),
+     glsl::kProjectionPerspective,
+     {0.0f, 0.0f, 0.5f},
+     {false, false, true}},
     // Axial: only the axis' position across z matters, so origin.z stays at the middle.
-    {"2b", uint8_t(kAllFaces & ~(faceBit(4) | faceBit(5))), glsl::kProjectionAxial,
-     {0.5f, 0.5f, 0.5f}, {true, true, false}},
-    {"3a", uint8_t(kAllFaces & ~(faceBit(0) | faceBit(4) | faceBit(5))), glsl::kProjectionAxial,
-     {0.0f, 0.5f, 0.5f}, {false, true, false}},
-    {"3b", uint8_t(kAllFaces & ~(faceBit(0) | faceBit(2) | faceBit(4))),
-     glsl::kProjectionPerspective, {0.0f, 0.0f, 0.0f}, {false, false, false}},
-    {"4a", uint8_t(faceBit(4) | faceBit(5)), glsl::kProjectionPlanar, {0.5f, 0.5f, 0.5f},
+    {"2b",
+     uint8_t(kAllFaces & ~(faceBit(4) | faceBit(5))),
+     glsl::kProjectionAxial,
+     {0.5f, 0.5f, 0.5f},
+     {true, true, false}},
+    {"3a",
+     uint8_t(kAllFaces & ~(faceBit(0) | faceBit(4) | faceBit(5))),
+     glsl::kProjectionAxial,
+     {0.0f, 0.5f, 0.5f},
+     {false, true, false}},
+    {"3b",
+     uint8_t(kAllFaces & ~(faceBit(0) | faceBit(2) | faceBit(4))),
+     glsl::kProjectionPerspective,
+     {0.0f, 0.0f, 0.0f},
+     {false, false, false}},
+    {"4a",
+     uint8_t(faceBit(4) | faceBit(5)),
+     glsl::kProjectionPlanar,
+     {0.5f, 0.5f, 0.5f},
      {false, false, true}},
     // 4b's axis must be the edge opposite the external one: any other axis parallel to it has
     // points on both of its sides across x or y, which would project onto an internal face.
-    {"4b", uint8_t(faceBit(1) | faceBit(3)), glsl::kProjectionAxial, {0.0f, 0.0f, 0.5f},
+    {"4b",
+     uint8_t(faceBit(1) | faceBit(3)),
+     glsl::kProjectionAxial,
+     {0.0f, 0.0f, 0.5f},
      {false, false, false}},
     // Parallel: origin on the opposite face, where the projection lines end (projection.glsl).
     {"5", faceBit(5), glsl::kProjectionParallel, {0.5f, 0.5f, 0.0f}, {false, false, false}},

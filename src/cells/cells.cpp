@@ -206,7 +206,8 @@ int axisRayFacing(const CellComplex& cx, const std::vector<glm::dvec3>& gridPos,
 // of B cells is tested by the 6 axis rays from one cell's center: it is W where most of them meet
 // a front face first or leave the grid (the mesh's orientation, FINDINGS.md section 4). Only on a
 // closed, consistently oriented mesh; elsewhere the fill's answer stands.
-void whitenOutsidePockets(CellComplex& cx, const std::vector<glm::dvec3>& gridPos, const Mesh& mesh) {
+void whitenOutsidePockets(CellComplex& cx, const std::vector<glm::dvec3>& gridPos,
+                          const Mesh& mesh) {
   if (mesh.report.boundary_edges != 0 || mesh.report.inconsistent_edges != 0) return;
   const Grid& grid = cx.grid;
   std::vector<uint8_t> seen(cx.classes.size(), 0);

@@ -41,7 +41,8 @@ float parseFraction(const std::string& whole, const std::string& s) {
 void parseErrorBudget(const std::string& s, BuildOptions& o) {
   const size_t comma = s.find(',');
   o.error_p99 = parseFraction(s, s.substr(0, comma));
-  o.error_disagreement = comma == std::string::npos ? o.error_p99 : parseFraction(s, s.substr(comma + 1));
+  o.error_disagreement =
+      comma == std::string::npos ? o.error_p99 : parseFraction(s, s.substr(comma + 1));
 }
 
 void addBuildCliOptions(CLI::App& sub, BuildCliOptions& o) {
@@ -61,10 +62,11 @@ void addBuildCliOptions(CLI::App& sub, BuildCliOptions& o) {
                  "more (a fixed --grid is limited only by 4 GiB)")
       ->default_val(kDefaultAutoMaxMapBytes >> 20)
       ->check(CLI::Range(uint64_t(1), kMaxMapBytes >> 20));
-  sub.add_option("--error-budget", o.error_budget,
-                 "What --grid auto stops at, P99[,DISAGREE]: the p99 position error as a fraction "
-                 "of the bounding-box diagonal, and the fraction of probe rays that hit only one of "
-                 "the mesh and the stored surface; fractions or percentages, one figure sets both")
+  sub.add_option(
+         "--error-budget", o.error_budget,
+         "What --grid auto stops at, P99[,DISAGREE]: the p99 position error as a fraction "
+         "of the bounding-box diagonal, and the fraction of probe rays that hit only one of "
+         "the mesh and the stored surface; fractions or percentages, one figure sets both")
       ->default_str("0.05%,0.05%");
   sub.add_option("--max-layers", o.options.max_layers,
                  "Crossings stored per texel line (1 = the paper's single layer); each face keeps "

@@ -15,16 +15,16 @@
 
 #include <unistd.h>
 
-#include "build_options.h"
-#include <cuberelief/representation/ccr_format.h>
-#include <cuberelief/util/checksum.h>
-#include "commands.h"
 #include <cuberelief/construction/construction.h>
 #include <cuberelief/construction/embree_scene.h>
-#include <cuberelief/util/error.h>
 #include <cuberelief/gl/gl_context.h>
 #include <cuberelief/gpu/gpu_sampler.h>
 #include <cuberelief/mesh/mesh.h>
+#include <cuberelief/representation/ccr_format.h>
+#include <cuberelief/util/checksum.h>
+#include <cuberelief/util/error.h>
+#include "build_options.h"
+#include "commands.h"
 
 namespace cr::cmd {
 
@@ -136,16 +136,19 @@ void runBuild(BuildArgs& a) {
 
   // FNV-1a is one serial chain of multiplies (0.1 s for a 74 MB file): it runs beside the load
   // and the build, which leave a core idle part of the time, instead of after them.
-  std::future<uint64_t> sourceHash = std::async(std::launch::async, [&] { return fnv1a64File(a.mesh); });
+  std::future<uint64_t> sourceHash =
+      std::async(std::launch::async, [&] { return fnv1a64File(a.mesh); });
   const Mesh mesh = loadMesh(a.mesh);
   std::printf("%s\n", formatLoadReport(mesh.report).c_str());
   // The GPU sampler settles an empty line's face point by its cell's CoP, which only case 6's
   // lines all reach: it has no two-sided rule for external faces (sampling.h sampleMaps).
   if (onGpu && a.options.surface == SurfaceRule::TwoSided)
-    throw Error(ExitCode::Usage, "--sampler gpu has no two-sided rule; use --sampler cpu for --surface two-sided.");
+    throw Error(ExitCode::Usage,
+                "--sampler gpu has no two-sided rule; use --sampler cpu for --surface two-sided.");
   if (onGpu && a.options.surface == SurfaceRule::Auto && mesh.report.boundary_edges > 0)
-    std::printf("--sampler gpu has no two-sided rule: the open mesh is built solid "
-                "(--sampler cpu tries both rules)\n");
+    std::printf(
+        "--sampler gpu has no two-sided rule: the open mesh is built solid "
+        "(--sampler cpu tries both rules)\n");
   std::optional<GlContext> context;
   std::optional<GpuSampler> gpu;
   if (onGpu) {
@@ -169,8 +172,8 @@ void runBuild(BuildArgs& a) {
         "choosing the grid size: doubling N until the stored surface meets the error budget on "
         "%zu probe rays: p99 position error <= %.3f%% of the diagonal, <= %.3f%% of rays hitting "
         "only one surface (up to N = %d)\n",
-        kProbeRayCount, 100.0 * double(a.options.error_p99), 100.0 * double(a.options.error_disagreement),
-        a.options.max_grid);
+        kProbeRayCount, 100.0 * double(a.options.error_p99),
+        100.0 * double(a.options.error_disagreement), a.options.max_grid);
   std::fflush(stdout);
   Representation rep = buildRepresentation(mesh, a.options, device, hooks, &report);
   bar.finish();
@@ -194,7 +197,8 @@ void runBuild(BuildArgs& a) {
   for (uint32_t l = 0; l < rep.layer_count; ++l) ++faces[rep.crossingLayers(l)];
   std::string histogram;
   for (int k = 1; k <= kMaxCrossingLayers; ++k)
-    if (faces[size_t(k)]) histogram += " " + std::to_string(k) + ":" + std::to_string(faces[size_t(k)]);
+    if (faces[size_t(k)])
+      histogram += " " + std::to_string(k) + ":" + std::to_string(faces[size_t(k)]);
   std::printf(
       "crossings: up to %d per texel line, faces by layers stored%s; maps %.2fx the single-layer "
       "%s; %llu crossings beyond the stored ones; %llu lines that do not alternate front/back\n",
@@ -221,12 +225,13 @@ void runBuild(BuildArgs& a) {
                 report.scene_seconds, device.describe().c_str(), traceCallName(hooks.call),
                 report.total_seconds);
   }
-  std::printf("probe rays through the mesh %.3f s (once), through the maps %.3f s (every N tried)\n",
-              report.probe_seconds, [&] {
-                double s = 0;
-                for (const GridTrial& g : report.trials) s += g.probe_seconds;
-                return s;
-              }());
+  std::printf(
+      "probe rays through the mesh %.3f s (once), through the maps %.3f s (every N tried)\n",
+      report.probe_seconds, [&] {
+        double s = 0;
+        for (const GridTrial& g : report.trials) s += g.probe_seconds;
+        return s;
+      }());
   if (t.truncated_lines > 0)
     std::printf(
         "warning: %llu texel lines cross the surface more than %d times; only the "

@@ -8,15 +8,15 @@
 
 #include <CLI/CLI.hpp>
 
-#include "build_options.h"
-#include <cuberelief/representation/ccr_format.h>
-#include "commands.h"
-#include "comparison.h"
 #include <cuberelief/construction/construction.h>
+#include <cuberelief/reference/point_distance.h>
+#include <cuberelief/representation/ccr_format.h>
 #include <cuberelief/util/error.h>
 #include <cuberelief/util/fileutil.h>
 #include <cuberelief/util/image_io.h>
-#include <cuberelief/reference/point_distance.h>
+#include "build_options.h"
+#include "commands.h"
+#include "comparison.h"
 #include "render_options.h"
 
 namespace cr::cmd {
@@ -89,8 +89,8 @@ void runCompare(const CompareArgs& a) {
     // The maps as a triangle mesh per level of detail, against the mesh (extract --measure).
     std::printf("measuring the reconstruction at every level of detail\n");
     std::fflush(stdout);
-    report["reconstruction"] = reconstructionJson(cmp.device(), rep, cmp.mesh(),
-                                                  kDefaultDistanceSamples, kDefaultDistanceSeed, true);
+    report["reconstruction"] = reconstructionJson(
+        cmp.device(), rep, cmp.mesh(), kDefaultDistanceSamples, kDefaultDistanceSeed, true);
   }
   namespace fs = std::filesystem;
   writeFileAtomic((fs::path(a.out) / "report.json").string(), report.dump(2) + "\n");
@@ -110,9 +110,10 @@ void runCompare(const CompareArgs& a) {
                 num(b["reference_rays_per_second"], "%.3g").c_str(),
                 num(b["samples_per_ray"]["mean"], "%.1f").c_str());
   }
-  std::printf("(position errors as a fraction of the bounding-box diagonal %.4g; normal errors in "
-              "degrees; shaded PSNR %s dB)\n",
-              cmp.diagonal(), num(report["summary"]["shaded_psnr_db"], "%.2f").c_str());
+  std::printf(
+      "(position errors as a fraction of the bounding-box diagonal %.4g; normal errors in "
+      "degrees; shaded PSNR %s dB)\n",
+      cmp.diagonal(), num(report["summary"]["shaded_psnr_db"], "%.2f").c_str());
   std::printf("wrote %s/report.json\n", a.out.c_str());
   if (!a.no_html && writeHtmlReport({a.out}, a.out))
     std::printf("report: %s\n", (fs::absolute(a.out) / "index.html").string().c_str());
@@ -132,9 +133,9 @@ void registerCompare(CLI::App& app) {
                   "A .ccr built from this mesh (without it, the model is built with the build "
                   "options below)");
   addBuildCliOptions(*sub, args->build);
-  auto* views = sub->add_option("--views", args->views,
-                                "Standard views: all, or a list like 0,6,13 or 0-5")
-                    ->default_val("all");
+  auto* views =
+      sub->add_option("--views", args->views, "Standard views: all, or a list like 0,6,13 or 0-5")
+          ->default_val("all");
   sub->add_option("--camera", args->camera, "One JSON camera instead of the standard views")
       ->excludes(views);
   sub->add_option("--size", args->size, "Image size WxH for the standard views")

@@ -35,15 +35,15 @@
 #include <nlohmann/json.hpp>
 
 #include <cuberelief/cells/cases.h>
-#include <cuberelief/representation/ccr_format.h>
 #include <cuberelief/cells/cells.h>
-#include "commands.h"
-#include <cuberelief/util/error.h>
-#include <cuberelief/util/fileutil.h>
-#include <cuberelief/util/image_io.h>
 #include <cuberelief/cells/octahedral.h>
 #include <cuberelief/cells/projection.h>
 #include <cuberelief/construction/sampling.h>
+#include <cuberelief/representation/ccr_format.h>
+#include <cuberelief/util/error.h>
+#include <cuberelief/util/fileutil.h>
+#include <cuberelief/util/image_io.h>
+#include "commands.h"
 
 namespace cr::cmd {
 
@@ -100,8 +100,9 @@ std::vector<LayerOwner> layerOwners(const Representation& rep) {
   return owners;
 }
 
-void writeMap(const std::string& path, int width, int height, const std::vector<std::string>& channels,
-              PixelType type, const void* pixels, int alpha_channel) {
+void writeMap(const std::string& path, int width, int height,
+              const std::vector<std::string>& channels, PixelType type, const void* pixels,
+              int alpha_channel) {
   ImageDesc desc;
   desc.width = width;
   desc.height = height;
@@ -113,13 +114,16 @@ void writeMap(const std::string& path, int width, int height, const std::vector<
   writeImage(path, desc, pixels);
 }
 
-uint8_t unitToByte(float x) { return uint8_t(std::lround(std::clamp(x, 0.0f, 1.0f) * float(kByteMax))); }
+uint8_t unitToByte(float x) {
+  return uint8_t(std::lround(std::clamp(x, 0.0f, 1.0f) * float(kByteMax)));
+}
 
 void runExportMaps(const ExportArgs& a) {
   requireImageModule();  // its outputs include images
   const Representation rep = loadRepresentation(a.model);
   if (rep.layer_count == 0)
-    throw Error(ExitCode::BadInput, a.model + ": has no domain faces, so there are no maps to export");
+    throw Error(ExitCode::BadInput,
+                a.model + ": has no domain faces, so there are no maps to export");
   ensureDirectory(a.out);
 
   const Atlas atlas = atlasFor(rep);
@@ -150,7 +154,8 @@ void runExportMaps(const ExportArgs& a) {
         // from the encoding; d / L is the same decode on a line of length 1.
         const float normalized = decodeDistance(code, 1.0f);
         const float line =
-            glsl::projectionLine(cell.projection, face, glsl::texelCenterUV(glm::ivec2(i, j), T)).length;
+            glsl::projectionLine(cell.projection, face, glsl::texelCenterUV(glm::ivec2(i, j), T))
+                .length;
         distance_exr[p * 3 + 0] = decodeDistance(code, line) * rep.cell_size;
         distance_exr[p * 3 + 1] = normalized;
         distance_exr[p * 3 + 2] = 1.0f;
@@ -163,23 +168,24 @@ void runExportMaps(const ExportArgs& a) {
           normal_png[p * 3 + size_t(k)] = unitToByte(0.5f * (normal[k] + 1.0f));
         }
         const uint32_t rgba = rep.color[t];
-        for (int k = 0; k < 3; ++k) color_png[p * 4 + size_t(k)] = uint8_t((rgba >> (8 * k)) & 0xffu);
+        for (int k = 0; k < 3; ++k)
+          color_png[p * 4 + size_t(k)] = uint8_t((rgba >> (8 * k)) & 0xffu);
         color_png[p * 4 + 3] = kByteMax;
       }
   }
 
   const int w = atlas.width(), h = atlas.height();
   const fs::path dir(a.out);
-  writeMap((dir / "distance.exr").string(), w, h, {"distance", "normalized", "A"}, PixelType::Float32,
-             distance_exr.data(), 2);
+  writeMap((dir / "distance.exr").string(), w, h, {"distance", "normalized", "A"},
+           PixelType::Float32, distance_exr.data(), 2);
   writeMap((dir / "normal.exr").string(), w, h, {"N.X", "N.Y", "N.Z"}, PixelType::Float32,
-             normal_exr.data(), -1);
+           normal_exr.data(), -1);
   writeMap((dir / "distance.png").string(), w, h, {"R", "G", "B"}, PixelType::UInt8,
-             distance_png.data(), -1);
-  writeMap((dir / "normal.png").string(), w, h, {"R", "G", "B"}, PixelType::UInt8, normal_png.data(),
-             -1);
+           distance_png.data(), -1);
+  writeMap((dir / "normal.png").string(), w, h, {"R", "G", "B"}, PixelType::UInt8,
+           normal_png.data(), -1);
   writeMap((dir / "color.png").string(), w, h, {"R", "G", "B", "A"}, PixelType::UInt8,
-             color_png.data(), 3);
+           color_png.data(), 3);
 
   Grid grid;
   grid.n = rep.grid_n;
@@ -209,10 +215,12 @@ void runExportMaps(const ExportArgs& a) {
       {"width", w},
       {"height", h},
       {"cell_size", rep.cell_size},
-      {"texel_to_pixel", "texel (i, j) of a tile is pixel (x + i, y + j); v = (j + 0.5) / T grows downwards"},
+      {"texel_to_pixel",
+       "texel (i, j) of a tile is pixel (x + i, y + j); v = (j + 0.5) / T grows downwards"},
       {"files",
        {{"distance.exr",
-         "float: distance = world units, normalized = d / L in [0,1], A = 1 on surface texels; NaN where "
+         "float: distance = world units, normalized = d / L in [0,1], A = 1 on surface texels; NaN "
+         "where "
          "empty"},
         {"normal.exr", "float: N.X N.Y N.Z unit normal; NaN where empty"},
         {"distance.png", "grey = 255 (1 - d / L); empty texels magenta; outside tiles black"},
@@ -222,7 +230,8 @@ void runExportMaps(const ExportArgs& a) {
   };
   writeFileAtomic((dir / "maps.json").string(), index.dump(2) + "\n");
   std::printf(
-      "wrote %s/{distance.exr, normal.exr, distance.png, normal.png, color.png, maps.json}: %u layers "
+      "wrote %s/{distance.exr, normal.exr, distance.png, normal.png, color.png, maps.json}: %u "
+      "layers "
       "of %dx%d in a %dx%d atlas (%d x %d tiles)\n",
       a.out.c_str(), rep.layer_count, T, T, w, h, atlas.columns, atlas.rows);
 }

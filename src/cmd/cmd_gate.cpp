@@ -8,13 +8,13 @@
 
 #include <CLI/CLI.hpp>
 
+#include <cuberelief/construction/construction.h>
+#include <cuberelief/eval/gate.h>
+#include <cuberelief/util/error.h>
+#include <cuberelief/util/fileutil.h>
 #include "build_options.h"
 #include "commands.h"
 #include "comparison.h"
-#include <cuberelief/construction/construction.h>
-#include <cuberelief/util/error.h>
-#include <cuberelief/util/fileutil.h>
-#include <cuberelief/eval/gate.h>
 
 namespace cr::cmd {
 
@@ -86,8 +86,9 @@ void runGate(const GateArgs& a) {
 void registerGate(CLI::App& app) {
   auto args = std::make_shared<GateArgs>();
   CLI::App* sub = app.add_subcommand(
-      "gate", "The accuracy regression gate: run the comparisons of a gate file (results/"
-              "gate.json) and fail naming every metric past its threshold");
+      "gate",
+      "The accuracy regression gate: run the comparisons of a gate file (results/"
+      "gate.json) and fail naming every metric past its threshold");
   sub->add_option("gate", args->gate, "Gate file (JSON)")->required();
   sub->add_option("-o,--output", args->out, "Also write each model's report and images here");
   sub->add_option("--tex", args->texture_size,

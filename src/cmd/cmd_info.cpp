@@ -12,11 +12,11 @@
 #include <nlohmann/json.hpp>
 
 #include <cuberelief/cells/cases.h>
-#include <cuberelief/representation/ccr_format.h>
 #include <cuberelief/cells/cells.h>
+#include <cuberelief/representation/ccr_format.h>
 #include <cuberelief/util/checksum.h>
-#include "commands.h"
 #include <cuberelief/util/error.h>
+#include "commands.h"
 
 namespace cr::cmd {
 
@@ -73,32 +73,37 @@ std::array<bool, kFaceCount> faceFlags(uint32_t mask) {
 nlohmann::json vecJson(const glm::vec3& v) { return nlohmann::json::array({v.x, v.y, v.z}); }
 
 nlohmann::json errorJson(const MeasuredError& e) {
-  return {{"rays", e.rays},           {"hit_rays", e.hit_rays},     {"relief_only", e.relief_only},
-          {"reference_only", e.reference_only}, {"disagreement", e.disagreement()},
-          {"p50", e.p50},             {"p90", e.p90},               {"p99", e.p99},
+  return {{"rays", e.rays},
+          {"hit_rays", e.hit_rays},
+          {"relief_only", e.relief_only},
+          {"reference_only", e.reference_only},
+          {"disagreement", e.disagreement()},
+          {"p50", e.p50},
+          {"p90", e.p90},
+          {"p99", e.p99},
           {"max", e.max}};
 }
 
 nlohmann::json trialsJson(const Representation& rep) {
   nlohmann::json out = nlohmann::json::array();
   for (const GridTrialRecord& t : rep.grid_trials) {
-    nlohmann::json j = {{"n", t.n},
-                        {"surface", surfaceRuleName(t.surface)},
-                        {"rules_tried", t.rules_tried},
-                        {"grey_cells", t.grey_cells},
-                        {"interior_grey_cells", t.interior_grey_cells},
-                        {"domain_faces", t.domain_faces},
-                        {"map_bytes", t.map_bytes},
-                        {"overlap_ratio", t.overlap_ratio},
-                        {"truncated_lines", t.truncated_lines},
-                        {"error", errorJson(t.error)},
-                        {"score", t.error.score(rep.options.error_p99, rep.options.error_disagreement)}};
+    nlohmann::json j = {
+        {"n", t.n},
+        {"surface", surfaceRuleName(t.surface)},
+        {"rules_tried", t.rules_tried},
+        {"grey_cells", t.grey_cells},
+        {"interior_grey_cells", t.interior_grey_cells},
+        {"domain_faces", t.domain_faces},
+        {"map_bytes", t.map_bytes},
+        {"overlap_ratio", t.overlap_ratio},
+        {"truncated_lines", t.truncated_lines},
+        {"error", errorJson(t.error)},
+        {"score", t.error.score(rep.options.error_p99, rep.options.error_disagreement)}};
     if (t.has_other_rule) j["other_rule_error"] = errorJson(t.other_rule_error);
     out.push_back(std::move(j));
   }
   return out;
 }
-
 
 struct Summary {
   uint64_t file_bytes = 0;
@@ -109,7 +114,7 @@ struct Summary {
   glm::vec3 bbox_min{0.0f}, bbox_max{0.0f};
   std::array<uint64_t, kBaseCaseCount> cases{};
   std::array<uint64_t, kMaxCrossingLayers + 1> layer_histogram{};  // faces by crossing layers
-  uint64_t single_layer_bytes = 0;  // the same faces' maps with one crossing per texel
+  uint64_t single_layer_bytes = 0;         // the same faces' maps with one crossing per texel
   std::array<uint64_t, 4> status_rules{};  // texels by the rule that decided their face point
   uint64_t inside_texels = 0;              // texels whose face point is inside the solid
 };
@@ -187,7 +192,8 @@ nlohmann::json infoJson(const Representation& rep, const Summary& s, const std::
        {{"grid", rep.options.grid},
         {"texture_size", rep.options.texture_size},
         {"max_grid", rep.options.max_grid},
-        {"error_budget", {{"p99", rep.options.error_p99}, {"disagreement", rep.options.error_disagreement}}},
+        {"error_budget",
+         {{"p99", rep.options.error_p99}, {"disagreement", rep.options.error_disagreement}}},
         {"max_layers", rep.options.max_layers},
         {"cop", rep.options.cop},
         {"surface", surfaceRuleName(rep.surface)}}},
@@ -226,75 +232,90 @@ std::string faceList(uint32_t mask) {
   return out.empty() ? "none" : out;
 }
 
-void printText(const Representation& rep, const Summary& s, const std::string& path, bool with_cells) {
+void printText(const Representation& rep, const Summary& s, const std::string& path,
+               bool with_cells) {
   std::printf("%s: cuberelief representation, format %u, %llu bytes\n", path.c_str(), kCcrVersion,
               static_cast<unsigned long long>(s.file_bytes));
-  const std::string texture = std::to_string(rep.texture_size) + "x" + std::to_string(rep.texture_size);
-  std::printf("  %-8s %-5s %-9s %-8s %-9s %-6s\n", "# faces", "N", "# G", "# domain", "texture", "total");
+  const std::string texture =
+      std::to_string(rep.texture_size) + "x" + std::to_string(rep.texture_size);
+  std::printf("  %-8s %-5s %-9s %-8s %-9s %-6s\n", "# faces", "N", "# G", "# domain", "texture",
+              "total");
   std::printf("  %-8s %-5s %-9s %-8s %-9s %-6s\n", "", "", "cells", "faces", "size", "size");
-  std::printf("  %-8s %-5d %-9zu %-8u %-9s %-6s\n", formatCount(rep.stats.source_faces).c_str(), rep.grid_n,
-              rep.cells.size(), rep.layer_count, texture.c_str(), formatBytes(s.distance_bytes).c_str());
+  std::printf("  %-8s %-5d %-9zu %-8u %-9s %-6s\n", formatCount(rep.stats.source_faces).c_str(),
+              rep.grid_n, rep.cells.size(), rep.layer_count, texture.c_str(),
+              formatBytes(s.distance_bytes).c_str());
   std::printf("  (total size as in the paper's Table 1: the distance maps at 2 bytes per texel)\n");
   std::printf("source mesh    %s (FNV-1a 64 %s, %llu faces)\n", rep.source_name.c_str(),
-              hex64(rep.source_hash).c_str(), static_cast<unsigned long long>(rep.stats.source_faces));
-  std::printf("grid           N = %d, cube (%g, %g, %g) to (%g, %g, %g), cell size %g\n", rep.grid_n,
-              s.bbox_min.x, s.bbox_min.y, s.bbox_min.z, s.bbox_max.x, s.bbox_max.y, s.bbox_max.z,
-              rep.cell_size);
+              hex64(rep.source_hash).c_str(),
+              static_cast<unsigned long long>(rep.stats.source_faces));
+  std::printf("grid           N = %d, cube (%g, %g, %g) to (%g, %g, %g), cell size %g\n",
+              rep.grid_n, s.bbox_min.x, s.bbox_min.y, s.bbox_min.z, s.bbox_max.x, s.bbox_max.y,
+              s.bbox_max.z, rep.cell_size);
   std::printf("cells          G %zu, B %zu, W %llu (of N^3 = %llu)\n", rep.cells.size(),
               rep.black_cells.size(), static_cast<unsigned long long>(s.white_cells),
               static_cast<unsigned long long>(uint64_t(rep.grid_n) * rep.grid_n * rep.grid_n));
   std::printf("overlap ratio  %.2f%% (%llu of %llu surface crossings hidden behind the closest)\n",
-              100.0 * rep.stats.overlapRatio(), static_cast<unsigned long long>(rep.stats.hidden_crossings),
+              100.0 * rep.stats.overlapRatio(),
+              static_cast<unsigned long long>(rep.stats.hidden_crossings),
               static_cast<unsigned long long>(rep.stats.crossings));
   std::printf("cases         ");
   for (int c = 0; c < kBaseCaseCount; ++c)
-    std::printf(" %s:%llu", baseCaseName(BaseCase(c)), static_cast<unsigned long long>(s.cases[size_t(c)]));
+    std::printf(" %s:%llu", baseCaseName(BaseCase(c)),
+                static_cast<unsigned long long>(s.cases[size_t(c)]));
   std::printf("\n");
   std::printf("stored bytes   maps %s (distance %s, normal %s, color %s), G-cell table %s\n",
               formatBytes(s.map_bytes).c_str(), formatBytes(s.distance_bytes).c_str(),
               formatBytes(s.distance_bytes * 2).c_str(),
               formatBytes(uint64_t(rep.layer_count) * rep.texelsPerLayer() * 4).c_str(),
               formatBytes(s.cell_table_bytes).c_str());
-  std::printf("crossings      up to %d per texel line; faces by layers stored:", rep.options.max_layers);
+  std::printf("crossings      up to %d per texel line; faces by layers stored:",
+              rep.options.max_layers);
   for (int k = 1; k <= kMaxCrossingLayers; ++k)
     if (s.layer_histogram[size_t(k)])
       std::printf(" %d:%llu", k, static_cast<unsigned long long>(s.layer_histogram[size_t(k)]));
-  std::printf("\n               %u extra layers; maps %.2fx the single-layer %s; %llu crossings beyond "
-              "the stored ones; %llu lines that do not alternate front/back\n",
-              rep.extra_layers, s.single_layer_bytes ? double(s.map_bytes) / double(s.single_layer_bytes) : 1.0,
-              formatBytes(s.single_layer_bytes).c_str(),
-              static_cast<unsigned long long>(rep.stats.crossings_beyond_layers),
-              static_cast<unsigned long long>(rep.stats.orientation_breaks));
-  std::printf("face points    %llu texels inside the solid; decided by: external face %llu, first "
-              "crossing %llu, first surface beyond the cell %llu, no surface %llu\n",
-              static_cast<unsigned long long>(s.inside_texels),
-              static_cast<unsigned long long>(s.status_rules[0]),
-              static_cast<unsigned long long>(s.status_rules[1]),
-              static_cast<unsigned long long>(s.status_rules[2]),
-              static_cast<unsigned long long>(s.status_rules[3]));
+  std::printf(
+      "\n               %u extra layers; maps %.2fx the single-layer %s; %llu crossings beyond "
+      "the stored ones; %llu lines that do not alternate front/back\n",
+      rep.extra_layers,
+      s.single_layer_bytes ? double(s.map_bytes) / double(s.single_layer_bytes) : 1.0,
+      formatBytes(s.single_layer_bytes).c_str(),
+      static_cast<unsigned long long>(rep.stats.crossings_beyond_layers),
+      static_cast<unsigned long long>(rep.stats.orientation_breaks));
+  std::printf(
+      "face points    %llu texels inside the solid; decided by: external face %llu, first "
+      "crossing %llu, first surface beyond the cell %llu, no surface %llu\n",
+      static_cast<unsigned long long>(s.inside_texels),
+      static_cast<unsigned long long>(s.status_rules[0]),
+      static_cast<unsigned long long>(s.status_rules[1]),
+      static_cast<unsigned long long>(s.status_rules[2]),
+      static_cast<unsigned long long>(s.status_rules[3]));
   const std::string grid = rep.options.grid == 0 ? "auto" : std::to_string(rep.options.grid);
-  std::printf("options        --grid %s --tex %d --max-grid %d --error-budget %g,%g --max-layers %d "
-              "--cop %s --surface %s\n",
-              grid.c_str(), rep.options.texture_size, rep.options.max_grid, double(rep.options.error_p99),
-              double(rep.options.error_disagreement), rep.options.max_layers, rep.options.cop.c_str(),
-              surfaceRuleName(rep.surface));
+  std::printf(
+      "options        --grid %s --tex %d --max-grid %d --error-budget %g,%g --max-layers %d "
+      "--cop %s --surface %s\n",
+      grid.c_str(), rep.options.texture_size, rep.options.max_grid, double(rep.options.error_p99),
+      double(rep.options.error_disagreement), rep.options.max_layers, rep.options.cop.c_str(),
+      surfaceRuleName(rep.surface));
   std::printf("grid choice    %s\n", rep.grid_reason.c_str());
   for (const GridTrialRecord& t : rep.grid_trials)
-    std::printf("               N = %-4d %-9s %7u G cells  %s%s\n", t.n, surfaceRuleName(t.surface),
-                t.grey_cells, t.error.describe().c_str(),
-                t.has_other_rule ? ("; the other rule " + t.other_rule_error.describe()).c_str() : "");
+    std::printf(
+        "               N = %-4d %-9s %7u G cells  %s%s\n", t.n, surfaceRuleName(t.surface),
+        t.grey_cells, t.error.describe().c_str(),
+        t.has_other_rule ? ("; the other rule " + t.other_rule_error.describe()).c_str() : "");
   std::printf("surface        %s: %s\n", surfaceRuleName(rep.surface), rep.surface_reason.c_str());
   std::printf(
-      "build timings  not stored (they vary between runs; the file is byte-identical for the same input)\n");
+      "build timings  not stored (they vary between runs; the file is byte-identical for the same "
+      "input)\n");
   if (!with_cells) return;
   Grid g;
   g.n = rep.grid_n;
-  std::printf("\n%8s %-14s %-4s %-3s %-11s %-18s %-18s %-6s %s\n", "cell", "ijk", "case", "rot", "projection",
-              "external faces", "domain faces", "layer", "overlap (hidden / crossings)");
+  std::printf("\n%8s %-14s %-4s %-3s %-11s %-18s %-18s %-6s %s\n", "cell", "ijk", "case", "rot",
+              "projection", "external faces", "domain faces", "layer",
+              "overlap (hidden / crossings)");
   for (const GreyCellRecord& c : rep.cells) {
     const glm::ivec3 ijk = g.coords(c.cell);
-    const std::string at =
-        "(" + std::to_string(ijk.x) + "," + std::to_string(ijk.y) + "," + std::to_string(ijk.z) + ")";
+    const std::string at = "(" + std::to_string(ijk.x) + "," + std::to_string(ijk.y) + "," +
+                           std::to_string(ijk.z) + ")";
     std::printf("%8u %-14s %-4s %-3u %-11s %-18s %-18s %-6u %.2f%% (%u / %u)\n", c.cell, at.c_str(),
                 baseCaseName(BaseCase(c.base_case)), unsigned(c.rotation),
                 projectionKindName(c.projection.kind), faceList(c.external_faces).c_str(),
@@ -317,7 +338,8 @@ void runInfo(const InfoArgs& a) {
 void registerInfo(CLI::App& app) {
   auto args = std::make_shared<InfoArgs>();
   CLI::App* sub = app.add_subcommand(
-      "info", "Summarize a .ccr representation (the paper's Table 1, overlap, cases, source, options)");
+      "info",
+      "Summarize a .ccr representation (the paper's Table 1, overlap, cases, source, options)");
   sub->add_option("model", args->model, "Representation file (.ccr)")->required();
   sub->add_flag("--json", args->json, "Print one JSON object instead of text");
   sub->add_flag("--cells", args->cells,

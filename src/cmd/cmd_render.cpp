@@ -11,18 +11,18 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cuberelief/gl/gl_context.h>
+#include <cuberelief/gpu/mesh_raster.h>
+#include <cuberelief/gpu/relief_gpu.h>
+#include <cuberelief/mesh/mesh.h>
 #include <cuberelief/render/aov.h>
 #include <cuberelief/render/camera.h>
 #include <cuberelief/representation/ccr_format.h>
-#include "commands.h"
+#include <cuberelief/search/relief_cpu.h>
 #include <cuberelief/util/error.h>
 #include <cuberelief/util/fileutil.h>
-#include <cuberelief/gl/gl_context.h>
 #include <cuberelief/util/image_io.h>
-#include <cuberelief/mesh/mesh.h>
-#include <cuberelief/gpu/mesh_raster.h>
-#include <cuberelief/search/relief_cpu.h>
-#include <cuberelief/gpu/relief_gpu.h>
+#include "commands.h"
 #include "relief_options.h"
 #include "render_options.h"
 
@@ -31,8 +31,8 @@ namespace cr::cmd {
 namespace {
 
 // The skip search's tables are built when the backend loads the model: say what that cost.
-void printSkipGrid(const ReliefSearchOptions& search, double seconds, size_t bytes,
-                   double occupied, nlohmann::json& stats) {
+void printSkipGrid(const ReliefSearchOptions& search, double seconds, size_t bytes, double occupied,
+                   nlohmann::json& stats) {
   if (search.search != ReliefSearch::Skip) return;
   std::printf("skip tables: B = %d, %.1f KiB, %.1f%% of the sub-cells occupied, built in %.3f s\n",
               search.subcells, double(bytes) / 1024.0, 100.0 * occupied, seconds);
@@ -260,10 +260,9 @@ void runRender(const RenderArgs& a) {
     };
     const double device = perKind[k] ? rate(perKind[k]->device_seconds) : 0.0;
     const double timerMs = perKind[k] ? 1e3 * perKind[k]->gpu_seconds : 0.0;
-    std::printf(
-        "%-18s %10zu %10zu %10.2f %10.2f %10.2f %12.2f %8s\n", rayKindName(RayKind(k)), p.active,
-        p.hit_count, p.raysPerSecond() / 1e6, device, timerMs, samplesPerRay(p),
-        perKindPath[k].c_str());
+    std::printf("%-18s %10zu %10zu %10.2f %10.2f %10.2f %12.2f %8s\n", rayKindName(RayKind(k)),
+                p.active, p.hit_count, p.raysPerSecond() / 1e6, device, timerMs, samplesPerRay(p),
+                perKindPath[k].c_str());
   }
   std::printf(
       "wrote %s/{camera.json, primary.exr, reflected.exr, refracted.exr, shaded.png, stats.json}\n",

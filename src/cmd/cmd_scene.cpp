@@ -1,8 +1,9 @@
 // SPDX-License-Identifier: MIT
 // cuberelief trace-scene and compare-scene: scenes of several meshes and relief models
-// (reference/cuberelief/reference/scene.h), traced through one Embree scene; compare-scene traces the scene
-// with every object's mesh (the reference) and with every object's model (the candidate) and
-// compares them ray by ray as `compare` does. No GL: the relief side is the Embree user geometry.
+// (reference/cuberelief/reference/scene.h), traced through one Embree scene; compare-scene traces
+// the scene with every object's mesh (the reference) and with every object's model (the candidate)
+// and compares them ray by ray as `compare` does. No GL: the relief side is the Embree user
+// geometry.
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -12,14 +13,14 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include <cuberelief/eval/compare.h>
+#include <cuberelief/reference/scene.h>
 #include <cuberelief/render/aov.h>
 #include <cuberelief/render/camera.h>
 #include <cuberelief/representation/ccr_format.h>
-#include <cuberelief/eval/compare.h>
 #include <cuberelief/util/error.h>
 #include <cuberelief/util/fileutil.h>
 #include <cuberelief/util/image_io.h>
-#include <cuberelief/reference/scene.h>
 #include <cuberelief/util/stopwatch.h>
 #include "commands.h"
 #include "comparison.h"
@@ -53,11 +54,12 @@ SceneDesc loadScene(const SceneArgs& a) {
 }
 
 void printScene(const SceneBackend& b) {
-  std::printf("scene %s (%s): %zu objects%s, %zu mesh files, %zu models, %zu triangles traced, "
-              "built in %.2f s\n",
-              b.desc().path.c_str(), sceneModeName(b.mode()), b.desc().objects.size(),
-              b.desc().ground ? " and a ground plane" : "", b.meshFiles(), b.modelFiles(),
-              b.triangles(), b.buildSeconds());
+  std::printf(
+      "scene %s (%s): %zu objects%s, %zu mesh files, %zu models, %zu triangles traced, "
+      "built in %.2f s\n",
+      b.desc().path.c_str(), sceneModeName(b.mode()), b.desc().objects.size(),
+      b.desc().ground ? " and a ground plane" : "", b.meshFiles(), b.modelFiles(), b.triangles(),
+      b.buildSeconds());
   std::fflush(stdout);
 }
 
@@ -74,8 +76,8 @@ void runTraceScene(const SceneArgs& a) {
   const RenderResult result = renderAll(backend, camera, backend.integrator());
 
   const fs::path out(a.out);
-  writeRenderPasses(result, out.string(),
-                    false, "cuberelief trace-scene (" + backend.name() + ", " + device.describe() + ")");
+  writeRenderPasses(result, out.string(), false,
+                    "cuberelief trace-scene (" + backend.name() + ", " + device.describe() + ")");
   writeRgb8Image(shadeScene(result, backend), (out / "shaded.png").string());
   json stats = {{"backend", backend.name()},
                 {"embree", device.describe()},
@@ -84,8 +86,9 @@ void runTraceScene(const SceneArgs& a) {
                 {"kinds", passStatsJson(result)}};
   writeFileAtomic((out / "stats.json").string(), stats.dump(2) + "\n");
   std::printf("%s", passTable(result).c_str());
-  std::printf("wrote %s/{camera.json, primary.exr, reflected.exr, refracted.exr, shaded.png, stats.json}\n",
-              a.out.c_str());
+  std::printf(
+      "wrote %s/{camera.json, primary.exr, reflected.exr, refracted.exr, shaded.png, stats.json}\n",
+      a.out.c_str());
 }
 
 std::string pct(const json& v) {
@@ -109,9 +112,11 @@ json modelsJson(const SceneBackend& relief, const std::string& scene_path) {
     bytes += uint64_t(rep->mapBytes()) + table;
     single += uint64_t(rep->singleLayerMapBytes()) + table;
   }
-  return {{"path", scene_path},  {"models", relief.modelFiles()}, {"grid_n", grid},
-          {"texture_size", texture}, {"g_cells", cells}, {"domain_faces", faces},
-          {"bytes", bytes},          {"single_layer_bytes", single}, {"max_layers", layers}};
+  return {{"path", scene_path},  {"models", relief.modelFiles()},
+          {"grid_n", grid},      {"texture_size", texture},
+          {"g_cells", cells},    {"domain_faces", faces},
+          {"bytes", bytes},      {"single_layer_bytes", single},
+          {"max_layers", layers}};
 }
 
 float firstGlassIor(const SceneDesc& d) {
@@ -156,7 +161,8 @@ void runCompareScene(const SceneArgs& a) {
       {&ref.pass(RayKind::RefractedInside), &rel.pass(RayKind::RefractedInside)},
       {&ref.pass(RayKind::Reflected), &sameReflected},
       {&ref.pass(RayKind::RefractedInside), &sameRefracted}};
-  const std::string name = desc.camera && a.view < 0 ? "camera" : "view_" + std::to_string(desc.view);
+  const std::string name =
+      desc.camera && a.view < 0 ? "camera" : "view_" + std::to_string(desc.view);
   const fs::path out(a.out);
   const fs::path dir = out / name;
   ensureDirectory(dir.string());
@@ -170,8 +176,9 @@ void runCompareScene(const SceneArgs& a) {
     std::vector<SlotOutcome> outcome;
     std::vector<float> error;
     KindComparison c = compareKind(*pairs[k][0], *pairs[k][1], diagonal, &outcome, &error);
-    // Disagreements by the object, so the report shows which model they come from: the slots where either side hit, put with the object the reference hit (else
-    // the relief's); bad as in compare.h (one side alone, or the position above kBadPositionError).
+    // Disagreements by the object, so the report shows which model they come from: the slots where
+    // either side hit, put with the object the reference hit (else the relief's); bad as in
+    // compare.h (one side alone, or the position above kBadPositionError).
     std::map<std::string, ClassCounts> objects;
     for (size_t i = 0; i < outcome.size(); ++i) {
       const Hit& hr = pairs[k][0]->hits[i];
@@ -208,22 +215,24 @@ void runCompareScene(const SceneArgs& a) {
   // The layout of `compare`'s report.json (README "report.json"), so make_report.py reads it:
   // "mesh" is the scene (faces: the triangles the reference traced, the diagonal the objects'
   // world bounds'), "model" its models together; "by_cell_class" holds the objects.
-  json report = {{"tool", "cuberelief compare-scene"},
-                 {"version", CUBERELIEF_VERSION},
-                 {"scene", sceneJson(relief)},
-                 {"mesh", {{"path", desc.path}, {"faces", reference.triangles()}, {"bbox_diagonal", diagonal}}},
-                 {"model", modelsJson(relief, desc.path)},
-                 {"relief_backend", relief.name()},
-                 {"reference_backend", reference.name()},
-                 {"embree", device.describe()},
-                 {"gl_renderer", "none (relief-embree)"},
-                 {"gl_version", "none"},
-                 {"size", {camera.width, camera.height}},
-                 {"ior", firstGlassIor(desc)},  // the glass objects' own are in "scene"
-                 {"heatmap", heatmapJson()},
-                 {"kinds", kinds},
-                 {"views", json::array({v})},
-                 {"summary", summary}};
+  json report = {
+      {"tool", "cuberelief compare-scene"},
+      {"version", CUBERELIEF_VERSION},
+      {"scene", sceneJson(relief)},
+      {"mesh",
+       {{"path", desc.path}, {"faces", reference.triangles()}, {"bbox_diagonal", diagonal}}},
+      {"model", modelsJson(relief, desc.path)},
+      {"relief_backend", relief.name()},
+      {"reference_backend", reference.name()},
+      {"embree", device.describe()},
+      {"gl_renderer", "none (relief-embree)"},
+      {"gl_version", "none"},
+      {"size", {camera.width, camera.height}},
+      {"ior", firstGlassIor(desc)},  // the glass objects' own are in "scene"
+      {"heatmap", heatmapJson()},
+      {"kinds", kinds},
+      {"views", json::array({v})},
+      {"summary", summary}};
   writeFileAtomic((out / "report.json").string(), report.dump(2) + "\n");
 
   std::printf("\n%-20s %9s %10s %9s %9s %9s %9s\n", "ray kind", "rays", "agreement", "rel-only",
@@ -232,12 +241,14 @@ void runCompareScene(const SceneArgs& a) {
     const json& b = summary[kind.get<std::string>()];
     std::printf("%-20s %9llu %10s %9llu %9llu %9s %9s\n", kind.get<std::string>().c_str(),
                 b["rays"].get<unsigned long long>(), pct(b["hit_agreement"]).c_str(),
-                b["relief_only"].get<unsigned long long>(), b["reference_only"].get<unsigned long long>(),
+                b["relief_only"].get<unsigned long long>(),
+                b["reference_only"].get<unsigned long long>(),
                 pct(b["position_error"]["p50"]).c_str(), pct(b["position_error"]["p99"]).c_str());
   }
-  std::printf("(position errors as a fraction of the objects' world bounding-box diagonal %.4g; "
-              "shaded PSNR %s dB)\n",
-              diagonal, std::isfinite(p) ? std::to_string(p).c_str() : "inf");
+  std::printf(
+      "(position errors as a fraction of the objects' world bounding-box diagonal %.4g; "
+      "shaded PSNR %s dB)\n",
+      diagonal, std::isfinite(p) ? std::to_string(p).c_str() : "inf");
   std::printf("wrote %s/report.json\n", a.out.c_str());
   if (!a.no_html && writeHtmlReport({a.out}, a.out))
     std::printf("report: %s\n", (fs::absolute(out) / "index.html").string().c_str());
@@ -250,8 +261,9 @@ void addSceneOptions(CLI::App& sub, SceneArgs& a) {
   sub.add_option("--view", a.view,
                  "Standard view 0..13 framing the objects, instead of the scene file's camera")
       ->check(CLI::Range(0, kStandardViewCount - 1));
-  sub.add_option("--embree-config", a.embree_config,
-                 "Embree device configuration, e.g. isa=avx2 to pin the ISA for reproducible images");
+  sub.add_option(
+      "--embree-config", a.embree_config,
+      "Embree device configuration, e.g. isa=avx2 to pin the ISA for reproducible images");
 }
 
 }  // namespace

@@ -8,10 +8,10 @@
 #include <memory>
 #include <string>
 
-#include "commands.h"
-#include <cuberelief/util/error.h>
 #include <cuberelief/mesh/mesh.h>
+#include <cuberelief/util/error.h>
 #include <cuberelief/util/stopwatch.h>
+#include "commands.h"
 
 namespace cr::cmd {
 
@@ -42,15 +42,17 @@ void runSubdivide(const SubdivideArgs& a) {
 
   const double outputFaces = double(mesh.faceCount()) * std::pow(4.0, a.levels);
   if (outputFaces > kMaxOutputFaces)
-    throw Error(ExitCode::Usage, a.mesh + ": " + std::to_string(a.levels) + " levels would give " +
-                                     std::to_string(int64_t(outputFaces)) + " faces, over the limit of " +
-                                     std::to_string(int64_t(kMaxOutputFaces)) + "; use fewer levels");
+    throw Error(ExitCode::Usage,
+                a.mesh + ": " + std::to_string(a.levels) + " levels would give " +
+                    std::to_string(int64_t(outputFaces)) + " faces, over the limit of " +
+                    std::to_string(int64_t(kMaxOutputFaces)) + "; use fewer levels");
 
   start = std::chrono::steady_clock::now();
   const Mesh fine = subdivideLoop(mesh, a.levels);
   const double subdivideSeconds = secondsSince(start);
   std::printf("input faces:  %zu\noutput faces: %zu (%d level%s of Loop subdivision, %.3f s)\n",
-              mesh.faceCount(), fine.faceCount(), a.levels, a.levels == 1 ? "" : "s", subdivideSeconds);
+              mesh.faceCount(), fine.faceCount(), a.levels, a.levels == 1 ? "" : "s",
+              subdivideSeconds);
   if (fine.report.boundary_edges > 0)
     std::printf("  warning: the result has %lld boundary edges (open mesh)\n",
                 static_cast<long long>(fine.report.boundary_edges));
@@ -73,7 +75,8 @@ void registerSubdivide(CLI::App& app) {
       "Vertices are welded by position first, so the result is smooth; colors are subdivided\n"
       "like positions, normals recomputed (angle-weighted).\n"
       "Example: cuberelief subdivide bunny00.off -o bunny2.ply --levels 2");
-  sub->add_option("mesh", args->mesh, "Input mesh (PLY, OFF, OBJ or STL, by extension)")->required();
+  sub->add_option("mesh", args->mesh, "Input mesh (PLY, OFF, OBJ or STL, by extension)")
+      ->required();
   sub->add_option("-o,--output", args->out,
                   "Output mesh; the extension picks the format: .ply (binary, normals, colors), "
                   ".off (normals, colors), .obj (normals), .stl (binary, geometry only)")

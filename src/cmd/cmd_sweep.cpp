@@ -10,13 +10,13 @@
 
 #include <CLI/CLI.hpp>
 
-#include "build_options.h"
-#include "commands.h"
-#include "comparison.h"
 #include <cuberelief/construction/construction.h>
 #include <cuberelief/util/error.h>
 #include <cuberelief/util/fileutil.h>
 #include <cuberelief/util/image_io.h>
+#include "build_options.h"
+#include "commands.h"
+#include "comparison.h"
 
 namespace cr::cmd {
 
@@ -90,16 +90,17 @@ void runSweep(const SweepArgs& a) {
     run["summary"] = r["summary"];
     const nlohmann::json& p = r["summary"]["primary"];
     auto pc = [](const nlohmann::json& v) {
-      return v.is_null() ? std::string("-") : std::to_string(100.0 * v.get<double>()).substr(0, 7) + "%";
+      return v.is_null() ? std::string("-")
+                         : std::to_string(100.0 * v.get<double>()).substr(0, 7) + "%";
     };
-    std::printf("%3d %5d %5d %8zu %10llu %10s %10s %10s %10s %8.2f\n", o.max_layers, rep.grid_n,
-                rep.texture_size,
-                rep.cells.size(), run["bytes"].get<unsigned long long>(),
-                pc(p["hit_agreement"]).c_str(), pc(nullable(p["position_error"]["p99"])).c_str(),
-                p["normal_error_deg"]["p90"].is_null()
-                    ? "-"
-                    : std::to_string(p["normal_error_deg"]["p90"].get<double>()).substr(0, 6).c_str(),
-                pc(r["summary"]["reflected_same_rays"]["hit_agreement"]).c_str(), buildSeconds);
+    std::printf(
+        "%3d %5d %5d %8zu %10llu %10s %10s %10s %10s %8.2f\n", o.max_layers, rep.grid_n,
+        rep.texture_size, rep.cells.size(), run["bytes"].get<unsigned long long>(),
+        pc(p["hit_agreement"]).c_str(), pc(nullable(p["position_error"]["p99"])).c_str(),
+        p["normal_error_deg"]["p90"].is_null()
+            ? "-"
+            : std::to_string(p["normal_error_deg"]["p90"].get<double>()).substr(0, 6).c_str(),
+        pc(r["summary"]["reflected_same_rays"]["hit_agreement"]).c_str(), buildSeconds);
     std::fflush(stdout);
     out.push_back(std::move(run));
   }
@@ -123,9 +124,10 @@ void runSweep(const SweepArgs& a) {
 
 void registerSweep(CLI::App& app) {
   auto args = std::make_shared<SweepArgs>();
-  CLI::App* sub = app.add_subcommand(
-      "sweep", "Accuracy against texture size and grid size, with storage: one build and "
-               "comparison per pair; writes sweep.json and index.html");
+  CLI::App* sub =
+      app.add_subcommand("sweep",
+                         "Accuracy against texture size and grid size, with storage: one build and "
+                         "comparison per pair; writes sweep.json and index.html");
   sub->add_option("mesh", args->mesh, "Source mesh (PLY, OFF, OBJ, STL)")->required();
   sub->add_option("-o,--output", args->out, "Output folder")->required();
   sub->add_option("--tex", args->tex, "Texture sizes T, comma-separated")

@@ -6,14 +6,14 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cuberelief/mesh/mesh.h>
+#include <cuberelief/reference/embree_backend.h>
 #include <cuberelief/render/aov.h>
 #include <cuberelief/render/camera.h>
-#include "commands.h"
-#include <cuberelief/reference/embree_backend.h>
 #include <cuberelief/util/error.h>
 #include <cuberelief/util/fileutil.h>
 #include <cuberelief/util/image_io.h>
-#include <cuberelief/mesh/mesh.h>
+#include "commands.h"
 #include "render_options.h"
 
 namespace cr::cmd {
@@ -33,7 +33,8 @@ EmbreeCall parseEmbreeCall(const std::string& s) {
   if (s == "single") return EmbreeCall::Single;
   if (s == "packet16") return EmbreeCall::Packet16;
   if (s == "stream") return EmbreeCall::Stream;
-  throw Error(ExitCode::Usage, "--embree-call '" + s + "' must be auto, single, packet16 or stream");
+  throw Error(ExitCode::Usage,
+              "--embree-call '" + s + "' must be auto, single, packet16 or stream");
 }
 
 void runTraceRef(const TraceRefArgs& a) {
@@ -67,8 +68,9 @@ void runTraceRef(const TraceRefArgs& a) {
   writeFileAtomic((fs::path(a.out) / "stats.json").string(), stats.dump(2) + "\n");
 
   std::printf("%s", passTable(result).c_str());
-  std::printf("wrote %s/{camera.json, primary.exr, reflected.exr, refracted.exr, shaded.png, stats.json}\n",
-              a.out.c_str());
+  std::printf(
+      "wrote %s/{camera.json, primary.exr, reflected.exr, refracted.exr, shaded.png, stats.json}\n",
+      a.out.c_str());
 }
 
 }  // namespace
@@ -76,12 +78,14 @@ void runTraceRef(const TraceRefArgs& a) {
 void registerTraceRef(CLI::App& app) {
   auto args = std::make_shared<TraceRefArgs>();
   CLI::App* sub = app.add_subcommand(
-      "trace-ref", "Render a mesh with the Embree reference: primary, reflected and refracted rays");
+      "trace-ref",
+      "Render a mesh with the Embree reference: primary, reflected and refracted rays");
   sub->add_option("mesh", args->mesh, "Mesh file (PLY, OFF, OBJ, STL)")->required();
   sub->add_option("-o,--output", args->out, "Output folder")->required();
   addRenderOptions(*sub, args->render);
-  sub->add_option("--embree-config", args->embree_config,
-                  "Embree device configuration, e.g. isa=avx2 to pin the ISA for reproducible images");
+  sub->add_option(
+      "--embree-config", args->embree_config,
+      "Embree device configuration, e.g. isa=avx2 to pin the ISA for reproducible images");
   sub->add_option("--embree-call", args->embree_call,
                   "Embree call: auto (packets for primary rays, the measured fastest otherwise), "
                   "single, packet16, stream")

@@ -9,11 +9,11 @@
 
 #include <CLI/CLI.hpp>
 
-#include <cuberelief/render/aov.h>
 #include <cuberelief/cells/cases.h>
+#include <cuberelief/eval/compare.h>
+#include <cuberelief/render/aov.h>
 #include <cuberelief/representation/ccr_format.h>
 #include <cuberelief/util/checksum.h>
-#include <cuberelief/eval/compare.h>
 #include <cuberelief/util/error.h>
 #include <cuberelief/util/fileutil.h>
 
@@ -72,10 +72,10 @@ void Comparison::checkModelSource(const Representation& rep, const std::string& 
   if (rep.source_hash != hash) {
     char buf[64];
     std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(rep.source_hash));
-    throw Error(ExitCode::BadInput,
-                model_path + ": built from another mesh ('" + rep.source_name + "', hash " + buf +
-                    "), not from " + mesh_path_ + "; rebuild it with `cuberelief build " +
-                    mesh_path_ + "` or leave out --model");
+    throw Error(ExitCode::BadInput, model_path + ": built from another mesh ('" + rep.source_name +
+                                        "', hash " + buf + "), not from " + mesh_path_ +
+                                        "; rebuild it with `cuberelief build " + mesh_path_ +
+                                        "` or leave out --model");
   }
 }
 
@@ -222,8 +222,9 @@ nlohmann::json Comparison::run(const Representation& rep, const std::string& mod
     for (int k = 0; k < kCompareKindCount; ++k) {
       std::vector<SlotOutcome> outcome;
       std::vector<float> error;
-      KindComparison c = compareKind(*pairs[k][0], *pairs[k][1], diagonal_,
-                                     images ? &outcome : nullptr, images ? &error : nullptr, &classify);
+      KindComparison c =
+          compareKind(*pairs[k][0], *pairs[k][1], diagonal_, images ? &outcome : nullptr,
+                      images ? &error : nullptr, &classify);
       pooled[k].merge(c);
       const char* kind = compareKindName(CompareKind(k));
       v[kind] = c.toJson();
@@ -246,8 +247,9 @@ nlohmann::json Comparison::run(const Representation& rep, const std::string& mod
     if (images) {
       writeRenderPasses(*ref, (dir / "reference").string(), false,
                         "cuberelief compare (reference, Embree)");
-      writeRenderPasses(rel, (dir / "relief").string(), true,
-                  "cuberelief compare (" + relief.backend().name() + ", " + glRenderer() + ")");
+      writeRenderPasses(
+          rel, (dir / "relief").string(), true,
+          "cuberelief compare (" + relief.backend().name() + ", " + glRenderer() + ")");
       v["images"] = writeShadedImages(dir, name, refShaded, relShaded, primaryHeatmap, errorImages);
     }
     if (!s.quiet) {
@@ -284,8 +286,9 @@ nlohmann::json Comparison::run(const Representation& rep, const std::string& mod
         {"linear_steps", s.search.linear_steps},
         {"binary_steps", s.search.binary_steps},
         {"subcells", s.search.subcells}}},
-      {"primary_path", relief.mesh ? kMeshRasterPathName
-                                   : relief.gpu ? primaryPathName(s.primary) : "cpu"},
+      {"primary_path", relief.mesh  ? kMeshRasterPathName
+                       : relief.gpu ? primaryPathName(s.primary)
+                                    : "cpu"},
       // Which render made the relief side: the ray-cast search, or the mesh raster for primary
       // rays with the search tracing the reflected and refracted rays spawned from its hits (and
       // the *_same_rays kinds, which are the search's alone).
@@ -302,7 +305,8 @@ nlohmann::json Comparison::run(const Representation& rep, const std::string& mod
 
 nlohmann::json writeShadedImages(const std::filesystem::path& dir, const std::string& name,
                                  const Rgb8Image& refShaded, const Rgb8Image& relShaded,
-                                 const Rgb8Image& primaryHeatmap, const nlohmann::json& errorImages) {
+                                 const Rgb8Image& primaryHeatmap,
+                                 const nlohmann::json& errorImages) {
   writeRgb8Image(refShaded, (dir / "reference" / "shaded.png").string());
   writeRgb8Image(relShaded, (dir / "relief" / "shaded.png").string());
   writeRgb8Image(sideBySide({&refShaded, &relShaded, &primaryHeatmap}),
@@ -318,7 +322,8 @@ bool writeHtmlReport(const std::vector<std::string>& dirs, const std::string& ou
   if (const char* env = std::getenv("CUBERELIEF_REPORT_SCRIPT")) candidates.emplace_back(env);
   std::error_code ec;
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec) candidates.push_back(exe.parent_path().parent_path() / "share/cuberelief/make_report.py");
+  if (!ec)
+    candidates.push_back(exe.parent_path().parent_path() / "share/cuberelief/make_report.py");
   if (*CUBERELIEF_SOURCE_DIR)
     candidates.push_back(fs::path(CUBERELIEF_SOURCE_DIR) / "scripts/make_report.py");
   fs::path script;
@@ -346,8 +351,10 @@ bool writeHtmlReport(const std::vector<std::string>& dirs, const std::string& ou
   std::fflush(stdout);
   const int rc = std::system(cmd.c_str());
   if (rc != 0) {
-    std::fprintf(stderr, "cuberelief: the HTML report failed (%s exited with %d); run it again "
-                 "with: %s\n", script.string().c_str(), rc, cmd.c_str());
+    std::fprintf(stderr,
+                 "cuberelief: the HTML report failed (%s exited with %d); run it again "
+                 "with: %s\n",
+                 script.string().c_str(), rc, cmd.c_str());
     return false;
   }
   return true;

@@ -12,18 +12,18 @@
 
 #include <nlohmann/json.hpp>
 
-#include <cuberelief/render/aov.h>
-#include <cuberelief/render/camera.h>
-#include <cuberelief/reference/embree_backend.h>
 #include <cuberelief/construction/embree_scene.h>
 #include <cuberelief/gl/gl_context.h>
-#include <cuberelief/render/integrator.h>
-#include <cuberelief/mesh/mesh.h>
 #include <cuberelief/gpu/mesh_raster.h>
-#include <cuberelief/search/relief_cpu.h>
 #include <cuberelief/gpu/relief_gpu.h>
-#include "relief_options.h"
+#include <cuberelief/mesh/mesh.h>
+#include <cuberelief/reference/embree_backend.h>
+#include <cuberelief/render/aov.h>
+#include <cuberelief/render/camera.h>
+#include <cuberelief/render/integrator.h>
 #include <cuberelief/representation/representation.h>
+#include <cuberelief/search/relief_cpu.h>
+#include "relief_options.h"
 
 namespace CLI {
 class App;
@@ -39,10 +39,11 @@ struct CompareSettings {
   ReliefSearchOptions search;
   bool relief_on_cpu = false;  // the CPU oracle instead of the GPU backend (no GL needed)
   PrimaryPath primary = kDefaultPrimaryPath;
-  bool mesh = false;           // --mode mesh: primary rays by the mesh raster (gpu/cuberelief/gpu/mesh_raster.h)
-  int mesh_lod = 0;            // its level of the distance maps
-  bool write_images = true;    // EXRs, shaded images, heatmaps per view (needs an output folder)
-  bool quiet = false;          // no per-view lines on stdout
+  bool mesh =
+      false;  // --mode mesh: primary rays by the mesh raster (gpu/cuberelief/gpu/mesh_raster.h)
+  int mesh_lod = 0;          // its level of the distance maps
+  bool write_images = true;  // EXRs, shaded images, heatmaps per view (needs an output folder)
+  bool quiet = false;        // no per-view lines on stdout
 };
 
 // The relief options (relief_options.h) applied to settings and GL options; throws
@@ -100,7 +101,8 @@ nlohmann::json modelJson(const Representation& rep, const std::string& model_pat
 // "images" entry of report.json, with `errorImages` (the heatmaps) under "error".
 nlohmann::json writeShadedImages(const std::filesystem::path& dir, const std::string& name,
                                  const Rgb8Image& refShaded, const Rgb8Image& relShaded,
-                                 const Rgb8Image& primaryHeatmap, const nlohmann::json& errorImages);
+                                 const Rgb8Image& primaryHeatmap,
+                                 const nlohmann::json& errorImages);
 
 bool writeHtmlReport(const std::vector<std::string>& dirs, const std::string& out_dir);
 

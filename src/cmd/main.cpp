@@ -3,9 +3,9 @@
 #include <exception>
 #include <string>
 
-#include "commands.h"
 #include <cuberelief/util/error.h>
 #include <cuberelief/util/image_io.h>
+#include "commands.h"
 
 namespace {
 
@@ -28,7 +28,8 @@ int main(int argc, char** argv) {
       "cuberelief: relief mapping on cubic cell complexes (Apaza and Andujar, GRAPP 2010),\n"
       "checked ray by ray against Embree on the original mesh."};
   app.require_subcommand(1);
-  app.set_version_flag("--version", versionText, "Print the version and the image module's path, and exit");
+  app.set_version_flag("--version", versionText,
+                       "Print the version and the image module's path, and exit");
   cr::cmd::registerTraceRef(app);
   cr::cmd::registerSubdivide(app);
   cr::cmd::registerInfo(app);

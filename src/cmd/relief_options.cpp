@@ -8,8 +8,9 @@
 namespace cr::cmd {
 
 void addReliefCliOptions(CLI::App& sub, ReliefCliOptions& o) {
-  sub.add_option("--backend", o.backend, "Relief backend: gpu (GL) or cpu (the CPU oracle, no GL "
-                                         "needed)")
+  sub.add_option("--backend", o.backend,
+                 "Relief backend: gpu (GL) or cpu (the CPU oracle, no GL "
+                 "needed)")
       ->default_val("gpu");
   sub.add_option("--primary", o.primary,
                  "Primary rays on the GPU: fragment (rasterize the G cells, the paper's), compute, "
@@ -74,8 +75,7 @@ ReliefChoice resolveReliefCliOptions(const ReliefCliOptions& o) {
   if (c.mesh && c.on_cpu)
     throw Error(ExitCode::Usage,
                 "--mode mesh rasterizes on the GPU; it does not take --backend cpu.");
-  if (!c.mesh && o.lod != 0)
-    throw Error(ExitCode::Usage, "--lod applies to --mode mesh only.");
+  if (!c.mesh && o.lod != 0) throw Error(ExitCode::Usage, "--lod applies to --mode mesh only.");
   if (o.lod < 0)
     throw Error(ExitCode::Usage, "--lod must be 0 or more, not " + std::to_string(o.lod) + ".");
   c.lod = o.lod;

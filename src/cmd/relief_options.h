@@ -6,8 +6,8 @@
 #include <string>
 
 #include <cuberelief/gl/gl_context.h>
-#include <cuberelief/search/relief_cpu.h>
 #include <cuberelief/gpu/relief_gpu.h>
+#include <cuberelief/search/relief_cpu.h>
 
 namespace CLI {
 class App;
@@ -29,8 +29,9 @@ struct ReliefCliOptions {
   std::string gl_device = "auto";
   bool gl_debug = false;
   ReliefSearchOptions search;
-  std::string mode = "raycast";  // or "mesh": rasterize the reconstruction (gpu/cuberelief/gpu/mesh_raster.h)
-  int lod = 0;                   // mesh mode: level of the distance maps (distance_lod.h)
+  std::string mode =
+      "raycast";  // or "mesh": rasterize the reconstruction (gpu/cuberelief/gpu/mesh_raster.h)
+  int lod = 0;    // mesh mode: level of the distance maps (distance_lod.h)
 };
 
 // The options, checked.

@@ -13,9 +13,11 @@ void addRenderOptions(CLI::App& sub, RenderOptions& o) {
                               "cube diagonals (README)")
                    ->default_val(0)
                    ->check(CLI::Range(0, kStandardViewCount - 1));
-  sub.add_option("--camera", o.camera_file, "JSON camera (eye, target, up, fov_y_deg, width, height)")
+  sub.add_option("--camera", o.camera_file,
+                 "JSON camera (eye, target, up, fov_y_deg, width, height)")
       ->excludes(view);
-  sub.add_option("--size", o.size, "Image size WxH (ignored with --camera)")->default_val("512x512");
+  sub.add_option("--size", o.size, "Image size WxH (ignored with --camera)")
+      ->default_val("512x512");
   sub.add_option("--ior", o.ior, "Index of refraction of the object")
       ->default_val(1.5f)
       ->check(CLI::Range(1.0f, 4.0f));

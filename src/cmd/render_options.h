@@ -3,8 +3,8 @@
 #pragma once
 #include <string>
 
-#include <cuberelief/util/bounds.h>
 #include <cuberelief/render/camera.h>
+#include <cuberelief/util/bounds.h>
 
 namespace CLI {
 class App;

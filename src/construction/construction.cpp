@@ -7,8 +7,8 @@
 #include <filesystem>
 #include <optional>
 
-#include <cuberelief/util/checksum.h>
 #include <cuberelief/construction/embree_scene.h>
+#include <cuberelief/util/checksum.h>
 #include <cuberelief/util/error.h>
 #include <cuberelief/util/stopwatch.h>
 
@@ -88,13 +88,14 @@ std::optional<GridResult> buildOneGrid(const Mesh& mesh, const EmbreeScene* scen
     maps = sampleMaps(tracer, grid.faces, grid.cells.greyCount(), options.texture_size,
                       options.max_layers, hooks.onSampling, options.surface);
   }
-  const size_t texels = grid.faces.size() * size_t(options.texture_size) *
-                        size_t(options.texture_size);
+  const size_t texels =
+      grid.faces.size() * size_t(options.texture_size) * size_t(options.texture_size);
   const size_t layerTexels = size_t(options.texture_size) * size_t(options.texture_size);
   const size_t stored = texels + size_t(maps.extra_layers) * layerTexels;
   if (maps.distance.size() != stored || maps.normal.size() != stored ||
       maps.color.size() != texels ||
-      (!maps.face_layers.empty() && maps.face_layers.size() != grid.faces.size()) || maps.cell_crossings.size() != grid.cells.greyCount() ||
+      (!maps.face_layers.empty() && maps.face_layers.size() != grid.faces.size()) ||
+      maps.cell_crossings.size() != grid.cells.greyCount() ||
       maps.cell_hidden.size() != grid.cells.greyCount())
     throw Error(ExitCode::Failure, "The map sampler returned maps of the wrong size for grid N = " +
                                        std::to_string(n) + ".");
@@ -120,7 +121,8 @@ std::string surfaceReason(const BuildOptions& options, const Mesh& mesh, const G
   if (options.surface != SurfaceRule::Auto)
     return std::string("requested (--surface ") + surfaceRuleName(options.surface) + ")";
   if (mesh.report.boundary_edges == 0) return "closed mesh (no boundary edges)";
-  const std::string open = "open mesh (" + std::to_string(mesh.report.boundary_edges) + " boundary edges)";
+  const std::string open =
+      "open mesh (" + std::to_string(mesh.report.boundary_edges) + " boundary edges)";
   if (mapSampler) return open + ", built solid: the map sampler has no two-sided rule";
   if (!chosen.has_other_rule) return open;
   const SurfaceRule other =
@@ -128,7 +130,7 @@ std::string surfaceReason(const BuildOptions& options, const Mesh& mesh, const G
   const char* why = chosen.surface == SurfaceRule::TwoSided ? " measured better at N = "
                     : chosen.error.score(options.error_p99, options.error_disagreement) <= 1.0
                         ? " meets the budget at N = "
-                                                                    : " measured no worse at N = ";
+                        : " measured no worse at N = ";
   return open + ": " + surfaceRuleName(chosen.surface) + why + std::to_string(chosen.n) + " (" +
          chosen.error.describe() + "; " + surfaceRuleName(other) + ": " +
          chosen.other_rule_error.describe() + ")";
@@ -177,7 +179,8 @@ void checkBuildOptions(const BuildOptions& o) {
                                      std::to_string(kMaxGridSize) + "] (or auto).");
   if (o.auto_max_map_bytes < (uint64_t(1) << 20) || o.auto_max_map_bytes > kMaxMapBytes)
     throw Error(ExitCode::Usage, "--max-map-mib " + std::to_string(o.auto_max_map_bytes >> 20) +
-                                     " is outside [1, " + std::to_string(kMaxMapBytes >> 20) + "].");
+                                     " is outside [1, " + std::to_string(kMaxMapBytes >> 20) +
+                                     "].");
   if (o.max_grid < 1 || o.max_grid > kMaxGridSize)
     throw Error(ExitCode::Usage, "--max-grid " + std::to_string(o.max_grid) + " is outside [1, " +
                                      std::to_string(kMaxGridSize) + "].");
@@ -188,7 +191,8 @@ void checkBuildOptions(const BuildOptions& o) {
                                      ": each figure must be in (0, 1].");
   if (o.max_layers < 1 || o.max_layers > kMaxCrossingLayers)
     throw Error(ExitCode::Usage, "--max-layers " + std::to_string(o.max_layers) +
-                                     " is outside [1, " + std::to_string(kMaxCrossingLayers) + "].");
+                                     " is outside [1, " + std::to_string(kMaxCrossingLayers) +
+                                     "].");
   projectionFitFromName(o.cop);
   // A fixed grid's cell tables are known from N alone: refuse before the mesh is even loaded.
   if (o.grid > 0) checkCellTableMemory(o.grid, "--grid " + std::to_string(o.grid));

@@ -41,7 +41,7 @@ std::string EmbreeDevice::describe() const {
                   "." + std::to_string(v % 100);
   const ssize_t tasking = get(RTC_DEVICE_PROPERTY_TASKING_SYSTEM);
   s += tasking == 1 ? ", TBB tasking" : tasking == 2 ? ", internal tasking" : ", other tasking";
-  s += get(RTC_DEVICE_PROPERTY_NATIVE_RAY16_SUPPORTED) ? ", native ray16 (AVX512)"
+  s += get(RTC_DEVICE_PROPERTY_NATIVE_RAY16_SUPPORTED)  ? ", native ray16 (AVX512)"
        : get(RTC_DEVICE_PROPERTY_NATIVE_RAY8_SUPPORTED) ? ", native ray8 (AVX/AVX2)"
                                                         : ", native ray4 (SSE)";
   return s;

@@ -47,7 +47,8 @@ std::vector<Ray> probeRays(const Bounds3& bounds, size_t count, uint64_t seed) {
       const double phi = 2.0 * M_PI * uniform(seed, i, 1);
       const double s = std::sqrt(std::max(0.0, 1.0 - z * z));
       const glm::dvec3 d(s * std::cos(phi), s * std::sin(phi), z);
-      // An orthonormal basis around d (Duff et al. 2017, "Building an orthonormal basis, revisited").
+      // An orthonormal basis around d (Duff et al. 2017, "Building an orthonormal basis,
+      // revisited").
       const double sign = std::copysign(1.0, d.z);
       const double a = -1.0 / (sign + d.z);
       const double b = d.x * d.y * a;
@@ -69,10 +70,11 @@ std::vector<Ray> probeRays(const Bounds3& bounds, size_t count, uint64_t seed) {
 }
 
 double MeasuredError::score(float p99Budget, float disagreementBudget) const {
-  const double a = p99Budget > 0.0f ? double(p99) / double(p99Budget) : (p99 > 0.0f ? INFINITY : 0.0);
+  const double a =
+      p99Budget > 0.0f ? double(p99) / double(p99Budget) : (p99 > 0.0f ? INFINITY : 0.0);
   const double dis = disagreement();
-  const double b = disagreementBudget > 0.0f ? dis / double(disagreementBudget)
-                                             : (dis > 0.0 ? INFINITY : 0.0);
+  const double b =
+      disagreementBudget > 0.0f ? dis / double(disagreementBudget) : (dis > 0.0 ? INFINITY : 0.0);
   return std::max(a, b);
 }
 

@@ -12,8 +12,8 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
-#include <cuberelief/construction/embree_scene.h>
 #include <cuberelief/cells/octahedral.h>
+#include <cuberelief/construction/embree_scene.h>
 #include <cuberelief/representation/representation.h>
 
 namespace cr {

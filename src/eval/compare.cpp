@@ -43,8 +43,8 @@ Distribution summarize(std::vector<float>& values, bool with_cdf) {
   if (with_cdf) {
     d.cdf.resize(Distribution::kCdfPoints);
     for (int i = 0; i < Distribution::kCdfPoints; ++i)
-      d.cdf[size_t(i)] = i == 0 ? double(values.front())
-                                : rank(double(i) / double(Distribution::kCdfPoints - 1));
+      d.cdf[size_t(i)] =
+          i == 0 ? double(values.front()) : rank(double(i) / double(Distribution::kCdfPoints - 1));
   }
   return d;
 }
@@ -73,8 +73,8 @@ namespace {
 
 nlohmann::json distributionJson(const Distribution& d) {
   if (d.count == 0)
-    return {{"p50", nullptr}, {"p90", nullptr}, {"p99", nullptr}, {"max", nullptr},
-            {"mean", nullptr}};
+    return {
+        {"p50", nullptr}, {"p90", nullptr}, {"p99", nullptr}, {"max", nullptr}, {"mean", nullptr}};
   return {{"p50", d.p50}, {"p90", d.p90}, {"p99", d.p99}, {"max", d.max}, {"mean", d.mean}};
 }
 
@@ -126,8 +126,8 @@ nlohmann::json KindComparison::toJson() {
 KindComparison compareKind(const RayPass& reference, const RayPass& relief, double diagonal,
                            std::vector<SlotOutcome>* outcome, std::vector<float>* error,
                            const CellClassifier* classify) {
-  if (reference.rays.size() != relief.rays.size() || reference.hits.size() != reference.rays.size() ||
-      relief.hits.size() != relief.rays.size())
+  if (reference.rays.size() != relief.rays.size() ||
+      reference.hits.size() != reference.rays.size() || relief.hits.size() != relief.rays.size())
     throw Error(ExitCode::Failure, "compareKind: the two passes have different sizes");
   const size_t n = reference.rays.size();
   if (outcome) outcome->assign(n, SlotOutcome::NoRay);
@@ -149,8 +149,8 @@ KindComparison compareKind(const RayPass& reference, const RayPass& relief, doub
       if (const char* name = (*classify)(a ? reference.hits[i].p : relief.hits[i].p)) {
         ClassCounts& cc = c.by_cell_class[name];
         ++cc.hits;
-        if (a != b || double(glm::length(reference.hits[i].p - relief.hits[i].p)) * inv >
-                          kBadPositionError)
+        if (a != b ||
+            double(glm::length(reference.hits[i].p - relief.hits[i].p)) * inv > kBadPositionError)
           ++cc.bad;
       }
     }
@@ -186,7 +186,7 @@ const std::vector<std::array<uint8_t, 3>>& HeatmapColors::stops() {
   // Matplotlib's "inferno" sampled at nine points: perceptually ordered, readable in grey, and
   // without the greens and blues kept for the relief-only and reference-only slots.
   static const std::vector<std::array<uint8_t, 3>> kStops = {
-      {{0, 0, 4}},     {{31, 12, 72}},  {{85, 15, 109}},  {{136, 34, 106}}, {{186, 54, 85}},
+      {{0, 0, 4}},     {{31, 12, 72}},   {{85, 15, 109}},  {{136, 34, 106}}, {{186, 54, 85}},
       {{227, 89, 51}}, {{249, 140, 10}}, {{249, 201, 50}}, {{252, 255, 164}}};
   return kStops;
 }
@@ -200,7 +200,8 @@ std::array<uint8_t, 3> heatmapColor(double e) {
   const double f = s - double(i);
   std::array<uint8_t, 3> c{};
   for (int k = 0; k < 3; ++k)
-    c[size_t(k)] = uint8_t(std::lround((1.0 - f) * stops[i][size_t(k)] + f * stops[i + 1][size_t(k)]));
+    c[size_t(k)] =
+        uint8_t(std::lround((1.0 - f) * stops[i][size_t(k)] + f * stops[i + 1][size_t(k)]));
   return c;
 }
 

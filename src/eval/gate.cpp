@@ -7,10 +7,10 @@
 #include <filesystem>
 #include <limits>
 
-#include <cuberelief/render/camera.h>
 #include <cuberelief/cells/cells.h>
-#include <cuberelief/eval/compare.h>
 #include <cuberelief/construction/construction.h>
+#include <cuberelief/eval/compare.h>
+#include <cuberelief/render/camera.h>
 #include <cuberelief/util/error.h>
 #include <cuberelief/util/fileutil.h>
 
@@ -102,7 +102,9 @@ std::vector<GateCheck> evaluateGate(const nlohmann::json& thresholds, const nloh
 
 namespace {
 
-Error badGate(const std::string& where, const std::string& what) { return Error(ExitCode::BadInput, where + ": " + what); }
+Error badGate(const std::string& where, const std::string& what) {
+  return Error(ExitCode::BadInput, where + ": " + what);
+}
 
 std::string stringField(const nlohmann::json& j, const char* key, const std::string& where) {
   if (!j.contains(key)) throw badGate(where, std::string("missing \"") + key + "\"");
@@ -115,7 +117,8 @@ std::string inherited(const nlohmann::json& model, const nlohmann::json& top, co
                       const std::string& fallback, const std::string& where) {
   for (const nlohmann::json* j : {&model, &top})
     if (j->contains(key)) {
-      if (!j->at(key).is_string()) throw badGate(where, std::string("\"") + key + "\" must be a string");
+      if (!j->at(key).is_string())
+        throw badGate(where, std::string("\"") + key + "\" must be a string");
       return j->at(key).get<std::string>();
     }
   return fallback;
@@ -166,15 +169,17 @@ std::vector<GateModel> parseGateFile(std::string_view text, const std::string& p
           if (ec != std::errc() || end != t.data() + t.size()) n = 0;
         }
         if (n < 1 || n > kMaxGridSize)
-          throw badGate(g.where, "\"grid\" must be \"auto\" or an integer in [1, " + std::to_string(kMaxGridSize) + "]");
+          throw badGate(g.where, "\"grid\" must be \"auto\" or an integer in [1, " +
+                                     std::to_string(kMaxGridSize) + "]");
         g.grid = std::to_string(n);
       }
     }
     if (j.contains("tex")) {
       const nlohmann::json& tex = j["tex"];
-      if (!tex.is_number_integer() || tex.get<int64_t>() < kMinTextureSize || tex.get<int64_t>() > kMaxTextureSize)
-        throw badGate(g.where, "\"tex\" must be an integer in [" + std::to_string(kMinTextureSize) + ", " +
-                                   std::to_string(kMaxTextureSize) + "]");
+      if (!tex.is_number_integer() || tex.get<int64_t>() < kMinTextureSize ||
+          tex.get<int64_t>() > kMaxTextureSize)
+        throw badGate(g.where, "\"tex\" must be an integer in [" + std::to_string(kMinTextureSize) +
+                                   ", " + std::to_string(kMaxTextureSize) + "]");
       g.texture_size = int(tex.get<int64_t>());
     }
     const std::string views = inherited(j, gate, "views", "all", g.where);

@@ -7,11 +7,11 @@
 
 #include <tbb/parallel_for.h>
 
-#include <cuberelief/util/error.h>
 #include <cuberelief/cells/octahedral.h>
 #include <cuberelief/cells/projection.h>
-#include <cuberelief/search/relief_cpu_env.h>
 #include <cuberelief/construction/sampling.h>
+#include <cuberelief/search/relief_cpu_env.h>
+#include <cuberelief/util/error.h>
 
 namespace cr {
 
@@ -28,8 +28,8 @@ struct LayerPoints {
   std::vector<glm::vec3> normal;
 };
 
-LayerPoints layerPoints(const DistanceLevel& level, uint32_t layer, const glsl::CellProjection& proj,
-                        int face) {
+LayerPoints layerPoints(const DistanceLevel& level, uint32_t layer,
+                        const glsl::CellProjection& proj, int face) {
   LayerPoints lp;
   lp.point.resize(level.texelsPerLayer());
   lp.normal.resize(level.texelsPerLayer());
@@ -46,8 +46,10 @@ LayerPoints layerPoints(const DistanceLevel& level, uint32_t layer, const glsl::
 
 // Which children of a group form the chosen sheet (bit c for child c), from their texel indices
 // in the layer (k[c]) and whether they hold a crossing.
-unsigned chooseSheet(const std::array<size_t, kChildren>& k, const std::array<bool, kChildren>& full,
-                     const std::array<uint16_t, kChildren>& code, const LayerPoints& lp, float spacing) {
+unsigned chooseSheet(const std::array<size_t, kChildren>& k,
+                     const std::array<bool, kChildren>& full,
+                     const std::array<uint16_t, kChildren>& code, const LayerPoints& lp,
+                     float spacing) {
   std::array<int, kChildren> root = {0, 1, 2, 3};
   auto find = [&](int c) {
     while (root[size_t(c)] != c) c = root[size_t(c)];
@@ -56,7 +58,8 @@ unsigned chooseSheet(const std::array<size_t, kChildren>& k, const std::array<bo
   for (const auto& e : kChildEdges) {
     const size_t a = size_t(e[0]), b = size_t(e[1]);
     if (!full[a] || !full[b]) continue;
-    if (continuousSurface(lp.point[k[a]], lp.normal[k[a]], lp.point[k[b]], lp.normal[k[b]], spacing))
+    if (continuousSurface(lp.point[k[a]], lp.normal[k[a]], lp.point[k[b]], lp.normal[k[b]],
+                          spacing))
       root[size_t(find(e[1]))] = find(e[0]);
   }
   unsigned best = 0;
@@ -104,7 +107,8 @@ DistanceLevel coarsen(const Representation& rep, const std::vector<DistanceLayer
         std::array<bool, kChildren> full{};
         std::array<uint16_t, kChildren> code{};
         for (int c = 0; c < kChildren; ++c) {
-          const int ci = std::min(2 * i + c % 2, fine.size - 1), cj = std::min(2 * j + c / 2, fine.size - 1);
+          const int ci = std::min(2 * i + c % 2, fine.size - 1),
+                    cj = std::min(2 * j + c / 2, fine.size - 1);
           k[size_t(c)] = size_t(cj) * size_t(fine.size) + size_t(ci);
           at[size_t(c)] = fine.index(uint32_t(layer), ci, cj);
           code[size_t(c)] = fine.distance[at[size_t(c)]];
@@ -128,7 +132,8 @@ DistanceLevel coarsen(const Representation& rep, const std::vector<DistanceLayer
           if (withColor) color += glm::vec3(decodeColorSrgb8(fine.color[at[size_t(c)]]));
         }
         out.distance[dst] = uint16_t(std::lround(sum / count));
-        out.normal[dst] = glsl::octPackPrecise(glm::dot(n, n) > 0.0f ? glm::normalize(n) : lp.normal[k[size_t(first)]]);
+        out.normal[dst] = glsl::octPackPrecise(glm::dot(n, n) > 0.0f ? glm::normalize(n)
+                                                                     : lp.normal[k[size_t(first)]]);
         if (withColor)
           out.color[dst] = (encodeColorSrgb8(color / float(count)) & ~kColorAlphaMask) |
                            (fine.color[at[size_t(first)]] & kColorAlphaMask);
@@ -178,7 +183,8 @@ glm::vec3 texelSurfacePoint(const glsl::CellProjection& projection, int face, gl
   return line.start + decodeDistance(code, line.length) * line.dir;
 }
 
-float storedFraction(const Representation& rep, const DistanceLevel& level, uint32_t layer, glm::vec2 uv) {
+float storedFraction(const Representation& rep, const DistanceLevel& level, uint32_t layer,
+                     glm::vec2 uv) {
   // No search runs here, so no cell is entered: the entry tables are left out. The level's maps.
   glsl::ReliefCpuEnv env = reliefCpuEnv(rep, nullptr, nullptr);
   env.distance = level.distance.data();

@@ -17,7 +17,8 @@ namespace cr {
 
 namespace {
 
-// Corner c of a 2 x 2 group is at texel offset (c % 2, c / 2); its edges and the two ways to cut it.
+// Corner c of a 2 x 2 group is at texel offset (c % 2, c / 2); its edges and the two ways to cut
+// it.
 constexpr std::array<std::array<int, 2>, 4> kGroupEdges = {{{0, 1}, {0, 2}, {1, 3}, {2, 3}}};
 using Tri = std::array<int, 3>;
 constexpr std::array<std::array<Tri, 2>, 2> kQuadSplits = {{
@@ -40,8 +41,12 @@ struct PatchGrid {
   int border = 0;  // 1 with border groups
   int side() const { return size + 2 * border; }
   size_t nodes() const { return size_t(side()) * size_t(side()); }
-  glm::ivec2 node(size_t k) const { return glm::ivec2(int(k % size_t(side())), int(k / size_t(side()))) - border; }
-  glm::ivec2 texel(glm::ivec2 n) const { return glm::clamp(n, glm::ivec2(0), glm::ivec2(size - 1)); }
+  glm::ivec2 node(size_t k) const {
+    return glm::ivec2(int(k % size_t(side())), int(k / size_t(side()))) - border;
+  }
+  glm::ivec2 texel(glm::ivec2 n) const {
+    return glm::clamp(n, glm::ivec2(0), glm::ivec2(size - 1));
+  }
 };
 
 struct LayerTexels {
@@ -52,8 +57,10 @@ struct LayerTexels {
 };
 
 // How well a triangle's plane agrees with its corners' stored normals (either winding).
-float splitAgreement(const Tri& t, const std::array<glm::vec3, 4>& p, const std::array<glm::vec3, 4>& n) {
-  const glm::vec3 c = glm::cross(p[size_t(t[1])] - p[size_t(t[0])], p[size_t(t[2])] - p[size_t(t[0])]);
+float splitAgreement(const Tri& t, const std::array<glm::vec3, 4>& p,
+                     const std::array<glm::vec3, 4>& n) {
+  const glm::vec3 c =
+      glm::cross(p[size_t(t[1])] - p[size_t(t[0])], p[size_t(t[2])] - p[size_t(t[0])]);
   const float len = glm::length(c);
   if (!(len > 0.0f)) return 0.0f;
   const glm::vec3 g = c / len;
@@ -83,11 +90,14 @@ Patch buildPatch(const Representation& rep, const DistanceLevel& level, uint32_t
     lt.normal[k] = glsl::octUnpack(level.normal[level.index(layer, t.x, t.y)]);
     lt.drawn[k] = lt.point[k];
     if (n != t) {  // on the border, as mesh_raster.vert places it
-      const glm::vec2 uv = glm::clamp((glm::vec2(n) + 0.5f) / float(size), glm::vec2(0.0f), glm::vec2(1.0f));
+      const glm::vec2 uv =
+          glm::clamp((glm::vec2(n) + 0.5f) / float(size), glm::vec2(0.0f), glm::vec2(1.0f));
       const glsl::ProjectionLine line = glsl::projectionLine(cell.projection, li.face, uv);
-      lt.drawn[k] = line.start + std::max(storedFraction(rep, level, layer, uv), 0.0f) * line.length * line.dir;
+      lt.drawn[k] = line.start +
+                    std::max(storedFraction(rep, level, layer, uv), 0.0f) * line.length * line.dir;
       // Extrapolated across a jump, the corner keeps the edge texel's own distance.
-      if (!continuousSurface(lt.point[k], lt.normal[k], lt.drawn[k], lt.normal[k], 1.0f / float(size)))
+      if (!continuousSurface(lt.point[k], lt.normal[k], lt.drawn[k], lt.normal[k],
+                             1.0f / float(size)))
         lt.drawn[k] = line.start + float(code) / float(kDistanceMaxCode) * line.length * line.dir;
     }
   }
@@ -101,7 +111,8 @@ Patch buildPatch(const Representation& rep, const DistanceLevel& level, uint32_t
     patch.positions.push_back(glsl::cellLocalToWorld(rep.grid_lo, rep.cell_size, ijk, lt.drawn[k]));
     patch.normals.push_back(lt.normal[k]);
     const glm::ivec2 t = pg.texel(pg.node(k));
-    patch.colors.push_back(glm::vec3(decodeColorSrgb8(level.color[level.index(li.face_layer, t.x, t.y)])));
+    patch.colors.push_back(
+        glm::vec3(decodeColorSrgb8(level.color[level.index(li.face_layer, t.x, t.y)])));
     return uint32_t(vertexOf[k]);
   };
   for (int j = 0; j + 1 < side; ++j)
@@ -121,14 +132,17 @@ Patch buildPatch(const Representation& rep, const DistanceLevel& level, uint32_t
       if (count < 3) continue;
       auto joined = [&](int a, int b) {
         return full[size_t(a)] && full[size_t(b)] &&
-               continuousSurface(p[size_t(a)], nrm[size_t(a)], p[size_t(b)], nrm[size_t(b)], spacing);
+               continuousSurface(p[size_t(a)], nrm[size_t(a)], p[size_t(b)], nrm[size_t(b)],
+                                 spacing);
       };
       std::vector<Tri> tris;
       bool allJoined = count == 4;
       for (const auto& e : kGroupEdges) allJoined = allJoined && joined(e[0], e[1]);
       if (allJoined) {
-        const float a = splitAgreement(kQuadSplits[0][0], p, nrm) + splitAgreement(kQuadSplits[0][1], p, nrm);
-        const float b = splitAgreement(kQuadSplits[1][0], p, nrm) + splitAgreement(kQuadSplits[1][1], p, nrm);
+        const float a =
+            splitAgreement(kQuadSplits[0][0], p, nrm) + splitAgreement(kQuadSplits[0][1], p, nrm);
+        const float b =
+            splitAgreement(kQuadSplits[1][0], p, nrm) + splitAgreement(kQuadSplits[1][1], p, nrm);
         const auto& split = kQuadSplits[b > a ? 1 : 0];
         tris = {split[0], split[1]};
         ++patch.quads;
@@ -150,7 +164,8 @@ Patch buildPatch(const Representation& rep, const DistanceLevel& level, uint32_t
       }
       for (const Tri& t : tris) {
         // Wound by the triangle as drawn (at a border group the tests' points coincide in pairs).
-        const glm::vec3 g = glm::cross(d[size_t(t[1])] - d[size_t(t[0])], d[size_t(t[2])] - d[size_t(t[0])]);
+        const glm::vec3 g =
+            glm::cross(d[size_t(t[1])] - d[size_t(t[0])], d[size_t(t[2])] - d[size_t(t[0])]);
         const glm::vec3 facing = nrm[size_t(t[0])] + nrm[size_t(t[1])] + nrm[size_t(t[2])];
         glm::uvec3 tri(vertex(k[size_t(t[0])]), vertex(k[size_t(t[1])]), vertex(k[size_t(t[2])]));
         if (glm::dot(g, facing) < 0.0f) std::swap(tri.y, tri.z);
@@ -182,7 +197,8 @@ uint64_t stitchFolds(const Representation& rep, const std::vector<DistanceLayerI
   std::vector<uint32_t> texelOf(m.positions.size());
   for (size_t layer = 0; layer < patches.size(); ++layer)
     for (size_t k = 0; k < patches[layer].vertex_of.size(); ++k)
-      if (patches[layer].vertex_of[k] >= 0) texelOf[base[layer] + uint32_t(patches[layer].vertex_of[k])] = uint32_t(k);
+      if (patches[layer].vertex_of[k] >= 0)
+        texelOf[base[layer] + uint32_t(patches[layer].vertex_of[k])] = uint32_t(k);
   const std::vector<BoundaryEdge> boundary = boundaryEdges(m, out.triangle_layer);
   std::vector<uint64_t> boundaryKeys;
   boundaryKeys.reserve(boundary.size());
@@ -225,7 +241,8 @@ uint64_t stitchFolds(const Representation& rep, const std::vector<DistanceLayerI
 
 uint64_t edgeKey(uint32_t a, uint32_t b) { return uint64_t(std::min(a, b)) << 32 | std::max(a, b); }
 
-std::vector<BoundaryEdge> boundaryEdges(const Mesh& mesh, const std::vector<uint32_t>& triangle_layer) {
+std::vector<BoundaryEdge> boundaryEdges(const Mesh& mesh,
+                                        const std::vector<uint32_t>& triangle_layer) {
   // Each edge by its key and where it is used; sorted, an edge used once is a boundary edge.
   struct Use {
     uint64_t key;
@@ -237,7 +254,8 @@ std::vector<BoundaryEdge> boundaryEdges(const Mesh& mesh, const std::vector<uint
   uses.reserve(mesh.triangles.size() * 3);
   for (size_t t = 0; t < mesh.triangles.size(); ++t)
     for (int c = 0; c < 3; ++c)
-      uses.push_back({edgeKey(mesh.triangles[t][c], mesh.triangles[t][(c + 1) % 3]), uint32_t(t), c});
+      uses.push_back(
+          {edgeKey(mesh.triangles[t][c], mesh.triangles[t][(c + 1) % 3]), uint32_t(t), c});
   std::sort(uses.begin(), uses.end());
   std::vector<BoundaryEdge> out;
   for (size_t k = 0; k < uses.size();) {
@@ -253,8 +271,8 @@ std::vector<BoundaryEdge> boundaryEdges(const Mesh& mesh, const std::vector<uint
   return out;
 }
 
-ReconstructedMesh reconstructMesh(const Representation& rep, const DistanceLevel& level, int levelIndex,
-                                  const ReconstructOptions& options) {
+ReconstructedMesh reconstructMesh(const Representation& rep, const DistanceLevel& level,
+                                  int levelIndex, const ReconstructOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   const std::vector<DistanceLayerInfo> info = distanceLayerInfo(rep);
   PatchGrid pg;
@@ -293,7 +311,8 @@ ReconstructedMesh reconstructMesh(const Representation& rep, const DistanceLevel
   return out;
 }
 
-ReconstructedMesh reconstructMesh(const Representation& rep, int level, const ReconstructOptions& options) {
+ReconstructedMesh reconstructMesh(const Representation& rep, int level,
+                                  const ReconstructOptions& options) {
   checkDistanceLevel(rep, level, "the model");
   const std::vector<DistanceLevel> all = buildDistanceLevels(rep, level + 1);
   return reconstructMesh(rep, all.back(), level, options);

@@ -22,20 +22,20 @@
 #include <sstream>
 #include <stdexcept>
 
-#include <OpenMesh/Core/IO/MeshIO.hh>
-#include <OpenMesh/Core/Mesh/PolyMesh_ArrayKernelT.hh>
-#include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
-#include <OpenMesh/Tools/Subdivider/Uniform/LoopT.hh>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
 #include <tbb/parallel_sort.h>
+#include <OpenMesh/Core/IO/MeshIO.hh>
+#include <OpenMesh/Core/Mesh/PolyMesh_ArrayKernelT.hh>
+#include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
+#include <OpenMesh/Tools/Subdivider/Uniform/LoopT.hh>
 
+#include <cuberelief/mesh/mesh_read.h>
 #include <cuberelief/util/error.h>
 #include <cuberelief/util/fileutil.h>
-#include <cuberelief/mesh/mesh_read.h>
-#include "openmesh_support.h"
 #include <cuberelief/util/stopwatch.h>
+#include "openmesh_support.h"
 
 namespace cr {
 
@@ -104,7 +104,8 @@ bool isDegenerate(const glm::vec3& a, const glm::vec3& b, const glm::vec3& c) {
   }
   const glm::dvec3 e0 = p[(apex + 1) % 3] - p[apex], e1 = p[(apex + 2) % 3] - p[apex];
   const glm::dvec3 n = glm::cross(e0, e1);
-  return !(glm::dot(n, n) > kDegenerateSine * kDegenerateSine * glm::dot(e0, e0) * glm::dot(e1, e1));
+  return !(glm::dot(n, n) >
+           kDegenerateSine * kDegenerateSine * glm::dot(e0, e0) * glm::dot(e1, e1));
 }
 
 // Three 32-bit values and an index, ordered by the values then the index: sorting these finds
@@ -112,7 +113,9 @@ bool isDegenerate(const glm::vec3& a, const glm::vec3& b, const glm::vec3& c) {
 struct TripleKey {
   uint64_t high;  // first two values
   uint64_t low;   // third value, then the index
-  bool sameTriple(const TripleKey& o) const { return high == o.high && (low >> 32) == (o.low >> 32); }
+  bool sameTriple(const TripleKey& o) const {
+    return high == o.high && (low >> 32) == (o.low >> 32);
+  }
   uint32_t index() const { return uint32_t(low); }
   bool operator<(const TripleKey& o) const { return high != o.high ? high < o.high : low < o.low; }
 };
@@ -174,13 +177,16 @@ EdgeCounts edgeCounts(const Mesh& mesh, const std::vector<uint32_t>& weld) {
     }
   };
   std::vector<uint32_t> start(n + 1, 0);
-  for (const glm::uvec3& t : mesh.triangles) forEachEdge(t, [&](uint32_t a, uint32_t, bool) { ++start[a + 1]; });
+  for (const glm::uvec3& t : mesh.triangles)
+    forEachEdge(t, [&](uint32_t a, uint32_t, bool) { ++start[a + 1]; });
   for (size_t i = 0; i < n; ++i) start[i + 1] += start[i];
   std::vector<uint64_t> other(start[n]);
   {
     std::vector<uint32_t> cursor(start.begin(), start.end() - 1);
     for (const glm::uvec3& t : mesh.triangles)
-      forEachEdge(t, [&](uint32_t a, uint32_t b, bool backward) { other[cursor[a]++] = uint64_t(b) << 1 | (backward ? 1 : 0); });
+      forEachEdge(t, [&](uint32_t a, uint32_t b, bool backward) {
+        other[cursor[a]++] = uint64_t(b) << 1 | (backward ? 1 : 0);
+      });
   }
   return tbb::parallel_reduce(
       tbb::blocked_range<size_t>(0, n), EdgeCounts{},
@@ -192,9 +198,12 @@ EdgeCounts edgeCounts(const Mesh& mesh, const std::vector<uint32_t>& weld) {
             int64_t forward = 0, backward = 0;
             const uint64_t b = *it >> 1;
             for (; it != last && (*it >> 1) == b; ++it) ++((*it & 1) ? backward : forward);
-            if (forward + backward == 1) ++counts.boundary;
-            else if (forward + backward > 2) ++counts.nonmanifold;
-            else if (forward == 2 || backward == 2) ++counts.inconsistent;
+            if (forward + backward == 1)
+              ++counts.boundary;
+            else if (forward + backward > 2)
+              ++counts.nonmanifold;
+            else if (forward == 2 || backward == 2)
+              ++counts.inconsistent;
           }
         }
         return counts;
@@ -216,7 +225,7 @@ EdgeCounts edgeCounts(const Mesh& mesh, const std::vector<uint32_t>& weld) {
 int64_t orientConsistently(Mesh& mesh, const std::vector<uint32_t>& weld) {
   const size_t f = mesh.triangles.size();
   struct EdgeUse {
-    uint64_t key;   // welded end points, smaller first
+    uint64_t key;  // welded end points, smaller first
     uint32_t tri;
     uint32_t backward;  // the triangle runs the edge from the larger to the smaller point
     bool operator<(const EdgeUse& o) const { return key < o.key || (key == o.key && tri < o.tri); }
@@ -228,7 +237,8 @@ int64_t orientConsistently(Mesh& mesh, const std::vector<uint32_t>& weld) {
     const uint32_t w[3] = {weld[tri.x], weld[tri.y], weld[tri.z]};
     for (int k = 0; k < 3; ++k) {
       const uint32_t a = w[k], b = w[(k + 1) % 3];
-      uses.push_back({uint64_t(std::min(a, b)) << 32 | std::max(a, b), uint32_t(t), a > b ? 1u : 0u});
+      uses.push_back(
+          {uint64_t(std::min(a, b)) << 32 | std::max(a, b), uint32_t(t), a > b ? 1u : 0u});
     }
   }
   tbb::parallel_sort(uses.begin(), uses.end());
@@ -281,7 +291,8 @@ int64_t orientConsistently(Mesh& mesh, const std::vector<uint32_t>& weld) {
       double sixTimes = 0.0;
       for (uint32_t t : piece) {
         const glm::uvec3 tri = mesh.triangles[t];
-        const glm::dvec3 a(mesh.positions[tri.x]), b(mesh.positions[tri.y]), c(mesh.positions[tri.z]);
+        const glm::dvec3 a(mesh.positions[tri.x]), b(mesh.positions[tri.y]),
+            c(mesh.positions[tri.z]);
         sixTimes += (flip[t] ? -1.0 : 1.0) * glm::dot(a, glm::cross(b, c));
       }
       invert = sixTimes < 0.0;
@@ -307,8 +318,9 @@ Mesh buildMesh(PolygonSoup soup) {
   const std::string path = report.path;
   if (soup.polygonCount() == 0) {
     if (report.header_faces > 0)
-      badInput(path, "has no faces the reader could use: all " + std::to_string(report.header_faces) +
-                         " in the file were refused or missing (invalid vertex index or truncated file)");
+      badInput(path,
+               "has no faces the reader could use: all " + std::to_string(report.header_faces) +
+                   " in the file were refused or missing (invalid vertex index or truncated file)");
     badInput(path, "has no faces");
   }
   const std::vector<glm::vec3>& points = soup.positions;
@@ -321,19 +333,20 @@ Mesh buildMesh(PolygonSoup soup) {
   const size_t fan = soup.corners.size() - 2 * polygons;
   std::vector<glm::uvec3> candidates(fan);
   std::vector<uint8_t> usable(fan);
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, polygons), [&](const tbb::blocked_range<size_t>& r) {
-    for (size_t k = r.begin(); k < r.end(); ++k) {
-      const uint32_t s = soup.starts[k], e = soup.starts[k + 1];
-      const size_t base = s - 2 * k;
-      for (uint32_t j = s + 1; j + 1 < e; ++j) {
-        const glm::uvec3 t(soup.corners[s], soup.corners[j], soup.corners[j + 1]);
-        const uint32_t w[3] = {weld[t.x], weld[t.y], weld[t.z]};
-        candidates[base + (j - s - 1)] = t;
-        usable[base + (j - s - 1)] = !(w[0] == w[1] || w[1] == w[2] || w[0] == w[2] ||
-                                        isDegenerate(points[t.x], points[t.y], points[t.z]));
-      }
-    }
-  });
+  tbb::parallel_for(
+      tbb::blocked_range<size_t>(0, polygons), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t k = r.begin(); k < r.end(); ++k) {
+          const uint32_t s = soup.starts[k], e = soup.starts[k + 1];
+          const size_t base = s - 2 * k;
+          for (uint32_t j = s + 1; j + 1 < e; ++j) {
+            const glm::uvec3 t(soup.corners[s], soup.corners[j], soup.corners[j + 1]);
+            const uint32_t w[3] = {weld[t.x], weld[t.y], weld[t.z]};
+            candidates[base + (j - s - 1)] = t;
+            usable[base + (j - s - 1)] = !(w[0] == w[1] || w[1] == w[2] || w[0] == w[2] ||
+                                           isDegenerate(points[t.x], points[t.y], points[t.z]));
+          }
+        }
+      });
   soup.starts = {};
   soup.corners = {};
   size_t kept = 0;
@@ -451,7 +464,8 @@ LoopMesh buildLoopMesh(const std::vector<glm::vec3>& points, const std::vector<g
   om.reserve(points.size(), points.size() * 3, tris.size());
   for (const glm::vec3& p : points) om.add_vertex(LoopMesh::Point(p.x, p.y, p.z));
   for (const glm::uvec3& t : tris) {
-    OpenMesh::VertexHandle v[3] = {OpenMesh::VertexHandle(int(t.x)), OpenMesh::VertexHandle(int(t.y)),
+    OpenMesh::VertexHandle v[3] = {OpenMesh::VertexHandle(int(t.x)),
+                                   OpenMesh::VertexHandle(int(t.y)),
                                    OpenMesh::VertexHandle(int(t.z))};
     if (om.add_face(v[0], v[1], v[2]).is_valid()) continue;
     for (auto& h : v) h = om.add_vertex(LoopMesh::Point(om.point(h)));
@@ -490,7 +504,8 @@ Mesh loadMesh(const std::string& path) {
 void saveMesh(const Mesh& mesh, const std::string& path) {
   const std::string ext = lowerExtension(path);
   if (!isKnownFormat(ext))
-    outputError(path, (ext.empty() ? std::string("has no extension") : "has unknown format '." + ext + "'") +
+    outputError(path, (ext.empty() ? std::string("has no extension")
+                                   : "has unknown format '." + ext + "'") +
                           "; expected .ply, .off, .obj or .stl");
   const fs::path parent = fs::path(path).parent_path();
   std::error_code ec;
@@ -507,15 +522,18 @@ void saveMesh(const Mesh& mesh, const std::string& path) {
   for (size_t i = 0; i < mesh.positions.size(); ++i) {
     const glm::vec3& p = mesh.positions[i];
     const auto v = om.add_vertex(WriteMesh::Point(p.x, p.y, p.z));
-    if (i < mesh.normals.size()) om.set_normal(v, WriteMesh::Normal(mesh.normals[i].x, mesh.normals[i].y, mesh.normals[i].z));
-    const glm::vec3 c = i < mesh.colors.size() ? glm::clamp(mesh.colors[i], 0.0f, 1.0f) : glm::vec3(1.0f);
+    if (i < mesh.normals.size())
+      om.set_normal(v, WriteMesh::Normal(mesh.normals[i].x, mesh.normals[i].y, mesh.normals[i].z));
+    const glm::vec3 c =
+        i < mesh.colors.size() ? glm::clamp(mesh.colors[i], 0.0f, 1.0f) : glm::vec3(1.0f);
     const glm::vec3 c8 = glm::round(c * 255.0f);
     om.set_color(v, WriteMesh::Color(uint8_t(c8.r), uint8_t(c8.g), uint8_t(c8.b)));
   }
   std::unique_lock<std::mutex> lock(openMeshMutex());
   std::optional<OpenMeshLogCapture> log(std::in_place);  // add_face logs each "complex edge"
   for (const glm::uvec3& t : mesh.triangles) {
-    OpenMesh::VertexHandle v[3] = {OpenMesh::VertexHandle(int(t.x)), OpenMesh::VertexHandle(int(t.y)),
+    OpenMesh::VertexHandle v[3] = {OpenMesh::VertexHandle(int(t.x)),
+                                   OpenMesh::VertexHandle(int(t.y)),
                                    OpenMesh::VertexHandle(int(t.z))};
     if (om.add_face(v[0], v[1], v[2]).is_valid()) continue;
     // OpenMesh's halfedge mesh cannot hold a third face on an edge: that face gets its own
@@ -597,7 +615,8 @@ Mesh subdivideLoop(const Mesh& mesh, int levels) {
     LoopMesh shade = buildLoopMesh(colors, tris);
     loopSubdivide(shade, levels);
     out.colors.reserve(shade.n_vertices());
-    for (auto v : shade.vertices()) out.colors.push_back(glm::clamp(toGlm(shade.point(v)), 0.0f, 1.0f));
+    for (auto v : shade.vertices())
+      out.colors.push_back(glm::clamp(toGlm(shade.point(v)), 0.0f, 1.0f));
   } else {
     out.colors.assign(out.positions.size(), colors.empty() ? glm::vec3(1.0f) : colors.front());
   }
@@ -623,16 +642,20 @@ void computeBounds(Mesh& mesh) {
   for (const glm::vec3& p : mesh.positions) mesh.bounds.extend(p);
 }
 
-void computeAngleWeightedNormals(Mesh& mesh) { angleWeightedNormals(mesh, weldByPosition(mesh.positions)); }
+void computeAngleWeightedNormals(Mesh& mesh) {
+  angleWeightedNormals(mesh, weldByPosition(mesh.positions));
+}
 
 std::vector<uint32_t> weldByPosition(const std::vector<glm::vec3>& positions) {
   std::vector<TripleKey> keys(positions.size());
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, positions.size()), [&](const tbb::blocked_range<size_t>& r) {
-    for (size_t i = r.begin(); i < r.end(); ++i) {
-      const glm::vec3& p = positions[i];
-      keys[i] = makeTripleKey(canonicalBits(p.x), canonicalBits(p.y), canonicalBits(p.z), uint32_t(i));
-    }
-  });
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, positions.size()),
+                    [&](const tbb::blocked_range<size_t>& r) {
+                      for (size_t i = r.begin(); i < r.end(); ++i) {
+                        const glm::vec3& p = positions[i];
+                        keys[i] = makeTripleKey(canonicalBits(p.x), canonicalBits(p.y),
+                                                canonicalBits(p.z), uint32_t(i));
+                      }
+                    });
   std::vector<uint32_t> first(positions.size());
   firstOfEqualTriples(keys, first);
   return first;
@@ -652,15 +675,16 @@ double signedVolume(const Mesh& mesh) {
 std::string formatLoadReport(const LoadReport& r) {
   std::ostringstream s;
   std::string format = r.format;
-  std::transform(format.begin(), format.end(), format.begin(), [](unsigned char c) { return char(std::toupper(c)); });
+  std::transform(format.begin(), format.end(), format.begin(),
+                 [](unsigned char c) { return char(std::toupper(c)); });
   s << r.path << " (" << format << "): " << r.loaded_vertices << " vertices, " << r.loaded_polygons
     << " polygons -> " << r.vertices << " vertices, " << r.triangles << " triangles; normals "
     << (r.file_normals ? "from the file" : "computed (angle-weighted)") << ", "
     << (r.file_colors ? "colors from the file" : "no colors (white)");
   if (r.read_seconds > 0.0) {
     char times[96];
-    std::snprintf(times, sizeof times, " (read and checked %.3f s, triangles and normals %.3f s)", r.read_seconds,
-                  r.mesh_seconds);
+    std::snprintf(times, sizeof times, " (read and checked %.3f s, triangles and normals %.3f s)",
+                  r.read_seconds, r.mesh_seconds);
     s << times;
   }
   auto warn = [&](int64_t count, const std::string& what) {
@@ -668,15 +692,18 @@ std::string formatLoadReport(const LoadReport& r) {
   };
   warn(r.truncated_faces, "faces missing: the file is truncated (its header counts " +
                               std::to_string(r.header_faces) + ")");
-  warn(r.dropped_invalid, "faces dropped: the reader refused them (invalid or repeated vertex index)");
+  warn(r.dropped_invalid,
+       "faces dropped: the reader refused them (invalid or repeated vertex index)");
   warn(r.dropped_degenerate, "degenerate triangles dropped (zero area or a repeated vertex)");
   warn(r.dropped_duplicate, "duplicate triangles dropped (same three points as an earlier one)");
-  warn(r.duplicated_vertices, "vertices the reader duplicated for non-manifold faces (mapped back)");
+  warn(r.duplicated_vertices,
+       "vertices the reader duplicated for non-manifold faces (mapped back)");
   warn(r.unreferenced_vertices, "vertices no triangle uses (left out)");
   warn(r.clamped_colors, "vertex colors outside [0,1] (or 0..255) clamped into it");
   warn(r.boundary_edges, "boundary edges: the mesh is open");
-  warn(r.rewound_triangles, "triangles re-wound to agree with their neighbours (the file's winding "
-                            "was inconsistent; closed pieces now face outward)");
+  warn(r.rewound_triangles,
+       "triangles re-wound to agree with their neighbours (the file's winding "
+       "was inconsistent; closed pieces now face outward)");
   warn(r.inconsistent_edges, "edges with inconsistent orientation (neighbours wound oppositely)");
   warn(r.nonmanifold_edges, "non-manifold edges (shared by more than two triangles)");
   return s.str();

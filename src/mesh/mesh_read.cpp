@@ -37,9 +37,9 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <tbb/parallel_for.h>
 #include <OpenMesh/Core/IO/MeshIO.hh>
 #include <OpenMesh/Core/Mesh/PolyMesh_ArrayKernelT.hh>
-#include <tbb/parallel_for.h>
 
 #include <cuberelief/util/error.h>
 #include <cuberelief/util/fileutil.h>
@@ -96,10 +96,14 @@ bool isKnownFormat(const std::string& ext) {
 // Double, so a product of an absurd count and a record size cannot overflow.
 std::string formatBytes(double bytes) {
   char buf[64];
-  if (bytes < 1e4) std::snprintf(buf, sizeof buf, "%.0f bytes", bytes);
-  else if (bytes < 1e7) std::snprintf(buf, sizeof buf, "%.1f KB", bytes / 1e3);
-  else if (bytes < 1e10) std::snprintf(buf, sizeof buf, "%.1f MB", bytes / 1e6);
-  else std::snprintf(buf, sizeof buf, "%.3g GB", bytes / 1e9);
+  if (bytes < 1e4)
+    std::snprintf(buf, sizeof buf, "%.0f bytes", bytes);
+  else if (bytes < 1e7)
+    std::snprintf(buf, sizeof buf, "%.1f KB", bytes / 1e3);
+  else if (bytes < 1e10)
+    std::snprintf(buf, sizeof buf, "%.1f MB", bytes / 1e6);
+  else
+    std::snprintf(buf, sizeof buf, "%.3g GB", bytes / 1e9);
   return buf;
 }
 
@@ -157,7 +161,8 @@ class Tokens {
 
 bool equalsNoCase(std::string_view a, std::string_view b) {
   return a.size() == b.size() && std::equal(a.begin(), a.end(), b.begin(), [](char x, char y) {
-           return std::tolower(static_cast<unsigned char>(x)) == std::tolower(static_cast<unsigned char>(y));
+           return std::tolower(static_cast<unsigned char>(x)) ==
+                  std::tolower(static_cast<unsigned char>(y));
          });
 }
 
@@ -218,7 +223,8 @@ std::string facePlace(int64_t face, int64_t line) {
 }
 
 // The single rule for coordinates, for text and binary files alike.
-void checkCoordinate(const std::string& path, double v, std::string_view text, const std::string& place) {
+void checkCoordinate(const std::string& path, double v, std::string_view text,
+                     const std::string& place) {
   if (!std::isfinite(v))
     badInput(path, place + " has coordinate '" + std::string(text) + "', which is NaN or infinite");
   if (std::abs(v) > double(kMaxCoordinate))
@@ -239,20 +245,25 @@ float textCoordinate(const std::string& path, std::string_view tok, int64_t vert
   std::string_view t = tok;
   if (!t.empty() && t.front() == '+') t.remove_prefix(1);
   const auto [end, ec] = std::from_chars(t.data(), t.data() + t.size(), f);
-  if (ec == std::errc() && end == t.data() + t.size() && std::isfinite(f) && std::abs(f) <= kMaxCoordinate) return f;
+  if (ec == std::errc() && end == t.data() + t.size() && std::isfinite(f) &&
+      std::abs(f) <= kMaxCoordinate)
+    return f;
   // Not a number, NaN, infinite, out of float's range or beyond the limit: say which.
   double v = 0.0;
   if (!parseNumber(tok, v))
-    badInput(path, vertexPlace(vertex, line) + " has coordinate '" + std::string(tok) + "', which is not a number");
+    badInput(path, vertexPlace(vertex, line) + " has coordinate '" + std::string(tok) +
+                       "', which is not a number");
   checkCoordinate(path, v, tok, vertexPlace(vertex, line));
   return float(v);  // a float underflow: 0 or subnormal
 }
 
 // Another number of a vertex (a normal or a color component), where any number will do.
-double textValue(const std::string& path, std::string_view tok, const char* what, int64_t vertex, int64_t line) {
+double textValue(const std::string& path, std::string_view tok, const char* what, int64_t vertex,
+                 int64_t line) {
   double v = 0.0;
   if (!parseNumber(tok, v))
-    badInput(path, vertexPlace(vertex, line) + " has " + what + " '" + std::string(tok) + "', which is not a number");
+    badInput(path, vertexPlace(vertex, line) + " has " + what + " '" + std::string(tok) +
+                       "', which is not a number");
   return v;
 }
 
@@ -276,19 +287,22 @@ struct HeaderCount {
 // bytes per record: a corrupt header, which a reader would reserve memory for. Each count is
 // checked on its own, so a file cut short in its faces still passes here and is reported as
 // truncated by the record walk that follows.
-void checkHeaderCounts(const std::string& path, int64_t available, const std::vector<HeaderCount>& counts) {
+void checkHeaderCounts(const std::string& path, int64_t available,
+                       const std::vector<HeaderCount>& counts) {
   for (const HeaderCount& c : counts) {
     if (c.count <= 0 || c.minBytes <= 0) continue;
     if (c.count <= (available + kMissingLastNewline) / c.minBytes) continue;
-    badInput(path, "header says " + std::to_string(c.count) + " " + c.what + ", which need at least " +
-                       formatBytes(double(c.count) * double(c.minBytes)) + ", but the file holds only " +
-                       formatBytes(double(available)) + " (corrupt header or truncated file)");
+    badInput(path,
+             "header says " + std::to_string(c.count) + " " + c.what + ", which need at least " +
+                 formatBytes(double(c.count) * double(c.minBytes)) + ", but the file holds only " +
+                 formatBytes(double(available)) + " (corrupt header or truncated file)");
   }
 }
 
 void checkIndexRange(const std::string& path, int64_t count, const char* what) {
   if (count > kMaxIndexCount)
-    badInput(path, "holds " + std::to_string(count) + " " + what + ", more than the 4294967295 that 32-bit indices address");
+    badInput(path, "holds " + std::to_string(count) + " " + what +
+                       ", more than the 4294967295 that 32-bit indices address");
 }
 
 std::string truncatedVertices(int64_t header, int64_t held) {
@@ -348,7 +362,8 @@ class FileBytes {
 
 // Whether a polygon's corners make a face: at least three, each an index of a vertex, none twice
 // (OpenMesh's importer refuses the others, and so do we).
-bool acceptablePolygon(const int64_t* index, size_t n, int64_t vertexCount, std::vector<int64_t>& scratch) {
+bool acceptablePolygon(const int64_t* index, size_t n, int64_t vertexCount,
+                       std::vector<int64_t>& scratch) {
   if (n < size_t(kMinPolygonCorners)) return false;
   for (size_t k = 0; k < n; ++k)
     if (index[k] < 0 || index[k] >= vertexCount) return false;
@@ -458,7 +473,8 @@ void forEachLine(std::string_view data, size_t begin, size_t end, const Visit& v
 
 // The chunks of data[begin, end of data), counted: the first pass.
 template <class RecordOf>
-std::vector<TextChunk> textChunks(std::string_view data, size_t begin, int64_t firstLine, const RecordOf& recordOf) {
+std::vector<TextChunk> textChunks(std::string_view data, size_t begin, int64_t firstLine,
+                                  const RecordOf& recordOf) {
   const size_t bytes = data.size() - begin;
   const size_t n = std::clamp<size_t>(bytes / kTextChunkBytes, 1, kMaxTextChunks);
   std::vector<TextChunk> chunks;
@@ -491,7 +507,8 @@ std::vector<TextChunk> textChunks(std::string_view data, size_t begin, int64_t f
 
 // The second pass over one chunk: visit(TextRecord) for each of its records, in order.
 template <class RecordOf, class Visit>
-void visitRecords(std::string_view data, const TextChunk& c, const RecordOf& recordOf, const Visit& visit) {
+void visitRecords(std::string_view data, const TextChunk& c, const RecordOf& recordOf,
+                  const Visit& visit) {
   int64_t line = c.firstLine, record = c.firstRecord;
   forEachLine(data, c.begin, c.end, [&](std::string_view text, size_t lineEnd) {
     ++line;
@@ -544,7 +561,8 @@ OffHeader readOffHeader(const std::string& path, std::string_view data) {
   h.normals = !m.empty() && m.front() == 'N';
   if (h.normals) m.remove_prefix(1);
   if (!m.empty() && (m.front() == '4' || m.front() == 'n'))
-    badInput(path, "is '" + h.magic + "': OFF files with other than 3 coordinates are not supported");
+    badInput(path,
+             "is '" + h.magic + "': OFF files with other than 3 coordinates are not supported");
   if (m != "OFF") badInput(path, "does not start with an OFF header (found '" + h.magic + "')");
 
   size_t next = 1;
@@ -559,30 +577,33 @@ OffHeader readOffHeader(const std::string& path, std::string_view data) {
     h.vertices = counts[0];
     h.faces = counts[1];
     h.bodyStart = countsAt;
-    checkHeaderCounts(path, int64_t(data.size() - countsAt - 12),
-                      {{h.vertices, kBinaryOffVertexBytes, "vertices"}, {h.faces, kBinaryOffFaceBytes, "faces"}});
+    checkHeaderCounts(
+        path, int64_t(data.size() - countsAt - 12),
+        {{h.vertices, kBinaryOffVertexBytes, "vertices"}, {h.faces, kBinaryOffFaceBytes, "faces"}});
     return h;
   }
   if (tok.size() == next) {
-    if (!nextSignificant(line)) badInput(path, "is truncated: the OFF header has no vertex and face counts");
+    if (!nextSignificant(line))
+      badInput(path, "is truncated: the OFF header has no vertex and face counts");
     splitTokens(line, tok);
     next = 0;
   }
-  if (tok.size() < next + 2 || !parseInt(tok[next], h.vertices) || !parseInt(tok[next + 1], h.faces) ||
-      h.vertices < 0 || h.faces < 0)
+  if (tok.size() < next + 2 || !parseInt(tok[next], h.vertices) ||
+      !parseInt(tok[next + 1], h.faces) || h.vertices < 0 || h.faces < 0)
     badInput(path, "OFF header line '" + std::string(line) +
                        "' does not hold a vertex and a face count (non-negative integers)");
   h.bodyStart = lines.offset();
   h.bodyLine = lines.number();
-  checkHeaderCounts(path, int64_t(data.size() - h.bodyStart),
-                    {{h.vertices, kMinTextVertexBytes, "vertices"}, {h.faces, kMinTextFaceBytes, "faces"}});
+  checkHeaderCounts(
+      path, int64_t(data.size() - h.bodyStart),
+      {{h.vertices, kMinTextVertexBytes, "vertices"}, {h.faces, kMinTextFaceBytes, "faces"}});
   checkIndexRange(path, h.vertices, "vertices");
   return h;
 }
 
 // One OFF vertex record into the soup's arrays at index v.
-void readOffVertex(const std::string& path, const OffHeader& h, const TextRecord& r, PolygonSoup& soup,
-                   int64_t& clampedColors) {
+void readOffVertex(const std::string& path, const OffHeader& h, const TextRecord& r,
+                   PolygonSoup& soup, int64_t& clampedColors) {
   const int64_t v = r.index;
   Tokens tok(r.text);
   std::string_view t[3];
@@ -601,7 +622,8 @@ void readOffVertex(const std::string& path, const OffHeader& h, const TextRecord
       std::string_view nt;
       if (!tok.next(nt)) {
         if (r.lastLine) badInput(path, truncatedVertices(h.vertices, v));
-        badInput(path, vertexPlace(v, r.line) + " has no normal (" + h.magic + " gives each vertex 3 coordinates and a normal)");
+        badInput(path, vertexPlace(v, r.line) + " has no normal (" + h.magic +
+                           " gives each vertex 3 coordinates and a normal)");
       }
       n[k] = float(textValue(path, nt, "normal", v, r.line));
     }
@@ -619,7 +641,8 @@ void readOffVertex(const std::string& path, const OffHeader& h, const TextRecord
       const bool eightBit = c[0].find('.') == std::string_view::npos;
       bool clamped = false;
       glm::vec3 color;
-      for (int k = 0; k < 3; ++k) color[k] = colorComponent(textValue(path, c[k], "color", v, r.line), eightBit, clamped);
+      for (int k = 0; k < 3; ++k)
+        color[k] = colorComponent(textValue(path, c[k], "color", v, r.line), eightBit, clamped);
       soup.colors[size_t(v)] = color;
       clampedColors += clamped ? 1 : 0;
     }
@@ -628,7 +651,8 @@ void readOffVertex(const std::string& path, const OffHeader& h, const TextRecord
 
 // One OFF face record into the list; one cut short by the end of the file is none (the file is
 // truncated, and the face counted as missing).
-void readOffFace(const std::string& path, const TextRecord& r, int64_t face, int64_t vertexCount, FaceList& out) {
+void readOffFace(const std::string& path, const TextRecord& r, int64_t face, int64_t vertexCount,
+                 FaceList& out) {
   Tokens tok(r.text);
   std::string_view t;
   int64_t corners = 0;
@@ -638,11 +662,13 @@ void readOffFace(const std::string& path, const TextRecord& r, int64_t face, int
   for (int64_t k = 0; k < corners; ++k) {
     if (!tok.next(t)) {
       if (r.lastLine) return;
-      badInput(path, facePlace(face, r.line) + " lists fewer than its " + std::to_string(corners) + " corners");
+      badInput(path, facePlace(face, r.line) + " lists fewer than its " + std::to_string(corners) +
+                         " corners");
     }
     int64_t i = 0;
     if (!parseInt(t, i))
-      badInput(path, facePlace(face, r.line) + " has corner '" + std::string(t) + "', which is not a vertex index");
+      badInput(path, facePlace(face, r.line) + " has corner '" + std::string(t) +
+                         "', which is not a vertex index");
     out.index.push_back(i);
   }
   // What follows the corners (a face color, which OFF allows without a C header) is not read.
@@ -686,8 +712,9 @@ PolygonSoup readOffText(const std::string& path, std::string_view data, const Of
 // face's count (a count of two billion grew one vector to 2 GiB: tests/fuzz/regressions/off).
 PolygonSoup readOffBinary(const std::string& path, std::string_view data, const OffHeader& h) {
   if (h.colors || h.normals || h.texcoords)
-    badInput(path, "is binary '" + h.magic + "': binary OFF with colors, normals or texture coordinates is not "
-                   "supported (write it as text OFF or PLY)");
+    badInput(path, "is binary '" + h.magic +
+                       "': binary OFF with colors, normals or texture coordinates is not "
+                       "supported (write it as text OFF or PLY)");
   checkIndexRange(path, h.vertices, "vertices");
   PolygonSoup soup;
   soup.report.header_vertices = h.vertices;
@@ -699,7 +726,8 @@ PolygonSoup readOffBinary(const std::string& path, std::string_view data, const 
     return v;
   };
   if (uint64_t(data.size() - at) < uint64_t(h.vertices) * uint64_t(kBinaryOffVertexBytes))
-    badInput(path, truncatedVertices(h.vertices, int64_t((data.size() - at) / size_t(kBinaryOffVertexBytes))));
+    badInput(path, truncatedVertices(h.vertices,
+                                     int64_t((data.size() - at) / size_t(kBinaryOffVertexBytes))));
   soup.positions.resize(size_t(h.vertices));
   for (int64_t v = 0; v < h.vertices; ++v, at += size_t(kBinaryOffVertexBytes)) {
     float p[3];
@@ -713,7 +741,9 @@ PolygonSoup readOffBinary(const std::string& path, std::string_view data, const 
   for (int64_t f = 0; f < h.faces; ++f) {
     if (data.size() - at < 4) break;  // truncated: the faces not held are counted below
     const int32_t corners = i32(at);
-    if (corners < 0) badInput(path, facePlace(f, 0) + " has a negative number of corners (" + std::to_string(corners) + ")");
+    if (corners < 0)
+      badInput(path, facePlace(f, 0) + " has a negative number of corners (" +
+                         std::to_string(corners) + ")");
     if (uint64_t(data.size() - at - 4) < uint64_t(corners) * 4u) break;  // a last record cut short
     at += 4;
     list.index.clear();
@@ -747,9 +777,13 @@ PlyType plyType(std::string_view t) {
 
 int plyBytes(PlyType t) {
   switch (t) {
-    case PlyType::Int8: case PlyType::UInt8: return 1;
-    case PlyType::Int16: case PlyType::UInt16: return 2;
-    case PlyType::Int32: case PlyType::UInt32: case PlyType::Float32: return 4;
+    case PlyType::Int8:
+    case PlyType::UInt8: return 1;
+    case PlyType::Int16:
+    case PlyType::UInt16: return 2;
+    case PlyType::Int32:
+    case PlyType::UInt32:
+    case PlyType::Float32: return 4;
     case PlyType::Float64: return 8;
     case PlyType::Unknown: break;
   }
@@ -835,7 +869,8 @@ PlyHeader readPlyHeader(const std::string& path, std::string_view data) {
       } else if (tok.size() >= 3) {
         p.type = plyType(tok[1]);
         p.name = tok[2];
-        if (p.type == PlyType::Unknown) badInput(path, "PLY header line '" + std::string(line) + "' has an unknown type");
+        if (p.type == PlyType::Unknown)
+          badInput(path, "PLY header line '" + std::string(line) + "' has an unknown type");
       } else {
         badInput(path, "PLY header line '" + std::string(line) + "' is not a property");
       }
@@ -856,7 +891,8 @@ PlyHeader readPlyHeader(const std::string& path, std::string_view data) {
       bool has[int(PlyRole::Corners)] = {};
       for (PlyProperty& p : e.props) {
         p.role = p.list ? PlyRole::Skip : vertexRole(p.name);
-        if (has[int(p.role)] && p.role != PlyRole::Skip) p.role = PlyRole::Skip;  // a repeat is not read
+        if (has[int(p.role)] && p.role != PlyRole::Skip)
+          p.role = PlyRole::Skip;  // a repeat is not read
         has[int(p.role)] = true;
       }
       if (!has[int(PlyRole::X)] || !has[int(PlyRole::Y)] || !has[int(PlyRole::Z)])
@@ -881,8 +917,9 @@ PlyHeader readPlyHeader(const std::string& path, std::string_view data) {
     int64_t minBytes = 0;
     for (const PlyProperty& p : e.props) {
       const int64_t items = p.role == PlyRole::Corners ? kMinPolygonCorners : 0;
-      minBytes += h.binary ? (p.list ? plyBytes(p.countType) + items * plyBytes(p.type) : plyBytes(p.type))
-                           : kMinTextPropertyBytes * (p.list ? 1 + items : 1);
+      minBytes +=
+          h.binary ? (p.list ? plyBytes(p.countType) + items * plyBytes(p.type) : plyBytes(p.type))
+                   : kMinTextPropertyBytes * (p.list ? 1 + items : 1);
     }
     bound.push_back({e.count, minBytes, e.name + " records"});
   }
@@ -899,7 +936,8 @@ struct PlyVertex {
   bool eightBit[3] = {true, true, true};
 };
 
-void storePlyVertex(const PlyHeader& h, const PlyVertex& in, int64_t v, PolygonSoup& soup, int64_t& clampedColors) {
+void storePlyVertex(const PlyHeader& h, const PlyVertex& in, int64_t v, PolygonSoup& soup,
+                    int64_t& clampedColors) {
   soup.positions[size_t(v)] = in.p;
   if (h.normals) soup.normals[size_t(v)] = in.n;
   if (h.colors) {
@@ -913,15 +951,22 @@ void storePlyVertex(const PlyHeader& h, const PlyVertex& in, int64_t v, PolygonS
 
 void setPlyValue(PlyRole role, double value, PlyType type, PlyVertex& out) {
   switch (role) {
-    case PlyRole::X: case PlyRole::Y: case PlyRole::Z: out.p[int(role) - int(PlyRole::X)] = float(value); break;
-    case PlyRole::NX: case PlyRole::NY: case PlyRole::NZ: out.n[int(role) - int(PlyRole::NX)] = float(value); break;
-    case PlyRole::Red: case PlyRole::Green: case PlyRole::Blue: {
+    case PlyRole::X:
+    case PlyRole::Y:
+    case PlyRole::Z: out.p[int(role) - int(PlyRole::X)] = float(value); break;
+    case PlyRole::NX:
+    case PlyRole::NY:
+    case PlyRole::NZ: out.n[int(role) - int(PlyRole::NX)] = float(value); break;
+    case PlyRole::Red:
+    case PlyRole::Green:
+    case PlyRole::Blue: {
       const int k = int(role) - int(PlyRole::Red);
       out.c[k] = value;
       out.eightBit[k] = !plyIsFloat(type);
       break;
     }
-    case PlyRole::Skip: case PlyRole::Corners: break;
+    case PlyRole::Skip:
+    case PlyRole::Corners: break;
   }
 }
 
@@ -942,7 +987,8 @@ struct PlyLayout {
 
 // After the walk: `held` whole records of each element. A vertex element short of its count is a
 // truncated file, refused; a face element short of it, faces missing.
-void finishPly(const std::string& path, const PlyHeader& h, const std::vector<int64_t>& held, PolygonSoup& soup) {
+void finishPly(const std::string& path, const PlyHeader& h, const std::vector<int64_t>& held,
+               PolygonSoup& soup) {
   const int64_t vertices = h.elements[size_t(h.vertexElement)].count;
   if (held[size_t(h.vertexElement)] < vertices)
     badInput(path, truncatedVertices(vertices, held[size_t(h.vertexElement)]));
@@ -989,8 +1035,8 @@ PolygonSoup readPlyText(const std::string& path, std::string_view data, const Pl
         auto need = [&] {
           if (tok.next(t)) return true;
           if (r.lastLine) return false;  // the last record, cut short: the file is truncated
-          badInput(path, e.name + " record " + std::to_string(index) + " (line " + std::to_string(r.line) +
-                             ") has fewer values than its properties");
+          badInput(path, e.name + " record " + std::to_string(index) + " (line " +
+                             std::to_string(r.line) + ") has fewer values than its properties");
         };
         if (!p.list) {
           if (!need()) {
@@ -998,9 +1044,12 @@ PolygonSoup readPlyText(const std::string& path, std::string_view data, const Pl
             return;
           }
           if (!isVertex || p.role == PlyRole::Skip) continue;
-          const bool coordinate = p.role == PlyRole::X || p.role == PlyRole::Y || p.role == PlyRole::Z;
-          const double value = coordinate ? double(textCoordinate(path, t, index, r.line))
-                                          : textValue(path, t, p.role <= PlyRole::NZ ? "normal" : "color", index, r.line);
+          const bool coordinate =
+              p.role == PlyRole::X || p.role == PlyRole::Y || p.role == PlyRole::Z;
+          const double value =
+              coordinate
+                  ? double(textCoordinate(path, t, index, r.line))
+                  : textValue(path, t, p.role <= PlyRole::NZ ? "normal" : "color", index, r.line);
           setPlyValue(p.role, value, p.type, v);
           continue;
         }
@@ -1010,8 +1059,9 @@ PolygonSoup readPlyText(const std::string& path, std::string_view data, const Pl
           return;
         }
         if (!parseInt(t, n) || n < 0)
-          badInput(path, e.name + " record " + std::to_string(index) + " (line " + std::to_string(r.line) +
-                             ") has list length '" + std::string(t) + "', which is not a count");
+          badInput(path, e.name + " record " + std::to_string(index) + " (line " +
+                             std::to_string(r.line) + ") has list length '" + std::string(t) +
+                             "', which is not a count");
         const bool corners = isFace && p.role == PlyRole::Corners && !hasCorners;
         if (corners) faces[k].index.clear();
         for (int64_t j = 0; j < n; ++j) {
@@ -1022,7 +1072,8 @@ PolygonSoup readPlyText(const std::string& path, std::string_view data, const Pl
           if (!corners) continue;
           int64_t i = 0;
           if (!parseInt(t, i))
-            badInput(path, facePlace(index, r.line) + " has corner '" + std::string(t) + "', which is not a vertex index");
+            badInput(path, facePlace(index, r.line) + " has corner '" + std::string(t) +
+                               "', which is not a vertex index");
           faces[k].index.push_back(i);
         }
         hasCorners = hasCorners || corners;
@@ -1054,14 +1105,42 @@ double plyValue(const char* p, PlyType t, bool bigEndian) {
   const int n = plyBytes(t);
   for (int k = 0; k < n; ++k) b[k] = static_cast<unsigned char>(p[bigEndian ? n - 1 - k : k]);
   switch (t) {
-    case PlyType::Int8: { int8_t v; std::memcpy(&v, b, 1); return v; }
+    case PlyType::Int8: {
+      int8_t v;
+      std::memcpy(&v, b, 1);
+      return v;
+    }
     case PlyType::UInt8: return b[0];
-    case PlyType::Int16: { int16_t v; std::memcpy(&v, b, 2); return v; }
-    case PlyType::UInt16: { uint16_t v; std::memcpy(&v, b, 2); return v; }
-    case PlyType::Int32: { int32_t v; std::memcpy(&v, b, 4); return v; }
-    case PlyType::UInt32: { uint32_t v; std::memcpy(&v, b, 4); return v; }
-    case PlyType::Float32: { float v; std::memcpy(&v, b, 4); return v; }
-    case PlyType::Float64: { double v; std::memcpy(&v, b, 8); return v; }
+    case PlyType::Int16: {
+      int16_t v;
+      std::memcpy(&v, b, 2);
+      return v;
+    }
+    case PlyType::UInt16: {
+      uint16_t v;
+      std::memcpy(&v, b, 2);
+      return v;
+    }
+    case PlyType::Int32: {
+      int32_t v;
+      std::memcpy(&v, b, 4);
+      return v;
+    }
+    case PlyType::UInt32: {
+      uint32_t v;
+      std::memcpy(&v, b, 4);
+      return v;
+    }
+    case PlyType::Float32: {
+      float v;
+      std::memcpy(&v, b, 4);
+      return v;
+    }
+    case PlyType::Float64: {
+      double v;
+      std::memcpy(&v, b, 8);
+      return v;
+    }
     case PlyType::Unknown: break;
   }
   return 0.0;
@@ -1174,17 +1253,23 @@ FileScan scanStl(const std::string& path, std::string_view data) {
       for (int64_t t = 0; t < int64_t(count); ++t)
         for (int64_t k = 0; k < 9; ++k) {
           float v;
-          std::memcpy(&v, data.data() + kStlPreambleBytes + t * kStlTriangleBytes + kCornerOffset + 4 * k, sizeof v);
-          checkBinaryCoordinate(path, double(v), "triangle " + std::to_string(t) + " corner " + std::to_string(k / 3));
+          std::memcpy(
+              &v, data.data() + kStlPreambleBytes + t * kStlTriangleBytes + kCornerOffset + 4 * k,
+              sizeof v);
+          checkBinaryCoordinate(
+              path, double(v),
+              "triangle " + std::to_string(t) + " corner " + std::to_string(k / 3));
         }
       return scan;
     }
     if (!saysSolid)
       badInput(path, "header says " + std::to_string(count) + " triangles, which need " +
-                         formatBytes(double(expected)) + ", but the file holds " + formatBytes(double(data.size())) +
+                         formatBytes(double(expected)) + ", but the file holds " +
+                         formatBytes(double(data.size())) +
                          " (truncated binary STL, or not an STL file)");
   } else if (!saysSolid) {
-    badInput(path, "is neither text STL (no 'solid') nor binary STL (shorter than its 84-byte header)");
+    badInput(path,
+             "is neither text STL (no 'solid') nor binary STL (shorter than its 84-byte header)");
   }
   LineReader lines(data);
   std::string_view line;
@@ -1226,14 +1311,16 @@ int64_t objIndex(const std::string& path, std::string_view corner, std::string_v
                  int64_t defined, int64_t line) {
   static constexpr const char* kWhat[3] = {"vertex", "texture coordinate", "normal"};
   auto bad = [&](const std::string& why) {
-    badInput(path, "face (line " + std::to_string(line) + ") has corner '" + std::string(corner) + "', " + why);
+    badInput(path, "face (line " + std::to_string(line) + ") has corner '" + std::string(corner) +
+                       "', " + why);
   };
   int64_t i = 0;
-  if (!parseInt(part, i) || i == 0) bad("whose " + std::string(kWhat[k]) + " index is not a non-zero integer");
+  if (!parseInt(part, i) || i == 0)
+    bad("whose " + std::string(kWhat[k]) + " index is not a non-zero integer");
   const int64_t index = i > 0 ? i - 1 : defined + i;
   if (k > 0 && (index < 0 || index >= defined))
-    bad("which names " + std::string(kWhat[k]) + " " + std::to_string(i) + " where " + std::to_string(defined) +
-        " are defined before it");
+    bad("which names " + std::string(kWhat[k]) + " " + std::to_string(i) + " where " +
+        std::to_string(defined) + " are defined before it");
   return index;  // a vertex index before the first vertex stays negative: refused with its face
 }
 
@@ -1266,7 +1353,8 @@ PolygonSoup readObjText(const std::string& path, std::string_view data) {
     if (tok[0] == "v") {
       const int64_t v = defined[0];
       if (tok.size() < 4) {
-        if (lines.atEnd()) badInput(path, "is truncated: its last vertex has fewer than 3 coordinates");
+        if (lines.atEnd())
+          badInput(path, "is truncated: its last vertex has fewer than 3 coordinates");
         badInput(path, vertexPlace(v, number) + " has fewer than 3 coordinates");
       }
       glm::vec3 p;
@@ -1277,7 +1365,8 @@ PolygonSoup readObjText(const std::string& path, std::string_view data) {
       if (colored) {
         bool clamped = false;
         for (int k = 0; k < 3; ++k)
-          c[k] = colorComponent(textValue(path, tok[size_t(k) + 4], "color", v, number), false, clamped);
+          c[k] = colorComponent(textValue(path, tok[size_t(k) + 4], "color", v, number), false,
+                                clamped);
         soup.report.clamped_colors += clamped ? 1 : 0;
         anyColor = true;
       }
@@ -1286,25 +1375,28 @@ PolygonSoup readObjText(const std::string& path, std::string_view data) {
     } else if (tok[0] == "vt") {
       ++defined[1];
     } else if (tok[0] == "vn") {
-      const std::string place = "normal " + std::to_string(defined[2]) + " (line " + std::to_string(number) + ")";
+      const std::string place =
+          "normal " + std::to_string(defined[2]) + " (line " + std::to_string(number) + ")";
       if (tok.size() < 4) badInput(path, place + " has fewer than 3 components");
       glm::vec3 n;
       for (int k = 0; k < 3; ++k) {
         double c = 0.0;
         if (!parseNumber(tok[size_t(k) + 1], c))
-          badInput(path, place + " has component '" + std::string(tok[size_t(k) + 1]) + "', which is not a number");
+          badInput(path, place + " has component '" + std::string(tok[size_t(k) + 1]) +
+                             "', which is not a number");
         n[k] = float(c);
       }
       normals.push_back(n);
       ++defined[2];
     } else if (tok[0] == "f") {
-      if (tok.size() < 4) badInput(path, "face (line " + std::to_string(number) + ") has fewer than 3 corners");
+      if (tok.size() < 4)
+        badInput(path, "face (line " + std::to_string(number) + ") has fewer than 3 corners");
       list.index.clear();
       for (size_t k = 1; k < tok.size(); ++k) {
         const std::string_view corner = tok[k];
         if (std::count(corner.begin(), corner.end(), '/') > 2)
-          badInput(path, "face (line " + std::to_string(number) + ") has corner '" + std::string(corner) +
-                             "', which has more than three indices");
+          badInput(path, "face (line " + std::to_string(number) + ") has corner '" +
+                             std::string(corner) + "', which has more than three indices");
         std::array<std::string_view, 3> part{};
         std::string_view rest = corner;
         for (int j = 0; j < 3; ++j) {
@@ -1314,13 +1406,14 @@ PolygonSoup readObjText(const std::string& path, std::string_view data) {
           rest.remove_prefix(slash + 1);
         }
         if (part[0].empty())
-          badInput(path, "face (line " + std::to_string(number) + ") has corner '" + std::string(corner) +
-                             "', which has no vertex index");
+          badInput(path, "face (line " + std::to_string(number) + ") has corner '" +
+                             std::string(corner) + "', which has no vertex index");
         const int64_t v = objIndex(path, corner, part[0], 0, defined[0], number);
         if (!part[1].empty()) (void)objIndex(path, corner, part[1], 1, defined[1], number);
         if (!part[2].empty()) {
           const int64_t n = objIndex(path, corner, part[2], 2, defined[2], number);
-          if (v >= 0 && v < vertices) {  // the corner's normal becomes its vertex's (the last one named)
+          if (v >= 0 &&
+              v < vertices) {  // the corner's normal becomes its vertex's (the last one named)
             if (fileNormals.empty()) fileNormals.assign(size_t(vertices), glm::vec3(0.0f));
             fileNormals[size_t(v)] = normals[size_t(n)];
             anyNormal = true;
@@ -1352,18 +1445,21 @@ std::array<uint32_t, 3> positionBits(const glm::vec3& p) {
   return bits;
 }
 
-PolygonSoup readWithOpenMesh(const std::string& path, const std::string& ext, const FileScan& scan) {
+PolygonSoup readWithOpenMesh(const std::string& path, const std::string& ext,
+                             const FileScan& scan) {
   ReadMesh om;
   om.request_vertex_colors();
   om.request_vertex_normals();
   om.request_vertex_status();  // the importer marks the vertices it copies for non-manifold faces
-  OpenMesh::IO::Options opt = OpenMesh::IO::Options::VertexColor | OpenMesh::IO::Options::VertexNormal;
+  OpenMesh::IO::Options opt =
+      OpenMesh::IO::Options::VertexColor | OpenMesh::IO::Options::VertexNormal;
   {
     std::lock_guard<std::mutex> lock(openMeshMutex());
     OpenMeshLogCapture log;
     if (!OpenMesh::IO::read_mesh(om, path, opt)) {
       const std::string why = log.firstLine();
-      badInput(path, "OpenMesh could not read it as " + ext + (why.empty() ? "" : " (" + why + ")"));
+      badInput(path,
+               "OpenMesh could not read it as " + ext + (why.empty() ? "" : " (" + why + ")"));
     }
   }
 
@@ -1390,7 +1486,8 @@ PolygonSoup readWithOpenMesh(const std::string& path, const std::string& ext, co
   }
   if (report.duplicated_vertices > 0) {
     for (auto v : om.vertices())
-      if (!om.status(v).fixed_nonmanifold()) firstAt.push_back({positionBits(soup.positions[size_t(v.idx())]), uint32_t(v.idx())});
+      if (!om.status(v).fixed_nonmanifold())
+        firstAt.push_back({positionBits(soup.positions[size_t(v.idx())]), uint32_t(v.idx())});
     std::sort(firstAt.begin(), firstAt.end());
     for (auto v : om.vertices()) {
       if (!om.status(v).fixed_nonmanifold()) continue;
@@ -1409,7 +1506,8 @@ PolygonSoup readWithOpenMesh(const std::string& path, const std::string& ext, co
   }
   report.loaded_polygons = int64_t(om.n_faces());
   if (report.header_faces >= 0) {
-    const int64_t refused = std::max<int64_t>(0, report.header_faces - report.truncated_faces - report.loaded_polygons);
+    const int64_t refused =
+        std::max<int64_t>(0, report.header_faces - report.truncated_faces - report.loaded_polygons);
     // OpenMesh's STL reader merges corners by position, so a face it refuses is one whose
     // corners coincide: degenerate. Elsewhere the reader refuses invalid or repeated indices.
     (ext == "stl" ? report.dropped_degenerate : report.dropped_invalid) += refused;
@@ -1443,12 +1541,15 @@ PolygonSoup readMeshFile(const std::string& path) {
   if (ec && ec != std::errc::no_such_file_or_directory)
     badInput(path, "cannot be accessed (" + ec.message() + ")");
   if (!fs::exists(st)) badInput(path, "does not exist");
-  if (fs::is_directory(st)) badInput(path, "is a directory, not a mesh file (cannot be read as one)");
+  if (fs::is_directory(st))
+    badInput(path, "is a directory, not a mesh file (cannot be read as one)");
   const std::string ext = lowerExtension(path);
-  if (::access(path.c_str(), R_OK) != 0) badInput(path, std::string("cannot be opened (") + std::strerror(errno) + ")");
+  if (::access(path.c_str(), R_OK) != 0)
+    badInput(path, std::string("cannot be opened (") + std::strerror(errno) + ")");
   if (!isKnownFormat(ext))
-    badInput(path, (ext.empty() ? std::string("has no extension") : "has unknown format '." + ext + "'") +
-                       "; expected .ply, .off, .obj or .stl");
+    badInput(path,
+             (ext.empty() ? std::string("has no extension") : "has unknown format '." + ext + "'") +
+                 "; expected .ply, .off, .obj or .stl");
 
   PolygonSoup soup;
   std::optional<FileScan> scan;

@@ -43,13 +43,17 @@ class OpenMeshLogCapture {
     for (auto* s : streams()) s->flush();
     const std::string text = sink().str();
     std::string_view line = std::string_view(text).substr(0, text.find('\n'));
-    while (!line.empty() && std::isspace(static_cast<unsigned char>(line.front()))) line.remove_prefix(1);
-    while (!line.empty() && std::isspace(static_cast<unsigned char>(line.back()))) line.remove_suffix(1);
+    while (!line.empty() && std::isspace(static_cast<unsigned char>(line.front())))
+      line.remove_prefix(1);
+    while (!line.empty() && std::isspace(static_cast<unsigned char>(line.back())))
+      line.remove_suffix(1);
     return std::string(line);
   }
 
  private:
-  static std::array<OpenMesh::mostream*, 3> streams() { return {&::omerr(), &::omlog(), &::omout()}; }
+  static std::array<OpenMesh::mostream*, 3> streams() {
+    return {&::omerr(), &::omlog(), &::omout()};
+  }
   static std::ostringstream& sink() {
     static std::ostringstream log;
     static const bool redirected = [] {

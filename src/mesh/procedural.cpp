@@ -44,9 +44,10 @@ UnitSphere makeUnitIcosphere(int level) {
                   {0, -1, phi}, {0, 1, phi}, {0, -1, -phi}, {0, 1, -phi},
                   {phi, 0, -1}, {phi, 0, 1}, {-phi, 0, -1}, {-phi, 0, 1}};
   for (glm::dvec3& d : s.directions) d = glm::normalize(d);
-  s.triangles = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
-                 {11, 10, 2}, {10, 7, 6}, {7, 1, 8},  {3, 9, 4},  {3, 4, 2},   {3, 2, 6}, {3, 6, 8},
-                 {3, 8, 9},  {4, 9, 5},  {2, 4, 11}, {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
+  s.triangles = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
+                 {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
+                 {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
+                 {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
   // Orientation from geometry rather than from the table: a typo cannot turn a face inward.
   for (glm::uvec3& t : s.triangles) {
     const glm::dvec3 &a = s.directions[t.x], &b = s.directions[t.y], &c = s.directions[t.z];
@@ -76,7 +77,9 @@ UnitSphere makeUnitIcosphere(int level) {
 }
 
 // The bumps: b(x, y, z) = sin(f x) sin(f y) sin(f z) on the unit sphere, and its gradient in R^3.
-double bump(const glm::dvec3& u, double f) { return std::sin(f * u.x) * std::sin(f * u.y) * std::sin(f * u.z); }
+double bump(const glm::dvec3& u, double f) {
+  return std::sin(f * u.x) * std::sin(f * u.y) * std::sin(f * u.z);
+}
 glm::dvec3 bumpGradient(const glm::dvec3& u, double f) {
   const glm::dvec3 s(std::sin(f * u.x), std::sin(f * u.y), std::sin(f * u.z));
   const glm::dvec3 c(std::cos(f * u.x), std::cos(f * u.y), std::cos(f * u.z));
@@ -146,7 +149,8 @@ Mesh makeBoxes(std::span<const std::pair<glm::vec3, glm::vec3>> boxes, int n) {
 }
 
 Mesh makeBox(glm::vec3 lo, glm::vec3 hi, int n) {
-  if (!(lo.x < hi.x && lo.y < hi.y && lo.z < hi.z)) throw std::invalid_argument("box needs lo < hi");
+  if (!(lo.x < hi.x && lo.y < hi.y && lo.z < hi.z))
+    throw std::invalid_argument("box needs lo < hi");
   if (n < 1 || n > kMaxBoxDivisions) throw std::invalid_argument("box divisions outside 1..4096");
   // One table of grid coordinates per axis, ending exactly on hi, shared by all six faces.
   std::array<std::vector<float>, 3> grid;

@@ -4,24 +4,24 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
-#include <filesystem>
 #include <cstdio>
+#include <filesystem>
 
 #include <nlohmann/json.hpp>
 
-#include <cuberelief/render/camera.h>
-#include <cuberelief/util/fileutil.h>
-#include <cuberelief/util/error.h>
-#include <cuberelief/util/image_io.h>
 #include <cuberelief/construction/sampling.h>
+#include <cuberelief/render/camera.h>
+#include <cuberelief/util/error.h>
+#include <cuberelief/util/fileutil.h>
+#include <cuberelief/util/image_io.h>
 
 namespace cr {
 
 namespace {
 
-const std::vector<std::string> kChannels = {"hit",  "t",    "O.X",  "O.Y",  "O.Z",  "D.X",
-                                            "D.Y",  "D.Z",  "P.X",  "P.Y",  "P.Z",  "N.X",
-                                            "N.Y",  "N.Z",  "Ng.X", "Ng.Y", "Ng.Z", "prim"};
+const std::vector<std::string> kChannels = {"hit", "t",   "O.X",  "O.Y",  "O.Z",  "D.X",
+                                            "D.Y", "D.Z", "P.X",  "P.Y",  "P.Z",  "N.X",
+                                            "N.Y", "N.Z", "Ng.X", "Ng.Y", "Ng.Z", "prim"};
 
 }  // namespace
 
@@ -71,7 +71,8 @@ RayPass readRayPassExr(const std::string& path, int& width, int& height) {
   std::vector<int> index(kChannels.size() + 1, -1);
   for (size_t k = 0; k < kChannels.size(); ++k) {
     index[k] = image.channelIndex(kChannels[k]);
-    if (index[k] < 0) throw Error(ExitCode::BadInput, path + ": missing channel '" + kChannels[k] + "'");
+    if (index[k] < 0)
+      throw Error(ExitCode::BadInput, path + ": missing channel '" + kChannels[k] + "'");
   }
   index.back() = image.channelIndex("samples");
   const int objectIndex = image.channelIndex("object");  // scenes only
@@ -98,7 +99,8 @@ RayPass readRayPassExr(const std::string& path, int& width, int& height) {
     h.ng = {at(14), at(15), at(16)};
     h.prim = (h.hit && at(17) >= 0.0f) ? uint32_t(at(17)) : kNoPrim;
     h.samples = index.back() >= 0 ? c[index.back()] : 0.0f;
-    h.object = (h.hit && objectIndex >= 0 && c[objectIndex] >= 0.0f) ? uint32_t(c[objectIndex]) : kNoPrim;
+    h.object =
+        (h.hit && objectIndex >= 0 && c[objectIndex] >= 0.0f) ? uint32_t(c[objectIndex]) : kNoPrim;
     pass.hit_count += h.hit ? 1 : 0;
   }
   return pass;
@@ -184,8 +186,8 @@ std::string passTable(const RenderResult& result) {
   std::string out = line;
   for (int k = 0; k < kRayKindCount; ++k) {
     const RayPass& p = result.passes[k];
-    std::snprintf(line, sizeof line, "%-18s %10zu %10zu %12.2f\n", rayKindName(RayKind(k)), p.active,
-                  p.hit_count, p.raysPerSecond() / 1e6);
+    std::snprintf(line, sizeof line, "%-18s %10zu %10zu %12.2f\n", rayKindName(RayKind(k)),
+                  p.active, p.hit_count, p.raysPerSecond() / 1e6);
     out += line;
   }
   return out;

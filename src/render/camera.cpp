@@ -64,15 +64,15 @@ Camera standardView(int index, const Bounds3& bounds, int width, int height) {
   if (index < 0 || index >= kStandardViewCount)
     throw Error(ExitCode::Usage, "view " + std::to_string(index) + " does not exist (0.." +
                                      std::to_string(kStandardViewCount - 1) + ")");
-  static const glm::vec3 kAxis[6] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0},
-                                     {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+  static const glm::vec3 kAxis[6] = {{1, 0, 0},  {-1, 0, 0}, {0, 1, 0},
+                                     {0, -1, 0}, {0, 0, 1},  {0, 0, -1}};
   glm::vec3 dir;
   if (index < 6) {
     dir = kAxis[index];
   } else {
     const int k = index - 6;
-    dir = glm::normalize(glm::vec3((k & 4) ? -1.0f : 1.0f, (k & 2) ? -1.0f : 1.0f,
-                                   (k & 1) ? -1.0f : 1.0f));
+    dir = glm::normalize(
+        glm::vec3((k & 4) ? -1.0f : 1.0f, (k & 2) ? -1.0f : 1.0f, (k & 1) ? -1.0f : 1.0f));
   }
   Camera c;
   c.width = width;
@@ -104,7 +104,7 @@ std::string standardViewName(int index) {
 
 nlohmann::json cameraToJson(const Camera& c) {
   auto v = [](const glm::vec3& p) { return nlohmann::json::array({p.x, p.y, p.z}); };
-  return {{"eye", v(c.eye)},         {"target", v(c.target)}, {"up", v(c.up)},
+  return {{"eye", v(c.eye)},          {"target", v(c.target)}, {"up", v(c.up)},
           {"fov_y_deg", c.fov_y_deg}, {"width", c.width},      {"height", c.height}};
 }
 
@@ -123,7 +123,8 @@ Camera cameraFromJsonFile(const std::string& path) {
     glm::vec3 p;
     for (int i = 0; i < 3; ++i) {
       if (!j[key][i].is_number() || !std::isfinite(j[key][i].get<double>()))
-        throw Error(ExitCode::BadInput, path + ": camera field '" + key + "' must be finite numbers");
+        throw Error(ExitCode::BadInput,
+                    path + ": camera field '" + key + "' must be finite numbers");
       p[i] = j[key][i].get<float>();
     }
     return p;

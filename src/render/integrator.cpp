@@ -33,7 +33,8 @@ glm::vec3 validReflection(const glm::vec3& d, const glm::vec3& ng, const glm::ve
   const glm::vec3 tangent = r - c * ng;
   const float len = glm::length(tangent);
   if (!(len > 1e-6f)) return ng;
-  return glm::normalize(tangent / len * std::sqrt(std::max(0.0f, 1.0f - floor * floor)) + floor * ng);
+  return glm::normalize(tangent / len * std::sqrt(std::max(0.0f, 1.0f - floor * floor)) +
+                        floor * ng);
 }
 
 bool refractDirection(const glm::vec3& d, const glm::vec3& n, float eta, glm::vec3& out) {
@@ -139,7 +140,8 @@ std::vector<Ray> spawnRefracted(const RayPass& from, float ior) {
   return spawnRefracted(from, [ior](const Hit&) { return ior; });
 }
 
-std::vector<Ray> spawnRefracted(const RayPass& from, const std::function<float(const Hit&)>& ior_of) {
+std::vector<Ray> spawnRefracted(const RayPass& from,
+                                const std::function<float(const Hit&)>& ior_of) {
   std::vector<Ray> out(from.rays.size(), inactiveRay());
   for (size_t i = 0; i < out.size(); ++i) {
     const Hit& h = from.hits[i];
@@ -160,7 +162,8 @@ std::vector<Ray> spawnRefracted(const RayPass& from, const std::function<float(c
   return out;
 }
 
-RenderResult renderAll(RayBackend& backend, const Camera& camera, const IntegratorOptions& options) {
+RenderResult renderAll(RayBackend& backend, const Camera& camera,
+                       const IntegratorOptions& options) {
   RenderResult r;
   r.camera = camera;
   RayPass& primary = r.pass(RayKind::Primary);
@@ -172,9 +175,10 @@ RenderResult renderAll(RayBackend& backend, const Camera& camera, const Integrat
   tracePass(backend, reflected, BatchHints{});
 
   RayPass& inside = r.pass(RayKind::RefractedInside);
-  const auto ior_of = options.ior_of ? options.ior_of
-                                     : std::function<float(const Hit&)>(
-                                           [ior = options.ior](const Hit&) { return ior; });
+  const auto ior_of =
+      options.ior_of
+          ? options.ior_of
+          : std::function<float(const Hit&)>([ior = options.ior](const Hit&) { return ior; });
   inside.rays = spawnRefracted(primary, ior_of);
   tracePass(backend, inside, BatchHints{});
 

@@ -75,8 +75,9 @@ class ByteReader {
   std::string str(const char* what) {
     const uint32_t n = u32();
     if (n > kCcrMaxStringBytes)
-      throw Error(ExitCode::BadInput, name_ + ": implausible " + what + " length " + std::to_string(n) +
-                                          " bytes (limit " + std::to_string(kCcrMaxStringBytes) +
+      throw Error(ExitCode::BadInput, name_ + ": implausible " + what + " length " +
+                                          std::to_string(n) + " bytes (limit " +
+                                          std::to_string(kCcrMaxStringBytes) +
                                           "): the file is corrupt");
     const char* p = take(n);
     return std::string(p, n);
@@ -85,9 +86,9 @@ class ByteReader {
  private:
   const char* take(size_t n) {
     if (n > bytes_.size() - pos_)
-      throw Error(ExitCode::BadInput, name_ +
-                                          ": malformed header: a field runs past the header's end at byte " +
-                                          std::to_string(bytes_.size()) + ": the file is corrupt");
+      throw Error(ExitCode::BadInput,
+                  name_ + ": malformed header: a field runs past the header's end at byte " +
+                      std::to_string(bytes_.size()) + ": the file is corrupt");
     const char* p = bytes_.data() + pos_;
     pos_ += n;
     return p;
@@ -104,11 +105,14 @@ class ByteReader {
 
 uint32_t readU32At(std::string_view bytes, size_t offset) {
   uint32_t v = 0;
-  for (int b = 0; b < 4; ++b) v |= uint32_t(static_cast<unsigned char>(bytes[offset + size_t(b)])) << (8 * b);
+  for (int b = 0; b < 4; ++b)
+    v |= uint32_t(static_cast<unsigned char>(bytes[offset + size_t(b)])) << (8 * b);
   return v;
 }
 
-bool finite(const glm::vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+bool finite(const glm::vec3& v) {
+  return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
+}
 
 std::string hex32(uint32_t v) {
   char text[11];
@@ -121,7 +125,9 @@ std::string hex32(uint32_t v) {
 struct Counts {
   uint32_t grid_n, texture_size, cells, layers, black, extra;
   uint64_t texels() const { return uint64_t(layers) * texture_size * texture_size; }
-  uint64_t storedTexels() const { return uint64_t(layers + uint64_t(extra)) * texture_size * texture_size; }
+  uint64_t storedTexels() const {
+    return uint64_t(layers + uint64_t(extra)) * texture_size * texture_size;
+  }
   uint64_t payloadBytes() const {
     return uint64_t(cells) * kCcrCellRecordBytes + uint64_t(black) * kCcrBlackCellBytes +
            uint64_t(layers) * kCcrFaceLayersBytes + storedTexels() * kCcrCrossingTexelBytes +
@@ -139,7 +145,8 @@ struct Counts {
 // such and never becomes an allocation.
 std::string implausibleCount(const Counts& c) {
   if (c.grid_n == 0 || c.grid_n > uint32_t(kMaxGridSize))
-    return "grid size N = " + std::to_string(c.grid_n) + " (valid: 1.." + std::to_string(kMaxGridSize) + ")";
+    return "grid size N = " + std::to_string(c.grid_n) + " (valid: 1.." +
+           std::to_string(kMaxGridSize) + ")";
   if (c.texture_size == 0 || c.texture_size > kCcrMaxTextureSize)
     return "texture size T = " + std::to_string(c.texture_size) + " (valid: 1.." +
            std::to_string(kCcrMaxTextureSize) + ")";
@@ -151,7 +158,8 @@ std::string implausibleCount(const Counts& c) {
            " G cells in a grid of N^3 = " + std::to_string(n * n * n);
   // Every G cell has at most six domain faces, one layer each (representation.h).
   if (uint64_t(c.layers) > uint64_t(c.cells) * 6)
-    return std::to_string(c.layers) + " layers for " + std::to_string(c.cells) + " G cells (at most 6 each)";
+    return std::to_string(c.layers) + " layers for " + std::to_string(c.cells) +
+           " G cells (at most 6 each)";
   if (uint64_t(c.extra) > uint64_t(c.layers) * (kMaxCrossingLayers - 1))
     return std::to_string(c.extra) + " extra crossing layers for " + std::to_string(c.layers) +
            " faces (at most " + std::to_string(kMaxCrossingLayers - 1) + " each)";
@@ -222,7 +230,8 @@ std::string errorProblem(const MeasuredError& e) {
            std::to_string(e.reference_only) + " disagreeing)";
   for (float v : {e.p50, e.p90, e.p99, e.max})
     if (!std::isfinite(v) || v < 0.0f) return "an error percentile is negative or not finite";
-  if (!(e.p50 <= e.p90 && e.p90 <= e.p99 && e.p99 <= e.max)) return "error percentiles out of order";
+  if (!(e.p50 <= e.p90 && e.p90 <= e.p99 && e.p99 <= e.max))
+    return "error percentiles out of order";
   return "";
 }
 
@@ -230,17 +239,20 @@ std::string errorProblem(const MeasuredError& e) {
 
 std::string findRepresentationProblem(const Representation& rep) {
   if (rep.grid_n < 1 || rep.grid_n > kMaxGridSize)
-    return "grid size N = " + std::to_string(rep.grid_n) + " outside 1.." + std::to_string(kMaxGridSize);
+    return "grid size N = " + std::to_string(rep.grid_n) + " outside 1.." +
+           std::to_string(kMaxGridSize);
   if (rep.texture_size < 1 || uint32_t(rep.texture_size) > kCcrMaxTextureSize)
     return "texture size T = " + std::to_string(rep.texture_size) + " outside 1.." +
            std::to_string(kCcrMaxTextureSize);
   if (!finite(rep.grid_lo) || !std::isfinite(rep.cell_size) || !(rep.cell_size > 0.0f))
     return "grid corner or cell size is not finite and positive";
   if (rep.surface != SurfaceRule::Solid && rep.surface != SurfaceRule::TwoSided)
-    return "surface rule " + std::to_string(int(rep.surface)) + " is neither solid (1) nor two-sided (2)";
+    return "surface rule " + std::to_string(int(rep.surface)) +
+           " is neither solid (1) nor two-sided (2)";
   if (rep.source_name.size() > kCcrMaxStringBytes || rep.options.cop.size() > kCcrMaxStringBytes ||
       rep.grid_reason.size() > kCcrMaxStringBytes || rep.surface_reason.size() > kCcrMaxStringBytes)
-    return "source name, cop option or a reason longer than " + std::to_string(kCcrMaxStringBytes) + " bytes";
+    return "source name, cop option or a reason longer than " + std::to_string(kCcrMaxStringBytes) +
+           " bytes";
   if (!rep.source_bounds.empty() &&
       (!finite(rep.source_bounds.lo) || !finite(rep.source_bounds.hi) ||
        glm::any(glm::greaterThan(rep.source_bounds.lo, rep.source_bounds.hi))))
@@ -251,9 +263,11 @@ std::string findRepresentationProblem(const Representation& rep) {
   for (size_t i = 0; i < rep.grid_trials.size(); ++i) {
     const GridTrialRecord& t = rep.grid_trials[i];
     const std::string at = "grid trial #" + std::to_string(i) + ": ";
-    if (t.n < 1 || t.n > kMaxGridSize) return at + "grid size " + std::to_string(t.n) + " out of range";
+    if (t.n < 1 || t.n > kMaxGridSize)
+      return at + "grid size " + std::to_string(t.n) + " out of range";
     if (t.surface != SurfaceRule::Solid && t.surface != SurfaceRule::TwoSided)
-      return at + "surface rule " + std::to_string(int(t.surface)) + " is neither solid nor two-sided";
+      return at + "surface rule " + std::to_string(int(t.surface)) +
+             " is neither solid nor two-sided";
     if (t.rules_tried < 1 || t.rules_tried > 2 || t.has_other_rule != (t.rules_tried == 2))
       return at + std::to_string(t.rules_tried) + " rules tried, " +
              (t.has_other_rule ? "with" : "without") + " the other rule's error";
@@ -266,9 +280,10 @@ std::string findRepresentationProblem(const Representation& rep) {
   const uint64_t texels = uint64_t(rep.layer_count) * rep.texelsPerLayer();
   const uint64_t stored = uint64_t(rep.distanceLayerCount()) * rep.texelsPerLayer();
   if (rep.distance.size() != stored || rep.normal.size() != stored || rep.color.size() != texels)
-    return "map sizes (" + std::to_string(rep.distance.size()) + ", " + std::to_string(rep.normal.size()) +
-           ", " + std::to_string(rep.color.size()) + ") differ from (layer_count + extra_layers) * T^2 = " +
-           std::to_string(stored) + " and layer_count * T^2 = " + std::to_string(texels);
+    return "map sizes (" + std::to_string(rep.distance.size()) + ", " +
+           std::to_string(rep.normal.size()) + ", " + std::to_string(rep.color.size()) +
+           ") differ from (layer_count + extra_layers) * T^2 = " + std::to_string(stored) +
+           " and layer_count * T^2 = " + std::to_string(texels);
   // Each face's crossing layers: 1..kMaxCrossingLayers, its extra ones packed in face order.
   if (rep.face_layers.size() != rep.layer_count)
     return std::to_string(rep.face_layers.size()) + " face layer words for " +
@@ -277,8 +292,8 @@ std::string findRepresentationProblem(const Representation& rep) {
   for (uint32_t l = 0; l < rep.layer_count; ++l) {
     const uint32_t k = rep.crossingLayers(l);
     if (k < 1 || k > uint32_t(kMaxCrossingLayers))
-      return "layer " + std::to_string(l) + ": " + std::to_string(k) + " crossing layers (valid: 1.." +
-             std::to_string(kMaxCrossingLayers) + ")";
+      return "layer " + std::to_string(l) + ": " + std::to_string(k) +
+             " crossing layers (valid: 1.." + std::to_string(kMaxCrossingLayers) + ")";
     if (rep.extraFirst(l) != extra)
       return "layer " + std::to_string(l) + ": extra layers start at " +
              std::to_string(rep.extraFirst(l)) + ", not " + std::to_string(extra);
@@ -289,10 +304,11 @@ std::string findRepresentationProblem(const Representation& rep) {
            std::to_string(rep.extra_layers);
   const uint64_t n = uint64_t(rep.grid_n);
   if (rep.cells.size() > n * n * n) return "more G cells than grid cells";
-  if (rep.black_cells.size() > n * n * n - rep.cells.size()) return "more G and B cells than grid cells";
+  if (rep.black_cells.size() > n * n * n - rep.cells.size())
+    return "more G and B cells than grid cells";
   if (rep.stats.hidden_crossings > rep.stats.crossings)
-    return "more hidden crossings (" + std::to_string(rep.stats.hidden_crossings) + ") than crossings (" +
-           std::to_string(rep.stats.crossings) + ")";
+    return "more hidden crossings (" + std::to_string(rep.stats.hidden_crossings) +
+           ") than crossings (" + std::to_string(rep.stats.crossings) + ")";
   // Layers are a partition: each belongs to exactly one cell's domain face, so a tile of the maps
   // always knows its cell and projection.
   std::vector<bool> layer_used(rep.layer_count, false);
@@ -306,7 +322,8 @@ std::string findRepresentationProblem(const Representation& rep) {
       return at + "cell indices not increasing (" + std::to_string(c.cell) + " after " +
              std::to_string(rep.cells[g - 1].cell) + ")";
     if (c.external_faces > kAllFaces)
-      return at + "external face mask " + std::to_string(c.external_faces) + " has bits beyond the 6 faces";
+      return at + "external face mask " + std::to_string(c.external_faces) +
+             " has bits beyond the 6 faces";
     if (c.base_case >= kBaseCaseCount)
       return at + "base case " + std::to_string(c.base_case) + " out of range (0.." +
              std::to_string(kBaseCaseCount - 1) + ")";
@@ -329,17 +346,18 @@ std::string findRepresentationProblem(const Representation& rep) {
     const uint64_t faces = uint64_t(std::popcount(c.projection.domainMask));
     if (uint64_t(c.first_layer) + faces > rep.layer_count)
       return at + "layers " + std::to_string(c.first_layer) + ".." +
-             std::to_string(c.first_layer + faces - 1) + " beyond the " + std::to_string(rep.layer_count) +
-             " map layers";
+             std::to_string(c.first_layer + faces - 1) + " beyond the " +
+             std::to_string(rep.layer_count) + " map layers";
     for (uint32_t l = c.first_layer; l < c.first_layer + faces; ++l) {
-      if (layer_used[l]) return at + "layer " + std::to_string(l) + " already belongs to another G cell";
+      if (layer_used[l])
+        return at + "layer " + std::to_string(l) + " already belongs to another G cell";
       layer_used[l] = true;
     }
     used += faces;
     // Hidden crossings are the ones behind each line's first: a subset of the crossings.
     if (c.hidden_crossings > c.crossings)
-      return at + "more hidden crossings (" + std::to_string(c.hidden_crossings) + ") than crossings (" +
-             std::to_string(c.crossings) + ")";
+      return at + "more hidden crossings (" + std::to_string(c.hidden_crossings) +
+             ") than crossings (" + std::to_string(c.crossings) + ")";
   }
   if (used != rep.layer_count)
     return std::to_string(rep.layer_count - used) + " of the " + std::to_string(rep.layer_count) +
@@ -367,12 +385,15 @@ std::string encodeRepresentation(const Representation& rep) {
     throw std::invalid_argument("encodeRepresentation: inconsistent representation: " + problem);
 
   std::string out;
-  const size_t header_body = kCcrHeaderFixedBytes + rep.options.cop.size() + rep.source_name.size() +
-                             rep.grid_reason.size() + rep.surface_reason.size() +
+  const size_t header_body = kCcrHeaderFixedBytes + rep.options.cop.size() +
+                             rep.source_name.size() + rep.grid_reason.size() +
+                             rep.surface_reason.size() +
                              rep.grid_trials.size() * kCcrTrialRecordBytes;
-  out.reserve(kCcrPrefixBytes + header_body + 2 * kCcrChecksumBytes + rep.cells.size() * kCcrCellRecordBytes +
-              rep.black_cells.size() * kCcrBlackCellBytes + rep.face_layers.size() * kCcrFaceLayersBytes +
-              rep.distance.size() * kCcrCrossingTexelBytes + rep.color.size() * kCcrColorTexelBytes);
+  out.reserve(kCcrPrefixBytes + header_body + 2 * kCcrChecksumBytes +
+              rep.cells.size() * kCcrCellRecordBytes + rep.black_cells.size() * kCcrBlackCellBytes +
+              rep.face_layers.size() * kCcrFaceLayersBytes +
+              rep.distance.size() * kCcrCrossingTexelBytes +
+              rep.color.size() * kCcrColorTexelBytes);
   ByteWriter w(out);
   for (unsigned char b : kCcrMagic) w.u8(b);
   w.u32(kCcrVersion);
@@ -432,7 +453,9 @@ std::string encodeRepresentation(const Representation& rep) {
 }
 
 Representation decodeRepresentation(std::string_view bytes, const std::string& name) {
-  auto fail = [&](const std::string& cause) { return Error(ExitCode::BadInput, name + ": " + cause); };
+  auto fail = [&](const std::string& cause) {
+    return Error(ExitCode::BadInput, name + ": " + cause);
+  };
   const size_t size = bytes.size();
 
   // Magic first, over as much of it as there is, so a short file of another kind is named as such.
@@ -444,15 +467,19 @@ Representation decodeRepresentation(std::string_view bytes, const std::string& n
                std::to_string(kCcrPrefixBytes) + "-byte file prefix");
   const uint32_t version = readU32At(bytes, kCcrOffsetVersion);
   if (version > kCcrVersion)
-    throw fail("format version " + std::to_string(version) + " is newer than this cuberelief reads (" +
-               std::to_string(kCcrVersion) + "); use a newer cuberelief");
+    throw fail("format version " + std::to_string(version) +
+               " is newer than this cuberelief reads (" + std::to_string(kCcrVersion) +
+               "); use a newer cuberelief");
   if (version < kCcrVersion) {
-    const char* lacks = version == 1   ? ": version 1 has one crossing per texel and no face point status"
-                        : version == 2 ? ": version 2 does not record the surface rule (solid or two-sided)"
-                        : version == 3 ? ": version 3 does not record the source mesh's bounds or the error each grid size measured"
-                                       : "";
-    throw fail("format version " + std::to_string(version) + " is older than this cuberelief reads (" +
-               std::to_string(kCcrVersion) + lacks + "); rebuild the representation with `cuberelief build`");
+    const char* lacks =
+        version == 1   ? ": version 1 has one crossing per texel and no face point status"
+        : version == 2 ? ": version 2 does not record the surface rule (solid or two-sided)"
+        : version == 3 ? ": version 3 does not record the source mesh's bounds or the error each "
+                         "grid size measured"
+                       : "";
+    throw fail("format version " + std::to_string(version) +
+               " is older than this cuberelief reads (" + std::to_string(kCcrVersion) + lacks +
+               "); rebuild the representation with `cuberelief build`");
   }
   const uint32_t header_body = readU32At(bytes, kCcrOffsetHeaderSize);
   if (header_body < kCcrHeaderFixedBytes || header_body > kCcrMaxHeaderBytes)
@@ -512,7 +539,8 @@ Representation decodeRepresentation(std::string_view bytes, const std::string& n
                " bytes after its last field: the file is corrupt");
 
   const std::string implausible = implausibleCount(counts);
-  if (!implausible.empty()) throw fail("implausible header: " + implausible + ": the file is corrupt");
+  if (!implausible.empty())
+    throw fail("implausible header: " + implausible + ": the file is corrupt");
   const uint64_t expected = uint64_t(payload_begin) + counts.payloadBytes() + kCcrChecksumBytes;
   if (size < expected)
     throw fail("truncated: " + std::to_string(size) + " bytes, but its header's counts (" +

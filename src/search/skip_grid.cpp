@@ -11,9 +11,9 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
-#include <cuberelief/util/error.h>
 #include <cuberelief/search/relief_cpu.h>
 #include <cuberelief/search/relief_cpu_env.h>
+#include <cuberelief/util/error.h>
 #include <cuberelief/util/stopwatch.h>
 
 namespace cr {
@@ -154,7 +154,9 @@ class CellBuilder {
   }
 
  private:
-  size_t index(int x, int y, int z) const { return size_t(x) + size_t(b_) * (size_t(y) + size_t(b_) * size_t(z)); }
+  size_t index(int x, int y, int z) const {
+    return size_t(x) + size_t(b_) * (size_t(y) + size_t(b_) * size_t(z));
+  }
 
   uint16_t code(uint32_t layer, int i, int j) const {
     return rep_.distance[(size_t(layer) * size_t(t_) + size_t(j)) * size_t(t_) + size_t(i)];
@@ -199,7 +201,7 @@ class CellBuilder {
         s.hi = *std::max_element(v.begin(), v.end());
         if (s.hi < 0.0f) break;  // extrapolated below 0 everywhere: read as no crossing
         s.present = true;
-        if (s.lo < 0.0f) {       // below 0 on part of the quad: no crossing there
+        if (s.lo < 0.0f) {  // below 0 on part of the quad: no crossing there
           s.partial = true;
           s.lo = 0.0f;
         }
@@ -275,10 +277,10 @@ class CellBuilder {
           hi = glm::max(hi, p);
         }
       }
-    const glm::ivec3 a =
-        glm::clamp(glm::ivec3(glm::floor((lo - kSkipDilation) * float(b_))), glm::ivec3(0), glm::ivec3(b_ - 1));
-    const glm::ivec3 c =
-        glm::clamp(glm::ivec3(glm::floor((hi + kSkipDilation) * float(b_))), glm::ivec3(0), glm::ivec3(b_ - 1));
+    const glm::ivec3 a = glm::clamp(glm::ivec3(glm::floor((lo - kSkipDilation) * float(b_))),
+                                    glm::ivec3(0), glm::ivec3(b_ - 1));
+    const glm::ivec3 c = glm::clamp(glm::ivec3(glm::floor((hi + kSkipDilation) * float(b_))),
+                                    glm::ivec3(0), glm::ivec3(b_ - 1));
     for (int z = a.z; z <= c.z; ++z)
       for (int y = a.y; y <= c.y; ++y)
         for (int x = a.x; x <= c.x; ++x) occupied_[index(x, y, z)] = 1;
@@ -407,7 +409,8 @@ SkipGrid buildSkipGrid(const Representation& rep, int subcells) {
   grid.codes.resize(rep.cells.size() * perCell);
 
   glsl::ReliefCpuEnv env = reliefCpuEnv(rep, nullptr, nullptr);
-  const glsl::ReliefCpuEnv::ReliefParams params = reliefParams(rep, ReliefSearchOptions{}, subcells);
+  const glsl::ReliefCpuEnv::ReliefParams params =
+      reliefParams(rep, ReliefSearchOptions{}, subcells);
   std::vector<size_t> occupied(rep.cells.size());
   tbb::parallel_for(tbb::blocked_range<uint32_t>(0, uint32_t(rep.cells.size()), 4),
                     [&](const tbb::blocked_range<uint32_t>& range) {

@@ -45,10 +45,13 @@ uint32_t crc32(const void* data, size_t size, uint32_t crc) {
   uint32_t r = ~crc;
   for (; size >= 8; size -= 8, p += 8) {
     // Little-endian order of the bytes, as the register consumes them (LSB first).
-    const uint32_t lo = r ^ (uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16 | uint32_t(p[3]) << 24);
-    const uint32_t hi = uint32_t(p[4]) | uint32_t(p[5]) << 8 | uint32_t(p[6]) << 16 | uint32_t(p[7]) << 24;
-    r = kCrc[7][lo & 0xffu] ^ kCrc[6][(lo >> 8) & 0xffu] ^ kCrc[5][(lo >> 16) & 0xffu] ^ kCrc[4][lo >> 24] ^
-        kCrc[3][hi & 0xffu] ^ kCrc[2][(hi >> 8) & 0xffu] ^ kCrc[1][(hi >> 16) & 0xffu] ^ kCrc[0][hi >> 24];
+    const uint32_t lo =
+        r ^ (uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16 | uint32_t(p[3]) << 24);
+    const uint32_t hi =
+        uint32_t(p[4]) | uint32_t(p[5]) << 8 | uint32_t(p[6]) << 16 | uint32_t(p[7]) << 24;
+    r = kCrc[7][lo & 0xffu] ^ kCrc[6][(lo >> 8) & 0xffu] ^ kCrc[5][(lo >> 16) & 0xffu] ^
+        kCrc[4][lo >> 24] ^ kCrc[3][hi & 0xffu] ^ kCrc[2][(hi >> 8) & 0xffu] ^
+        kCrc[1][(hi >> 16) & 0xffu] ^ kCrc[0][hi >> 24];
   }
   for (; size > 0; --size, ++p) r = kCrc[0][(r ^ *p) & 0xffu] ^ (r >> 8);
   return ~r;

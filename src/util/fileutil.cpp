@@ -50,7 +50,8 @@ void renameInto(const std::string& tmp, const std::string& path) {
 void writeFileAtomic(const std::string& path, const std::string& bytes) {
   writeFileAtomicWith(path, [&](const std::string& tmp) {
     std::FILE* f = std::fopen(tmp.c_str(), "wb");
-    if (!f) throw Error(ExitCode::OutputError, path + ": cannot write (" + std::strerror(errno) + ")");
+    if (!f)
+      throw Error(ExitCode::OutputError, path + ": cannot write (" + std::strerror(errno) + ")");
     const bool ok = std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size();
     const int err = errno;
     if (std::fclose(f) != 0 || !ok)
@@ -58,7 +59,8 @@ void writeFileAtomic(const std::string& path, const std::string& bytes) {
   });
 }
 
-void writeFileAtomicWith(const std::string& path, const std::function<void(const std::string&)>& write) {
+void writeFileAtomicWith(const std::string& path,
+                         const std::function<void(const std::string&)>& write) {
   const std::string tmp = temporaryNameFor(path);
   try {
     write(tmp);
@@ -94,14 +96,15 @@ void ensureDirectory(const std::string& path) {
   std::error_code ec;
   fs::create_directories(path, ec);
   if (ec || !fs::is_directory(path))
-    throw Error(ExitCode::OutputError,
-                path + ": cannot create output folder (" + (ec ? ec.message() : "not a folder") + ")");
+    throw Error(ExitCode::OutputError, path + ": cannot create output folder (" +
+                                           (ec ? ec.message() : "not a folder") + ")");
 }
 
 std::string lowerExtension(const std::string& path) {
   std::string e = fs::path(path).extension().string();
   if (!e.empty() && e[0] == '.') e.erase(0, 1);
-  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  std::transform(e.begin(), e.end(), e.begin(),
+                 [](unsigned char c) { return char(std::tolower(c)); });
   return e;
 }
 

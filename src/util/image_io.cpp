@@ -35,7 +35,10 @@ std::vector<std::string> candidates() {
   if (const char* env = std::getenv("CUBERELIEF_OIIO_MODULE"); env && *env) return {env};
   std::error_code ec;
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec) c.push_back((exe.parent_path() / ".." / CUBERELIEF_INSTALL_LIBDIR / "cuberelief" / kModuleName).lexically_normal().string());
+  if (!ec)
+    c.push_back((exe.parent_path() / ".." / CUBERELIEF_INSTALL_LIBDIR / "cuberelief" / kModuleName)
+                    .lexically_normal()
+                    .string());
   c.emplace_back(CUBERELIEF_OIIO_MODULE_BUILD_PATH);
   c.emplace_back(CUBERELIEF_OIIO_MODULE_INSTALL_PATH);
   return c;
@@ -116,7 +119,8 @@ void writeImage(const std::string& path, const ImageDesc& desc, const void* pixe
 FloatImage readImage(const std::string& path) {
   const Module& m = module();
   FloatImage image;
-  auto buffer = [](void* context, int width, int height, int channels, const char* const* names) -> float* {
+  auto buffer = [](void* context, int width, int height, int channels,
+                   const char* const* names) -> float* {
     auto* im = static_cast<FloatImage*>(context);
     if (width <= 0 || height <= 0 || channels <= 0) return nullptr;
     im->width = width;

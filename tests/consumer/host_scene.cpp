@@ -21,13 +21,13 @@
 #include <embree3/rtcore.h>
 #include <glm/gtc/matrix_transform.hpp>
 
+#include <cuberelief/construction/embree_scene.h>
+#include <cuberelief/reference/relief_geometry.h>
 #include <cuberelief/render/aov.h>
 #include <cuberelief/render/camera.h>
-#include <cuberelief/construction/embree_scene.h>
+#include <cuberelief/render/integrator.h>
 #include <cuberelief/util/error.h>
 #include <cuberelief/util/image_io.h>
-#include <cuberelief/render/integrator.h>
-#include <cuberelief/reference/relief_geometry.h>
 
 namespace {
 
@@ -51,11 +51,11 @@ constexpr double kMinShadowShare = 0.02;
 // terminator or a shadow's edge. Measured (192 x 128, llvmpipe machine's CPU, 2026-12-18): 100%
 // same object; largest point difference 0.00075 world units (0.0015 cells: 0.0008 cells of the
 // object stretched 1.3 times by the second instance, and the offset of the viewing ray's t);
-// 99.95% same shadow (about 7 of 13,400 pixels, near the terminator, where the relief surface is lit on one side
-// of it and the triangles on the other). Points as main.cpp bounds them (kPositionTolCells there:
-// 2.5x its measured difference), scaled by the largest stretch of the instances' transforms, here
-// 1.7x the measured largest; the shares leave room for ten times as many silhouette and
-// terminator pixels as measured.
+// 99.95% same shadow (about 7 of 13,400 pixels, near the terminator, where the relief surface is
+// lit on one side of it and the triangles on the other). Points as main.cpp bounds them
+// (kPositionTolCells there: 2.5x its measured difference), scaled by the largest stretch of the
+// instances' transforms, here 1.7x the measured largest; the shares leave room for ten times as
+// many silhouette and terminator pixels as measured.
 constexpr double kMinSameObject = 0.995;
 constexpr float kPositionTolCells = 0.002f;
 constexpr double kMinSamePosition = 0.995;
@@ -76,7 +76,8 @@ unsigned attachPlane(RTCDevice device, RTCScene scene, float half) {
                                                         RTC_FORMAT_FLOAT3, 3 * sizeof(float), 4));
   auto* idx = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
       g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), 2));
-  const float corners[4][3] = {{-half, 0, -half}, {half, 0, -half}, {half, 0, half}, {-half, 0, half}};
+  const float corners[4][3] = {
+      {-half, 0, -half}, {half, 0, -half}, {half, 0, half}, {-half, 0, half}};
   for (int i = 0; i < 4; ++i)
     for (int k = 0; k < 3; ++k) v[3 * i + k] = corners[i][k];
   const unsigned tris[6] = {0, 2, 1, 0, 3, 2};
@@ -288,10 +289,11 @@ bool renderHostScene(const Mesh& mesh, const Representation& rep, const std::str
       count[int(Object::Plane)] ? double(plane_shadowed) / double(count[int(Object::Plane)]) : 0.0;
   const bool coverage_ok = plane_share >= kMinPlaneShare && first_share >= kMinInstanceShare &&
                            second_share >= kMinInstanceShare && shadow_share >= kMinShadowShare;
-  std::printf("host scene: pixels on the plane %.3f (need %.2f), first instance %.3f, second %.3f"
-              " (need %.2f each), shadowed plane pixels %.3f (need %.2f): %s\n",
-              plane_share, kMinPlaneShare, first_share, second_share, kMinInstanceShare,
-              shadow_share, kMinShadowShare, coverage_ok ? "ok" : "FAILED");
+  std::printf(
+      "host scene: pixels on the plane %.3f (need %.2f), first instance %.3f, second %.3f"
+      " (need %.2f each), shadowed plane pixels %.3f (need %.2f): %s\n",
+      plane_share, kMinPlaneShare, first_share, second_share, kMinInstanceShare, shadow_share,
+      kMinShadowShare, coverage_ok ? "ok" : "FAILED");
 
   const double object_agreement = double(same_object) / pixels;
   const double position_agreement =
@@ -300,12 +302,13 @@ bool renderHostScene(const Mesh& mesh, const Representation& rep, const std::str
   const bool agree_ok = object_agreement >= kMinSameObject &&
                         position_agreement >= kMinSamePosition &&
                         shadow_agreement >= kMinSameShadow;
-  std::printf("host scene, relief vs triangles: same object %.4f (need %.3f), instance points within"
-              " %g of each other %.4f (need %.3f), largest difference %g (%.5f cells), same shadow"
-              " %.4f (need %.2f): %s\n",
-              object_agreement, kMinSameObject, double(tol), position_agreement, kMinSamePosition,
-              double(worst), double(worst / rep.cell_size), shadow_agreement, kMinSameShadow,
-              agree_ok ? "ok" : "FAILED");
+  std::printf(
+      "host scene, relief vs triangles: same object %.4f (need %.3f), instance points within"
+      " %g of each other %.4f (need %.3f), largest difference %g (%.5f cells), same shadow"
+      " %.4f (need %.2f): %s\n",
+      object_agreement, kMinSameObject, double(tol), position_agreement, kMinSamePosition,
+      double(worst), double(worst / rep.cell_size), shadow_agreement, kMinSameShadow,
+      agree_ok ? "ok" : "FAILED");
 
   for (const HostScene* s : {&relief_scene, &triangle_scene}) rtcReleaseScene(s->top);
   rtcReleaseScene(triangle_object);

@@ -15,15 +15,15 @@
 #include <string>
 #include <vector>
 
-#include <cuberelief/render/camera.h>
 #include <cuberelief/construction/construction.h>
-#include <cuberelief/reference/embree_backend.h>
-#include <cuberelief/util/error.h>
 #include <cuberelief/gl/gl_context.h>
+#include <cuberelief/gpu/relief_gpu.h>
 #include <cuberelief/mesh/procedural.h>
+#include <cuberelief/reference/embree_backend.h>
+#include <cuberelief/render/camera.h>
 #include <cuberelief/search/relief_cpu.h>
 #include <cuberelief/search/relief_cpu_env.h>
-#include <cuberelief/gpu/relief_gpu.h>
+#include <cuberelief/util/error.h>
 
 #include "host_scene.h"
 
@@ -58,7 +58,8 @@ struct Agreement {
   double min_position_agreement;
 };
 
-// Prints the comparison of two backends' hits on the same rays; true when they agree as `need` asks.
+// Prints the comparison of two backends' hits on the same rays; true when they agree as `need`
+// asks.
 bool agree(const char* what, const std::vector<Hit>& a, const std::vector<Hit>& b,
            const Agreement& need) {
   size_t same = 0, both = 0, close = 0, hits_a = 0, hits_b = 0;
@@ -79,11 +80,12 @@ bool agree(const char* what, const std::vector<Hit>& a, const std::vector<Hit>& 
   // A batch that hits nothing would agree trivially.
   const bool ok = both > a.size() / 10 && hit_agreement >= need.min_hit_agreement &&
                   position_agreement >= need.min_position_agreement;
-  std::printf("%s: %zu rays, hits %zu / %zu, same hit or miss %.4f (need %.4f), positions within "
-              "%g of each other %.4f (need %.4f), largest difference %g: %s\n",
-              what, a.size(), hits_a, hits_b, hit_agreement, need.min_hit_agreement,
-              double(need.position_tol), position_agreement, need.min_position_agreement,
-              double(worst), ok ? "ok" : "FAILED");
+  std::printf(
+      "%s: %zu rays, hits %zu / %zu, same hit or miss %.4f (need %.4f), positions within "
+      "%g of each other %.4f (need %.4f), largest difference %g: %s\n",
+      what, a.size(), hits_a, hits_b, hit_agreement, need.min_hit_agreement,
+      double(need.position_tol), position_agreement, need.min_position_agreement, double(worst),
+      ok ? "ok" : "FAILED");
   return ok;
 }
 

@@ -10,13 +10,13 @@
 
 #include <unistd.h>
 
+#include <cuberelief/eval/gate.h>
+#include <cuberelief/mesh/mesh.h>
+#include <cuberelief/reference/scene.h>
 #include <cuberelief/render/camera.h>
 #include <cuberelief/representation/ccr_format.h>
 #include <cuberelief/util/checksum.h>
 #include <cuberelief/util/error.h>
-#include <cuberelief/eval/gate.h>
-#include <cuberelief/mesh/mesh.h>
-#include <cuberelief/reference/scene.h>
 
 namespace cr::fuzz {
 
@@ -52,9 +52,14 @@ void loadGateFile(const std::string& path) { (void)readGateFile(path); }
 void loadScene(const std::string& path) { (void)loadSceneFile(path); }
 
 constexpr FuzzTarget kTargets[] = {
-    {"off", "off", loadMeshFile},   {"ply", "ply", loadMeshFile},       {"obj", "obj", loadMeshFile},
-    {"stl", "stl", loadMeshFile},   {"ccr", "ccr", loadModelFile, fixModelChecksums},      {"camera", "json", loadCameraFile},
-    {"gate", "json", loadGateFile}, {"scene", "json", loadScene},
+    {"off", "off", loadMeshFile},
+    {"ply", "ply", loadMeshFile},
+    {"obj", "obj", loadMeshFile},
+    {"stl", "stl", loadMeshFile},
+    {"ccr", "ccr", loadModelFile, fixModelChecksums},
+    {"camera", "json", loadCameraFile},
+    {"gate", "json", loadGateFile},
+    {"scene", "json", loadScene},
 };
 
 // One input file per process and extension, in TMPDIR (or /tmp), removed at exit.
@@ -106,7 +111,8 @@ bool runFuzzInput(const FuzzTarget& target, const uint8_t* data, size_t size) {
     return true;
   } catch (const Error& e) {
     if (e.code() != ExitCode::BadInput)
-      finding(target, "exit code " + std::to_string(int(e.code())) + " where bad input (3) was due: " + e.what());
+      finding(target, "exit code " + std::to_string(int(e.code())) +
+                          " where bad input (3) was due: " + e.what());
   } catch (const std::exception& e) {
     finding(target, std::string("an exception that is not cr::Error escaped: ") + e.what());
   }

@@ -46,9 +46,11 @@ int main(int argc, char** argv) {
     std::ifstream in(file, std::ios::binary);
     const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     std::fprintf(stderr, "%s\n", file.string().c_str());
-    if (cr::fuzz::runFuzzInput(*target, reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size())) ++loaded;
+    if (cr::fuzz::runFuzzInput(*target, reinterpret_cast<const uint8_t*>(bytes.data()),
+                               bytes.size()))
+      ++loaded;
   }
-  std::printf("%s: %zu inputs replayed, none crashed: %zu loaded, %zu refused as bad input\n", target->name,
-              files.size(), loaded, files.size() - loaded);
+  std::printf("%s: %zu inputs replayed, none crashed: %zu loaded, %zu refused as bad input\n",
+              target->name, files.size(), loaded, files.size() - loaded);
   return files.empty() ? 1 : 0;
 }

@@ -11,9 +11,9 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include <cuberelief/util/error.h>
 #include <cuberelief/mesh/mesh.h>
 #include <cuberelief/mesh/procedural.h>
+#include <cuberelief/util/error.h>
 #include "test_util.h"
 
 namespace cr {
@@ -47,10 +47,10 @@ constexpr const char* kSmall = " --views 0,6 --size 32x32 --grid 2 --tex 16 --no
 TEST(CompareCliGLTest, WritesTheDocumentedReportAndLayout) {
   TempDir dir;
   const std::string out = dir.file("cmp");
-  const test::CommandResult r = runCommand(
-      cli() + " compare " + shellQuote(meshes().file("sphere.off")) + " -o " + shellQuote(out) +
-          kSmall,
-      dir);
+  const test::CommandResult r =
+      runCommand(cli() + " compare " + shellQuote(meshes().file("sphere.off")) + " -o " +
+                     shellQuote(out) + kSmall,
+                 dir);
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
   const nlohmann::json j =
       nlohmann::json::parse(test::readFile((fs::path(out) / "report.json").string()));
@@ -65,8 +65,8 @@ TEST(CompareCliGLTest, WritesTheDocumentedReportAndLayout) {
   EXPECT_EQ(j["model"]["grid_n"], 2);
   EXPECT_FALSE(j["gl_renderer"].get<std::string>().empty());
   ASSERT_EQ(j["views"].size(), 2u);
-  for (const char* kind : {"primary", "reflected", "refracted", "reflected_same_rays",
-                           "refracted_same_rays"}) {
+  for (const char* kind :
+       {"primary", "reflected", "refracted", "reflected_same_rays", "refracted_same_rays"}) {
     const nlohmann::json& b = j["summary"][kind];
     for (const char* key : {"rays", "hit_agreement", "relief_only", "reference_only",
                             "position_error", "normal_error_deg", "relief_rays_per_second",
@@ -134,8 +134,8 @@ TEST(CompareCliGLTest, AnOpenMeshIsComparedWithAWarningAndItsBoundaryEdgesInTheR
                      shellQuote(dir.file("cmp_solid")) + " --surface solid" + kSmall,
                  dir);
   ASSERT_EQ(solid.exit_code, 0) << solid.out << solid.err;
-  const nlohmann::json js =
-      nlohmann::json::parse(test::readFile((fs::path(dir.file("cmp_solid")) / "report.json").string()));
+  const nlohmann::json js = nlohmann::json::parse(
+      test::readFile((fs::path(dir.file("cmp_solid")) / "report.json").string()));
   EXPECT_EQ(js["model"]["surface"], "solid");
   const test::CommandResult gpu =
       runCommand(cli() + " build " + shellQuote(dir.file("open.off")) + " -o " +
@@ -147,12 +147,14 @@ TEST(CompareCliGLTest, AnOpenMeshIsComparedWithAWarningAndItsBoundaryEdgesInTheR
 }
 
 std::string writeGate(const TempDir& dir, const std::string& name, const nlohmann::json& t) {
-  const nlohmann::json gate = {
-      {"views", "0,6"},
-      {"size", "32x32"},
-      {"models",
-       {{{"name", "sphere"}, {"mesh", meshes().file("sphere.off")}, {"grid", "2"}, {"tex", 16},
-         {"thresholds", t}}}}};
+  const nlohmann::json gate = {{"views", "0,6"},
+                               {"size", "32x32"},
+                               {"models",
+                                {{{"name", "sphere"},
+                                  {"mesh", meshes().file("sphere.off")},
+                                  {"grid", "2"},
+                                  {"tex", 16},
+                                  {"thresholds", t}}}}};
   std::ofstream(dir.file(name)) << gate.dump(2);
   return dir.file(name);
 }
@@ -160,17 +162,16 @@ std::string writeGate(const TempDir& dir, const std::string& name, const nlohman
 TEST(CompareCliGLTest, GatePassesWithinItsThresholdsAndNamesEveryFailure) {
   TempDir dir;
   const std::string pass = writeGate(
-      dir, "pass.json",
-      {{"primary", {{"min_hit_agreement", 0.95}, {"max_position_p99", 0.05}}}});
+      dir, "pass.json", {{"primary", {{"min_hit_agreement", 0.95}, {"max_position_p99", 0.05}}}});
   test::CommandResult r = runCommand(cli() + " gate " + shellQuote(pass), dir);
   EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
   EXPECT_TRUE(contains(r.out, "gate passed")) << r.out;
 
   // Impossible thresholds: every one of them must be named with its value.
-  const std::string fail = writeGate(
-      dir, "fail.json",
-      {{"primary", {{"min_hit_agreement", 1.5}, {"max_samples_per_ray", 0.5}}},
-       {"reflected_same_rays", {{"max_normal_p90_deg", -1.0}}}});
+  const std::string fail =
+      writeGate(dir, "fail.json",
+                {{"primary", {{"min_hit_agreement", 1.5}, {"max_samples_per_ray", 0.5}}},
+                 {"reflected_same_rays", {{"max_normal_p90_deg", -1.0}}}});
   r = runCommand(cli() + " gate " + shellQuote(fail), dir);
   EXPECT_EQ(r.exit_code, int(ExitCode::GateFailed)) << r.out << r.err;
   EXPECT_TRUE(contains(r.err, "3 of 3 gate checks failed")) << r.err;
@@ -226,7 +227,8 @@ TEST(CompareCliGLTest, TheProjectGateFailsOnTheLinearSearchsSamplesAlone) {
   for (const char* model : {"bunny00", "armadillo", "refined_elephant", "hand", "bones", "holes"})
     for (const char* kind : {"primary", "reflected_same_rays", "refracted_same_rays"})
       EXPECT_TRUE(contains(r.err, std::string(model) + " " + kind + " max_samples_per_ray"))
-          << model << " " << kind << "\n" << r.err;
+          << model << " " << kind << "\n"
+          << r.err;
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
-// The GPU sampler (gpu/cuberelief/gpu/gpu_sampler.h) against the CPU sampler (sampling.h), texel by texel on the
-// same grids: distance codes, empty texels, normals and colors; the overlap counts behind
+// The GPU sampler (gpu/cuberelief/gpu/gpu_sampler.h) against the CPU sampler (sampling.h), texel by
+// texel on the same grids: distance codes, empty texels, normals and colors; the overlap counts
+// behind
 // --grid auto; the layout shared with the shaders; and `cuberelief build --sampler gpu`.
 //
 // CUBERELIEF_SAMPLER_SURVEY=path[,path...] (relative to the source folder) also runs
@@ -18,14 +19,14 @@
 
 #include <gtest/gtest.h>
 
-#include <cuberelief/representation/ccr_format.h>
+#include <cuberelief/cells/octahedral.h>
 #include <cuberelief/construction/construction.h>
 #include <cuberelief/construction/embree_scene.h>
-#include "gl_test_support.h"
 #include <cuberelief/gpu/gpu_sampler.h>
 #include <cuberelief/gpu/gpu_sampler_layout.h>
-#include <cuberelief/cells/octahedral.h>
 #include <cuberelief/mesh/procedural.h>
+#include <cuberelief/representation/ccr_format.h>
+#include "gl_test_support.h"
 #include "test_util.h"
 
 namespace cr {
@@ -69,12 +70,12 @@ constexpr double kMaxNormalOutliers = 0.002;
 
 struct Agreement {
   size_t texels = 0;
-  size_t near_edge = 0;   // left out of the counts below
-  size_t away = 0;        // texels away from edges
-  size_t agree = 0;       // of those: both empty, or both hit within one code
+  size_t near_edge = 0;  // left out of the counts below
+  size_t away = 0;       // texels away from edges
+  size_t agree = 0;      // of those: both empty, or both hit within one code
   size_t both_empty = 0, cpu_only = 0, gpu_only = 0, both_hit = 0;
-  size_t within_code = 0;          // both hit, codes within one step
-  size_t same_code = 0;            // both hit, the same code
+  size_t within_code = 0;               // both hit, codes within one step
+  size_t same_code = 0;                 // both hit, the same code
   size_t normals = 0, normals_off = 0;  // compared where codes agree; over kMaxNormalDegrees
   double worst_normal_deg = 0.0;
   size_t colors = 0, colors_off = 0;  // RGB channels more than one code apart
@@ -85,7 +86,7 @@ struct Agreement {
   // whether the two samplers found the same triangle.
   size_t off_near = 0, off_far = 0, off_same_triangle = 0;
   double off_max_cos = 0.0;  // of those: the largest |cos| between the line and the CPU's triangle
-  size_t all_agree = 0;               // agreement over every texel, edges included
+  size_t all_agree = 0;      // agreement over every texel, edges included
   size_t kind_away[4] = {}, kind_agree[4] = {};
 
   double rate() const { return away ? double(agree) / double(away) : 1.0; }
@@ -101,8 +102,8 @@ struct Agreement {
        << " deg: " << normals_off << " of " << normals << " (worst " << worst_normal_deg
        << "); colors off: " << colors_off << " of " << colors << "; status off: " << status_off
        << " (inside " << inside << "; same status, other rule: " << rule_off
-       << "); both hit, over a code apart: " << off_near
-       << " by 2..16 codes, " << off_far << " by more (" << off_same_triangle
+       << "); both hit, over a code apart: " << off_near << " by 2..16 codes, " << off_far
+       << " by more (" << off_same_triangle
        << " on the same triangle, |cos| to its normal <= " << off_max_cos << ")";
     const char* kinds[4] = {"perspective", "axial", "planar", "parallel"};
     for (int k = 0; k < 4; ++k)
@@ -124,8 +125,8 @@ double distanceToSegment(const glm::dvec3& p, const glm::dvec3& a, const glm::dv
 double distanceToEdges(const Mesh& mesh, uint32_t prim, const glm::dvec3& p) {
   const glm::uvec3 t = mesh.triangles[prim];
   const glm::dvec3 a(mesh.positions[t.x]), b(mesh.positions[t.y]), c(mesh.positions[t.z]);
-  return std::min({distanceToSegment(p, a, b), distanceToSegment(p, b, c),
-                   distanceToSegment(p, c, a)});
+  return std::min(
+      {distanceToSegment(p, a, b), distanceToSegment(p, b, c), distanceToSegment(p, c, a)});
 }
 
 int channelDifference(uint32_t a, uint32_t b) {
@@ -147,12 +148,11 @@ Agreement compareSamplers(const Mesh& mesh, const LineTracer& tracer, const Clas
       for (int i = 0; i < T; ++i) {
         const size_t t = (size_t(f.layer) * size_t(T) + size_t(j)) * size_t(T) + size_t(i);
         ++a.texels;
-        const glsl::ProjectionLine line = glsl::projectionLine(
-            f.projection, f.face, glsl::texelCenterUV(glm::ivec2(i, j), T));
+        const glsl::ProjectionLine line =
+            glsl::projectionLine(f.projection, f.face, glsl::texelCenterUV(glm::ivec2(i, j), T));
         const uint16_t cc = cpu.distance[t], gc = gpu.distance[t];
         const bool cpuHit = cc != kDistanceEmpty, gpuHit = gc != kDistanceEmpty;
-        const bool agree =
-            cpuHit == gpuHit && (!cpuHit || std::abs(int(cc) - int(gc)) <= 1);
+        const bool agree = cpuHit == gpuHit && (!cpuHit || std::abs(int(cc) - int(gc)) <= 1);
         a.all_agree += agree ? 1 : 0;
         double edge = 1e30;
         uint32_t cpuTriangle = kNoSampledTriangle;
@@ -195,9 +195,9 @@ Agreement compareSamplers(const Mesh& mesh, const LineTracer& tracer, const Clas
           a.off_same_triangle += cpuTriangle == gpuTriangles[t] ? 1 : 0;
           if (cpuTriangle != kNoSampledTriangle) {
             const glm::uvec3 tri = mesh.triangles[cpuTriangle];
-            const glm::vec3 n = glm::normalize(
-                glm::cross(mesh.positions[tri.y] - mesh.positions[tri.x],
-                           mesh.positions[tri.z] - mesh.positions[tri.x]));
+            const glm::vec3 n =
+                glm::normalize(glm::cross(mesh.positions[tri.y] - mesh.positions[tri.x],
+                                          mesh.positions[tri.z] - mesh.positions[tri.x]));
             a.off_max_cos = std::max(a.off_max_cos, double(std::abs(glm::dot(n, line.dir))));
           }
           continue;
@@ -205,8 +205,8 @@ Agreement compareSamplers(const Mesh& mesh, const LineTracer& tracer, const Clas
         ++a.within_code;
         a.same_code += cc == gc ? 1 : 0;
         const double angle = glm::degrees(std::acos(std::clamp(
-            double(glm::dot(glsl::octUnpack(cpu.normal[t]), glsl::octUnpack(gpu.normal[t]))),
-            -1.0, 1.0)));
+            double(glm::dot(glsl::octUnpack(cpu.normal[t]), glsl::octUnpack(gpu.normal[t]))), -1.0,
+            1.0)));
         ++a.normals;
         a.worst_normal_deg = std::max(a.worst_normal_deg, angle);
         a.normals_off += angle > kMaxNormalDegrees ? 1 : 0;
@@ -308,8 +308,8 @@ TEST_F(GpuSamplerGLTest, AgreesWithTheCpuSamplerOnASphere) {
     const Comparison c = compareOnGrid(context(), mesh, n, 32);
     expectAgreement(c, "icosphere N = " + std::to_string(n));
     if (n == 4) {
-      for (int k : {glsl::kProjectionPerspective, glsl::kProjectionAxial,
-                    glsl::kProjectionParallel})
+      for (int k :
+           {glsl::kProjectionPerspective, glsl::kProjectionAxial, glsl::kProjectionParallel})
         EXPECT_GT(c.kind_faces[k], 0u) << "no faces of kind " << k;
     }
   }
@@ -374,8 +374,10 @@ TEST_F(GpuSamplerGLTest, AutoGridChoosesTheSameSize) {
     // The two samplers' maps differ on about 0.01% of the texels (results/sampler/): the p99
     // within a quarter, the disagreeing rays within a tenth of a point.
     EXPECT_NEAR(gpuReport.trials[i].error.p99, cpuReport.trials[i].error.p99,
-                0.25 * cpuReport.trials[i].error.p99) << "N = " << cpuReport.trials[i].n;
-    EXPECT_NEAR(gpuReport.trials[i].error.disagreement(), cpuReport.trials[i].error.disagreement(), 1e-3)
+                0.25 * cpuReport.trials[i].error.p99)
+        << "N = " << cpuReport.trials[i].n;
+    EXPECT_NEAR(gpuReport.trials[i].error.disagreement(), cpuReport.trials[i].error.disagreement(),
+                1e-3)
         << "N = " << cpuReport.trials[i].n;
   }
   EXPECT_EQ(gpu.layer_count, cpu.layer_count);
@@ -389,7 +391,8 @@ TEST_F(GpuSamplerGLTest, AutoGridChoosesTheSameSize) {
   open.report.boundary_edges = 4;
   const Representation autoOpen = buildRepresentation(open, o, embreeDevice(), hooks);
   EXPECT_EQ(autoOpen.surface, SurfaceRule::Solid);
-  EXPECT_NE(autoOpen.surface_reason.find("no two-sided rule"), std::string::npos) << autoOpen.surface_reason;
+  EXPECT_NE(autoOpen.surface_reason.find("no two-sided rule"), std::string::npos)
+      << autoOpen.surface_reason;
   o.surface = SurfaceRule::TwoSided;
   EXPECT_THROW(buildRepresentation(open, o, embreeDevice(), hooks), Error);
 }
@@ -420,11 +423,10 @@ std::string cli() { return test::shellQuote(CUBERELIEF_CLI); }
 TEST(GpuSamplerCliGLTest, BuildWritesALoadableModel) {
   test::TempDir dir;
   saveMesh(makeIcosphere(4, 1.0f), dir.file("sphere.off"));
-  const std::string base = cli() + " build " + test::shellQuote(dir.file("sphere.off")) +
-                           " --grid 2 --tex 16 -o ";
-  const test::CommandResult gpu =
-      test::runCommand(base + test::shellQuote(dir.file("gpu.ccr")) + " --sampler gpu --gl-debug",
-                       dir);
+  const std::string base =
+      cli() + " build " + test::shellQuote(dir.file("sphere.off")) + " --grid 2 --tex 16 -o ";
+  const test::CommandResult gpu = test::runCommand(
+      base + test::shellQuote(dir.file("gpu.ccr")) + " --sampler gpu --gl-debug", dir);
   ASSERT_EQ(gpu.exit_code, 0) << gpu.out << gpu.err;
   EXPECT_NE(gpu.out.find("GL: "), std::string::npos) << gpu.out;
   EXPECT_NE(gpu.out.find("GPU sampler"), std::string::npos) << gpu.out;
@@ -506,21 +508,20 @@ TEST_F(GpuSamplerGLTest, Survey) {
         if (sampler.lastTiming().wall_seconds < best.wall_seconds) best = sampler.lastTiming();
         bestGpu = std::min(bestGpu, sampler.lastTiming().wall_seconds);
       }
-      std::printf("  warm best of 3 at N = %d: cpu %.3f s, gpu %.3f s (prepare %.3f, draw %.3f, "
-                  "read-back %.3f, decode %.3f; %llu draws, %llu triangles)\n",
-                  cpuRep.grid_n, bestCpu, bestGpu, best.prepare_seconds, best.draw_seconds,
-                  best.read_back_seconds, best.decode_seconds,
-                  static_cast<unsigned long long>(best.draws),
-                  static_cast<unsigned long long>(best.triangles));
+      std::printf(
+          "  warm best of 3 at N = %d: cpu %.3f s, gpu %.3f s (prepare %.3f, draw %.3f, "
+          "read-back %.3f, decode %.3f; %llu draws, %llu triangles)\n",
+          cpuRep.grid_n, bestCpu, bestGpu, best.prepare_seconds, best.draw_seconds,
+          best.read_back_seconds, best.decode_seconds, static_cast<unsigned long long>(best.draws),
+          static_cast<unsigned long long>(best.triangles));
     }
     std::printf(
         "%s: %zu faces; auto N cpu %d gpu %d; overlap at N: cpu %.2f%% gpu %.2f%%; sampling at N: "
         "cpu %.3f s, gpu %.3f s; build total cpu %.3f s, gpu %.3f s (+ set-up %.3f s)\n  %s\n",
-        path.c_str(), mesh.faceCount(), cpuRep.grid_n, gpuRep.grid_n,
-        100.0 * c.cpu.overlapRatio(), 100.0 * c.gpu.overlapRatio(),
-        cpuReport.trials.back().sampling_seconds, gpuReport.trials.back().sampling_seconds,
-        cpuReport.total_seconds, gpuReport.total_seconds, sampler.setupSeconds(),
-        c.agreement.describe().c_str());
+        path.c_str(), mesh.faceCount(), cpuRep.grid_n, gpuRep.grid_n, 100.0 * c.cpu.overlapRatio(),
+        100.0 * c.gpu.overlapRatio(), cpuReport.trials.back().sampling_seconds,
+        gpuReport.trials.back().sampling_seconds, cpuReport.total_seconds, gpuReport.total_seconds,
+        sampler.setupSeconds(), c.agreement.describe().c_str());
     std::fflush(stdout);
   }
 }

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
-// The mesh raster (gpu/cuberelief/gpu/mesh_raster.h, `render --mode mesh`): the geometry-image triangles of a
-// sphere's maps against the analytic sphere and the ray-cast search, the CPU reconstruction's
-// triangles, the levels' triangle counts, and the CLI's files and errors.
+// The mesh raster (gpu/cuberelief/gpu/mesh_raster.h, `render --mode mesh`): the geometry-image
+// triangles of a sphere's maps against the analytic sphere and the ray-cast search, the CPU
+// reconstruction's triangles, the levels' triangle counts, and the CLI's files and errors.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -10,15 +10,15 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
-#include <cuberelief/render/aov.h>
 #include <cuberelief/construction/construction.h>
-#include <cuberelief/lod/distance_lod.h>
 #include <cuberelief/construction/embree_scene.h>
-#include "gl_test_support.h"
 #include <cuberelief/gpu/mesh_raster.h>
-#include <cuberelief/mesh/procedural.h>
-#include <cuberelief/lod/reconstruct.h>
 #include <cuberelief/gpu/relief_gpu.h>
+#include <cuberelief/lod/distance_lod.h>
+#include <cuberelief/lod/reconstruct.h>
+#include <cuberelief/mesh/procedural.h>
+#include <cuberelief/render/aov.h>
+#include "gl_test_support.h"
 #include "sphere_model.h"
 #include "test_util.h"
 
@@ -96,9 +96,10 @@ TEST_F(MeshRasterGLTest, SphereAgreesWithTheAnalyticSphereAndTheRayCast) {
   }
 }
 
-// With or without the border groups, the vertex shader makes the triangles of src/cuberelief/lod/reconstruct.h
-// with the same option: the same rules, so the same count, but for a jump test or a diagonal
-// decided by float rounding on the other side (GLSL's own dot and cross): 0.1%.
+// With or without the border groups, the vertex shader makes the triangles of
+// src/cuberelief/lod/reconstruct.h with the same option: the same rules, so the same count, but for
+// a jump test or a diagonal decided by float rounding on the other side (GLSL's own dot and cross):
+// 0.1%.
 TEST_F(MeshRasterGLTest, DrawsTheCpuReconstructionsTriangles) {
   const Model m = sphereModel(2, 32);
   ReliefGpuBackend gpu(context(), m.rep);

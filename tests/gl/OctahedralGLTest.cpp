@@ -1,17 +1,18 @@
 // SPDX-License-Identifier: MIT
-// shaders/octahedral.glsl compiled twice, as C++ (src/cuberelief/cells/octahedral.h) and as GLSL in a compute shader
-// (octahedral.glsl + octahedral_check.comp): the GPU must decode the codes construction writes to
-// the same vectors, and its encoders must stay within the encoding's error bound.
+// shaders/octahedral.glsl compiled twice, as C++ (src/cuberelief/cells/octahedral.h) and as GLSL in
+// a compute shader (octahedral.glsl + octahedral_check.comp): the GPU must decode the codes
+// construction writes to the same vectors, and its encoders must stay within the encoding's error
+// bound.
 #include <cmath>
 #include <iomanip>
 #include <random>
 
 #include <gtest/gtest.h>
 
-#include <cuberelief/gl/gl_program.h>
-#include "gl_test_support.h"
-#include <cuberelief/gl/gl_util.h>
 #include <cuberelief/cells/octahedral.h>
+#include <cuberelief/gl/gl_program.h>
+#include <cuberelief/gl/gl_util.h>
+#include "gl_test_support.h"
 
 namespace cr {
 namespace {

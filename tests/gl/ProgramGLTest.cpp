@@ -13,8 +13,8 @@
 
 #include <cuberelief/gl/gl_program.h>
 #include <cuberelief/gl/gl_smoke.h>
-#include "gl_test_support.h"
 #include <cuberelief/gl/gl_util.h>
+#include "gl_test_support.h"
 
 namespace cr {
 namespace {

@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT
-// shaders/projection.glsl compiled twice, as C++ (src/cuberelief/cells/projection.h) and as GLSL in a compute
-// shader (projection.glsl + projection_check.comp), must give the same projections: proof that the
-// shared text really compiles on the GPU and that the CPU oracle describes what the GPU computes.
+// shaders/projection.glsl compiled twice, as C++ (src/cuberelief/cells/projection.h) and as GLSL in
+// a compute shader (projection.glsl + projection_check.comp), must give the same projections: proof
+// that the shared text really compiles on the GPU and that the CPU oracle describes what the GPU
+// computes.
 #include <iomanip>
 #include <random>
 #include <sstream>
@@ -9,10 +10,10 @@
 #include <gtest/gtest.h>
 
 #include <cuberelief/cells/cases.h>
-#include <cuberelief/gl/gl_program.h>
-#include "gl_test_support.h"
-#include <cuberelief/gl/gl_util.h>
 #include <cuberelief/cells/projection.h>
+#include <cuberelief/gl/gl_program.h>
+#include <cuberelief/gl/gl_util.h>
+#include "gl_test_support.h"
 
 namespace cr {
 namespace {

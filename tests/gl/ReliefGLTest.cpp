@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT
-// The relief backend on the GPU (gpu/cuberelief/gpu/relief_gpu.h) against the CPU oracle (relief_cpu.h), which
-// runs the same relief_trace.glsl, and against analytic spheres; the fragment path against the
-// compute path. The CPU versions of the analytic tests are in tests/relief_cpu_test.cpp.
+// The relief backend on the GPU (gpu/cuberelief/gpu/relief_gpu.h) against the CPU oracle
+// (relief_cpu.h), which runs the same relief_trace.glsl, and against analytic spheres; the fragment
+// path against the compute path. The CPU versions of the analytic tests are in
+// tests/relief_cpu_test.cpp.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -15,11 +16,11 @@
 
 #include <cuberelief/construction/construction.h>
 #include <cuberelief/construction/embree_scene.h>
-#include "gl_test_support.h"
-#include <cuberelief/mesh/procedural.h>
-#include <cuberelief/search/relief_cpu.h>
 #include <cuberelief/gpu/relief_gpu.h>
 #include <cuberelief/gpu/relief_gpu_layout.h>
+#include <cuberelief/mesh/procedural.h>
+#include <cuberelief/search/relief_cpu.h>
+#include "gl_test_support.h"
 #include "sphere_model.h"
 #include "synthetic_representation.h"
 
@@ -200,10 +201,9 @@ TEST_F(ReliefGLTest, LayoutMatchesTheDriver) {
   // The compute program declares the ray and hit records, the fragment path's vertex shader the
   // G-cell records (the search reads those through a buffer texture, texel by texel, as the C++
   // struct lays them out); ask the driver where it put each member.
-  GlProgram program =
-      buildComputeProgram({"projection.glsl", "octahedral.glsl", "relief_layout.glsl",
-                           "relief_storage.glsl", "relief_trace.glsl", "relief_skip.glsl",
-                           "relief_batch.comp"});
+  GlProgram program = buildComputeProgram(
+      {"projection.glsl", "octahedral.glsl", "relief_layout.glsl", "relief_storage.glsl",
+       "relief_trace.glsl", "relief_skip.glsl", "relief_batch.comp"});
   GlProgram cells = buildProgram(
       "relief cells",
       {{GL_VERTEX_SHADER,
@@ -286,7 +286,8 @@ void checkAgainstCpu(GlContext& context, const Representation& rep, const Inside
   std::printf(
       "%s: %zu of %zu rays agree; %zu of %zu common hits within %g cells, worst %.3g cells\n",
       what.c_str(), all.agree, all.rays, all.close, all.both, double(kPositionTolCells), all.worst);
-  expectAgreement(all, kMinRandomRayAgreement, kMaxRandomRayPositionOutliers, (what + details.str()).c_str());
+  expectAgreement(all, kMinRandomRayAgreement, kMaxRandomRayPositionOutliers,
+                  (what + details.str()).c_str());
   // Where both hit the same point, the rest of the hit must be the same too: t, and the shading
   // normal and color both paths read from the maps (the texture path through its own sampler
   // code, which the positions alone would not check).
@@ -297,20 +298,24 @@ void checkAgainstCpu(GlContext& context, const Representation& rep, const Inside
     if (!a[i].hit || !b[i].hit || glm::length(a[i].p - b[i].p) > tolWorld) continue;
     ++compared;
     worstT = std::max(worstT, std::abs(a[i].t - b[i].t));
-    const float cosine = std::clamp(glm::dot(glm::normalize(a[i].n), glm::normalize(b[i].n)), -1.0f, 1.0f);
+    const float cosine =
+        std::clamp(glm::dot(glm::normalize(a[i].n), glm::normalize(b[i].n)), -1.0f, 1.0f);
     worstNormalDeg = std::max(worstNormalDeg, glm::degrees(std::acos(cosine)));
     const glm::vec3 dc = glm::abs(a[i].color - b[i].color);
     worstColor = std::max(worstColor, std::max(dc.x, std::max(dc.y, dc.z)));
   }
-  std::printf("%s: of %zu hits at one point: worst t difference %.3g cells, normal %.3g deg, color %.3g\n",
-              what.c_str(), compared, double(worstT / rep.cell_size), double(worstNormalDeg), double(worstColor));
+  std::printf(
+      "%s: of %zu hits at one point: worst t difference %.3g cells, normal %.3g deg, color %.3g\n",
+      what.c_str(), compared, double(worstT / rep.cell_size), double(worstNormalDeg),
+      double(worstColor));
   EXPECT_LE(worstT, kMaxTDifferenceCells * rep.cell_size) << what;
   EXPECT_LE(worstNormalDeg, kMaxNormalDifferenceDeg) << what;
   EXPECT_LE(worstColor, kMaxColorDifference) << what;
   // Samples: the same search, so the same count wherever both took the same path.
   size_t same_samples = 0;
   for (size_t i = 0; i < rays.size(); ++i) same_samples += a[i].samples == b[i].samples;
-  std::printf("%s: %zu of %zu rays take the same number of samples\n", what.c_str(), same_samples, rays.size());
+  std::printf("%s: %zu of %zu rays take the same number of samples\n", what.c_str(), same_samples,
+              rays.size());
   EXPECT_GE(double(same_samples) / double(rays.size()), kMinSameSamples) << what;
 }
 
@@ -483,8 +488,7 @@ TEST_F(ReliefGLTest, FragmentPathAgreesWithTheComputePathOnPrimaryRays) {
     SCOPED_TRACE(surfaceRuleName(m.rep.surface));
     for (MapStorage storage : {MapStorage::Buffers, MapStorage::Textures}) {
       ReliefGpuBackend gpu(context(), m.rep, {}, ReliefGpuOptions{storage});
-      const float refinement =
-          reliefRefinementInterval(gpu.options(), 1.0f, m.rep.texture_size);
+      const float refinement = reliefRefinementInterval(gpu.options(), 1.0f, m.rep.texture_size);
       for (int view : {0, 4, 6, 13}) {
         const Camera cam = standardView(view, m.mesh.bounds, 96, 96);
         const std::vector<Ray> rays = cam.generateRays();
@@ -507,7 +511,8 @@ TEST_F(ReliefGLTest, FragmentPathAgreesWithTheComputePathOnPrimaryRays) {
           // a sheet within the cell-exit nudge, sampled on one side of the boundary by one path
           // only) is counted by `close` below.
           if (d <= 2.0 * refinement) {
-            EXPECT_GT(glm::dot(compute[i].n, fragment[i].n), 0.99f) << "view " << view << " pixel " << i;
+            EXPECT_GT(glm::dot(compute[i].n, fragment[i].n), 0.99f)
+                << "view " << view << " pixel " << i;
           }
         }
         std::printf(

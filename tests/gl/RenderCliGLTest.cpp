@@ -8,10 +8,10 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include <cuberelief/render/aov.h>
-#include <cuberelief/util/error.h>
 #include <cuberelief/mesh/mesh.h>
 #include <cuberelief/mesh/procedural.h>
+#include <cuberelief/render/aov.h>
+#include <cuberelief/util/error.h>
 #include "test_util.h"
 
 namespace cr {
@@ -128,13 +128,16 @@ TEST(RenderCliGLTest, AStandardViewFramesTheSourceBoundsAsTraceRefDoes) {
   // An elongated box: its grid's cube, and the G cells' boxes, reach far past its bounds in y and
   // z, so framing anything but the mesh's own bounds gives another camera.
   TempDir dir;
-  saveMesh(makeBox(glm::vec3(-1.0f, -0.2f, -0.1f), glm::vec3(1.0f, 0.2f, 0.1f), 4), dir.file("bar.off"));
+  saveMesh(makeBox(glm::vec3(-1.0f, -0.2f, -0.1f), glm::vec3(1.0f, 0.2f, 0.1f), 4),
+           dir.file("bar.off"));
   const std::string mesh = shellQuote(dir.file("bar.off"));
   const std::string model = shellQuote(dir.file("bar.ccr"));
-  test::CommandResult r = runCommand(cli() + " build " + mesh + " -o " + model + " --grid 2 --tex 16", dir);
+  test::CommandResult r =
+      runCommand(cli() + " build " + mesh + " -o " + model + " --grid 2 --tex 16", dir);
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
   auto camera = [&](const std::string& out) {
-    return nlohmann::json::parse(test::readFile((std::filesystem::path(dir.file(out)) / "camera.json").string()));
+    return nlohmann::json::parse(
+        test::readFile((std::filesystem::path(dir.file(out)) / "camera.json").string()));
   };
   for (int view : {3, 11}) {
     const std::string v = " --view " + std::to_string(view) + " --size 16x12";

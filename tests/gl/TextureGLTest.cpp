@@ -9,8 +9,8 @@
 #include <gtest/gtest.h>
 
 #include <cuberelief/gl/gl_program.h>
-#include "gl_test_support.h"
 #include <cuberelief/gl/gl_util.h>
+#include "gl_test_support.h"
 
 namespace cr {
 namespace {

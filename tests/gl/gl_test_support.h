@@ -9,8 +9,8 @@
 
 #include <gtest/gtest.h>
 
-#include <cuberelief/util/error.h>
 #include <cuberelief/gl/gl_context.h>
+#include <cuberelief/util/error.h>
 
 namespace cr::test {
 

@@ -32,11 +32,11 @@
 #include <glm/glm.hpp>
 
 #include <cuberelief/construction/construction.h>
+#include <cuberelief/construction/sampling.h>
 #include <cuberelief/gl/gl_context.h>
 #include <cuberelief/gl/gl_program.h>
 #include <cuberelief/gl/gl_util.h>
 #include <cuberelief/mesh/mesh.h>
-#include <cuberelief/construction/sampling.h>
 
 namespace cr {
 

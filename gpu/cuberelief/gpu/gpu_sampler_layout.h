@@ -3,8 +3,8 @@
 // (binding points, locations, limits and the std430 records), with the layout facts the upload
 // relies on checked at compile time. GpuSamplerGLTest checks the same offsets against the driver.
 #pragma once
-#include <cuberelief/util/glsl_compat.h>
 #include <cuberelief/representation/representation.h>
+#include <cuberelief/util/glsl_compat.h>
 
 namespace cr::glsl {
 #include "sampler_layout.glsl"

@@ -3,9 +3,9 @@
 // maps are geometry images, rasterized without a stored mesh. One draw of 4 vertices per 2 x 2
 // group of texels and no vertex buffer: the vertex shader (shaders/mesh_raster.vert) unprojects
 // each corner texel of a level of the distance maps (distance_lod.h) with its cell's projection,
-// the geometry shader (mesh_raster.geom) makes the group's triangles as src/cuberelief/lod/reconstruct.h makes
-// them on the CPU; the fragment shader (mesh_raster.frag) writes the primary hit, with the normal
-// from the level-0 normal map by hardware filtering.
+// the geometry shader (mesh_raster.geom) makes the group's triangles as
+// src/cuberelief/lod/reconstruct.h makes them on the CPU; the fragment shader (mesh_raster.frag)
+// writes the primary hit, with the normal from the level-0 normal map by hardware filtering.
 //
 // The raster gives primary hits only. As a RayBackend it answers the set camera's primary image
 // with the raster and hands every other batch (reflected and refracted rays, spawned by the
@@ -18,12 +18,12 @@
 #include <string>
 #include <vector>
 
-#include <cuberelief/render/camera.h>
 #include <cuberelief/gl/gl_context.h>
 #include <cuberelief/gl/gl_program.h>
 #include <cuberelief/gl/gl_util.h>
-#include <cuberelief/render/ray.h>
 #include <cuberelief/gpu/relief_gpu.h>
+#include <cuberelief/render/camera.h>
+#include <cuberelief/render/ray.h>
 #include <cuberelief/representation/representation.h>
 
 namespace cr {

@@ -24,14 +24,14 @@
 #include <string>
 #include <vector>
 
-#include <cuberelief/render/camera.h>
 #include <cuberelief/gl/gl_context.h>
 #include <cuberelief/gl/gl_program.h>
 #include <cuberelief/gl/gl_util.h>
-#include <cuberelief/render/ray.h>
-#include <cuberelief/search/relief_cpu.h>
 #include <cuberelief/gpu/relief_gpu_layout.h>
+#include <cuberelief/render/camera.h>
+#include <cuberelief/render/ray.h>
 #include <cuberelief/representation/representation.h>
+#include <cuberelief/search/relief_cpu.h>
 
 namespace cr {
 
@@ -49,10 +49,11 @@ struct ReliefGpuOptions {
   MapStorage map_storage = MapStorage::Buffers;
 };
 
-// The camera of an image rendered by rasterizing a grid (the fragment path, gpu/cuberelief/gpu/mesh_raster.h):
-// view and perspective, clip-space y flipped so framebuffer row r is image row r, the far plane
-// `pad` past the grid's farthest corner and the near plane a small fraction of it (depth is
-// written from t, so the near plane only bounds what is clipped before the eye).
+// The camera of an image rendered by rasterizing a grid (the fragment path,
+// gpu/cuberelief/gpu/mesh_raster.h): view and perspective, clip-space y flipped so framebuffer row
+// r is image row r, the far plane `pad` past the grid's farthest corner and the near plane a small
+// fraction of it (depth is written from t, so the near plane only bounds what is clipped before the
+// eye).
 struct ImageProjection {
   glm::mat4 view_projection{1.0f};
   float far = 1.0f;
@@ -167,8 +168,8 @@ class ReliefGpuBackend final : public RayBackend {
   const ReliefGpuTiming& totalTiming() const { return total_; }
   void resetTimings() { last_ = total_ = ReliefGpuTiming{}; }
 
-  // For another program over the same GPU copy (gpu/cuberelief/gpu/mesh_raster.h): binds the cell records, face
-  // layers, cell entries and maps at relief_layout.glsl's binding points.
+  // For another program over the same GPU copy (gpu/cuberelief/gpu/mesh_raster.h): binds the cell
+  // records, face layers, cell entries and maps at relief_layout.glsl's binding points.
   void bindRepresentation() const;
   // Whether `rays` are camera.generateRays() (the batch the fragment path takes).
   bool isCameraImage(const Camera& camera, std::span<const Ray> rays) const;
@@ -205,7 +206,7 @@ class ReliefGpuBackend final : public RayBackend {
   GlTexture distance_, normal_, color_;                      // MapStorage::Textures
   GlBuffer distance_buffer_, normal_buffer_, color_buffer_;  // MapStorage::Buffers
   GlBuffer cells_;
-  GlBuffer face_layers_;  // per domain face: packFaceLayers (representation.h)
+  GlBuffer face_layers_;              // per domain face: packFaceLayers (representation.h)
   GlBuffer skip_entries_, subcells_;  // the skip search's tables (skip_grid.h)
   // Buffer textures over the buffers above (relief_layout.glsl's units).
   GlTexture cell_records_, face_layer_texture_, skip_entry_texture_, subcell_texture_;

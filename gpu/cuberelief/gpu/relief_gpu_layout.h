@@ -5,8 +5,8 @@
 #pragma once
 #include <cstddef>
 
-#include <cuberelief/util/glsl_compat.h>
 #include <cuberelief/render/ray.h>
+#include <cuberelief/util/glsl_compat.h>
 
 namespace cr::glsl {
 #include "relief_layout.glsl"

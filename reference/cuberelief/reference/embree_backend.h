@@ -25,7 +25,7 @@ struct EmbreeHitRecord {
   unsigned prim;  // primID
   unsigned inst;  // instID[0]: the instance in the top scene, RTC_INVALID_GEOMETRY_ID if none
   float u, v;
-  glm::vec3 ng;   // Embree's Ng: unnormalized, in the object space of the geometry hit
+  glm::vec3 ng;  // Embree's Ng: unnormalized, in the object space of the geometry hit
 };
 
 // Turns Embree's record of a hit into the Hit of the ray (every field of it).

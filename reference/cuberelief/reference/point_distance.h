@@ -15,8 +15,8 @@
 #include <nlohmann/json.hpp>
 
 #include <cuberelief/construction/embree_scene.h>
-#include <cuberelief/mesh/mesh.h>
 #include <cuberelief/lod/reconstruct.h>
+#include <cuberelief/mesh/mesh.h>
 #include <cuberelief/representation/representation.h>
 
 namespace cr {
@@ -47,8 +47,8 @@ class PointDistance {
 
  private:
   static bool query(RTCPointQueryFunctionArguments* args);
-  const float* vertices_ = nullptr;     // Embree's copy of the positions (xyz per vertex)
-  const uint32_t* indices_ = nullptr;   // and of the triangles
+  const float* vertices_ = nullptr;    // Embree's copy of the positions (xyz per vertex)
+  const uint32_t* indices_ = nullptr;  // and of the triangles
   size_t triangle_count_ = 0;
   std::vector<uint32_t> patch_;
   RTCScene scene_ = nullptr;
@@ -71,7 +71,7 @@ nlohmann::json distanceStatsJson(const DistanceStats& s);
 // (samplePointsOnMesh with `seed`) to the reconstruction. The symmetric Hausdorff distance is
 // the larger max.
 struct SurfaceDistance {
-  DistanceStats to_original;    // reconstruction vertices -> original
+  DistanceStats to_original;  // reconstruction vertices -> original
   // Points sampled on the reconstruction's triangles (as many, same seed) -> original: what the
   // vertices miss, triangles that bridge the wrong places (a bad jump test or fold stitch).
   DistanceStats surface_to_original;
@@ -82,7 +82,8 @@ inline constexpr size_t kDefaultDistanceSamples = 200000;
 inline constexpr uint64_t kDefaultDistanceSeed = 1;
 // `original_bvh` is the original's PointDistance (built once for several reconstructions).
 SurfaceDistance measureSurfaceDistance(EmbreeDevice& device, const Mesh& original,
-                                       const PointDistance& original_bvh, const Mesh& reconstruction,
+                                       const PointDistance& original_bvh,
+                                       const Mesh& reconstruction,
                                        size_t samples = kDefaultDistanceSamples,
                                        uint64_t seed = kDefaultDistanceSeed);
 
@@ -92,8 +93,8 @@ SurfaceDistance measureSurfaceDistance(EmbreeDevice& device, const Mesh& origina
 struct CrackStats {
   uint64_t boundary_edges = 0;
   uint64_t cracks = 0;
-  double max_texels = 0.0;   // largest gap of any boundary edge (0 when none)
-  double p99_texels = 0.0;   // nearest-rank, over the boundary edges
+  double max_texels = 0.0;         // largest gap of any boundary edge (0 when none)
+  double p99_texels = 0.0;         // nearest-rank, over the boundary edges
   double mean_crack_texels = 0.0;  // over the cracks (0 when none)
 };
 // Gaps are searched up to kCrackSearchTexels texels; a boundary edge with nothing within that is
@@ -107,8 +108,8 @@ nlohmann::json crackStatsJson(const CrackStats& s);
 // "boundary_edges", "max_crack_texels", "to_original", "from_original", "seconds",
 // "measure_seconds"}, ...], "bbox_diagonal", "samples", "seed"}. `progress` (optional) gets a line
 // per level.
-nlohmann::json reconstructionJson(EmbreeDevice& device, const Representation& rep, const Mesh& original,
-                                  size_t samples = kDefaultDistanceSamples,
+nlohmann::json reconstructionJson(EmbreeDevice& device, const Representation& rep,
+                                  const Mesh& original, size_t samples = kDefaultDistanceSamples,
                                   uint64_t seed = kDefaultDistanceSeed, bool progress = false);
 // One level's block of reconstructionJson.
 nlohmann::json reconstructionLevelJson(const ReconstructedMesh& rec, const CrackStats& cracks,

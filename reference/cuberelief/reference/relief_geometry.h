@@ -1,11 +1,11 @@
 // SPDX-License-Identifier: MIT
 // A relief model inside a host ray tracer's Embree scene: an RTC_GEOMETRY_TYPE_USER geometry
 // whose primitives are the occupied parts of the G cells (each G cell's skip-table sub-cells cut
-// into kReliefRegionsPerSide^3 regions (2 x 2 x 2); a region that holds surface is a primitive, its bounds the
-// box of those sub-cells), so Embree's BVH walks between them and culls the rays that pass only
-// through empty space, in W, B and G cells alike; the intersect callback runs the CPU relief search
-// (shaders/relief_skip.glsl, as ReliefCpuBackend) over the part of the ray's [tnear, tfar] that
-// crosses the primitive's box.
+// into kReliefRegionsPerSide^3 regions (2 x 2 x 2); a region that holds surface is a primitive, its
+// bounds the box of those sub-cells), so Embree's BVH walks between them and culls the rays that
+// pass only through empty space, in W, B and G cells alike; the intersect callback runs the CPU
+// relief search (shaders/relief_skip.glsl, as ReliefCpuBackend) over the part of the ray's [tnear,
+// tfar] that crosses the primitive's box.
 //
 //   ReliefGeometry relief(rep);                          // tables built once, maps shared
 //   unsigned id = relief.attach(device, scene);          // in any number of scenes
@@ -34,9 +34,9 @@
 #include <glm/glm.hpp>
 
 #include <cuberelief/reference/embree_backend.h>
+#include <cuberelief/representation/representation.h>
 #include <cuberelief/search/relief_cpu.h>
 #include <cuberelief/search/relief_cpu_env.h>
-#include <cuberelief/representation/representation.h>
 #include <cuberelief/search/skip_grid.h>
 
 namespace cr {
@@ -162,7 +162,7 @@ class ReliefEmbreeBackend final : public RayBackend, private EmbreeHitSink {
   EmbreeDevice& device_;
   const ReliefGeometry& geometry_;
   EmbreeCall call_;
-  InstanceTransform xf_;  // identity when not instanced
+  InstanceTransform xf_;       // identity when not instanced
   RTCScene object_ = nullptr;  // the geometry's own scene, when instanced
   RTCScene scene_ = nullptr;   // the traced scene
 };

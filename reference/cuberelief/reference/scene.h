@@ -23,11 +23,11 @@
 #include <glm/glm.hpp>
 #include <nlohmann/json_fwd.hpp>
 
+#include <cuberelief/reference/embree_backend.h>
+#include <cuberelief/reference/relief_geometry.h>
 #include <cuberelief/render/aov.h>
 #include <cuberelief/render/camera.h>
-#include <cuberelief/reference/embree_backend.h>
 #include <cuberelief/render/integrator.h>
-#include <cuberelief/reference/relief_geometry.h>
 #include <cuberelief/representation/representation.h>
 
 namespace cr {
@@ -42,9 +42,9 @@ struct SceneMaterial {
 };
 
 struct SceneObject {
-  std::string name;        // "name" in the file, else "object K"
-  std::string mesh;        // resolved path, empty if none
-  std::string model;       // resolved .ccr path, empty if none
+  std::string name;           // "name" in the file, else "object K"
+  std::string mesh;           // resolved path, empty if none
+  std::string model;          // resolved .ccr path, empty if none
   glm::mat4 transform{1.0f};  // object to world
   SceneMaterial material;
 };
@@ -114,7 +114,7 @@ class SceneBackend final : public RayBackend, private EmbreeHitSink {
   // Counts for the progress lines and stats.json.
   size_t meshFiles() const { return meshes_.size(); }
   size_t modelFiles() const { return models_.size(); }
-  size_t triangles() const;   // of the objects traced as meshes, per instance, and the ground
+  size_t triangles() const;  // of the objects traced as meshes, per instance, and the ground
   const std::vector<const Representation*> models() const;
   double buildSeconds() const { return build_seconds_; }
 
@@ -135,7 +135,7 @@ class SceneBackend final : public RayBackend, private EmbreeHitSink {
   EmbreeCall call_;
   std::map<std::string, std::unique_ptr<MeshChild>> meshes_;
   std::map<std::string, std::unique_ptr<ModelChild>> models_;
-  std::vector<Instance> instances_;          // per object
+  std::vector<Instance> instances_;            // per object
   std::map<unsigned, uint32_t> objectOfInst_;  // instance geometry ID in the top scene -> object
   unsigned groundGeom_ = RTC_INVALID_GEOMETRY_ID;
   glm::vec3 groundNormal_{0.0f, 1.0f, 0.0f};

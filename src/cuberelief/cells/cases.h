@@ -29,13 +29,22 @@
 #include <glm/glm.hpp>
 
 #include <cuberelief/cells/cells.h>
-#include <cuberelief/mesh/mesh.h>
 #include <cuberelief/cells/projection.h>
+#include <cuberelief/mesh/mesh.h>
 
 namespace cr {
 
 enum class BaseCase : uint8_t {
-  Case0, Case1, Case2a, Case2b, Case3a, Case3b, Case4a, Case4b, Case5, Case6
+  Case0,
+  Case1,
+  Case2a,
+  Case2b,
+  Case3a,
+  Case3b,
+  Case4a,
+  Case4b,
+  Case5,
+  Case6
 };
 inline constexpr int kBaseCaseCount = 10;
 inline constexpr uint8_t kAllFaces = 0x3f;

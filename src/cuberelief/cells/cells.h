@@ -9,8 +9,8 @@
 
 #include <glm/glm.hpp>
 
-#include <cuberelief/util/bounds.h>
 #include <cuberelief/mesh/mesh.h>
+#include <cuberelief/util/bounds.h>
 
 namespace cr {
 
@@ -58,7 +58,7 @@ enum class CellClass : uint8_t {
 };
 
 // Face f of cell c is shared with the cell c + kFaceNeighbor[f].
-inline constexpr glm::ivec3 kFaceNeighbor[6] = {{-1, 0, 0}, {1, 0, 0}, {0, -1, 0},
+inline constexpr glm::ivec3 kFaceNeighbor[6] = {{-1, 0, 0}, {1, 0, 0},  {0, -1, 0},
                                                 {0, 1, 0},  {0, 0, -1}, {0, 0, 1}};
 
 struct CellComplex {
@@ -93,9 +93,9 @@ struct CellComplex {
 // exact triangle-box overlap, then W by a 6-connected flood fill from outside the grid through
 // non-G cells, B the rest, except that a component of B cells outside a closed mesh (by the
 // orientation of the triangles its axis rays meet first) is W too, then the external faces. A
-// triangle on a face shared by two cells belongs to both (see overlappedCells in cells.cpp for why).
-// Deterministic: the output does not depend on the number of threads. Throws cr::Error(Usage) for
-// n outside [1, kMaxGridSize].
+// triangle on a face shared by two cells belongs to both (see overlappedCells in cells.cpp for
+// why). Deterministic: the output does not depend on the number of threads. Throws cr::Error(Usage)
+// for n outside [1, kMaxGridSize].
 CellComplex buildCellComplex(const Mesh& mesh, int n);
 // Building takes about 10 bytes per cell besides the triangle lists (N = 512: 1.3 GiB).
 inline constexpr int kMaxGridSize = 1024;

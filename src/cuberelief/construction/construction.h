@@ -12,10 +12,10 @@
 
 #include <cuberelief/cells/cases.h>
 #include <cuberelief/cells/cells.h>
-#include <cuberelief/mesh/mesh.h>
 #include <cuberelief/construction/probe_error.h>
-#include <cuberelief/representation/representation.h>
 #include <cuberelief/construction/sampling.h>
+#include <cuberelief/mesh/mesh.h>
+#include <cuberelief/representation/representation.h>
 
 namespace cr {
 
@@ -64,9 +64,10 @@ inline constexpr uint64_t kMapBytesPerTexel = 10;
 // --max-grid (default 32: N = 64 takes GiB of maps, 1.9 GB resident for fandisk, and a minute) or
 // --max-map-mib, and the N with the lowest MeasuredError::score is kept.
 //
-// kDefaultMaxLayers (representation.h), the default of BuildOptions::max_layers (K), from a sweep of K on the five real meshes at their
-// auto grid, T = 64, views 0, 3, 6, 11 at 128x128 (primary position error p99 as a fraction of the
-// diagonal; map bytes against the single-layer maps of the same faces):
+// kDefaultMaxLayers (representation.h), the default of BuildOptions::max_layers (K), from a sweep
+// of K on the five real meshes at their auto grid, T = 64, views 0, 3, 6, 11 at 128x128 (primary
+// position error p99 as a fraction of the diagonal; map bytes against the single-layer maps of the
+// same faces):
 //
 //   K                     1                2                3                4                6
 //   bunny00       1.77%  1.00x   0.061% 1.08x   0.055% 1.13x   0.055% 1.15x   0.055% 1.16x
@@ -109,9 +110,10 @@ struct BuildReport {
 struct ClassifiedGrid;
 
 // A sampler of the maps of a classified grid at map size T, in place of the Embree line tracer
-// (sampleSingleLayer): the GPU's rasterizer (gpu/cuberelief/gpu/gpu_sampler.h) is one. It must return what
-// sampleSingleLayer returns for grid.faces (maps, per-cell counts of crossings and hidden ones,
-// from which the overlap ratio of --grid auto comes), and call the progress callback as it goes.
+// (sampleSingleLayer): the GPU's rasterizer (gpu/cuberelief/gpu/gpu_sampler.h) is one. It must
+// return what sampleSingleLayer returns for grid.faces (maps, per-cell counts of crossings and
+// hidden ones, from which the overlap ratio of --grid auto comes), and call the progress callback
+// as it goes.
 using MapSampler = std::function<SingleLayerMaps(const ClassifiedGrid& grid, int mapSize,
                                                  const ProgressCallback& progress)>;
 
@@ -137,7 +139,6 @@ struct BuildHooks {
 Representation buildRepresentation(const Mesh& mesh, const BuildOptions& options,
                                    EmbreeDevice& device, const BuildHooks& hooks = {},
                                    BuildReport* report = nullptr);
-
 
 // Records the source file's name (without folder) and FNV-1a 64 hash of its bytes in `rep`.
 // Throws cr::Error(BadInput) naming the file when it cannot be read.

@@ -13,7 +13,8 @@
 namespace cr {
 
 // One ray of a single-ray query, its hit marked empty: every field Embree reads, in one place.
-inline void setRtcRay(RTCRayHit& rh, const glm::vec3& o, const glm::vec3& d, float tnear, float tfar) {
+inline void setRtcRay(RTCRayHit& rh, const glm::vec3& o, const glm::vec3& d, float tnear,
+                      float tfar) {
   rh.ray.org_x = o.x;
   rh.ray.org_y = o.y;
   rh.ray.org_z = o.z;
@@ -94,7 +95,8 @@ class EmbreeScene {
 
   // A per-vertex attribute of the mesh (normals, colors) at barycentrics (u, v) of triangle prim,
   // as rtcInterpolate0 gives it: (1 - u - v) a0 + u a1 + v a2.
-  glm::vec3 interpolate(const std::vector<glm::vec3>& attribute, unsigned prim, float u, float v) const {
+  glm::vec3 interpolate(const std::vector<glm::vec3>& attribute, unsigned prim, float u,
+                        float v) const {
     const glm::uvec3 t = mesh_.triangles[prim];
     return (1.0f - u - v) * attribute[t.x] + u * attribute[t.y] + v * attribute[t.z];
   }

@@ -61,7 +61,7 @@ struct KindComparison {
   std::vector<float> position_error;  // per both-hit slot, / bbox diagonal
   std::vector<float> t_error;         // per both-hit slot, / bbox diagonal
   std::vector<float> normal_error_deg;
-  std::vector<float> samples;         // relief samples per traced relief ray
+  std::vector<float> samples;  // relief samples per traced relief ray
   double relief_seconds = 0.0, reference_seconds = 0.0;
   size_t relief_rays = 0, reference_rays = 0;  // rays each backend traced
   std::map<std::string, ClassCounts> by_cell_class;

@@ -23,8 +23,8 @@ namespace cr {
 struct GateCheck {
   std::string model;
   std::string kind;
-  std::string metric;     // the threshold's name, e.g. "max_position_p99"
-  double value = 0.0;     // NaN when the metric was null
+  std::string metric;  // the threshold's name, e.g. "max_position_p99"
+  double value = 0.0;  // NaN when the metric was null
   double threshold = 0.0;
   bool pass = false;
   std::string describe() const;  // "bunny00 primary max_position_p99: 0.0061 > 0.005 FAIL"

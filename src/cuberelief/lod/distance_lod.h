@@ -88,11 +88,12 @@ glm::vec3 texelSurfacePoint(const glsl::CellProjection& projection, int face, gl
                             int size, uint16_t code);
 
 // The stored distance at `uv` on distance layer `layer` of a level, as a fraction of its projection
-// line's length, as the ray-cast search reads it (relief_trace.glsl's reliefStoredFraction, the same
-// code): bilinear between the four nearest texel centers, extrapolated linearly from the last two in
-// the half texel along the face's border, the nearest texel's value next to an empty texel; -1 where
-// the nearest texel is empty. `rep` is the representation the level was built from.
-float storedFraction(const Representation& rep, const DistanceLevel& level, uint32_t layer, glm::vec2 uv);
+// line's length, as the ray-cast search reads it (relief_trace.glsl's reliefStoredFraction, the
+// same code): bilinear between the four nearest texel centers, extrapolated linearly from the last
+// two in the half texel along the face's border, the nearest texel's value next to an empty texel;
+// -1 where the nearest texel is empty. `rep` is the representation the level was built from.
+float storedFraction(const Representation& rep, const DistanceLevel& level, uint32_t layer,
+                     glm::vec2 uv);
 
 // The jump test above: true when the two texels' surface points (cell-local, with unit normals)
 // are on one sheet at texel pitch `spacing` (cell-local).

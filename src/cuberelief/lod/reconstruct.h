@@ -26,12 +26,12 @@
 //
 // Seams (border groups, on by default): the groups go on past the last texel centers to the face's
 // border, as render --mode mesh draws them (gpu/mesh_raster.cpp, shaders/mesh_raster.vert), so that
-// the patches of neighbouring faces (of one cell, or of the next cell) meet instead of each stopping
-// at its last texel center, half a texel inside its face. A border corner takes its edge texel's
-// crossing, normal and color for the tests above, and sits on the face's border at the distance the
-// ray-cast search extrapolates there (storedFraction, distance_lod.h). Off, the mesh is the groups
-// between texel centers alone (the GPU's setBorderGroups(false)). Where patches still fail to meet
-// is measured as cracks (point_distance.h, measureCracks; results/reconstruction).
+// the patches of neighbouring faces (of one cell, or of the next cell) meet instead of each
+// stopping at its last texel center, half a texel inside its face. A border corner takes its edge
+// texel's crossing, normal and color for the tests above, and sits on the face's border at the
+// distance the ray-cast search extrapolates there (storedFraction, distance_lod.h). Off, the mesh
+// is the groups between texel centers alone (the GPU's setBorderGroups(false)). Where patches still
+// fail to meet is measured as cracks (point_distance.h, measureCracks; results/reconstruction).
 #pragma once
 #include <cstdint>
 #include <vector>
@@ -46,14 +46,14 @@ struct ReconstructedMesh {
   Mesh mesh;  // world positions, unit normals, linear RGB colors, CCW triangles; bounds set
   std::vector<uint32_t> triangle_layer;  // per triangle: its distance layer (patch)
   int level = 0;
-  int size = 0;             // texels per map side at this level
-  float texel_world = 0.0f;  // one texel's pitch in world units: cell_size / size
-  uint64_t quads = 0;               // 2 x 2 groups that gave two triangles
-  uint64_t corner_triangles = 0;    // groups of three texels that gave one
-  uint64_t jump_groups = 0;         // groups with three or four crossings refused for a jump
-  uint64_t isolated_texels = 0;     // texels with a crossing but in no triangle (left out)
-  uint64_t fold_quads = 0;          // quads stitched across contours between crossing layers
-  double seconds = 0.0;             // wall time of the reconstruction (not of the levels)
+  int size = 0;                   // texels per map side at this level
+  float texel_world = 0.0f;       // one texel's pitch in world units: cell_size / size
+  uint64_t quads = 0;             // 2 x 2 groups that gave two triangles
+  uint64_t corner_triangles = 0;  // groups of three texels that gave one
+  uint64_t jump_groups = 0;       // groups with three or four crossings refused for a jump
+  uint64_t isolated_texels = 0;   // texels with a crossing but in no triangle (left out)
+  uint64_t fold_quads = 0;        // quads stitched across contours between crossing layers
+  double seconds = 0.0;           // wall time of the reconstruction (not of the levels)
 };
 
 // An edge used by one triangle only, a -> b as in that triangle (whose third vertex is
@@ -61,19 +61,22 @@ struct ReconstructedMesh {
 struct BoundaryEdge {
   uint32_t a, b, opposite, layer;
 };
-std::vector<BoundaryEdge> boundaryEdges(const Mesh& mesh, const std::vector<uint32_t>& triangle_layer);
+std::vector<BoundaryEdge> boundaryEdges(const Mesh& mesh,
+                                        const std::vector<uint32_t>& triangle_layer);
 // The key of an undirected edge.
 uint64_t edgeKey(uint32_t a, uint32_t b);
 
 struct ReconstructOptions {
   bool border_groups = true;  // groups out to each face's border (see above), as render --mode mesh
-  bool stitch_folds = false;  // stitch the folds (see above; off by default, see results/reconstruction)
+  bool stitch_folds =
+      false;  // stitch the folds (see above; off by default, see results/reconstruction)
 };
 
 // The mesh of one level (levels from buildDistanceLevels(rep, ...)).
-ReconstructedMesh reconstructMesh(const Representation& rep, const DistanceLevel& level, int levelIndex,
-                                  const ReconstructOptions& options = {});
+ReconstructedMesh reconstructMesh(const Representation& rep, const DistanceLevel& level,
+                                  int levelIndex, const ReconstructOptions& options = {});
 // The same, building the levels it needs (checkDistanceLevel first).
-ReconstructedMesh reconstructMesh(const Representation& rep, int level, const ReconstructOptions& options = {});
+ReconstructedMesh reconstructMesh(const Representation& rep, int level,
+                                  const ReconstructOptions& options = {});
 
 }  // namespace cr

@@ -15,37 +15,37 @@ namespace cr {
 // printed by the tools (see formatLoadReport).
 struct LoadReport {
   std::string path;
-  std::string format;                // "off", "ply", "obj", "stl"
-  int64_t header_vertices = -1;      // what the file says, -1 where the format has no count
+  std::string format;            // "off", "ply", "obj", "stl"
+  int64_t header_vertices = -1;  // what the file says, -1 where the format has no count
   int64_t header_faces = -1;
-  int64_t loaded_vertices = 0;       // what the reader read
-  int64_t loaded_polygons = 0;       // polygons read before triangulation
-  int64_t vertices = 0;              // vertices kept in the Mesh (referenced by a triangle)
-  int64_t triangles = 0;             // triangles kept in the Mesh
-  int64_t truncated_faces = 0;       // faces the header counts that the file does not hold whole
-  int64_t dropped_invalid = 0;       // faces the reader refused (invalid index, ...)
-  int64_t dropped_degenerate = 0;    // triangles with zero area or a repeated vertex
-  int64_t dropped_duplicate = 0;     // triangles that repeat another one (same three points)
-  int64_t duplicated_vertices = 0;   // vertices OpenMesh's reader (OBJ, STL, binary OFF)
-                                     // duplicated for non-manifold faces
-  int64_t unreferenced_vertices = 0; // file vertices no kept triangle uses (left out of the Mesh)
-  int64_t boundary_edges = 0;        // edges used by one triangle only (open mesh)
-  int64_t inconsistent_edges = 0;    // edges used twice in the same direction (after re-winding)
-  int64_t rewound_triangles = 0;     // triangles whose winding loadMesh reversed to agree with
-                                     // their neighbours (closed pieces outward)
-  int64_t nonmanifold_edges = 0;     // edges used by more than two triangles
-  int64_t clamped_colors = 0;        // vertex colors outside [0,1] (or 0..255) clamped into it
-  bool file_normals = false;         // vertex normals came from the file
-  bool file_colors = false;          // vertex colors came from the file
-  double read_seconds = 0.0;         // reading and checking the file
-  double mesh_seconds = 0.0;         // triangles, drops, normals and edge counts from what was read
+  int64_t loaded_vertices = 0;        // what the reader read
+  int64_t loaded_polygons = 0;        // polygons read before triangulation
+  int64_t vertices = 0;               // vertices kept in the Mesh (referenced by a triangle)
+  int64_t triangles = 0;              // triangles kept in the Mesh
+  int64_t truncated_faces = 0;        // faces the header counts that the file does not hold whole
+  int64_t dropped_invalid = 0;        // faces the reader refused (invalid index, ...)
+  int64_t dropped_degenerate = 0;     // triangles with zero area or a repeated vertex
+  int64_t dropped_duplicate = 0;      // triangles that repeat another one (same three points)
+  int64_t duplicated_vertices = 0;    // vertices OpenMesh's reader (OBJ, STL, binary OFF)
+                                      // duplicated for non-manifold faces
+  int64_t unreferenced_vertices = 0;  // file vertices no kept triangle uses (left out of the Mesh)
+  int64_t boundary_edges = 0;         // edges used by one triangle only (open mesh)
+  int64_t inconsistent_edges = 0;     // edges used twice in the same direction (after re-winding)
+  int64_t rewound_triangles = 0;      // triangles whose winding loadMesh reversed to agree with
+                                      // their neighbours (closed pieces outward)
+  int64_t nonmanifold_edges = 0;      // edges used by more than two triangles
+  int64_t clamped_colors = 0;         // vertex colors outside [0,1] (or 0..255) clamped into it
+  bool file_normals = false;          // vertex normals came from the file
+  bool file_colors = false;           // vertex colors came from the file
+  double read_seconds = 0.0;          // reading and checking the file
+  double mesh_seconds = 0.0;  // triangles, drops, normals and edge counts from what was read
 };
 
 struct Mesh {
   std::vector<glm::vec3> positions;
-  std::vector<glm::vec3> normals;    // unit vertex normals, one per position (always filled)
-  std::vector<glm::vec3> colors;     // linear RGB in [0,1], one per position (white if none)
-  std::vector<glm::uvec3> triangles; // counter-clockwise seen from outside
+  std::vector<glm::vec3> normals;     // unit vertex normals, one per position (always filled)
+  std::vector<glm::vec3> colors;      // linear RGB in [0,1], one per position (white if none)
+  std::vector<glm::uvec3> triangles;  // counter-clockwise seen from outside
   Bounds3 bounds;
   LoadReport report;
 
@@ -58,12 +58,13 @@ struct Mesh {
 
 // Reads PLY, OFF, OBJ or STL (by extension), triangulates, validates, makes the windings
 // consistent where neighbouring triangles disagree (LoadReport::rewound_triangles) and fills
-// normals and colors (mesh_read.h reads the file, in parallel for text OFF and PLY). Throws cr::Error(ExitCode::BadInput) naming the file and the cause for: a missing or
-// unreadable file, an unknown format, a header count the file cannot back, no faces,
-// a NaN/Inf or |coordinate| > kMaxCoordinate, and no non-degenerate face. Vertices the reader
-// duplicated for non-manifold faces are mapped back to the file's vertex at that position;
-// vertices no triangle uses are left out. Safe to call from several threads (OpenMesh's readers
-// keep state, so the calls into them are serialized).
+// normals and colors (mesh_read.h reads the file, in parallel for text OFF and PLY). Throws
+// cr::Error(ExitCode::BadInput) naming the file and the cause for: a missing or unreadable file, an
+// unknown format, a header count the file cannot back, no faces, a NaN/Inf or |coordinate| >
+// kMaxCoordinate, and no non-degenerate face. Vertices the reader duplicated for non-manifold faces
+// are mapped back to the file's vertex at that position; vertices no triangle uses are left out.
+// Safe to call from several threads (OpenMesh's readers keep state, so the calls into them are
+// serialized).
 Mesh loadMesh(const std::string& path);
 
 // Writes PLY, OFF, OBJ or STL (by extension) with OpenMesh, with normals (and colors where the

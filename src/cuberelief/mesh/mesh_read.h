@@ -19,9 +19,10 @@
 namespace cr {
 
 struct PolygonSoup {
-  std::vector<glm::vec3> positions;  // every vertex the file holds, finite and within kMaxCoordinate
-  std::vector<glm::vec3> normals;    // one per position where the file has vertex normals, else none
-  std::vector<glm::vec3> colors;     // one per position in [0,1] where the file has colors, else none
+  std::vector<glm::vec3>
+      positions;                   // every vertex the file holds, finite and within kMaxCoordinate
+  std::vector<glm::vec3> normals;  // one per position where the file has vertex normals, else none
+  std::vector<glm::vec3> colors;   // one per position in [0,1] where the file has colors, else none
   // Polygon k has the corners corners[starts[k]] .. corners[starts[k + 1] - 1]: at least three,
   // each a valid and distinct index into positions. A polygon that is not (too few corners, an
   // index out of range or repeated) is refused and counted in report.dropped_invalid.
@@ -35,7 +36,8 @@ struct PolygonSoup {
   size_t polygonCount() const { return starts.size() - 1; }
 };
 
-// Throws cr::Error(ExitCode::BadInput) naming the file and the cause (mesh.h's loadMesh lists them).
+// Throws cr::Error(ExitCode::BadInput) naming the file and the cause (mesh.h's loadMesh lists
+// them).
 PolygonSoup readMeshFile(const std::string& path);
 
 }  // namespace cr

@@ -11,8 +11,8 @@
 #include <glm/glm.hpp>
 #include <nlohmann/json_fwd.hpp>
 
-#include <cuberelief/util/bounds.h>
 #include <cuberelief/render/ray.h>
+#include <cuberelief/util/bounds.h>
 
 namespace cr {
 

@@ -22,7 +22,7 @@ const char* rayKindName(RayKind k);
 struct RayPass {
   std::vector<Ray> rays;
   std::vector<Hit> hits;
-  size_t active = 0;     // rays actually traced
+  size_t active = 0;  // rays actually traced
   size_t hit_count = 0;
   double seconds = 0.0;  // wall time of the backend's trace call(s) alone
   double raysPerSecond() const { return seconds > 0.0 ? double(active) / seconds : 0.0; }
@@ -55,7 +55,8 @@ void tracePass(RayBackend& backend, RayPass& pass, const BatchHints& hints);
 std::vector<Ray> spawnReflected(const RayPass& from);
 std::vector<Ray> spawnRefracted(const RayPass& from, float ior);
 // The same with each hit's own index of refraction (IntegratorOptions::ior_of).
-std::vector<Ray> spawnRefracted(const RayPass& from, const std::function<float(const Hit&)>& ior_of);
+std::vector<Ray> spawnRefracted(const RayPass& from,
+                                const std::function<float(const Hit&)>& ior_of);
 
 // Building blocks, exposed for tests.
 // Mirror of unit d about unit n (either orientation of n).

@@ -28,14 +28,14 @@ inline constexpr uint32_t kNoPrim = 0xffffffffu;
 
 struct Hit {
   float t = 0.0f;
-  uint32_t prim = kNoPrim;  // triangle index in the source mesh, kNoPrim on a miss
-  glm::vec3 p{0.0f};        // hit point
-  glm::vec3 n{0.0f};        // shading normal
-  glm::vec3 ng{0.0f};       // geometric normal
-  glm::vec3 color{0.0f};    // surface color (linear RGB)
-  float samples = 0.0f;     // relief backend: representation samples taken (0 for the reference)
-  uint32_t object = kNoPrim;  // scenes (reference/cuberelief/reference/scene.h): the object hit, in the
-                              // scene file's order; kNoPrim for single-model backends
+  uint32_t prim = kNoPrim;    // triangle index in the source mesh, kNoPrim on a miss
+  glm::vec3 p{0.0f};          // hit point
+  glm::vec3 n{0.0f};          // shading normal
+  glm::vec3 ng{0.0f};         // geometric normal
+  glm::vec3 color{0.0f};      // surface color (linear RGB)
+  float samples = 0.0f;       // relief backend: representation samples taken (0 for the reference)
+  uint32_t object = kNoPrim;  // scenes (reference/cuberelief/reference/scene.h): the object hit, in
+                              // the scene file's order; kNoPrim for single-model backends
   bool hit = false;
 };
 

@@ -92,15 +92,15 @@ inline constexpr uint32_t kCcrVersion = 4;
 inline constexpr unsigned char kCcrMagic[8] = {0x89, 'C', 'C', 'R', '\r', '\n', 0x1a, '\n'};
 
 // Section sizes and offsets of the layout above, for code (and tests) that look inside a file.
-inline constexpr size_t kCcrPrefixBytes = 16;            // magic, version, H
-inline constexpr size_t kCcrHeaderFixedBytes = 160;      // H without the strings' bytes and trials
+inline constexpr size_t kCcrPrefixBytes = 16;        // magic, version, H
+inline constexpr size_t kCcrHeaderFixedBytes = 160;  // H without the strings' bytes and trials
 inline constexpr size_t kCcrTrialRecordBytes = 144;
 // Grid trials a header may hold: auto tries the powers of two up to kMaxGridSize, 11 of them.
 inline constexpr size_t kCcrMaxTrials = 16;
 inline constexpr size_t kCcrChecksumBytes = 4;
 inline constexpr size_t kCcrCellRecordBytes = 48;
 inline constexpr size_t kCcrBlackCellBytes = 4;
-inline constexpr size_t kCcrTexelBytes = 2 + 4 + 4;      // distance, normal, color (one layer)
+inline constexpr size_t kCcrTexelBytes = 2 + 4 + 4;  // distance, normal, color (one layer)
 inline constexpr size_t kCcrFaceLayersBytes = 4;
 inline constexpr size_t kCcrCrossingTexelBytes = 2 + 4;  // distance, normal per stored crossing
 inline constexpr size_t kCcrColorTexelBytes = 4;

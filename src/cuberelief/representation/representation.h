@@ -13,8 +13,8 @@
 
 #include <glm/glm.hpp>
 
-#include <cuberelief/util/bounds.h>
 #include <cuberelief/cells/projection.h>
+#include <cuberelief/util/bounds.h>
 
 namespace cr {
 
@@ -29,9 +29,15 @@ inline constexpr uint16_t kDistanceMaxCode = 0xfffe;
 // rule itself inside. The orientation of the line's first crossing decides (a back face first: the
 // point is inside), on every face; on a line without one, an external face's point is outside
 // (it touches a W cell), an IG cell's (case 6, whose faces lie next to B or G cells) takes the
-// orientation of the first surface beyond the cell along the same line, or, with none, outside. The search's inside test is the status, toggled by
-// every stored crossing closer than the sample (relief_trace.glsl).
-enum class StatusRule : uint8_t { ExternalFace = 0, FirstCrossing = 1, BeyondCell = 2, NoSurface = 3 };
+// orientation of the first surface beyond the cell along the same line, or, with none, outside. The
+// search's inside test is the status, toggled by every stored crossing closer than the sample
+// (relief_trace.glsl).
+enum class StatusRule : uint8_t {
+  ExternalFace = 0,
+  FirstCrossing = 1,
+  BeyondCell = 2,
+  NoSurface = 3
+};
 inline constexpr uint32_t kColorAlphaMask = 0xff000000u;
 inline constexpr bool facePointInside(uint32_t color) { return (color >> 24) < 128u; }
 inline constexpr StatusRule statusRule(uint32_t color) {
@@ -67,17 +73,19 @@ inline constexpr uint32_t packFaceLayers(uint32_t extraFirst, uint32_t crossingL
 }
 
 struct GreyCellRecord {
-  uint32_t cell = 0;            // linear cell index, i + N * (j + N * k)
-  uint8_t external_faces = 0;   // bit f: face f is external (face order of projection.glsl)
-  uint8_t base_case = 0;        // cases.h BaseCase
-  uint8_t rotation = 0;         // cases.h rotation index taking the canonical form to this one
+  uint32_t cell = 0;           // linear cell index, i + N * (j + N * k)
+  uint8_t external_faces = 0;  // bit f: face f is external (face order of projection.glsl)
+  uint8_t base_case = 0;       // cases.h BaseCase
+  uint8_t rotation = 0;        // cases.h rotation index taking the canonical form to this one
   glsl::CellProjection projection{};  // cell-local parameters; domainMask selects the map faces
-  uint32_t first_layer = 0;     // first map layer of this cell's domain faces
+  uint32_t first_layer = 0;           // first map layer of this cell's domain faces
   // Surface crossings along this cell's texel lines and those hidden behind each line's closest
   // one (the per-cell share of BuildStats' counts; `info --cells` shows hidden / crossings).
   uint32_t crossings = 0;
   uint32_t hidden_crossings = 0;
-  double overlapRatio() const { return crossings ? double(hidden_crossings) / double(crossings) : 0.0; }
+  double overlapRatio() const {
+    return crossings ? double(hidden_crossings) / double(crossings) : 0.0;
+  }
 };
 
 // How the surface bounds space (FINDINGS.md section 5). Solid: a closed surface, inside and outside
@@ -94,8 +102,8 @@ inline constexpr const char* surfaceRuleName(SurfaceRule r) {
 
 // Options that produced the representation; stored in the file and printed by `info`.
 struct BuildOptions {
-  int grid = 0;                      // 0 = auto (section 3.3.3), else the fixed N
-  int texture_size = 64;             // T
+  int grid = 0;           // 0 = auto (section 3.3.3), else the fixed N
+  int texture_size = 64;  // T
   // Largest N auto may choose. 32 bounds an auto build's maps to about half a GiB on meshes that
   // need it (knot1's 12K domain faces at N = 32); N = 64 would be GiB (construction.h).
   int max_grid = kDefaultMaxGrid;
@@ -105,7 +113,7 @@ struct BuildOptions {
   // hitting either surface that only one of them hits.
   float error_p99 = kDefaultErrorP99;
   float error_disagreement = kDefaultErrorDisagreement;
-  std::string cop = "center";        // "center" (the paper) or "centroid" (fitted, future work)
+  std::string cop = "center";          // "center" (the paper) or "centroid" (fitted, future work)
   int max_layers = kDefaultMaxLayers;  // K: crossings stored per texel line, 1 = the paper
   SurfaceRule surface = SurfaceRule::Auto;
 };
@@ -131,11 +139,12 @@ struct MeasuredError {
   std::string describe() const;
 };
 
-// One grid size a build tried (all of them for --grid auto, one for a fixed N), as the file keeps it.
+// One grid size a build tried (all of them for --grid auto, one for a fixed N), as the file keeps
+// it.
 struct GridTrialRecord {
   int n = 0;
   SurfaceRule surface = SurfaceRule::Solid;  // the rule of this trial's maps
-  int rules_tried = 1;   // 2: --surface auto on an open mesh built this N under both rules
+  int rules_tried = 1;  // 2: --surface auto on an open mesh built this N under both rules
   uint32_t grey_cells = 0;
   uint32_t interior_grey_cells = 0;  // case 6
   uint32_t domain_faces = 0;
@@ -143,7 +152,7 @@ struct GridTrialRecord {
   uint64_t truncated_lines = 0;  // texel lines cut at kMaxCrossingsPerLine
   float overlap_ratio = 0.0f;
   MeasuredError error;
-  bool has_other_rule = false;   // rules_tried == 2: the losing rule's error
+  bool has_other_rule = false;  // rules_tried == 2: the losing rule's error
   MeasuredError other_rule_error;
 };
 
@@ -156,7 +165,9 @@ struct BuildStats {
   // one: hidden / total is the overlap ratio (the paper's stencil count, section 3.3.3).
   uint64_t crossings = 0;
   uint64_t hidden_crossings = 0;
-  double overlapRatio() const { return crossings ? double(hidden_crossings) / double(crossings) : 0.0; }
+  double overlapRatio() const {
+    return crossings ? double(hidden_crossings) / double(crossings) : 0.0;
+  }
   // Crossings past the max_layers stored ones: the overlap that remains.
   uint64_t crossings_beyond_layers = 0;
   // Texel lines whose stored crossings do not alternate front/back from the face point's status
@@ -194,8 +205,8 @@ struct Representation {
   std::string surface_reason;
   // The source mesh's bounding box (the cameras of the standard views frame it, camera.h).
   Bounds3 source_bounds;
-  std::string source_name;    // file name of the source mesh (no directory)
-  uint64_t source_hash = 0;   // FNV-1a 64 of the source mesh file's bytes
+  std::string source_name;   // file name of the source mesh (no directory)
+  uint64_t source_hash = 0;  // FNV-1a 64 of the source mesh file's bytes
 
   size_t texelsPerLayer() const { return size_t(texture_size) * size_t(texture_size); }
   uint32_t crossingLayers(uint32_t layer) const { return face_layers[layer] & 15u; }
@@ -206,7 +217,9 @@ struct Representation {
   size_t mapBytes() const {
     return (size_t(distanceLayerCount()) * (2 + 4) + size_t(layer_count) * 4) * texelsPerLayer();
   }
-  size_t singleLayerMapBytes() const { return size_t(layer_count) * texelsPerLayer() * (2 + 4 + 4); }
+  size_t singleLayerMapBytes() const {
+    return size_t(layer_count) * texelsPerLayer() * (2 + 4 + 4);
+  }
   size_t distanceBytes() const { return size_t(distanceLayerCount()) * texelsPerLayer() * 2; }
 };
 

@@ -51,6 +51,7 @@ struct ReliefCpuEnv {
   }
 
 #include "relief_trace.glsl"
+  // relief_skip.glsl calls relief_trace.glsl's functions, so it comes after it.
 #include "relief_skip.glsl"
 };
 

@@ -20,7 +20,8 @@
 //   and, for the planar kind, the plane where the two faces' lines meet: wherever the two faces'
 //   edge lines answer differently away from their own crossings.
 // Each place is a box of (u, v) times a range of delta (the fraction of the line); its points are
-// P' + delta (E - P'), multilinear in (u, v, delta) for every kind, so the box's 8 corners bound it.
+// P' + delta (E - P'), multilinear in (u, v, delta) for every kind, so the box's 8 corners bound
+// it.
 #pragma once
 #include <cstddef>
 #include <cstdint>
@@ -43,16 +44,18 @@ inline constexpr uint8_t kSubcellReachMask = 127;
 inline constexpr float kSkipDilation = 2.0e-4f;
 
 // A W or B cell's entry, as relief_skip.glsl decodes it.
-constexpr int32_t skipEntryCode(bool black, int reach) { return -1 - (2 * reach + (black ? 1 : 0)); }
+constexpr int32_t skipEntryCode(bool black, int reach) {
+  return -1 - (2 * reach + (black ? 1 : 0));
+}
 // Whether a W or B cell's entry (< 0) is a B cell's.
 constexpr bool skipEntryBlack(int32_t entry) { return ((-entry - 1) & 1) != 0; }
 
 struct SkipGrid {
-  int subcells = 0;               // B
-  std::vector<int32_t> entries;   // per grid cell (linear index): G index, or skipEntryCode
-  std::vector<uint8_t> codes;     // per G cell B^3 codes, sub-cell x + B (y + B z)
-  size_t occupied = 0;            // occupied sub-cells, over all G cells
-  double seconds = 0.0;           // time to build
+  int subcells = 0;              // B
+  std::vector<int32_t> entries;  // per grid cell (linear index): G index, or skipEntryCode
+  std::vector<uint8_t> codes;    // per G cell B^3 codes, sub-cell x + B (y + B z)
+  size_t occupied = 0;           // occupied sub-cells, over all G cells
+  double seconds = 0.0;          // time to build
   size_t bytes() const { return entries.size() * sizeof(int32_t) + codes.size(); }
   double occupiedFraction() const {
     return codes.empty() ? 0.0 : double(occupied) / double(codes.size());

@@ -12,7 +12,8 @@ void writeFileAtomic(const std::string& path, const std::string& bytes);
 // Calls write(tmp_path) to produce the file under a temporary name next to `path`, then renames
 // it over `path`; removes the temporary file if `write` throws. For writers (OpenImageIO,
 // OpenMesh) that want a file name rather than bytes. The temporary name keeps the extension.
-void writeFileAtomicWith(const std::string& path, const std::function<void(const std::string&)>& write);
+void writeFileAtomicWith(const std::string& path,
+                         const std::function<void(const std::string&)>& write);
 // Creates the directory (and parents). Throws cr::Error(OutputError) when it cannot.
 void ensureDirectory(const std::string& path);
 

@@ -34,6 +34,7 @@ using glm::vec3;
 using glm::vec4;
 
 using glm::abs;
+using glm::bitCount;
 using glm::ceil;
 using glm::clamp;
 using glm::cross;
@@ -46,9 +47,8 @@ using glm::max;
 using glm::min;
 using glm::mix;
 using glm::normalize;
+using glm::pow;
 using glm::sign;
 using glm::sqrt;
-using glm::bitCount;
-using glm::pow;
 
 }  // namespace cr::glsl

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // Images (EXR, PNG, any format OpenImageIO knows by the extension), through the OpenImageIO
-// module (src/util/oiio/oiio_module.h), loaded the first time an image is written or read, so that a
-// process that writes none never loads OpenImageIO and the 230 libraries it brings.
+// module (src/util/oiio/oiio_module.h), loaded the first time an image is written or read, so that
+// a process that writes none never loads OpenImageIO and the 230 libraries it brings.
 #pragma once
 #include <string>
 #include <vector>
@@ -15,9 +15,9 @@ struct ImageDesc {
   int height = 0;
   std::vector<std::string> channels;  // one name per channel
   PixelType type = PixelType::Float32;
-  int alphaChannel = -1;              // index of the alpha channel, or -1
-  std::string compression;            // e.g. "zip" for EXR; empty for the format's default
-  std::string software;               // the file's Software attribute; empty for none
+  int alphaChannel = -1;    // index of the alpha channel, or -1
+  std::string compression;  // e.g. "zip" for EXR; empty for the format's default
+  std::string software;     // the file's Software attribute; empty for none
 };
 
 // Writes width * height pixels of the channels, interleaved, atomically (writeFileAtomicWith).

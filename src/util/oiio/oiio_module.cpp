@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // The OpenImageIO module (libcuberelief_oiio.so): the only code that links OpenImageIO, loaded by
-// src/util/image_io.cpp the first time an image is written or read. Debian's OpenImageIO brings about
-// 230 shared libraries with it (OpenCV, FFmpeg, GDAL, GStreamer, ...), whose loading and
+// src/util/image_io.cpp the first time an image is written or read. Debian's OpenImageIO brings
+// about 230 shared libraries with it (OpenCV, FFmpeg, GDAL, GStreamer, ...), whose loading and
 // relocation took 0.34 s before main() of every process that linked it; most commands write no
 // image. A plain C interface, so that nothing but these functions crosses the boundary.
 #include <algorithm>
@@ -29,8 +29,8 @@ extern "C" {
 
 int cuberelief_oiio_abi() { return CUBERELIEF_OIIO_ABI; }
 
-int cuberelief_oiio_write(const char* path, const CubereliefImageDesc* desc, const void* pixels, char* error,
-                          size_t errorSize) {
+int cuberelief_oiio_write(const char* path, const CubereliefImageDesc* desc, const void* pixels,
+                          char* error, size_t errorSize) {
   const OIIO::TypeDesc type = desc->is_float ? OIIO::TypeDesc::FLOAT : OIIO::TypeDesc::UINT8;
   OIIO::ImageSpec spec(desc->width, desc->height, desc->channels, type);
   if (desc->names) {
