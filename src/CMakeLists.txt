@@ -15,7 +15,7 @@ set_target_properties(cuberelief_oiio PROPERTIES
 
 add_library(cuberelief_core
   # util: errors, files, checksums, images, formatting
-  util/checksum.cpp util/fileutil.cpp util/image_io.cpp
+  util/checksum.cpp util/fileutil.cpp util/format.cpp util/image_io.cpp
   # mesh: reading and validating mesh files, writing, subdivision, meshes made in code
   mesh/mesh.cpp mesh/mesh_read.cpp mesh/procedural.cpp
   # cells: the grid's W/G/B cells, the ten base cases and their projections (paper 3.1, 3.2)

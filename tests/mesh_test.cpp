@@ -287,7 +287,7 @@ TEST(MeshLoad, AbsurdHeaderCountsAreRefusedBeforeReading) {
   std::string off = offText(cube());
   off.replace(off.find("8 12 0"), 6, "1000000000000 12 0");
   expectLoadError(writeFile(dir.file("absurd.off"), off),
-                  {"header says", "1000000000000 vertices", "bytes"});
+                  {"header says", "1000000000000 vertices", "5.5 TiB", "holds only"});
   std::string ply = plyAsciiText(cube());
   ply.replace(ply.find("element face 12"), 15, "element face 99999999999");
   expectLoadError(writeFile(dir.file("absurd.ply"), ply), {"header says", "99999999999 face"});

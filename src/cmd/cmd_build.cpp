@@ -23,6 +23,7 @@
 #include <cuberelief/representation/ccr_format.h>
 #include <cuberelief/util/checksum.h>
 #include <cuberelief/util/error.h>
+#include <cuberelief/util/format.h>
 #include "build_options.h"
 #include "commands.h"
 

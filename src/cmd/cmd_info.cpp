@@ -16,6 +16,7 @@
 #include <cuberelief/representation/ccr_format.h>
 #include <cuberelief/util/checksum.h>
 #include <cuberelief/util/error.h>
+#include <cuberelief/util/format.h>
 #include "commands.h"
 
 namespace cr::cmd {
@@ -29,7 +30,6 @@ struct InfoArgs {
 };
 
 constexpr double kKilo = 1000.0;  // face counts, as the paper writes them ("16.5K", "1M")
-constexpr double kKibi = 1024.0;  // byte sizes: the paper's 336KB is 42 * 64 * 64 * 2 / 1024
 constexpr int kFaceCount = 6;
 
 const char* projectionKindName(int kind) {
@@ -50,17 +50,6 @@ std::string formatCount(uint64_t n) {
     std::snprintf(text, sizeof text, "%.1fK", double(n) / kKilo);
   else
     std::snprintf(text, sizeof text, "%.1fM", double(n) / (kKilo * kKilo));
-  return text;
-}
-
-std::string formatBytes(uint64_t n) {
-  char text[32];
-  if (double(n) < kKibi)
-    std::snprintf(text, sizeof text, "%lluB", static_cast<unsigned long long>(n));
-  else if (double(n) < kKibi * kKibi)
-    std::snprintf(text, sizeof text, "%.0fKB", double(n) / kKibi);
-  else
-    std::snprintf(text, sizeof text, "%.1fMB", double(n) / (kKibi * kKibi));
   return text;
 }
 

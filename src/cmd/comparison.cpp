@@ -16,6 +16,7 @@
 #include <cuberelief/util/checksum.h>
 #include <cuberelief/util/error.h>
 #include <cuberelief/util/fileutil.h>
+#include <cuberelief/util/format.h>
 
 #ifndef CUBERELIEF_SOURCE_DIR
 #define CUBERELIEF_SOURCE_DIR ""
@@ -138,12 +139,6 @@ struct ReliefSide {
     return gpu ? static_cast<RayBackend&>(*gpu) : *cpu;
   }
 };
-
-std::string percent(double f) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.2f%%", 100.0 * f);
-  return b;
-}
 
 }  // namespace
 

@@ -10,6 +10,7 @@
 #include <cuberelief/construction/embree_scene.h>
 #include <cuberelief/util/checksum.h>
 #include <cuberelief/util/error.h>
+#include <cuberelief/util/format.h>
 #include <cuberelief/util/stopwatch.h>
 
 namespace cr {
@@ -17,12 +18,6 @@ namespace cr {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-std::string percent(double ratio) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.2f%%", 100.0 * ratio);
-  return buf;
-}
 
 // Refuses n when the classification's per-cell tables alone would exceed kMaxCellTableBytes.
 void checkCellTableMemory(int n, const std::string& what) {
@@ -145,22 +140,6 @@ uint64_t estimateMapBytes(uint64_t domainFaces, int textureSize) {
 uint64_t estimateCellTableBytes(int gridSize) {
   const uint64_t n = uint64_t(gridSize);
   return n * n * n * kCellTableBytesPerCell;
-}
-
-std::string formatBytes(uint64_t bytes) {
-  const char* units[] = {"B", "KiB", "MiB", "GiB", "TiB"};
-  double v = double(bytes);
-  int u = 0;
-  while (v >= 1024.0 && u < 4) {
-    v /= 1024.0;
-    ++u;
-  }
-  char buf[32];
-  if (u == 0 || v >= 100.0 || v == std::floor(v))
-    std::snprintf(buf, sizeof buf, "%.0f %s", v, units[u]);
-  else
-    std::snprintf(buf, sizeof buf, "%.1f %s", v, units[u]);
-  return buf;
 }
 
 ProjectionFit projectionFitFromName(const std::string& cop) {

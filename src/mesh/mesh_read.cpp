@@ -43,6 +43,7 @@
 
 #include <cuberelief/util/error.h>
 #include <cuberelief/util/fileutil.h>
+#include <cuberelief/util/format.h>
 #include "openmesh_support.h"
 
 namespace cr {
@@ -94,19 +95,6 @@ bool isKnownFormat(const std::string& ext) {
 }
 
 // Double, so a product of an absurd count and a record size cannot overflow.
-std::string formatBytes(double bytes) {
-  char buf[64];
-  if (bytes < 1e4)
-    std::snprintf(buf, sizeof buf, "%.0f bytes", bytes);
-  else if (bytes < 1e7)
-    std::snprintf(buf, sizeof buf, "%.1f KB", bytes / 1e3);
-  else if (bytes < 1e10)
-    std::snprintf(buf, sizeof buf, "%.1f MB", bytes / 1e6);
-  else
-    std::snprintf(buf, sizeof buf, "%.3g GB", bytes / 1e9);
-  return buf;
-}
-
 // ---------------------------------------------------------------------------------------------
 // Text
 

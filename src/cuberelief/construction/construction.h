@@ -82,7 +82,6 @@ inline constexpr uint64_t kMapBytesPerTexel = 10;
 
 uint64_t estimateMapBytes(uint64_t domainFaces, int textureSize);
 uint64_t estimateCellTableBytes(int gridSize);
-std::string formatBytes(uint64_t bytes);  // "336 KiB", "1.5 GiB"
 
 // Throws cr::Error(Usage) for options outside their ranges: texture size outside
 // [kMinTextureSize, kMaxTextureSize], grid or max grid outside [1, kMaxGridSize] (grid 0 = auto),
