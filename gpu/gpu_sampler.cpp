@@ -10,6 +10,7 @@
 
 #include <cuberelief/cells/cases.h>
 #include <cuberelief/gpu/gpu_sampler_layout.h>
+#include <cuberelief/representation/codecs.h>
 #include <cuberelief/representation/representation.h>
 #include <cuberelief/util/error.h>
 #include <cuberelief/util/stopwatch.h>

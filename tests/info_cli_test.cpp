@@ -19,8 +19,8 @@
 #include <cuberelief/cells/cases.h>
 #include <cuberelief/cells/cells.h>
 #include <cuberelief/cells/projection.h>
-#include <cuberelief/construction/sampling.h>
 #include <cuberelief/representation/ccr_format.h>
+#include <cuberelief/representation/codecs.h>
 #include <cuberelief/util/error.h>
 #include <cuberelief/util/image_io.h>
 #include "synthetic_representation.h"

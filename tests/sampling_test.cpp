@@ -23,6 +23,7 @@
 #include <cuberelief/construction/sampling.h>
 #include <cuberelief/mesh/mesh.h>
 #include <cuberelief/mesh/procedural.h>
+#include <cuberelief/representation/codecs.h>
 #include <cuberelief/representation/representation.h>
 
 namespace cr {

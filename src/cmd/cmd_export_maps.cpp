@@ -38,8 +38,8 @@
 #include <cuberelief/cells/cells.h>
 #include <cuberelief/cells/octahedral.h>
 #include <cuberelief/cells/projection.h>
-#include <cuberelief/construction/sampling.h>
 #include <cuberelief/representation/ccr_format.h>
+#include <cuberelief/representation/codecs.h>
 #include <cuberelief/util/error.h>
 #include <cuberelief/util/fileutil.h>
 #include <cuberelief/util/image_io.h>
@@ -150,7 +150,7 @@ void runExportMaps(const ExportArgs& a) {
           distance_png[p * 3 + 2] = kByteMax;
           continue;
         }
-        // decodeDistance is the sampler's own inverse (sampling.h), so the export cannot drift
+        // decodeDistance is the sampler's own inverse (codecs.h), so the export cannot drift
         // from the encoding; d / L is the same decode on a line of length 1.
         const float normalized = decodeDistance(code, 1.0f);
         const float line =

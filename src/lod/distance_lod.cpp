@@ -9,7 +9,7 @@
 
 #include <cuberelief/cells/octahedral.h>
 #include <cuberelief/cells/projection.h>
-#include <cuberelief/construction/sampling.h>
+#include <cuberelief/representation/codecs.h>
 #include <cuberelief/search/relief_cpu_env.h>
 #include <cuberelief/util/error.h>
 

@@ -10,7 +10,7 @@
 
 #include <cuberelief/cells/cells.h>
 #include <cuberelief/cells/octahedral.h>
-#include <cuberelief/construction/sampling.h>
+#include <cuberelief/representation/codecs.h>
 #include <cuberelief/util/stopwatch.h>
 
 namespace cr {

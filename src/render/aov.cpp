@@ -9,8 +9,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include <cuberelief/construction/sampling.h>
 #include <cuberelief/render/camera.h>
+#include <cuberelief/representation/codecs.h>
 #include <cuberelief/util/error.h>
 #include <cuberelief/util/fileutil.h>
 #include <cuberelief/util/image_io.h>

@@ -26,6 +26,7 @@
 #include <cuberelief/gpu/gpu_sampler_layout.h>
 #include <cuberelief/mesh/procedural.h>
 #include <cuberelief/representation/ccr_format.h>
+#include <cuberelief/representation/codecs.h>
 #include "gl_test_support.h"
 #include "test_util.h"
 

@@ -189,18 +189,4 @@ SampledMaps sampleMaps(const LineTracer& tracer, std::span<const DomainFace> fac
 SampledMaps sampleSingleLayer(const LineTracer& tracer, std::span<const DomainFace> faces,
                               size_t greyCount, int mapSize, const ProgressCallback& progress = {});
 
-// The distance code of distance `dist` on a line of length `lineLength` (both cell-local):
-// round(dist / L * kDistanceMaxCode), clamped to [0, kDistanceMaxCode].
-uint16_t encodeDistance(float dist, float lineLength);
-// Inverse of encodeDistance for codes <= kDistanceMaxCode (not for kDistanceEmpty).
-float decodeDistance(uint16_t code, float lineLength);
-
-// sRGB transfer function (IEC 61966-2-1) on one linear channel in [0,1], and its inverse.
-float srgbEncode(float linear);
-float srgbDecode(float encoded);
-// Linear RGB in [0,1] to RGBA8 (R in the low byte), sRGB-encoded, alpha 255.
-uint32_t encodeColorSrgb8(glm::vec3 linear);
-// RGBA8 back to linear RGB and alpha in [0,1].
-glm::vec4 decodeColorSrgb8(uint32_t rgba);
-
 }  // namespace cr
