@@ -39,7 +39,10 @@ foreach(_root src reference gpu)
 endforeach()
 install(FILES ${PROJECT_SOURCE_DIR}/shaders/projection.glsl ${PROJECT_SOURCE_DIR}/shaders/octahedral.glsl
   DESTINATION ${CUBERELIEF_INSTALL_INCLUDEDIR}/cells)
+install(FILES ${PROJECT_SOURCE_DIR}/shaders/map_codes.glsl
+  DESTINATION ${CUBERELIEF_INSTALL_INCLUDEDIR}/representation)
 install(FILES ${PROJECT_SOURCE_DIR}/shaders/relief_trace.glsl ${PROJECT_SOURCE_DIR}/shaders/relief_skip.glsl
+  ${PROJECT_SOURCE_DIR}/shaders/skip_constants.glsl
   DESTINATION ${CUBERELIEF_INSTALL_INCLUDEDIR}/search)
 install(FILES ${PROJECT_SOURCE_DIR}/shaders/relief_layout.glsl
   ${PROJECT_SOURCE_DIR}/shaders/sampler_layout.glsl

@@ -48,7 +48,8 @@ std::vector<std::string> withCommon(std::vector<std::string> files, const char* 
 // The perspective, planar and parallel cells' program (sampler.vert, sampler.frag) or the axial
 // cells' (sampler_axial.vert, sampler_axial.geom, sampler.frag).
 GlProgram buildSamplerProgram(bool axial) {
-  std::vector<std::string> fragment = {"projection.glsl", "octahedral.glsl", "sampler_layout.glsl",
+  std::vector<std::string> fragment = {"projection.glsl",     "octahedral.glsl",
+                                       "map_codes.glsl",      "sampler_layout.glsl",
                                        "sampler_common.glsl", "sampler.frag"};
   if (!axial)
     return buildEmbeddedProgram("GPU sampler (perspective, planar, parallel cells)",

@@ -101,8 +101,8 @@ MeshRasterBackend::MeshRasterBackend(GlContext& /*context: current, as the const
                       glm::ivec3(T, T, int(rep.layer_count)));
 
   std::vector<std::string> vertex = {
-      "projection.glsl",   "octahedral.glsl",         "relief_layout.glsl", "relief_storage.glsl",
-      "relief_trace.glsl", "mesh_raster_layout.glsl", "mesh_raster.vert"};
+      "projection.glsl",     "octahedral.glsl",   "map_codes.glsl",          "relief_layout.glsl",
+      "relief_storage.glsl", "relief_trace.glsl", "mesh_raster_layout.glsl", "mesh_raster.vert"};
   program_ =
       buildEmbeddedProgram("mesh raster",
                            {{GL_VERTEX_SHADER, vertex},

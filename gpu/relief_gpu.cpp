@@ -10,6 +10,7 @@
 #include <glm/gtc/matrix_transform.hpp>
 
 #include <cuberelief/gpu/relief_gpu_layout.h>
+#include <cuberelief/representation/rules.h>
 #include <cuberelief/util/error.h>
 #include <cuberelief/util/stopwatch.h>
 
@@ -18,12 +19,6 @@ namespace cr {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-// Search settings the backend accepts: 256 linear steps per cell is 16 times the default, far
-// past where more stop paying (FINDINGS.md section 6); 24 bisections take a 1/256-cell step below
-// float resolution at any grid size.
-constexpr int kMaxLinearSteps = 256;
-constexpr int kMaxBinarySteps = 24;
 
 // Rays uploaded, traced and read back at once by the compute path (split into dispatches of
 // kMaxRaysPerDispatch): 1Mi rays are 32 MiB of rays and 48 MiB of hits, within what every GL 4.5
@@ -45,54 +40,10 @@ constexpr int kWarmUpImageSide = 16;
 // The compute shader's local size (relief_batch.comp), checked against the program.
 constexpr GLuint kLocalSize = 64;
 
-const std::vector<std::string> kSearchFiles = {"projection.glsl",    "octahedral.glsl",
-                                               "relief_layout.glsl", "relief_storage.glsl",
-                                               "relief_trace.glsl",  "relief_skip.glsl"};
-
-// relief_skip.glsl's kReliefMaxRefinements: the skip search's refinement steps at most.
-constexpr int kSkipMaxRefinements = 16;
-
 int log2Ceil(size_t v) {
   int k = 0;
   while ((size_t(1) << k) < v) ++k;
   return k;
-}
-
-void checkRepresentation(const Representation& rep) {
-  const size_t texels = size_t(rep.layer_count) * rep.texelsPerLayer();
-  const size_t stored = size_t(rep.distanceLayerCount()) * rep.texelsPerLayer();
-  std::string problem;
-  if (rep.grid_n < 1)
-    problem = "a grid size below 1";
-  else if (rep.texture_size < 1)
-    problem = "a map size below 1";
-  else if (!(rep.cell_size > 0.0f))
-    problem = "a cell size that is not positive";
-  else if (rep.distance.size() != stored || rep.normal.size() != stored ||
-           rep.color.size() != texels || rep.face_layers.size() != rep.layer_count)
-    problem = "maps whose sizes do not match its layer count";
-  for (const GreyCellRecord& c : rep.cells)
-    if (problem.empty() &&
-        (c.cell >= uint32_t(rep.grid_n) * uint32_t(rep.grid_n) * uint32_t(rep.grid_n) ||
-         c.first_layer + uint32_t(std::popcount(c.projection.domainMask)) > rep.layer_count))
-      problem = "a G cell outside its grid or its maps";
-  if (!problem.empty())
-    throw Error(
-        ExitCode::Failure,
-        "The relief GPU backend was given an inconsistent representation: " + problem + ".");
-}
-
-void checkSearchOptions(const ReliefSearchOptions& o) {
-  if (o.linear_steps < 1 || o.linear_steps > kMaxLinearSteps)
-    throw Error(ExitCode::Usage, "Linear steps must be in 1.." + std::to_string(kMaxLinearSteps) +
-                                     ", not " + std::to_string(o.linear_steps) + ".");
-  if (o.subcells < 1 || o.subcells > kMaxSubcells)
-    throw Error(ExitCode::Usage, "Sub-cells per G cell side must be in 1.." +
-                                     std::to_string(kMaxSubcells) + ", not " +
-                                     std::to_string(o.subcells) + ".");
-  if (o.binary_steps < 0 || o.binary_steps > kMaxBinarySteps)
-    throw Error(ExitCode::Usage, "Binary steps must be in 0.." + std::to_string(kMaxBinarySteps) +
-                                     ", not " + std::to_string(o.binary_steps) + ".");
 }
 
 Hit decodeHit(const glm::vec4& positionT, const glm::vec4& normal, const glm::vec4& colorHit,
@@ -111,6 +62,13 @@ Hit decodeHit(const glm::vec4& positionT, const glm::vec4& normal, const glm::ve
 }
 
 }  // namespace
+
+const std::vector<std::string>& reliefSearchShaderFiles() {
+  static const std::vector<std::string> files = {
+      "projection.glsl",     "octahedral.glsl",   "map_codes.glsl",      "relief_layout.glsl",
+      "relief_storage.glsl", "relief_trace.glsl", "skip_constants.glsl", "relief_skip.glsl"};
+  return files;
+}
 
 const char* primaryPathName(PrimaryPath p) {
   return p == PrimaryPath::Fragment ? "fragment" : "compute";
@@ -132,7 +90,7 @@ void ReliefGpuTiming::add(const ReliefGpuTiming& t) {
 ReliefGpuBackend::ReliefGpuBackend(GlContext& context, const Representation& rep,
                                    ReliefSearchOptions options, ReliefGpuOptions gpu_options)
     : context_(context), options_(options) {
-  checkRepresentation(rep);
+  checkRepresentation(rep, "The relief GPU backend");
   checkSearchOptions(options);
   // Bound each dispatch by its worst case, the samples the search's loop bounds allow per ray
   // (reliefMaxLinearSamples in relief_trace.glsl, plus the refinement), not by typical rays: the
@@ -198,7 +156,7 @@ ReliefGpuBackend::ReliefGpuBackend(GlContext& context, const Representation& rep
                 "The GPU's compute work groups are smaller than the relief "
                 "search's " +
                     std::to_string(kLocalSize) + " invocations.");
-  std::vector<std::string> computeFiles = kSearchFiles;
+  std::vector<std::string> computeFiles = reliefSearchShaderFiles();
   computeFiles.push_back("relief_batch.comp");
   compute_ = buildComputeProgram(computeFiles, shaderDefines());
   if (compute_.computeLocalSize() != glm::uvec3(kLocalSize, 1, 1))
@@ -474,7 +432,7 @@ double ReliefGpuBackend::timeSamples(std::span<const SampleProbe> probes, int sa
   if (options_.search != ReliefSearch::Skip)
     throw Error(ExitCode::Usage, "The sample benchmark times the skip search's sample.");
   if (sample_bench_.id() == 0) {
-    std::vector<std::string> files = kSearchFiles;
+    std::vector<std::string> files = reliefSearchShaderFiles();
     files.push_back("relief_sample_bench.comp");
     sample_bench_ = buildComputeProgram(files, shaderDefines());
     setSearchUniforms(sample_bench_);
@@ -621,7 +579,8 @@ void ReliefGpuBackend::traceFragment(const Camera& camera, std::span<const Ray> 
     std::vector<ShaderFile> vertex = {embeddedShaderFile("relief_layout.glsl"),
                                       embeddedShaderFile("relief_cells.vert")};
     std::vector<ShaderFile> fragment;
-    for (const std::string& f : kSearchFiles) fragment.push_back(embeddedShaderFile(f));
+    for (const std::string& f : reliefSearchShaderFiles())
+      fragment.push_back(embeddedShaderFile(f));
     fragment.push_back(embeddedShaderFile("relief_cells.frag"));
     program =
         buildProgram("relief cells", {{GL_VERTEX_SHADER, vertex}, {GL_FRAGMENT_SHADER, fragment}},

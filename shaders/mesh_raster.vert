@@ -56,19 +56,19 @@ void main() {
   ivec2 texel = clamp(k, ivec2(0), ivec2(size - 1));
   uint code = reliefDistanceCode(layer, texel);
   cLayer = layer;
-  cFull = code != 65535u ? 1 : 0;
+  cFull = code != kDistanceEmpty ? 1 : 0;
   cPoint = vec3(0.0f);
   cNormal = vec3(0.0f);
   cWorld = vec3(0.0f);
   cUV = vec2(0.0f);
   gl_Position = vec4(0.0f);  // the geometry shader writes the positions
-  if (code == 65535u) return;
+  if (code == kDistanceEmpty) return;
   uvec4 info = meshLayers[layer];
   int grey = int(info.y);
   int face = int(info.z);
   CellProjection proj = reliefCellProjection(grey);
   ProjectionLine line = projectionLine(proj, face, texelCenterUV(texel, size));
-  cPoint = line.start + (float(code) / 65534.0f) * line.length * line.dir;
+  cPoint = line.start + (float(code) / float(kDistanceMaxCode)) * line.length * line.dir;
   cNormal = octUnpack(reliefNormalCode(layer, texel));
   cUV = clamp((vec2(k) + vec2(0.5f)) / float(size), vec2(0.0f), vec2(1.0f));
   vec3 at = cPoint;
@@ -79,7 +79,7 @@ void main() {
     // Extrapolated across a jump (the last two texels on different sheets), the corner leaves the
     // surface: it keeps the edge texel's own distance instead (continuousSurface's test).
     if (abs(dot(at - cPoint, cNormal)) > 1.0f / float(size)) {
-      at = edge.start + (float(code) / 65534.0f) * edge.length * edge.dir;
+      at = edge.start + (float(code) / float(kDistanceMaxCode)) * edge.length * edge.dir;
     }
   }
   ivec3 cell = reliefGreyCell(grey);

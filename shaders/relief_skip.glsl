@@ -6,7 +6,8 @@
 //   uint reliefSubcellCode(int g, int sub) sub-cell sub = x + B (y + B z) of G cell g (below)
 //   uvec4 reliefDistanceQuad(int layer, ivec2 a)  the codes of texels a, a + (1,0), a + (0,1),
 //                                                 a + (1,1) (the four of a bilinear lookup)
-// The tables come from src/skip_grid.h, which proves each empty region empty:
+// and the constants of skip_constants.glsl. The tables come from src/cuberelief/search/skip_grid.h,
+// which proves each empty region empty:
 // - a W or B cell's entry is -1 - (2 r + black): every cell within r cells of it (in each axis) is
 //   of its kind, so the ray crosses that whole box in one step;
 // - each G cell is cut into B x B x B sub-cells. Code 0: the stored surface (any crossing layer,
@@ -22,32 +23,11 @@
 // refined by regula falsi (Illinois) on the sample's signed gap to its nearest stored crossing,
 // bisecting where a bracket end has no gap (a table point), until the crossing is known within
 // kReliefRefineTexels texels, or until a sample lies within kReliefNewtonTexels of it by Newton's
-// step on its gap (most hits: one or two probes). Each G cell's projection is set up once when the ray enters it; a
-// sample is then the projection of one point, one gather of four distance codes per layer it
+// step on its gap (most hits: one or two probes). Each G cell's projection is set up once when the
+// ray enters it; a sample is then the projection of one point, one gather of four distance codes per layer it
 // tests, and the face point's status where that is read. The start rule, the two-sided rule and
 // the self-hit rule are relief_trace.glsl's.
 
-// Refinement tolerance along the ray, in texels of the cell's maps: the search's hit is within this
-// of the crossing it brackets. The linear search's final interval (8 bisections of a 1/16-cell step
-// at T = 64), so that where no gap guides the refinement (a wall of the inside test, the two-sided
-// rule's ghosts) the skip search bisects to the same points, and where one does, the hit is as
-// precise; it is 1/28 of the reconstruction's own error here (the gate's primary p99 of 0.05% of
-// the diagonal is 0.44 texels at N = 8, T = 64).
-const float kReliefRefineTexels = 1.0f / 64.0f;
-// How far past the secant's estimate a probe goes, in refinement tolerances: two probes on either
-// side bracket a good estimate within 0.9 tolerances.
-const float kReliefProbeOffset = 0.45f;
-// Refinement steps at most: bisection alone takes 8 to bring a 1/16-cell step to 1/64 texel
-// at T = 64; regula falsi needs 2 to 4.
-const int kReliefMaxRefinements = 16;
-// A sample this close to the crossing it brackets (in texels, by Newton's step on its gap) settles
-// the bracket at Newton's point: the step's own error is of the order of its square over the gap's
-// curvature (texels), and a change of the inside test away from the gap's zero (a wall, the
-// status) is missed by at most this.
-const float kReliefNewtonTexels = 4.0f * kReliefRefineTexels;
-// Sub-cell codes (src/skip_grid.h).
-const uint kSubcellInside = 128u;
-const uint kSubcellReachMask = 127u;
 // Below this 1 - delta the sample is at the projection's CoP, axis or plane.
 const float kSkipMinK = 1.0e-30f;
 
@@ -155,26 +135,26 @@ CR_CPU_GPU SkipCell skipCellSetup(ReliefParams P, int g, ivec3 cell) {
 // texel's code where one of the four is empty, -1 where that one is empty too (as
 // reliefStoredFraction, from one gather).
 CR_CPU_GPU float skipStoredFraction(uvec4 c, vec2 w, ivec2 nearest) {
-  const uint kEmpty = 65535u;
+  const uint kEmpty = kDistanceEmpty;
   if (c.x == kEmpty || c.y == kEmpty || c.z == kEmpty || c.w == kEmpty) {
     uint n = nearest.y == 0 ? (nearest.x == 0 ? c.x : c.y) : (nearest.x == 0 ? c.z : c.w);
-    return n == kEmpty ? -1.0f : float(n) / 65534.0f;
+    return n == kEmpty ? -1.0f : float(n) / float(kDistanceMaxCode);
   }
   float top = mix(float(c.x), float(c.y), w.x);
   float bottom = mix(float(c.z), float(c.w), w.x);
-  return mix(top, bottom, w.y) / 65534.0f;
+  return mix(top, bottom, w.y) / float(kDistanceMaxCode);
 }
 
 // d (stored fraction) / d t of a quad's bilinear patch at weights w, the face point moving by
 // dst (texels per unit t); 0 for the nearest-texel fallback, which is flat.
 CR_CPU_GPU float skipFractionSlope(uvec4 c, vec2 w, vec2 dst) {
-  const uint kEmpty = 65535u;
+  const uint kEmpty = kDistanceEmpty;
   if (c.x == kEmpty || c.y == kEmpty || c.z == kEmpty || c.w == kEmpty) {
     return 0.0f;
   }
   float du = mix(float(c.y) - float(c.x), float(c.w) - float(c.z), w.y);
   float dv = mix(float(c.z) - float(c.x), float(c.w) - float(c.y), w.x);
-  return (du * dst.x + dv * dst.y) / 65534.0f;
+  return (du * dst.x + dv * dst.y) / float(kDistanceMaxCode);
 }
 
 // The maps' answer at the world point p of the set-up cell (relief_trace.glsl's reliefSampleAt,

@@ -85,15 +85,15 @@ CR_CPU_GPU float reliefStoredFraction(int layer, vec2 uv, int mapSize) {
   uint c10 = reliefDistanceCode(layer, ivec2(b.x, a.y));
   uint c01 = reliefDistanceCode(layer, ivec2(a.x, b.y));
   uint c11 = reliefDistanceCode(layer, ivec2(b.x, b.y));
-  const uint kEmpty = 65535u;
+  const uint kEmpty = kDistanceEmpty;
   if (c00 == kEmpty || c10 == kEmpty || c01 == kEmpty || c11 == kEmpty) {
     ivec2 n = clamp(ivec2(floor(uv * float(mapSize))), ivec2(0), ivec2(mapSize - 1));
     uint c = reliefDistanceCode(layer, n);
-    return c == kEmpty ? -1.0f : float(c) / 65534.0f;
+    return c == kEmpty ? -1.0f : float(c) / float(kDistanceMaxCode);
   }
   float top = mix(float(c00), float(c10), f.x);
   float bottom = mix(float(c01), float(c11), f.x);
-  return mix(top, bottom, f.y) / 65534.0f;
+  return mix(top, bottom, f.y) / float(kDistanceMaxCode);
 }
 
 // The stored normal at (layer, uv): the four nearest texels' normals blended bilinearly, empty
@@ -107,7 +107,7 @@ CR_CPU_GPU vec3 reliefStoredNormal(int layer, vec2 uv, int mapSize) {
     ivec2 o = ivec2(k % 2, k / 2);
     ivec2 tx = clamp(i0 + o, ivec2(0), ivec2(mapSize - 1));
     float w = (o.x == 1 ? f.x : 1.0f - f.x) * (o.y == 1 ? f.y : 1.0f - f.y);
-    if (reliefDistanceCode(layer, tx) != 65535u) {
+    if (reliefDistanceCode(layer, tx) != kDistanceEmpty) {
       sum = sum + w * octUnpack(reliefNormalCode(layer, tx));
     }
   }
@@ -274,7 +274,7 @@ CR_CPU_GPU bool reliefOnStartSheet(ReliefParams P, ReliefSample s, float band, v
 CR_CPU_GPU bool reliefBilinearAt(int layer, vec2 uv, int mapSize) {
   vec2 st = uv * float(mapSize) - vec2(0.5f);
   ivec2 a = clamp(ivec2(floor(st)), ivec2(0), ivec2(mapSize - 2));
-  const uint kEmpty = 65535u;
+  const uint kEmpty = kDistanceEmpty;
   return reliefDistanceCode(layer, a) != kEmpty && reliefDistanceCode(layer, a + ivec2(1, 0)) != kEmpty &&
          reliefDistanceCode(layer, a + ivec2(0, 1)) != kEmpty &&
          reliefDistanceCode(layer, a + ivec2(1, 1)) != kEmpty;

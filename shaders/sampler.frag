@@ -119,7 +119,7 @@ void main() {
   color = (color & 0x00ffffffu) | ((inside ? rule : 255u - rule) << 24u);
   // cr::encodeDistance: round(d / L * kDistanceMaxCode); L >= 1/4 (cases.h kFitMargin).
   float depth = clamp(t / line.length, 0.0, 1.0);
-  uint code = uint(depth * float(kSamplerDistanceMaxCode) + 0.5);
+  uint code = uint(depth * float(kDistanceMaxCode) + 0.5);
   // The top bit of the triangle: the line meets it from its back (for the orientation check).
   outSample = uvec4(code, octPackPrecise(normal), color,
                     triangle | (across >= 0.0 ? 0x80000000u : 0u));

@@ -37,9 +37,6 @@ const float kSamplerEdgeSlackTexels = 0.0625f;
 // caller settles the empty texels).
 const uint kSamplerStatusFirstCrossing = 1u;  // StatusRule::FirstCrossing
 
-// representation.h kDistanceMaxCode: a distance is stored as round(d / L * this).
-const int kSamplerDistanceMaxCode = 65534;
-
 struct SamplerGpuVertex {
   vec4 position;  // xyz: world
   vec4 normal;    // xyz: unit vertex normal

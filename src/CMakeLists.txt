@@ -24,9 +24,10 @@ add_library(cuberelief_core
   construction/construction.cpp construction/sampling.cpp construction/probe_error.cpp
   construction/embree_scene.cpp
   # representation: the data model, its codecs and rules, the .ccr file (paper 3.4)
-  representation/ccr_format.cpp representation/codecs.cpp
+  representation/ccr_format.cpp representation/codecs.cpp representation/rules.cpp
   # search: the relief search's CPU side and its empty-space tables (paper 3.5.2)
-  search/relief_cpu.cpp search/skip_grid.cpp
+  search/search_options.cpp search/skip_grid.cpp search/relief_cpu_env.cpp
+  search/relief_cpu.cpp
   # lod: the maps as geometry images, levels of detail, reconstruction (paper 3.5.1)
   lod/distance_lod.cpp lod/reconstruct.cpp
   # render: rays, camera, the integrator, per-ray outputs

@@ -11,8 +11,8 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
-#include <cuberelief/search/relief_cpu.h>
 #include <cuberelief/search/relief_cpu_env.h>
+#include <cuberelief/search/search_options.h>
 #include <cuberelief/util/error.h>
 #include <cuberelief/util/stopwatch.h>
 
@@ -391,6 +391,14 @@ std::vector<int32_t> cellEntries(const Representation& rep) {
 }
 
 }  // namespace
+
+std::vector<int32_t> buildCellEntryTable(const Representation& rep) {
+  const size_t n = size_t(rep.grid_n);
+  std::vector<int32_t> entries(n * n * n, -1);
+  for (uint32_t b : rep.black_cells) entries[b] = -2;
+  for (size_t g = 0; g < rep.cells.size(); ++g) entries[rep.cells[g].cell] = int32_t(g);
+  return entries;
+}
 
 SkipGrid buildSkipGrid(const Representation& rep, int subcells) {
   if (subcells < 1 || subcells > kMaxSubcells)

@@ -201,9 +201,9 @@ TEST_F(ReliefGLTest, LayoutMatchesTheDriver) {
   // The compute program declares the ray and hit records, the fragment path's vertex shader the
   // G-cell records (the search reads those through a buffer texture, texel by texel, as the C++
   // struct lays them out); ask the driver where it put each member.
-  GlProgram program = buildComputeProgram(
-      {"projection.glsl", "octahedral.glsl", "relief_layout.glsl", "relief_storage.glsl",
-       "relief_trace.glsl", "relief_skip.glsl", "relief_batch.comp"});
+  std::vector<std::string> files = reliefSearchShaderFiles();
+  files.push_back("relief_batch.comp");
+  GlProgram program = buildComputeProgram(files);
   GlProgram cells = buildProgram(
       "relief cells",
       {{GL_VERTEX_SHADER,

@@ -14,7 +14,6 @@ namespace cr {
 
 // vec4 members only: 16-byte strides with no padding, as std430 lays them out.
 static_assert(sizeof(glsl::SamplerGpuVertex) == 48 && sizeof(glsl::SamplerGpuFace) == 64);
-static_assert(glsl::kSamplerDistanceMaxCode == kDistanceMaxCode);
 static_assert(glsl::kSamplerStatusFirstCrossing == uint32_t(StatusRule::FirstCrossing));
 
 }  // namespace cr

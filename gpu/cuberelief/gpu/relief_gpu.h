@@ -37,6 +37,9 @@ namespace cr {
 
 enum class PrimaryPath { Compute, Fragment };
 const char* primaryPathName(PrimaryPath p);
+// The shader files of the search, in the order a program concatenates them (shaders/): the
+// compute path appends relief_batch.comp, the fragment path relief_cells.frag.
+const std::vector<std::string>& reliefSearchShaderFiles();
 
 // Where the maps live on the GPU. Buffers (buffer textures): faster than array textures on
 // llvmpipe (results/bench/README.md), so the default; array textures leave room for hardware

@@ -85,6 +85,7 @@
 #include <string_view>
 
 #include <cuberelief/representation/representation.h>
+#include <cuberelief/representation/rules.h>
 
 namespace cr {
 
@@ -130,7 +131,7 @@ inline constexpr uint32_t kCcrMaxTextureSize = 4096;
 inline constexpr uint32_t kCcrMaxStringBytes = 4096;  // cop name, source file name
 
 // The whole file's bytes. Throws std::invalid_argument when `rep` is inconsistent
-// (findRepresentationProblem): a caller's bug, never a file a user can later fail to load.
+// (findRepresentationProblem, rules.h): a caller's bug, never a file a user can later fail to load.
 std::string encodeRepresentation(const Representation& rep);
 // Parses a whole file's bytes; `name` (the path) heads every error message. Throws only
 // cr::Error(BadInput), for any input.
@@ -141,13 +142,5 @@ Representation decodeRepresentation(std::string_view bytes, const std::string& n
 void saveRepresentation(const Representation& rep, const std::string& path);
 // Reads and validates a .ccr file. Throws cr::Error(BadInput) naming the file and the cause.
 Representation loadRepresentation(const std::string& path);
-
-// The first way `rep` breaks the invariants of representation.h, as a phrase ("G cell #3: cell
-// index 600 >= N^3 = 512"), or "" when it is consistent: map sizes match layer_count * T^2, G and
-// B cells each ascend, lie in the grid and never coincide, base case agrees with the external
-// faces, projection kind, mask and
-// finite parameters, the cells' layers partition 0..layer_count-1, hidden crossings never exceed
-// crossings (per cell and in total); grid and texture within limits.
-std::string findRepresentationProblem(const Representation& rep);
 
 }  // namespace cr

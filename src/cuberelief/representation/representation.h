@@ -16,13 +16,17 @@
 #include <cuberelief/cells/projection.h>
 #include <cuberelief/util/bounds.h>
 
+namespace cr::glsl {
+#include "map_codes.glsl"
+}  // namespace cr::glsl
+
 namespace cr {
 
-// Distance encoding: unorm16 of d / L, where L is the texel's projection-line length
-// (projection.glsl). 65535 is reserved for "no surface on this texel's line" (empty), so stored
-// distances use 0..kDistanceMaxCode.
-inline constexpr uint16_t kDistanceEmpty = 0xffff;
-inline constexpr uint16_t kDistanceMaxCode = 0xfffe;
+// Distance encoding (shaders/map_codes.glsl, shared with the shaders): unorm16 of d / L, where L is
+// the texel's projection-line length (projection.glsl). 65535 is reserved for "no surface on this
+// texel's line" (empty), so stored distances use 0..kDistanceMaxCode.
+inline constexpr uint16_t kDistanceEmpty = uint16_t(glsl::kDistanceEmpty);
+inline constexpr uint16_t kDistanceMaxCode = uint16_t(glsl::kDistanceMaxCode);
 
 // The face point status (FINDINGS.md sections 3 and 4): whether a texel's face point P' is inside
 // the solid, and which rule decided it, in the alpha byte of its color: 255 - rule outside, the

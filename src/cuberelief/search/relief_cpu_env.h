@@ -8,6 +8,7 @@
 #include <cuberelief/cells/octahedral.h>
 #include <cuberelief/cells/projection.h>
 #include <cuberelief/representation/representation.h>
+#include <cuberelief/search/skip_grid.h>
 
 namespace cr {
 

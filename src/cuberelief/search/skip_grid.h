@@ -29,15 +29,19 @@
 
 #include <cuberelief/representation/representation.h>
 
+namespace cr::glsl {
+#include "skip_constants.glsl"
+}  // namespace cr::glsl
+
 namespace cr {
 
 // B, the sub-cells per G cell side, chosen by measurement (results/bench/README.md).
 inline constexpr int kDefaultSubcells = 24;
 // The codes hold 1 + reach in 7 bits, so B <= 127; 32 already costs 32 KiB per G cell.
 inline constexpr int kMaxSubcells = 32;
-// Sub-cell code bits (relief_skip.glsl's kSubcellInside, kSubcellReachMask).
-inline constexpr uint8_t kSubcellInside = 128;
-inline constexpr uint8_t kSubcellReachMask = 127;
+// Sub-cell code bits (shaders/skip_constants.glsl, shared with the search).
+inline constexpr uint8_t kSubcellInside = uint8_t(glsl::kSubcellInside);
+inline constexpr uint8_t kSubcellReachMask = uint8_t(glsl::kSubcellReachMask);
 // Dilation of every changing place's box, in cells: a few hundred float ulps of the search's
 // cell-local coordinates (rays from ten cell lengths away keep ~1e-6 of a cell), so a sample whose
 // rounding moves it across a box's edge still sees its sub-cell marked.
@@ -61,6 +65,10 @@ struct SkipGrid {
     return codes.empty() ? 0.0 : double(occupied) / double(codes.size());
   }
 };
+
+// Per cell of the N^3 grid: its G index, or -1 (W) / -2 (B), as relief_trace.glsl's
+// reliefCellEntry returns it. The GPU uploads the same table.
+std::vector<int32_t> buildCellEntryTable(const Representation& rep);
 
 // Throws cr::Error(Usage) for B outside 1..kMaxSubcells; `rep` must be consistent (the .ccr
 // reader's and the construction's checks).
