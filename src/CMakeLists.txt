@@ -16,8 +16,11 @@ set_target_properties(cuberelief_oiio PROPERTIES
 add_library(cuberelief_core
   # util: errors, files, checksums, images, formatting
   util/checksum.cpp util/fileutil.cpp util/format.cpp util/image_io.cpp
-  # mesh: reading and validating mesh files, writing, subdivision, meshes made in code
-  mesh/mesh.cpp mesh/mesh_read.cpp mesh/procedural.cpp
+  # mesh: reading mesh files (one reader per format), validating them into a Mesh, edge counts
+  # and winding repair, writing, subdivision, meshes made in code
+  mesh/mesh_read.cpp mesh/read_common.cpp mesh/read_off.cpp mesh/read_ply.cpp mesh/read_obj.cpp
+  mesh/read_stl.cpp mesh/mesh.cpp mesh/mesh_orient.cpp mesh/mesh_write.cpp mesh/subdivide.cpp
+  mesh/procedural.cpp
   # cells: the grid's W/G/B cells, the ten base cases and their projections (paper 3.1, 3.2)
   cells/cells.cpp cells/cases.cpp
   # construction: sampling the maps, choosing the grid by measured error (paper 3.3)

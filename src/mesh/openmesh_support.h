@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
-// What every call into OpenMesh's IO needs (mesh.cpp, mesh_read.cpp): one call at a time, and
-// its log kept off the terminal.
+// What every call into OpenMesh needs (read_stl.cpp, mesh_write.cpp, subdivide.cpp): one call at
+// a time, and its log kept off the terminal.
 #pragma once
 #include <array>
 #include <iostream>

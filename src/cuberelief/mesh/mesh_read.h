@@ -2,11 +2,13 @@
 // A mesh file read and checked, before loadMesh (mesh.h) makes it a Mesh: the file's vertices and
 // its polygons by their corner indices.
 //
-// Text OFF and PLY (ASCII and both binary byte orders), the formats large meshes come in, are read
-// here directly, in parallel over the file's records; every number is parsed and checked once,
-// with the record's line in any error. OBJ, STL and binary OFF go through OpenMesh's readers,
-// after a scan of the file that checks what those readers trust blindly (DEPENDENCIES.md pitfall
-// 8); the vertices OpenMesh copies for non-manifold faces are mapped back to the file's.
+// PLY (ASCII and both binary byte orders), OFF (text and binary) and OBJ are read directly, one
+// reader per format (src/mesh/read_ply.cpp, read_off.cpp, read_obj.cpp); text PLY and OFF, the
+// formats large meshes come in, in parallel over the file's records. Every number is parsed and
+// checked once, with the record's line in any error. STL goes through OpenMesh's reader
+// (src/mesh/read_stl.cpp), after a scan of the file that checks what that reader trusts blindly
+// (it merges corners by position, where a NaN corner vanishes with its faces); the vertices
+// OpenMesh copies for non-manifold faces are mapped back to the file's.
 #pragma once
 #include <cstdint>
 #include <string>
