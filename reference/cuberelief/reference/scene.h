@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 // Scenes: several meshes and relief models, each placed by a transform and given a material, on an
-// optional ground plane, traced through one Embree top-level scene (README "Scenes").
+// optional ground plane, traced through one Embree top-level scene (README "Scenes"; the file is
+// read by scene_file.h).
 //
 //   SceneDesc desc = loadSceneFile("scene.json");          // cr::Error naming file and object
 //   SceneBackend backend(device, desc, SceneMode::Mesh);   // or Relief, or Auto (model if given)
@@ -15,7 +16,6 @@
 #pragma once
 #include <map>
 #include <memory>
-#include <optional>
 #include <string>
 #include <vector>
 
@@ -25,56 +25,13 @@
 
 #include <cuberelief/reference/embree_backend.h>
 #include <cuberelief/reference/relief_geometry.h>
+#include <cuberelief/reference/scene_file.h>
 #include <cuberelief/render/aov.h>
 #include <cuberelief/render/camera.h>
 #include <cuberelief/render/integrator.h>
 #include <cuberelief/representation/representation.h>
 
 namespace cr {
-
-enum class MaterialType { Diffuse, Mirror, Glass };
-const char* materialTypeName(MaterialType t);
-
-struct SceneMaterial {
-  MaterialType type = MaterialType::Diffuse;
-  std::optional<glm::vec3> color;  // linear RGB; unset: the surface's own (vertex or stored) color
-  float ior = 1.5f;                // glass; outside every object is vacuum (1.0)
-};
-
-struct SceneObject {
-  std::string name;           // "name" in the file, else "object K"
-  std::string mesh;           // resolved path, empty if none
-  std::string model;          // resolved .ccr path, empty if none
-  glm::mat4 transform{1.0f};  // object to world
-  SceneMaterial material;
-};
-
-struct SceneGround {
-  glm::vec3 point{0.0f};
-  glm::vec3 normal{0.0f, 1.0f, 0.0f};  // unit; the plane's front side
-  float size = 0.0f;  // side of the square; 0: 2.5 times the objects' largest world extent
-  SceneMaterial material;
-};
-
-struct SceneDesc {
-  std::string path;  // the scene file, for messages
-  std::vector<SceneObject> objects;
-  std::optional<SceneGround> ground;
-  // The camera: a standard view framing the objects' world bounds, or an explicit one.
-  int view = 0;
-  std::optional<Camera> camera;  // explicit eye/target/up/fov_deg (its size is width x height)
-  int width = 512, height = 512;
-  glm::vec3 light{-0.4f, -1.0f, -0.3f};  // direction the light travels, unit (towards -y: down)
-};
-
-// "object 2 (\"bunny\")": how messages name an object of the file.
-std::string objectLabel(size_t index, const std::string& name);
-
-// Parses the scene JSON (README "Scenes"); relative paths are resolved against base_dir.
-// Throws cr::Error(BadInput) naming `path` and the object (index and name) or field at fault.
-SceneDesc parseScene(const nlohmann::json& j, const std::string& path, const std::string& base_dir);
-// Reads and parses a scene file; cr::Error(BadInput) for a missing, unreadable or malformed file.
-SceneDesc loadSceneFile(const std::string& path);
 
 // What each object is traced as.
 enum class SceneMode {
@@ -144,10 +101,6 @@ class SceneBackend final : public RayBackend, private EmbreeHitSink {
   RTCScene scene_ = nullptr;
   double build_seconds_ = 0.0;
 };
-
-// The camera the scene names: its explicit one, or standard view `view` framing `bounds`, at
-// width x height.
-Camera sceneCamera(const SceneDesc& desc, const Bounds3& bounds);
 
 // What a person looks at: diffuse objects lit by the scene's light with a shadow ray through the
 // same scene (and an ambient term), mirrors showing the reflected hit so shaded, glass a Schlick
