@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cuberelief/mesh/mesh.h>
+#include <cuberelief/render/shading.h>
 #include <cuberelief/representation/ccr_format.h>
 #include <cuberelief/util/error.h>
 #include <cuberelief/util/stopwatch.h>
@@ -303,9 +304,7 @@ Rgb8Image shadeScene(const RenderResult& result, const SceneBackend& scene) {
           c = tint * seenBy(scene, reflected, i);
         } else {
           // Schlick's approximation of the Fresnel reflectance at the entry.
-          const float r0 = std::pow((m.ior - 1.0f) / (m.ior + 1.0f), 2.0f);
-          const float cosI = std::abs(glm::dot(h.n, r.d));
-          const float f = std::clamp(r0 + (1.0f - r0) * std::pow(1.0f - cosI, 5.0f), 0.0f, 1.0f);
+          const float f = schlickFresnel(std::abs(glm::dot(h.n, r.d)), m.ior);
           c = f * seenBy(scene, reflected, i) + (1.0f - f) * tint * seenBy(scene, refracted, i);
         }
       }

@@ -11,6 +11,7 @@
 
 #include <cuberelief/construction/sampling.h>
 #include <cuberelief/render/camera.h>
+#include <cuberelief/render/shading.h>
 #include <cuberelief/util/error.h>
 #include <cuberelief/util/fileutil.h>
 #include <cuberelief/util/image_io.h>
@@ -137,7 +138,6 @@ Rgb8Image shadeImage(const RenderResult& result, float ior) {
   img.width = result.camera.width;
   img.height = result.camera.height;
   const size_t n = size_t(img.width) * size_t(img.height);
-  const float r0 = std::pow((ior - 1.0f) / (ior + 1.0f), 2.0f);
   img.rgb.resize(n * 3);
   for (size_t i = 0; i < n; ++i) {
     const Ray& r = primary.rays[i];
@@ -145,8 +145,7 @@ Rgb8Image shadeImage(const RenderResult& result, float ior) {
     glm::vec3 c = background(r.d);
     if (hit.hit) {
       // Schlick's approximation, boosted so the reflection is visible on a diffuse object.
-      const float cos_i = std::abs(glm::dot(hit.n, r.d));
-      const float fresnel = std::clamp(r0 + (1.0f - r0) * std::pow(1.0f - cos_i, 5.0f), 0.0f, 1.0f);
+      const float fresnel = schlickFresnel(std::abs(glm::dot(hit.n, r.d)), ior);
       const float kr = 0.15f + 0.5f * fresnel, kt = 0.35f;
       c = (1.0f - kr - kt) * headlightDiffuse(r, hit) + kr * seen(reflected, i) +
           kt * seen(refracted, i);
