@@ -30,7 +30,7 @@ OUT=""
 for a in "$@"; do
   case "$a" in
     --short) short=1 ;;
-    -h | --help) sed -n '3,26p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h | --help) awk 'NR > 2 && /^#/ { sub(/^# ?/, ""); print; next } NR > 2 { exit }' "${BASH_SOURCE[0]}"; exit 0 ;;
     -*) echo "$ME: unknown option $a (usage: run.sh [--short] OUTDIR)" >&2; exit 2 ;;
     *) [ -z "$OUT" ] || { echo "$ME: one OUTDIR only (usage: run.sh [--short] OUTDIR)" >&2; exit 2; }
        OUT="$a" ;;
@@ -109,12 +109,13 @@ step() {
   local name="$1" limit="$2" out="$3"
   shift 3
   limit=$((limit * BUDGET / default_budget))
+  [ "$limit" -lt 5 ] && limit=5
   local left=$((BUDGET - (SECONDS - START)))
   [ "$limit" -gt "$left" ] && limit=$left
   local rc status t0=$SECONDS
   echo >> "$LOG"
   log "== $name (limit ${limit} s): $*"
-  if [ "$limit" -lt 5 ]; then
+  if [ "$left" -lt 5 ]; then
     rc=-1; status="skipped: the budget of $BUDGET s is spent"
   else
     if [ "$out" = - ]; then

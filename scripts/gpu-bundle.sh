@@ -11,17 +11,21 @@
 #   data/  meshes/bunny00.off and generated/bunny00_sub2.ply, the bench's subdivision, made by
 #          the bench itself (bench/bench_models.cpp) so that the GPU machine does not repeat it
 #   run.sh (scripts/gpu-bundle-run.sh) and BUNDLE.txt (commit, build, the glibc it needs)
-# Usage: scripts/gpu-bundle.sh [OUT.tar.xz]   (default: gpu-bundle.tar.xz at the repository root,
-# git-ignored; its unpacked folder stays in build-gpu-bundle/stage). The build is CUBERELIEF_BUILD_DIR (default build/), made beforehand (scripts/test.sh
-# or scripts/demo.sh); the meshes are data/meshes/ (scripts/fetch-data.sh). Fails when the archive
-# would pass 48 MiB.
+# Usage: scripts/gpu-bundle.sh [OUT.tar.xz] (default: gpu-bundle.tar.xz at the repository root,
+# git-ignored; the unpacked folder stays in build-gpu-bundle/stage). The build is
+# CUBERELIEF_BUILD_DIR (default build/), made beforehand (scripts/test.sh or scripts/demo.sh), and
+# only read; the meshes are data/meshes/ (scripts/fetch-data.sh). Fails, naming the file and the
+# cause, when something is missing or the archive would pass 48 MiB.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 BUILD="${CUBERELIEF_BUILD_DIR:-$ROOT/build}"
 OUT="${1:-$ROOT/gpu-bundle.tar.xz}"
 LIMIT=$((48 * 1024 * 1024))
-# xz preset: -6 (8 MiB dictionary) against -9 (64 MiB) on this bundle, 2 cores: results in the
-# commit that chose it; override with CUBERELIEF_BUNDLE_XZ=-9 and so on.
+# xz preset, measured on this bundle (119 MiB unpacked) on the project's 2-core machine while
+# another build ran: -3 40.0 MiB in 15 s, -6 36.5 MiB in 33 s, -9 36.0 MiB in 44 s. -T0 -6 cuts
+# the input into 24 MiB blocks that both cores compress (-9's 192 MiB blocks leave one idle);
+# it keeps 11 MiB under the limit and room for the working tree, which travels beside the archive
+# in the device call (64 MiB in all). CUBERELIEF_BUNDLE_XZ=-9 and so on override it.
 XZ_LEVEL="${CUBERELIEF_BUNDLE_XZ:--6}"
 BINARIES=(cuberelief cuberelief_bench cuberelief_gl_probe cuberelief_gl_tests)
 MODULE="$BUILD/lib/cuberelief/libcuberelief_oiio.so"
@@ -76,14 +80,14 @@ if [ ${#missing[@]} -gt 0 ]; then
       die "apt-get download ${missing[*]} failed (no network, or no package lists: apt-get update)"
   }
 fi
-unpacked="$(mktemp -d)"
-trap 'rm -rf "$unpacked"' EXIT
+scratch="$(mktemp -d)"
+trap 'rm -rf "$scratch"' EXIT
 for p in "${GLVND_PACKAGES[@]}"; do
   deb="$(compgen -G "$debs/${p}_*.deb" | sort -V | tail -n 1)"
-  dpkg-deb -x "$deb" "$unpacked" || die "$deb: cannot unpack"
+  dpkg-deb -x "$deb" "$scratch" || die "$deb: cannot unpack"
 done
 glvnd=()
-for f in "$unpacked"/usr/lib/x86_64-linux-gnu/lib*.so.[0-9]; do
+for f in "$scratch"/usr/lib/x86_64-linux-gnu/lib*.so.[0-9]; do
   cp -L "$f" "$stage/lib/"
   glvnd+=("$stage/lib/$(basename "$f")")
 done
@@ -102,9 +106,10 @@ cp "$MESH" "$stage/data/meshes/"
 SUB2="$ROOT/data/generated/bunny00_sub2.ply"
 if [ ! -s "$SUB2" ]; then
   CUBERELIEF_DATA="$ROOT/data" "$BUILD/bin/cuberelief_bench" \
-    --benchmark_filter='^embree/bunny00_sub2/primary/rtcIntersect1M/512/' > /dev/null ||
-    die "$BUILD/bin/cuberelief_bench failed to generate $SUB2"
+    --benchmark_filter='^embree/bunny00_sub2/primary/rtcIntersect1M/512/' > "$scratch/bench.log" 2>&1 ||
+    { cat "$scratch/bench.log" >&2; die "$BUILD/bin/cuberelief_bench failed to generate $SUB2"; }
   [ -s "$SUB2" ] || die "$SUB2: the bench did not generate it"
+  echo "gpu-bundle.sh: generated $SUB2 (cuberelief_bench)"
 fi
 cp "$SUB2" "$stage/data/generated/"
 
