@@ -11,6 +11,19 @@ relief time three ways; construction; memory; issue 16's relief geometry inside 
 instanced scene) between the markers
 <!-- bench_report:begin --> and <!-- bench_report:end --> of OUT/README.md, leaving the text around
 them as it is (the markers are appended when missing). --stdout prints the tables instead.
+
+A run of the GPU bundle (scripts/gpu-bundle.sh, README "On a GPU") into results/gpu:
+
+    /usr/bin/python3 scripts/bench_report.py OUT/bench.json -o results/gpu \
+        --baseline results/bench/bench.json --compare OUT/compare.json \
+        --gl-tests OUT/gl_tests.json --summary OUT/summary.json
+
+--baseline puts another run's figures (results/bench/bench.json: llvmpipe on this project's 2-core
+machine) beside each row both runs have, with the ratios; --compare adds the compare's agreement
+with Embree per ray kind (--compare-baseline: another compare's beside it); --gl-tests the GL
+tests that passed, failed and were skipped; --summary the bundle run's steps and the GL tests it
+left out. A bench.json cut short (a run stopped by its time limit) is read up to its last whole
+benchmark, and the report says so.
 """
 import argparse
 import json
@@ -50,9 +63,28 @@ WALL = "rays_per_second"
 CPU = "rays_per_cpu_second"
 
 
+def parse_bench_json(text):
+    """Google Benchmark's JSON, or the part of it before the benchmark a stopped run was writing:
+    (data, whether it was cut)."""
+    try:
+        return json.loads(text), False
+    except ValueError:
+        cut = text.rfind("\n    }")
+        while cut > 0:
+            try:
+                return json.loads(text[:cut + 6] + "\n  ]\n}"), True
+            except ValueError:
+                cut = text.rfind("\n    }", 0, cut)
+        raise
+
+
 def load(path):
     with open(path) as f:
-        data = json.load(f)
+        data, cut = parse_bench_json(f.read())
+    if cut:
+        print(f"bench_report.py: {path} was cut short; read up to its last whole benchmark",
+              file=sys.stderr)
+        data.setdefault("context", {})["cut_short"] = True
     rows, spread = {}, {}
     for b in data.get("benchmarks", []):
         if b.get("run_type", "iteration") != "iteration":
@@ -384,6 +416,9 @@ def context_lines(context, rows):
     keys = ["date", "host_name", "cpu", "cpu_isa", "threads", "embree", "gl_renderer", "gl_version",
             "gl_device", "llvmpipe_threads", "view", "relief_time", "matrix"]
     lines = [f"- `{k}`: {context[k]}" for k in keys if k in context]
+    if context.get("cut_short"):
+        lines.append("- **the run was cut short** (stopped by its time limit): the rows are those"
+                     " it finished")
     if "load_avg" in context:
         lines.append("- `load_avg` at the start (1, 5, 15 min): " +
                      ", ".join(f"{v:.2f}" for v in context["load_avg"]))
@@ -503,6 +538,152 @@ def scene_table(rows):
     return out
 
 
+def ray_rows(rows):
+    return [k for k in rows if k.startswith(("relief/", "embree/")) and ok(rows[k])]
+
+
+def baseline_tables(rows, context, base, base_context, base_source):
+    """This run beside another one (--baseline) on the rows both have."""
+    def who(c):
+        return (f"{c.get('gl_renderer', '?')}; {c.get('cpu', '?')}, {c.get('threads', '?')} threads"
+                f" ({c.get('embree', 'Embree ?')})")
+    out = [f"This run: {who(context)}.", f"Baseline (`{base_source}`): {who(base_context)}.", "",
+           "Relief GPU compute and Embree's best call per row; \"x\" is this run's rays/s over the"
+           " baseline's; relief/Embree within each run (Embree on each machine's own cores).", "",
+           "| model | ray kind | size | relief: this run | baseline | x | Embree best: this run |"
+           " baseline | x | relief/Embree: this run | baseline |",
+           "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for model in models_in(rows):
+        for kind in KINDS:
+            for size in sizes_in(rows):
+                r = rate(relief(rows, model, kind, "gpu-compute", size))
+                rb = rate(relief(base, model, kind, "gpu-compute", size))
+                e = embree_best(rows, model, kind, size)[0]
+                eb = embree_best(base, model, kind, size)[0]
+                if not (r or e) or not (rb or eb):
+                    continue
+                out.append(f"| {model} | {kind} | {size} | {fmt_rate(r)} | {fmt_rate(rb)} |"
+                           f" {fmt_ratio(r, rb)} | {fmt_rate(e)} | {fmt_rate(eb)} |"
+                           f" {fmt_ratio(e, eb)} | {fmt_ratio(r, e)} | {fmt_ratio(rb, eb)} |")
+    both = [k for k in ray_rows(rows) if ok(base.get(k))]
+    out += ["", f"Every ray row both runs have ({len(both)}), rays/s:", "",
+            "| row | this run | baseline | x | samples/ray, this run | baseline |",
+            "|---|---|---|---|---|---|"]
+    for k in both:
+        a, b = rows[k], base[k]
+        spr = [f"{x['samples_per_ray']:.2f}" if "samples_per_ray" in x else "-" for x in (a, b)]
+        out.append(f"| `{k}` | {fmt_rate(rate(a))} | {fmt_rate(rate(b))} |"
+                   f" {fmt_ratio(rate(a), rate(b))} | {spr[0]} | {spr[1]} |")
+    samples = [k for k in rows if k.startswith("sample/") and ok(rows[k]) and ok(base.get(k))]
+    if samples:
+        out += ["", "ns per sample (`sample/`), and the baseline's over this run's:", "",
+                "| row | this run | baseline | baseline / this run |", "|---|---|---|---|"]
+        for k in samples:
+            a, b = rows[k]["ns_per_sample"], base[k]["ns_per_sample"]
+            out.append(f"| `{k}` | {a:.2f} ns | {b:.2f} ns | {fmt_ratio(b, a)} |")
+    only = sorted(set(ray_rows(rows)) - set(both))
+    if only:
+        out += ["", f"Rows of this run the baseline lacks: {len(only)}."]
+    return out
+
+
+def fmt_pct(v, digits=3):
+    return "-" if v is None else f"{100 * v:.{digits}f}%"
+
+
+def fmt_num(v, fmt):
+    return "-" if v is None else format(v, fmt)
+
+
+def compare_tables(report, base=None, base_source=None):
+    """A compare's report.json (README "report.json"): agreement with Embree per ray kind."""
+    m = report.get("model", {})
+    size = report.get("size", ["?", "?"])
+    out = [f"`cuberelief compare` of {os.path.basename(str(report.get('mesh', {}).get('path', '?')))}"
+           f" ({report.get('mesh', {}).get('faces', '?')} faces), {len(report.get('views', []))}"
+           f" views at {size[0]} x {size[1]}, relief backend {report.get('relief_backend', '?')} on"
+           f" {report.get('gl_renderer', '?')} ({report.get('gl_version', '?')}); model N ="
+           f" {m.get('grid_n', '?')} ({m.get('grid_reason', '?')}), T = {m.get('texture_size', '?')},"
+           f" {m.get('g_cells', '?')} G cells. Position errors are fractions of the bounding-box"
+           f" diagonal, over the rays both backends hit.", "",
+           "| ray kind | rays | hit agreement | relief only | Embree only | position p50 | p99 |"
+           " normal p90 | samples/ray | relief rays/s | Embree rays/s |",
+           "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for kind in report.get("kinds", []):
+        b = report["summary"][kind]
+        out.append(f"| {kind} | {b['rays']:,} | {fmt_pct(b['hit_agreement'])} | {b['relief_only']:,} |"
+                   f" {b['reference_only']:,} | {fmt_pct(b['position_error']['p50'], 4)} |"
+                   f" {fmt_pct(b['position_error']['p99'], 4)} |"
+                   f" {fmt_num(b['normal_error_deg']['p90'], '.2f')} |"
+                   f" {fmt_num(b['samples_per_ray']['mean'], '.2f')} |"
+                   f" {fmt_rate(b['relief_rays_per_second'] or 0)} |"
+                   f" {fmt_rate(b['reference_rays_per_second'] or 0)} |")
+    psnr = report.get("summary", {}).get("shaded_psnr_db")
+    out += ["", f"Shaded PSNR over the views: {fmt_num(psnr, '.2f')} dB."]
+    if base:
+        size = base.get("size", ["?", "?"])
+        out += ["", f"Beside `{base_source}` ({base.get('gl_renderer', '?')}, {len(base.get('views', []))}"
+                f" views at {size[0]} x {size[1]}, N = {base.get('model', {}).get('grid_n', '?')}):", "",
+                "| ray kind | hit agreement: this run | baseline | position p99: this run | baseline |"
+                " relief rays/s: this run | baseline | x |",
+                "|---|---|---|---|---|---|---|---|"]
+        for kind in report.get("kinds", []):
+            a, b = report["summary"][kind], base.get("summary", {}).get(kind)
+            if not b:
+                continue
+            ra, rb = a["relief_rays_per_second"] or 0, b["relief_rays_per_second"] or 0
+            out.append(f"| {kind} | {fmt_pct(a['hit_agreement'])} | {fmt_pct(b['hit_agreement'])} |"
+                       f" {fmt_pct(a['position_error']['p99'], 4)} |"
+                       f" {fmt_pct(b['position_error']['p99'], 4)} | {fmt_rate(ra)} | {fmt_rate(rb)} |"
+                       f" {fmt_ratio(ra, rb)} |")
+    return out
+
+
+def gl_test_lines(results, summary=None):
+    """gtest's JSON (--gtest_output=json): which tests passed, failed, were skipped."""
+    passed, failed, skipped = [], [], []
+    for suite in results.get("testsuites", []):
+        for t in suite.get("testsuite", []):
+            name = f"{suite['name']}.{t['name']}"
+            if t.get("result") == "SKIPPED" or t.get("status") == "NOTRUN":
+                skipped.append(name)
+            elif t.get("failures"):
+                first = t["failures"][0].get("failure", "").strip().splitlines()
+                failed.append((name, first[0] if first else ""))
+            else:
+                passed.append(name)
+    nfailed = f"**{len(failed)} failed**" if failed else "0 failed"
+    out = [f"{len(passed) + len(failed) + len(skipped)} tests ran: {len(passed)} passed,"
+           f" {nfailed}, {len(skipped)} skipped"
+           f" ({results.get('timestamp', '?')}, {results.get('time', '?')})."]
+    if failed:
+        out += ["", "| failed | first message |", "|---|---|"]
+        out += [f"| `{n}` | {m.replace('|', '/')[:200]} |" for n, m in failed]
+    if skipped:
+        out += ["", "Skipped: " + ", ".join(f"`{n}`" for n in skipped) + "."]
+    excluded = (summary or {}).get("gl_tests_excluded", [])
+    if excluded:
+        out += ["", "Left out by run.sh (they need the source or build tree):", "",
+                "| filter | why |", "|---|---|"]
+        out += [f"| `{e['filter']}` | {e['reason']} |" for e in excluded]
+    if passed:
+        out += ["", "Passed: " + ", ".join(f"`{n}`" for n in passed) + "."]
+    return out
+
+
+def summary_lines(summary):
+    """run.sh's summary.json: the machine, the bundle, each step's outcome."""
+    b = summary.get("bundle", {})
+    out = [f"run.sh {summary.get('mode', '?')} mode, {summary.get('seconds', '?')} s of a"
+           f" {summary.get('budget_seconds', '?')} s budget, on `{summary.get('machine', '?')}`"
+           f" (glibc {summary.get('glibc', '?')}); bundle of commit {b.get('commit', '?')}, made"
+           f" {b.get('made', '?')}; EGL vendor files:"
+           f" `{summary.get('egl_vendor_library_filenames') or 'the standard folders'}`.", "",
+           "| step | status | seconds |", "|---|---|---|"]
+    out += [f"| {st['name']} | {st['status']} | {st['seconds']} |" for st in summary.get("steps", [])]
+    return out
+
+
 def save_figure(fig, title, path):
     fig.suptitle(title)
     fig.tight_layout()
@@ -571,12 +752,13 @@ def plot_per_kind(rows, out_dir, size):
                        os.path.join(out_dir, "rays_per_kind.png"))
 
 
-def report(context, rows, source):
+def report(context, rows, source, extra=()):
     lines = [BEGIN, "", f"Generated by `scripts/bench_report.py` from `{source}`; rays/s of the relief"
              " GPU backend are wall time of the trace call (ray upload, search, hit read-back and"
              " decode), the headline; Embree's are its fastest call of the row.", "",
              "Context of the run:", ""]
     lines += context_lines(context, rows)
+    lines += list(extra)
     lines += ["", "### Measured against the issue's aims, by wall time (the headline)", ""]
     lines += aims(rows, WALL)
     lines += ["", "Samples per hitting ray (issue 13's aim) and per ray:", ""] + samples_aims(rows)
@@ -611,6 +793,11 @@ def main():
     ap.add_argument("json", help="cuberelief_bench --benchmark_format=json output")
     ap.add_argument("-o", "--out", default="results/bench", help="folder of README.md and plots")
     ap.add_argument("--stdout", action="store_true", help="print the tables, write nothing")
+    ap.add_argument("--baseline", help="another run's bench.json, beside this one row by row")
+    ap.add_argument("--compare", help="a compare's report.json (run.sh's compare.json)")
+    ap.add_argument("--compare-baseline", help="another compare's report.json, beside --compare")
+    ap.add_argument("--gl-tests", help="gtest JSON of cuberelief_gl_tests (run.sh's gl_tests.json)")
+    ap.add_argument("--summary", help="run.sh's summary.json")
     args = ap.parse_args()
     try:
         context, rows = load(args.json)
@@ -620,7 +807,45 @@ def main():
     if not rows:
         print(f"bench_report.py: {args.json} holds no benchmarks", file=sys.stderr)
         return 3
-    text = report(context, rows, os.path.relpath(args.json, args.out))
+
+    def read_json(path):
+        with open(path) as f:
+            return json.load(f)
+
+    def missing(path):
+        # run.sh writes no file for a step that failed early or ran out of time.
+        return ["", f"`{rel(path)}` was not written: that step of the run did not finish"
+                f" (run.log beside it says why)."]
+
+    def rel(path):
+        return os.path.relpath(path, args.out)
+
+    extra = []
+    try:
+        summary = read_json(args.summary) if args.summary and os.path.exists(args.summary) else None
+        if args.summary and not summary:
+            extra += missing(args.summary)
+        if summary:
+            extra += ["", "### The bundle run", ""] + summary_lines(summary)
+        if args.baseline:
+            base_context, base = load(args.baseline)
+            extra += ["", "### Beside the baseline, row by row", ""]
+            extra += baseline_tables(rows, context, base, base_context, rel(args.baseline))
+        if args.compare and not os.path.exists(args.compare):
+            extra += ["", "### The compare: relief against Embree"] + missing(args.compare)
+        elif args.compare:
+            cb = read_json(args.compare_baseline) if args.compare_baseline else None
+            extra += ["", "### The compare: relief against Embree", ""]
+            extra += compare_tables(read_json(args.compare), cb,
+                                    rel(args.compare_baseline) if cb else None)
+        if args.gl_tests and not os.path.exists(args.gl_tests):
+            extra += ["", "### GL tests"] + missing(args.gl_tests)
+        elif args.gl_tests:
+            extra += ["", "### GL tests", ""] + gl_test_lines(read_json(args.gl_tests), summary)
+    except (OSError, ValueError, KeyError, TypeError) as e:
+        print(f"bench_report.py: cannot read an input ({e.__class__.__name__}: {e})", file=sys.stderr)
+        return 3
+    text = report(context, rows, rel(args.json), extra)
     if args.stdout:
         sys.stdout.write(text)
         return 0
