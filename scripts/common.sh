@@ -11,6 +11,10 @@ BUILD_PACKAGES=(cmake g++ make pkg-config libembree-dev libtbb-dev libopenmesh-d
   libegl-mesa0 libgl1-mesa-dri libgtest-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev
   python3 python3-matplotlib python3-numpy chromium ca-certificates)
 
+# The GPU bundle (scripts/gpu-bundle.sh): xz for its archive, which no package above brings without
+# recommends (gcc and binutils, for its stubs and readelf, come with g++).
+BUNDLE_PACKAGES=(xz-utils)
+
 # The fuzz targets and the sanitizer build (scripts/fuzz.sh, scripts/test.sh): clang 14 with its
 # libFuzzer and sanitizer runtimes, llvm-symbolizer for readable reports.
 FUZZ_PACKAGES=(clang libclang-rt-14-dev llvm)

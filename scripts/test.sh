@@ -1,14 +1,24 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: MIT
 # Installs what the tests need, builds with warnings as errors, fetches the data, runs ctest (the
-# accuracy regression gate on the default models among its tests: AccuracyGateGL), then the tests
-# that need no GL again under the sanitizers and each fuzz target for a few seconds.
+# accuracy regression gate on the default models among its tests: AccuracyGateGL), checks the GPU
+# bundle, then the tests that need no GL again under the sanitizers and each fuzz target for a few
+# seconds.
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 install_packages "${BUILD_PACKAGES[@]}"
 "$ROOT/scripts/fetch-data.sh"
 configure_and_build -DCUBERELIEF_WERROR=ON
 cd "$BUILD"
 ctest --output-on-failure -j"$(nproc)" --timeout 900
+
+# The GPU bundle (README "On a GPU"): made from this build, unpacked into an empty folder, every
+# library of its ELF files resolved by ldd inside it but for an allow-list, and its run.sh --short
+# run there on llvmpipe with the bundle's libraries alone (scripts/gpu-bundle-check.sh).
+install_packages "${BUNDLE_PACKAGES[@]}"
+bundle_start=$SECONDS
+"$ROOT/scripts/gpu-bundle.sh"
+"$ROOT/scripts/gpu-bundle-check.sh"
+echo "GPU bundle made and checked in $((SECONDS - bundle_start)) s"
 
 # The sanitizer pass (README "Robustness"): clang with AddressSanitizer, UndefinedBehaviorSanitizer
 # and libFuzzer's coverage, in build-fuzz/: the tests that need no GL under the sanitizers, then
