@@ -127,6 +127,7 @@ need_glibc="$(find "$stage/bin" "$stage/lib" -type f \( -perm -u+x -o -name '*.s
   echo "stubs=$(grep -c 'stub of' "$stage/LIBRARIES.txt") libraries (LIBRARIES.txt)"
 } > "$stage/BUNDLE.txt"
 
+t_pack=$SECONDS
 tmp="$OUT.tmp.$$"
 tar -C "$stage" --sort=name --owner=0 --group=0 --numeric-owner -cf - . |
   xz -T0 "$XZ_LEVEL" > "$tmp" || { rm -f "$tmp"; die "$OUT: tar or xz failed"; }
@@ -136,4 +137,4 @@ if [ "$size" -gt "$LIMIT" ]; then
   die "$OUT: $size bytes, past the limit of $LIMIT (48 MiB); see $stage"
 fi
 mv "$tmp" "$OUT"
-echo "gpu-bundle.sh: wrote $OUT: $size bytes ($((size / 1024 / 1024)) MiB, $(du -sm "$stage" | cut -f1) MiB unpacked, xz $XZ_LEVEL) in $((SECONDS - t0)) s"
+echo "gpu-bundle.sh: wrote $OUT: $size bytes ($((size / 1024 / 1024)) MiB, $(du -sm "$stage" | cut -f1) MiB unpacked, xz $XZ_LEVEL) in $((SECONDS - t0)) s, $((SECONDS - t_pack)) s of it tar and xz"

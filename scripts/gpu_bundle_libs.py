@@ -22,6 +22,7 @@ Exit 0 with DEST filled and one line per library on stdout; 1 with a message nam
 the cause when a library cannot be found, read or stubbed.
 """
 import argparse
+import functools
 import os
 import re
 import shutil
@@ -74,6 +75,7 @@ def needed(path):
 SYM = re.compile(r"^\s*\d+:\s+([0-9a-f]+)\s+(\d+|0x[0-9a-f]+)\s+(\w+)\s+(\w+)\s+(\w+)\s+(\S+)\s+(\S+)")
 
 
+@functools.lru_cache(maxsize=None)
 def dynsyms(path):
     """[(name, version or None, type, bind, ndx, size)] of the dynamic symbol table."""
     syms = []
@@ -90,6 +92,7 @@ def dynsyms(path):
     return syms
 
 
+@functools.lru_cache(maxsize=None)
 def version_needs(path):
     """{version name: file} of the object's .gnu.version_r (which library each version is from)."""
     needs, current = {}, None
