@@ -16,7 +16,7 @@ ctest --output-on-failure -j"$(nproc)" --timeout 900
 # run there on llvmpipe with the bundle's libraries alone (scripts/gpu-bundle-check.sh).
 install_packages "${BUNDLE_PACKAGES[@]}"
 bundle_start=$SECONDS
-"$ROOT/scripts/gpu-bundle.sh"
+CUBERELIEF_BUILD_DIR="$PWD" "$ROOT/scripts/gpu-bundle.sh"  # $PWD: the build, where ctest ran
 "$ROOT/scripts/gpu-bundle-check.sh"
 echo "GPU bundle made and checked in $((SECONDS - bundle_start)) s"
 
