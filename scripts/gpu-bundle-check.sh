@@ -4,8 +4,9 @@
 # unpacks it into an empty temporary folder; fails when ldd, with LD_LIBRARY_PATH set to the
 # bundle's lib/ alone, resolves any library of the bundle's ELF files (the binaries, the image
 # module and the libraries themselves) outside the bundle, other than the allow-list below, or
-# finds none; then runs its run.sh --short from there with a clean environment (the bundle's
-# libraries alone) and fails when that fails.
+# does not find one; fails when one of them loads a library from outside the bundle at run time (dlopen,
+# which ldd does not see), other than that allow-list; then runs its run.sh --short from there
+# with a clean environment (the bundle's libraries alone) and fails when that fails.
 # Usage: scripts/gpu-bundle-check.sh [BUNDLE.tar.xz [OUTDIR]] (default gpu-bundle.tar.xz at the
 # repository root; OUTDIR, where run.sh writes its files, default a temporary folder, removed).
 set -euo pipefail
@@ -58,12 +59,52 @@ done < <(find "$b/bin" "$b/lib" -type f -print0)
 [ "$bad" -eq 0 ] || die "$BUNDLE: $bad libraries outside the bundle and its allow-list (above)"
 echo "gpu-bundle-check.sh: ldd: $checked ELF files, every library in the bundle or allowed"
 
-# What the probe loads at run time from outside the bundle (the GL vendor's driver and what it
-# loads in turn): printed, not checked, since the vendor differs from machine to machine.
-outside="$(env -i PATH="$PATH" LD_LIBRARY_PATH="$b/lib" LD_DEBUG=libs \
-  "$b/bin/cuberelief_gl_probe" --no-compute 2>&1 > /dev/null |
-  sed -n 's/.*calling init: //p' | sort -u | grep -v "^$b/" | tr '\n' ' ' || true)"
-echo "gpu-bundle-check.sh: loaded at run time from outside the bundle: ${outside:-nothing}"
+# What ldd cannot see: libraries loaded at run time with dlopen. The probe, a bench row (TBB,
+# Embree, GL) and a small compare (the image module) run with LD_DEBUG; a library that an object
+# of the bundle loads from outside it fails the check unless allowed. What the GL vendor's driver
+# loads in turn (Mesa's LLVM, xcb, ...) is its own affair and only listed.
+loads="$dir/loads.txt"
+: > "$loads"
+env_bundle=(env -i PATH="$PATH" LD_LIBRARY_PATH="$b/lib" CUBERELIEF_DATA="$b/data"
+  CUBERELIEF_OIIO_MODULE="$b/lib/cuberelief/libcuberelief_oiio.so" LD_DEBUG=files,libs)
+"${env_bundle[@]}" "$b/bin/cuberelief_gl_probe" > /dev/null 2>> "$loads" ||
+  die "$b/bin/cuberelief_gl_probe failed"
+"${env_bundle[@]}" "$b/bin/cuberelief_bench" \
+  --benchmark_filter='^relief/bunny00/primary/(gpu-compute|embree-rtcIntersect16)/512/' \
+  --benchmark_min_time=0.01 > /dev/null 2>> "$loads" || die "$b/bin/cuberelief_bench failed"
+"${env_bundle[@]}" "$b/bin/cuberelief" compare "$b/data/meshes/bunny00.off" -o "$dir/compare" \
+  --views 0 --size 16x16 --grid 2 --tex 16 --no-html > /dev/null 2>> "$loads" ||
+  die "$b/bin/cuberelief compare failed"
+python3 - "$loads" "$b" "$allowed_re" << 'PY' || die "$BUNDLE: a library loaded at run time from outside the bundle (above)"
+import re, sys
+log, bundle, allowed = sys.argv[1], sys.argv[2] + "/", re.compile(sys.argv[3])
+parent, tried, bad, vendor = {}, None, [], set()
+for line in open(log, errors="replace"):
+    m = re.search(r"file=(\S+) \[0\];\s+(?:needed|dynamically loaded) by (\S+)", line)
+    if m:
+        parent[m.group(1)] = m.group(2)
+        continue
+    m = re.search(r"trying file=(\S+)", line)
+    if m:
+        tried = m.group(1)
+        continue
+    m = re.search(r"file=(\S+) \[0\];\s+generating link map", line)
+    if m:
+        name = m.group(1)
+        path = name if "/" in name else tried
+        by = parent.get(name, "")
+        if path and not path.startswith(bundle):
+            if by.startswith(bundle) and not allowed.match(name.rsplit("/", 1)[-1]):
+                bad.append(f"{name} from {path}, loaded by {by}")
+            else:
+                vendor.add(path)
+for b in sorted(set(bad)):
+    print(f"gpu-bundle-check.sh: loaded at run time from outside the bundle: {b}", file=sys.stderr)
+if not bad:
+    print("gpu-bundle-check.sh: run time: nothing of the bundle loads from outside it but the"
+          f" allow-list; the GL vendor's libraries and theirs: {len(vendor)}")
+sys.exit(1 if bad else 0)
+PY
 
 out="${2:-$dir/out}"
 env -i PATH="$PATH" HOME="${HOME:-/tmp}" TMPDIR="${TMPDIR:-/tmp}" \

@@ -42,6 +42,11 @@ STUBS=(libavcodec. libavformat. libavutil. libswscale.  # FFmpeg: movie files
   libopenvdb.                                           # OpenVDB volumes
   libdcm liboflog. libofstd.                            # DCMTK: DICOM
   libheif.)                                             # HEIF and AVIF
+# Loaded at run time with dlopen, which ldd does not show: TBB's scalable allocator (TBB falls back
+# to malloc without it, and Embree's BVH builds would then measure another allocator than here).
+# The GL loaders are dlopened too, by libepoxy (libEGL.so.1, and libGL.so.1 for GL itself, which
+# brings libGLX and libX11): they come from the glvnd packages above, with their dependencies.
+DLOPENED=(libtbbmalloc.so.2)
 
 die() { echo "gpu-bundle.sh: $*" >&2; exit 1; }
 t0=$SECONDS
@@ -96,6 +101,7 @@ done
 # Every other library, the glvnd loaders' own (libX11 for libGLX) included.
 stub_args=()
 for s in "${STUBS[@]}"; do stub_args+=(--stub "$s"); done
+for s in "${DLOPENED[@]}"; do stub_args+=(--dlopen "$s"); done
 LD_LIBRARY_PATH="$stage/lib" python3 "$ROOT/scripts/gpu_bundle_libs.py" --dest "$stage/lib" \
   "${stub_args[@]}" --manifest "$stage/LIBRARIES.txt" "${BINARIES[@]/#/$stage/bin/}" \
   "$stage/lib/cuberelief/libcuberelief_oiio.so" "${glvnd[@]}" > /dev/null

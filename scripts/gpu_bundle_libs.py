@@ -5,7 +5,7 @@ files load, found by ldd and copied under its soname into DEST, except glibc's (
 Debian's libc6 package, which every machine that runs the binaries has) and the libraries named
 by --stub, which are replaced by generated stubs.
 
-    gpu_bundle_libs.py --dest DIR [--stub PREFIX]... [--manifest FILE] ELF...
+    gpu_bundle_libs.py --dest DIR [--stub PREFIX]... [--dlopen SONAME]... [--manifest FILE] ELF...
 
 A stub is a shared library with the real one's soname, its symbol versions and exactly the
 symbols the kept objects import from it (functions, and data objects of the real size), so that
@@ -14,6 +14,9 @@ without the real library and its own dependencies. Calling any function of a stu
 library and the symbol and aborts. The bundle uses them for the format libraries Debian's
 OpenImageIO links (FFmpeg, OpenCV, OpenVDB, ...) that the image module, which reads and writes
 EXR and PNG alone (src/oiio/oiio_module.cpp), never calls.
+
+--dlopen names a library a kept object loads at run time with dlopen, which ldd cannot see: it is
+found through the dynamic linker's cache (ldconfig -p) and bundled with its dependencies.
 
 Libraries already in DEST (put there beforehand, as the glvnd loaders are) are kept, and their
 dependencies collected when they are given as ELF arguments too.
@@ -105,6 +108,16 @@ def version_needs(path):
         if m and current:
             needs[m.group(1)] = current
     return needs
+
+
+def from_cache(soname):
+    """The path the dynamic linker's cache gives for `soname` (x86-64)."""
+    ldconfig = shutil.which("ldconfig") or "/sbin/ldconfig"
+    for line in run([ldconfig, "-p"]).splitlines():
+        m = re.match(r"\s*(\S+) \((.*?)\) => (\S+)", line)
+        if m and m.group(1) == soname and "x86-64" in m.group(2):
+            return m.group(3)
+    fail(f"{soname}: not in the dynamic linker's cache (ldconfig -p); is its package installed?")
 
 
 def copy_closure(roots, dest, stubs, glibc):
@@ -227,6 +240,8 @@ def main():
     ap.add_argument("--dest", required=True, help="folder the libraries are copied into")
     ap.add_argument("--stub", action="append", default=[],
                     help="soname prefix of a library to replace by a stub (repeatable)")
+    ap.add_argument("--dlopen", action="append", default=[],
+                    help="soname of a library loaded at run time with dlopen (repeatable)")
     ap.add_argument("--manifest", help="also write the list of libraries here")
     ap.add_argument("elf", nargs="+", help="binaries and modules whose libraries are wanted")
     args = ap.parse_args()
@@ -234,7 +249,15 @@ def main():
         if not os.path.isfile(e):
             fail(f"{e}: no such file")
     os.makedirs(args.dest, exist_ok=True)
-    kept, stubbed, copied = copy_closure(args.elf, args.dest, args.stub, glibc_sonames())
+    roots, loaded = list(args.elf), {}
+    for soname in args.dlopen:
+        loaded[soname] = from_cache(soname)
+        target = os.path.join(args.dest, soname)
+        shutil.copy2(os.path.realpath(loaded[soname]), target)
+        os.chmod(target, 0o755)
+        roots.append(target)
+    kept, stubbed, copied = copy_closure(roots, args.dest, args.stub, glibc_sonames())
+    copied.update({k: f"{v} (loaded with dlopen)" for k, v in loaded.items()})
     lines = [f"{name}\t{path}" for name, path in sorted(copied.items())]
     kept_defined = defined_names(kept) if stubbed else set()
     with tempfile.TemporaryDirectory() as work:
