@@ -24,9 +24,13 @@
 // bisecting where a bracket end has no gap (a table point), until the crossing is known within
 // kReliefRefineTexels texels, or until a sample lies within kReliefNewtonTexels of it by Newton's
 // step on its gap (most hits: one or two probes). Each G cell's projection is set up once when the
-// ray enters it; a sample is then the projection of one point, one gather of four distance codes per layer it
-// tests, and the face point's status where that is read. The start rule, the two-sided rule and
-// the self-hit rule are relief_trace.glsl's.
+// ray enters it; a sample is then the projection of one point, one gather of four distance codes
+// per layer it tests, and the face point's status where that is read. The start rule, the
+// two-sided rule and the self-hit rule are relief_trace.glsl's.
+
+#ifndef CR_CPU_GPU_FLATTEN
+#define CR_CPU_GPU_FLATTEN
+#endif
 
 // Below this 1 - delta the sample is at the projection's CoP, axis or plane.
 const float kSkipMinK = 1.0e-30f;
@@ -185,7 +189,8 @@ CR_CPU_GPU SkipSample skipSampleCell(ReliefParams P, SkipCell c, vec3 p, vec3 d)
   vec3 ddir = dq * c.mask;
   float dk = axis == 0 ? ddir.x * inv.x : (axis == 1 ? ddir.y * inv.y : ddir.z * inv.z);
   vec3 df = dq + (1.0f / kc - 1.0f) * ddir - (dk / (kc * kc)) * dir;
-  vec2 dst = float(P.mapSize) * (axis == 0 ? vec2(df.y, df.z) : (axis == 1 ? vec2(df.z, df.x) : vec2(df.x, df.y)));
+  vec2 dst = float(P.mapSize) *
+             (axis == 0 ? vec2(df.y, df.z) : (axis == 1 ? vec2(df.z, df.x) : vec2(df.x, df.y)));
   s.layer = c.firstLayer + bitCount(c.domainMask & ((1u << uint(face)) - 1u));
   s.crossingLayer = s.layer;
   s.dir = dir;
@@ -360,290 +365,378 @@ CR_CPU_GPU int reliefSkipMaxIterations(ReliefParams P) {
   return 3 * P.gridN * (3 * P.subcells + 2 * P.linearSteps + 4) + 8;
 }
 
+// The grid coordinates of the cell of linear index `cell` (i + N (j + N k)).
+CR_CPU_GPU ivec3 skipCellCoords(ReliefParams P, int cell) {
+  int n = P.gridN;
+  return ivec3(cell % n, (cell / n) % n, cell / (n * n));
+}
+
+// The state a ray's search starts its loop with: the ray and what follows from it and the model,
+// and the walk as the start and the start band leave it (its last point, its state). The loop
+// keeps its own state in locals, which the CPU holds in registers: the same loop over the fields
+// of a struct passed by reference ran 10% slower there, and llvmpipe's vector passes slowed too.
+struct SkipSearch {
+  vec3 o;
+  vec3 d;
+  vec3 invD;
+  float t0;  // the ray's span in the grid
+  float t1;
+  float band;       // the start band (world)
+  float texel;      // a texel's side (world)
+  float tolerance;  // the refinement's (world)
+  float step;       // a linear step (world)
+  int maxIterations;
+  SkipCell cell;    // the G cell set up last
+  SkipPoint cur;    // the last point, whose state is the ray's
+  float t;          // cur's
+  float tStart;     // where the linear steps started
+  bool state;       // the ray's state: inside the solid (two-sided: behind the cell's sheets)
+  bool maySelfHit;  // a crossing within the band of the start may be the surface the ray leaves
+  bool startBand;   // the ray starts on the surface it leaves and is still on it
+  bool pending;     // the start band's first point off that surface, sampled there, at tPending
+  float tPending;
+  float samples;
+};
+
+// The start: from outside the grid the ray is outside the solid (two-sided: on the side of the
+// entry cell's sheets it enters on) and needs no sample; inside it the origin's sample, and the
+// start rule while the ray is within the band of the surface it leaves. A batch whose rays all
+// start outside the grid compiles none of it (raysFromOutside, a constant in the shaders).
+// `entered`: as traceReliefSkipFrom's.
+CR_CPU_GPU SkipSearch skipSearchStart(ReliefParams P, vec3 o, vec3 d, vec2 span, float tmin,
+                                      bool entered) {
+  SkipSearch S;
+  S.o = o;
+  S.d = d;
+  S.invD = skipInverse(d);
+  S.t0 = span.x;
+  S.t1 = span.y;
+  S.band = kReliefStartBandTexels * P.cellSize / float(P.mapSize);
+  S.texel = P.cellSize / float(P.mapSize);
+  S.tolerance = kReliefRefineTexels * S.texel;
+  S.step = P.cellSize / float(P.linearSteps);
+  S.maxIterations = reliefSkipMaxIterations(P);
+  S.cell = skipNoCell();
+  vec3 p0 = o + S.t0 * d;
+  S.cur = skipLocate(P, o, S.invD, p0);
+  S.t = S.t0;
+  S.tStart = S.t0;
+  S.state = false;
+  S.maySelfHit = false;
+  S.startBand = false;
+  S.pending = false;
+  S.tPending = S.t0;
+  S.samples = 0.0f;
+  bool fromOutside = P.raysFromOutside || S.t0 > tmin || entered;
+  bool solidEntry = fromOutside && !P.twoSided && !entered;
+  if (!P.raysFromOutside || P.twoSided) {
+    if (S.cur.g >= 0) {
+      S.cell = skipCellSetup(P, S.cur.g, skipCellCoords(P, S.cur.cell));
+      S.cur.s = skipSampleCell(P, S.cell, p0, d);
+      S.cur.mapped = !solidEntry && (!fromOutside || !S.cur.empty);
+    }
+    if (S.cur.mapped) {
+      S.cur.inside = S.cur.s.inside;
+    }
+    S.samples = S.cur.mapped ? 1.0f : 0.0f;
+    S.state = solidEntry ? false : S.cur.inside;
+  }
+  if (!P.raysFromOutside) {
+    if (!fromOutside && S.cur.mapped && skipOnSurface(P, S.cur.s, S.band)) {
+      S.state = dot(d, reliefStoredNormal(S.cur.s.crossingLayer, S.cur.s.uv, P.mapSize)) < 0.0f;
+      S.startBand = true;
+    }
+    S.maySelfHit = !fromOutside && S.cur.mapped && !S.startBand;
+  }
+  return S;
+}
+
+// The start band: samples at the lattice points while they lie on the surface the ray leaves.
+// The first point off it is compared in the search (`pending`).
+CR_CPU_GPU_FLATTEN SkipSearch skipStartBand(ReliefParams P, SkipSearch S) {
+  float leaving = S.state ? -1.0f : 1.0f;
+  for (int it = 0; it < S.maxIterations && S.startBand; ++it) {
+    if (!(S.t < S.t1)) {
+      S.startBand = false;
+      break;
+    }
+    vec2 n = skipNextPoint(P, S.cur, S.t, S.tStart, S.t1);
+    S.tStart = n.y;
+    vec3 p = S.o + n.x * S.d;
+    SkipPoint next = skipLocate(P, S.o, S.invD, p);
+    if (next.g >= 0) {
+      if (next.g != S.cell.g) {
+        S.cell = skipCellSetup(P, next.g, skipCellCoords(P, next.cell));
+      }
+      next.s = skipSampleCell(P, S.cell, p, S.d);
+      next.mapped = true;
+      next.inside = next.s.inside;
+    }
+    S.samples += next.mapped ? 1.0f : 0.0f;
+    bool on = next.mapped && skipOnStartSheet(P, next.g, next.s, p, S.band, S.d, leaving);
+    if (P.twoSided && next.cell != S.cur.cell) {
+      // Two-sided, the state starts afresh in each cell (relief_trace.glsl).
+      if (on) {
+        S.state =
+            dot(S.d, reliefStoredNormal(next.s.crossingLayer, next.s.uv, P.mapSize)) < 0.0f;
+      } else {
+        S.startBand = false;
+        S.state = next.inside;
+      }
+      S.t = n.x;
+      S.cur = next;
+      continue;
+    }
+    if (on) {
+      S.t = n.x;
+      S.cur = next;
+      continue;
+    }
+    S.startBand = false;
+    S.pending = true;
+    S.tPending = n.x;
+  }
+  return S;
+}
+
+// A bracket [t, tb] of a crossing: its near end is the walk's point (t, cur), whose state is the
+// ray's; the far end b, at tb, differs from it.
+struct SkipBracket {
+  float tb;
+  SkipPoint b;
+  float ga;  // the secant's weights: the ends' gaps, Illinois-halved
+  float gb;
+  bool keptA;  // the last probe kept the near end (moved the far one)
+  bool keptB;
+  int refinements;
+  float tResume;  // where the search goes on if the crossing is no hit
+  SkipPoint resume;
+};
+
+// The bracket [t, te] between the walk's point a and the point b at te, which differs from it.
+CR_CPU_GPU SkipBracket skipOpenBracket(SkipPoint a, SkipPoint b, float te) {
+  SkipBracket br;
+  br.tb = te;
+  br.b = b;
+  br.ga = a.s.gap;
+  br.gb = b.s.gap;
+  br.keptA = false;
+  br.keptB = false;
+  br.refinements = 0;
+  br.tResume = te;
+  br.resume = b;
+  return br;
+}
+
+// Two-sided, a change of side away from every stored crossing is no surface: it is where two
+// lines disagree about the side of a sheet that ends in the cell (an open boundary).
+CR_CPU_GPU bool skipGhostCrossing(ReliefParams P, SkipPoint a, SkipPoint b, float band) {
+  return P.twoSided && !(a.mapped && skipOnSurface(P, a.s, band)) &&
+         !(b.mapped && skipOnSurface(P, b.s, band));
+}
+
+// The refinement's next probe in the bracket [t, tb] whose ends a and b measured gaps ga and gb
+// (Illinois-weighted): by regula falsi where both measured their gap to the same stored crossing
+// (`same`; Newton from the end nearer the crossing where its step stays inside), the probe a
+// little past the estimate to the side of the end the last probe did not move (`keptA`: b moved),
+// so that a good estimate is bracketed within the tolerance by two probes, each far enough from
+// the crossing that rounding (FMA contraction on the GPU, not in C++) cannot decide its side.
+// Bisection otherwise.
+CR_CPU_GPU float skipRefinementProbe(float t, float tb, float ga, float gb, SkipSample a,
+                                     SkipSample b, bool same, bool keptA, float tolerance) {
+  float te = 0.5f * (t + tb);
+  if (!same) {
+    return te;
+  }
+  // Newton from the end nearer the crossing (the gap is smooth within a texel, where the bracket
+  // soon lies), else the secant.
+  float est = (t * gb - tb * ga) / (gb - ga);
+  bool fromA = abs(a.gap) < abs(b.gap);
+  float slope = fromA ? a.slope : b.slope;
+  float newton = fromA ? t - a.gap / slope : tb - b.gap / slope;
+  if (slope != 0.0f && newton > t && newton < tb) {
+    est = newton;
+  }
+  float past = kReliefProbeOffset * tolerance;
+  // After b moved (a kept), go below the estimate to move a; else above, to move b.
+  te = keptA ? est - past : est + past;
+  if (!(te > t && te < tb)) {
+    te = keptA ? est + past : est - past;
+  }
+  if (!(te > t && te < tb)) {
+    te = 0.5f * (t + tb);
+  }
+  return te;
+}
+
+// Where a refinement settles, as (1, the hit's t), or (0, 0) while it goes on (or while the
+// search is not refining): a bracket [t, tb] within the tolerance, or within twice it where the
+// gaps place the crossing by the secant inside it (`same`; the probes set at 0.45 tolerances either
+// side of an estimate leave a bracket of up to about twice that when the estimate was off by a
+// tolerance); or the probe s just taken at te is within kReliefNewtonTexels of the crossing both
+// ends measure, by Newton's step on its gap, which lands inside the bracket: the hit is there; or
+// the refinement steps are spent.
+CR_CPU_GPU vec2 skipSettled(bool refining, float t, float tb, float ga, float gb, bool same,
+                            SkipSample s, float te, int refinements, float tolerance,
+                            float texel) {
+  float settle = same ? 2.0f * tolerance : tolerance;
+  float newtonHit = te - s.gap / s.slope;
+  bool newtonSettles = refining && same && s.slope != 0.0f && newtonHit >= t && newtonHit <= tb &&
+                       abs(newtonHit - te) <= kReliefNewtonTexels * texel;
+  if (!(refining &&
+        (newtonSettles || tb - t <= settle || refinements >= kReliefMaxRefinements))) {
+    return vec2(0.0f);
+  }
+  return vec2(1.0f, newtonSettles
+                        ? newtonHit
+                        : (same ? clamp((t * gb - tb * ga) / (gb - ga), t, tb) : 0.5f * (t + tb)));
+}
+
+// The hit at tHit, with the normal and color of the sampled point attr (a table point has none).
+CR_CPU_GPU ReliefHit skipHitAt(ReliefParams P, vec3 o, vec3 d, float tHit, SkipPoint attr) {
+  ReliefHit h = reliefMiss();
+  h.hit = true;
+  h.t = tHit;
+  h.p = o + tHit * d;
+  if (attr.mapped) {
+    h.n = reliefStoredNormal(attr.s.crossingLayer, attr.s.uv, P.mapSize);
+    h.color = reliefStoredColor(attr.s.layer, attr.s.uv, P.mapSize);
+  } else {
+    h.n = -d;
+    h.color = vec3(1.0f);
+  }
+  return h;
+}
+
 // The search. On a SIMD machine every lane runs every line of a loop's body while any lane is in
 // the loop (llvmpipe runs each such body at least once), so the search is one loop whose body
 // takes one sample, for a linear step or a refinement step alike, around an inner loop that only
-// looks the tables up (the skips); the start band before it and the hit's attributes after it.
-// `entered`: tmin is not the ray's origin but a point of it (reference/cuberelief/reference/relief_geometry.h
-// searches cell by cell, from a point before each cell), so the state there is that point's test,
-// without the start rule, from inside the grid as from outside it; the linear steps start there.
+// looks the tables up (the walk through empty space); the start and the start band before it and
+// the hit's attributes after it. Each iteration: the next point, the walk, the sample, then the
+// bracket or its refinement, until the ray leaves the grid or a crossing settles into a hit. The
+// first point whose state differs from the ray's brackets a crossing with the point before; the
+// bracket is refined (skipRefinementProbe) until it settles (skipSettled); Illinois: an end kept
+// twice has its gap halved. `entered`: tmin is not the ray's origin but a point of it
+// (reference/cuberelief/reference/relief_geometry.h searches cell by cell, from a point before each
+// cell), so the state there is that point's test, without the start rule, from inside the grid as
+// from outside it; the linear steps start there.
 CR_CPU_GPU ReliefHit traceReliefSkipFrom(ReliefParams P, vec3 o, vec3 d, float tmin, float tmax,
                                          bool entered) {
-  ReliefHit h = reliefMiss();
   vec2 span = reliefGridSpan(P, o, d, tmin, tmax);
-  float t0 = span.x;
-  float t1 = span.y;
-  if (!(t0 < t1)) {
-    return h;
+  if (!(span.x < span.y)) {
+    return reliefMiss();
   }
-  float step = P.cellSize / float(P.linearSteps);
-  float band = kReliefStartBandTexels * P.cellSize / float(P.mapSize);
-  float texel = P.cellSize / float(P.mapSize);
-  float tolerance = kReliefRefineTexels * texel;
-  vec3 invD = skipInverse(d);
-  int maxIterations = reliefSkipMaxIterations(P);
-
-  // The start: from outside the grid the ray is outside the solid (two-sided: on the side of the
-  // entry cell's sheets it enters on) and needs no sample; inside it the origin's sample, and the
-  // start rule while the ray is within the band of the surface it leaves. A batch whose rays all
-  // start outside the grid compiles none of it (raysFromOutside, a constant in the shaders).
-  bool fromOutside = P.raysFromOutside || t0 > tmin || entered;
-  bool solidEntry = fromOutside && !P.twoSided && !entered;
-  SkipCell cell = skipNoCell();
-  vec3 p0 = o + t0 * d;
-  SkipPoint cur = skipLocate(P, o, invD, p0);
-  bool state = false;
-  bool maySelfHit = false;
-  float t = t0;
-  float tStart = t0;
-  bool pending = false;
+  SkipSearch S = skipSearchStart(P, o, d, span, tmin, entered);
+  if (!P.raysFromOutside && S.startBand) {
+    S = skipStartBand(P, S);
+  }
+  SkipCell cell = S.cell;
+  SkipPoint cur = S.cur;  // the bracket's near end while refining
   SkipPoint next = cur;
-  float tPending = t0;
-  if (!P.raysFromOutside || P.twoSided) {
-    if (cur.g >= 0) {
-      cell = skipCellSetup(P, cur.g, ivec3(cur.cell % P.gridN, (cur.cell / P.gridN) % P.gridN,
-                                           cur.cell / (P.gridN * P.gridN)));
-      cur.s = skipSampleCell(P, cell, p0, d);
-      cur.mapped = !solidEntry && (!fromOutside || !cur.empty);
-    }
-    if (cur.mapped) {
-      cur.inside = cur.s.inside;
-    }
-    h.samples = cur.mapped ? 1.0f : 0.0f;
-    state = solidEntry ? false : cur.inside;
-  }
-  if (!P.raysFromOutside) {
-    bool inStartBand = false;
-    if (!fromOutside && cur.mapped && skipOnSurface(P, cur.s, band)) {
-      state = dot(d, reliefStoredNormal(cur.s.crossingLayer, cur.s.uv, P.mapSize)) < 0.0f;
-      inStartBand = true;
-    }
-    maySelfHit = !fromOutside && cur.mapped && !inStartBand;
-    float leaving = state ? -1.0f : 1.0f;
-
-    // The start band: samples at the lattice points while they lie on the surface the ray
-    // leaves. The first point off it is compared in the search below (`pending`).
-    for (int it = 0; it < maxIterations && inStartBand; ++it) {
-      if (!(t < t1)) {
-        inStartBand = false;
-        break;
-      }
-      vec2 n = skipNextPoint(P, cur, t, tStart, t1);
-      tStart = n.y;
-      vec3 p = o + n.x * d;
-      next = skipLocate(P, o, invD, p);
-      if (next.g >= 0 && next.g != cell.g) {
-        cell = skipCellSetup(P, next.g,
-                             ivec3(next.cell % P.gridN, (next.cell / P.gridN) % P.gridN,
-                                   next.cell / (P.gridN * P.gridN)));
-      }
-      if (next.g >= 0) {
-        next.s = skipSampleCell(P, cell, p, d);
-        next.mapped = true;
-        next.inside = next.s.inside;
-      }
-      h.samples += next.mapped ? 1.0f : 0.0f;
-      bool on = next.mapped && skipOnStartSheet(P, next.g, next.s, p, band, d, leaving);
-      if (P.twoSided && next.cell != cur.cell) {
-        // Two-sided, the state starts afresh in each cell (relief_trace.glsl).
-        if (on) {
-          state = dot(d, reliefStoredNormal(next.s.crossingLayer, next.s.uv, P.mapSize)) < 0.0f;
-        } else {
-          inStartBand = false;
-          state = next.inside;
-        }
-        t = n.x;
-        cur = next;
-        continue;
-      }
-      if (on) {
-        t = n.x;
-        cur = next;
-        continue;
-      }
-      inStartBand = false;
-      pending = true;
-      tPending = n.x;
-    }
-  }
-
-  // The search: each iteration takes the next point (a linear step, past the empty boxes whose
-  // state is the ray's, or a refinement step) and samples it. The first point whose state differs
-  // from the ray's brackets a crossing with the point before; the bracket is refined by regula
-  // falsi where both ends measure their gap to the same stored crossing, the probe going a little
-  // past the secant's estimate to the side of the end the last probe did not move, so that a good
-  // estimate is bracketed within the tolerance by two probes, each far enough from the crossing
-  // that rounding (FMA contraction on the GPU, not in C++) cannot decide its side; Illinois: an end
-  // kept twice has its gap halved. Bisection otherwise.
+  float t = S.t;
+  float tStart = S.tStart;
+  bool state = S.state;
+  bool maySelfHit = S.maySelfHit;
+  bool pending = S.pending;
+  float samples = S.samples;
   bool refining = false;
+  SkipBracket br = skipOpenBracket(cur, cur, t);
   bool done = false;
   bool found = false;
-  float tb = t;       // the bracket's far end (its state differs from the ray's)
-  SkipPoint pb = cur;
-  float ga = kNoExit;  // the secant's weights: the ends' gaps, Illinois-halved
-  float gb = kNoExit;
-  bool keptA = false;
-  bool keptB = false;
-  int refinements = 0;
-  float tResume = t;  // where the search goes on if the bracket's crossing is no hit
-  SkipPoint resume = cur;
   float tHit = t;
   SkipPoint attr = cur;
-  for (int it = 0; it < maxIterations && !done; ++it) {
-    if (!pending && !refining && !(t < t1)) {
-      done = true;
-      continue;
-    }
-    float te = tPending;
+  for (int it = 0; it < S.maxIterations && !done && (pending || refining || t < S.t1); ++it) {
+    float te = S.tPending;  // the pending point, the refinement's probe or the next lattice point
     if (!pending) {
       if (refining) {
-        te = 0.5f * (t + tb);
-        if (skipSameCrossing(cur, pb)) {
-          // Newton from the end nearer the crossing (the gap is smooth within a texel, where
-          // the bracket soon lies), else the secant.
-          float est = (t * gb - tb * ga) / (gb - ga);
-          bool fromA = abs(cur.s.gap) < abs(pb.s.gap);
-          float slope = fromA ? cur.s.slope : pb.s.slope;
-          float newton = fromA ? t - cur.s.gap / slope : tb - pb.s.gap / slope;
-          if (slope != 0.0f && newton > t && newton < tb) {
-            est = newton;
-          }
-          float past = kReliefProbeOffset * tolerance;
-          // After b moved (a kept), go below the estimate to move a; else above, to move b.
-          te = keptA ? est - past : est + past;
-          if (!(te > t && te < tb)) {
-            te = keptA ? est + past : est - past;
-          }
-          if (!(te > t && te < tb)) {
-            te = 0.5f * (t + tb);
-          }
-        }
+        te = skipRefinementProbe(t, br.tb, br.ga, br.gb, cur.s, br.b.s,
+                                 skipSameCrossing(cur, br.b), br.keptA, S.tolerance);
       } else {
-        vec2 n = skipNextPoint(P, cur, t, tStart, t1);
+        vec2 n = skipNextPoint(P, cur, t, tStart, S.t1);
         te = n.x;
         tStart = n.y;
       }
     }
-    // The skips: past every empty box whose state is the ray's (two-sided: in the same cell).
-    for (int k = 0; k < maxIterations; ++k) {
-      next = skipLocate(P, o, invD, o + te * d);
-      bool skip = !pending && !refining && next.empty && next.inside == state && te < t1 &&
+    // The walk: past every empty box whose state is the ray's (two-sided: in the same cell).
+    for (int k = 0; k < S.maxIterations; ++k) {
+      next = skipLocate(P, o, S.invD, o + te * d);
+      bool skip = !pending && !refining && next.empty && next.inside == state && te < S.t1 &&
                   (!P.twoSided || next.cell == cur.cell);
       if (!skip) {
         break;
       }
       t = te;
       cur = next;
-      vec2 n = skipNextPoint(P, cur, t, tStart, t1);
+      vec2 n = skipNextPoint(P, cur, t, tStart, S.t1);
       te = n.x;
       tStart = n.y;
     }
-    if (!pending && !refining && !(te < t1) && next.empty && next.inside == state) {
+    if (!pending && !refining && !(te < S.t1) && next.empty && next.inside == state) {
       done = true;  // the ray leaves the grid (or its range) in an empty box of its state
       continue;
     }
-    // The sample at te (the state of a point in an empty box is the table's, and the sample's).
-    vec3 p = o + te * d;
-    if (next.g >= 0 && next.g != cell.g) {
-      cell = skipCellSetup(P, next.g, ivec3(next.cell % P.gridN, (next.cell / P.gridN) % P.gridN,
-                                            next.cell / (P.gridN * P.gridN)));
-    }
+    // The sample at te (in an empty box it is the table's state). A pending point was sampled,
+    // and counted, in the start band.
     if (next.g >= 0) {
-      next.s = skipSampleCell(P, cell, p, d);
+      if (next.g != cell.g) {
+        cell = skipCellSetup(P, next.g, skipCellCoords(P, next.cell));
+      }
+      next.s = skipSampleCell(P, cell, o + te * d, d);
       next.mapped = true;
       next.inside = next.s.inside;
     }
-    // (A pending point was sampled, and counted, in the start band.)
-    h.samples += next.mapped && !pending ? 1.0f : 0.0f;
+    samples += next.mapped && !pending ? 1.0f : 0.0f;
     pending = false;
-
     if (!refining) {
       if (P.twoSided && next.cell != cur.cell) {
-        // Two-sided, the state starts afresh in each cell.
-        state = next.inside;
+        state = next.inside;  // two-sided, the state starts afresh in each cell
         t = te;
         cur = next;
         continue;
       }
-      maySelfHit = maySelfHit && te - t0 < 2.0f * step;
-      if (next.inside != state) {
-        refining = true;
-        tb = te;
-        pb = next;
-        ga = cur.s.gap;
-        gb = next.s.gap;
-        keptA = false;
-        keptB = false;
-        refinements = 0;
-        tResume = te;
-        resume = next;
+      maySelfHit = maySelfHit && te - S.t0 < 2.0f * S.step;
+      refining = next.inside != state;
+      if (refining) {
+        br = skipOpenBracket(cur, next, te);
       } else {
         t = te;
         cur = next;
       }
     } else {
-      ++refinements;
-      if (next.inside == state) {
+      ++br.refinements;  // the probe replaces the bracket end of its state
+      bool moveA = next.inside == state;
+      br.ga = moveA ? next.s.gap : br.ga * (br.keptA ? 0.5f : 1.0f);
+      br.gb = moveA ? br.gb * (br.keptB ? 0.5f : 1.0f) : next.s.gap;
+      br.keptA = !moveA;
+      br.keptB = moveA;
+      if (moveA) {
         t = te;
         cur = next;
-        ga = next.s.gap;
-        gb *= keptB ? 0.5f : 1.0f;
-        keptA = false;
-        keptB = true;
       } else {
-        tb = te;
-        pb = next;
-        gb = next.s.gap;
-        ga *= keptA ? 0.5f : 1.0f;
-        keptA = true;
-        keptB = false;
+        br.tb = te;
+        br.b = next;
       }
     }
-    // Settled: a bracket within the tolerance, or within twice it where the gaps place the
-    // crossing by the secant inside it (the probes set at 0.45 tolerances either side of an
-    // estimate leave a bracket of up to about twice that when the estimate was off by a tolerance).
-    // Or the point just sampled is within kReliefNewtonTexels of the crossing both bracket ends
-    // measure, by Newton's step on its gap, which lands inside the bracket: the hit is there.
-    bool same = skipSameCrossing(cur, pb);
-    float settle = same ? 2.0f * tolerance : tolerance;
-    float newtonHit = te - next.s.gap / next.s.slope;
-    bool newtonSettles = refining && same && next.s.slope != 0.0f && newtonHit >= t &&
-                         newtonHit <= tb && abs(newtonHit - te) <= kReliefNewtonTexels * texel;
-    if (refining &&
-        (newtonSettles || tb - t <= settle || refinements >= kReliefMaxRefinements)) {
+    vec2 settled = skipSettled(refining, t, br.tb, br.ga, br.gb, skipSameCrossing(cur, br.b),
+                               next.s, te, br.refinements, S.tolerance, S.texel);
+    if (settled.x != 0.0f) {
       refining = false;
-      tHit = newtonSettles ? newtonHit
-                           : (same ? clamp((t * gb - tb * ga) / (gb - ga), t, tb)
-                                   : 0.5f * (t + tb));
-      // Two-sided, a change of side away from every stored crossing is no surface: it is where
-      // two lines disagree about the side of a sheet that ends in the cell (an open boundary).
-      bool ghost = P.twoSided && !(cur.mapped && skipOnSurface(P, cur.s, band)) &&
-                   !(pb.mapped && skipOnSurface(P, pb.s, band));
-      if (ghost || (maySelfHit && tHit - t0 < band)) {
+      tHit = settled.y;
+      if (skipGhostCrossing(P, cur, br.b, S.band) || (maySelfHit && tHit - S.t0 < S.band)) {
         maySelfHit = false;
-        state = resume.inside;
-        t = tResume;
-        cur = resume;
+        state = br.resume.inside;
+        t = br.tResume;
+        cur = br.resume;
       } else {
         done = true;
         found = true;
         // Attributes from the sampled bracket end nearer the hit (a table end has none).
-        attr = cur.mapped && (!pb.mapped || tHit - t < tb - tHit) ? cur : pb;
+        attr = cur.mapped && (!br.b.mapped || tHit - t < br.tb - tHit) ? cur : br.b;
       }
     }
   }
-  if (found) {
-    h.hit = true;
-    h.t = tHit;
-    h.p = o + tHit * d;
-    if (attr.mapped) {
-      h.n = reliefStoredNormal(attr.s.crossingLayer, attr.s.uv, P.mapSize);
-      h.color = reliefStoredColor(attr.s.layer, attr.s.uv, P.mapSize);
-    } else {
-      h.n = -d;
-      h.color = vec3(1.0f);
-    }
-  }
+  ReliefHit h = found ? skipHitAt(P, o, d, tHit, attr) : reliefMiss();
+  h.samples = samples;
   return h;
 }
 

@@ -357,6 +357,28 @@ CR_CPU_GPU vec2 reliefGridSpan(ReliefParams P, vec3 o, vec3 d, float tmin, float
   return vec2(max(span.x, tmin), min(span.y, tmax));
 }
 
+// The linear search's next point after the sample s at tPrev: a step in a G cell; a W or B cell is
+// crossed whole, to its exit along the ray; two-sided, a G cell's last sample lies just before its
+// exit, since the next cell's state is not comparable.
+CR_CPU_GPU float reliefLinearNext(ReliefParams P, vec3 o, vec3 d, ReliefSample s, float tPrev,
+                                  float t1) {
+  float nudge = kReliefCellNudge * P.cellSize;
+  float tNext = tPrev + P.cellSize / float(P.linearSteps);
+  if (s.grey < 0 || P.twoSided) {
+    ivec3 cell = cellContaining(P.gridLo, P.cellSize, P.gridN, o + tPrev * d);
+    vec3 clo = P.gridLo + P.cellSize * vec3(cell);
+    float tExit = reliefBoxInterval(clo, clo + vec3(P.cellSize), o, d).y;
+    if (s.grey < 0) {
+      tNext = tExit + nudge;
+    } else if (tNext > tExit - nudge) {
+      tNext = tPrev < tExit - 2.0f * nudge ? tExit - nudge : tExit + nudge;
+    }
+  }
+  return min(max(tNext, tPrev + nudge), t1);
+}
+
+// The paper's search (section 3.5.2): linear steps to the first sample whose state differs from
+// the ray's, then bisection of that interval.
 CR_CPU_GPU ReliefHit traceRelief(ReliefParams P, vec3 o, vec3 d, float tmin, float tmax) {
   ReliefHit h = reliefMiss();
   vec2 span = reliefGridSpan(P, o, d, tmin, tmax);
@@ -367,7 +389,6 @@ CR_CPU_GPU ReliefHit traceRelief(ReliefParams P, vec3 o, vec3 d, float tmin, flo
   }
   float step = P.cellSize / float(P.linearSteps);
   float band = kReliefStartBandTexels * P.cellSize / float(P.mapSize);
-  float nudge = kReliefCellNudge * P.cellSize;
 
   ReliefSample s = reliefSampleAt(P, o + t0 * d);
   h.samples = s.grey >= 0 ? 1.0f : 0.0f;
@@ -386,7 +407,8 @@ CR_CPU_GPU ReliefHit traceRelief(ReliefParams P, vec3 o, vec3 d, float tmin, flo
   // A ray that starts in a G cell off the stored surface by its own line's measure may still start
   // on the surface (a secondary ray whose origin's line does not see the sheet it leaves): a first
   // crossing within the band of the origin is then that surface, and the search goes on past it
-  // (FINDINGS.md section 8: ignore crossings within the representation's error of the origin).
+  // (crossings within the representation's error of the origin are ignored: src/DESIGN.md,
+  // "Secondary rays").
   bool maySelfHit = t0 <= tmin && s.grey >= 0 && !inStartBand;
 
   float tPrev = t0;
@@ -395,20 +417,7 @@ CR_CPU_GPU ReliefHit traceRelief(ReliefParams P, vec3 o, vec3 d, float tmin, flo
     if (!(tPrev < t1)) {
       break;
     }
-    float tNext = tPrev + step;
-    if (s.grey < 0 || P.twoSided) {
-      // A W or B cell is crossed whole: to its exit along the ray. Two-sided, a G cell's last
-      // sample lies just before its exit, since the next cell's state is not comparable.
-      ivec3 cell = cellContaining(P.gridLo, P.cellSize, P.gridN, o + tPrev * d);
-      vec3 clo = P.gridLo + P.cellSize * vec3(cell);
-      float tExit = reliefBoxInterval(clo, clo + vec3(P.cellSize), o, d).y;
-      if (s.grey < 0) {
-        tNext = tExit + nudge;
-      } else if (tNext > tExit - nudge) {
-        tNext = tPrev < tExit - 2.0f * nudge ? tExit - nudge : tExit + nudge;
-      }
-    }
-    tNext = min(max(tNext, tPrev + nudge), t1);
+    float tNext = reliefLinearNext(P, o, d, s, tPrev, t1);
     ReliefSample sn = reliefSampleAt(P, o + tNext * d);
     h.samples += sn.grey >= 0 ? 1.0f : 0.0f;
     if (P.twoSided && (sn.grey < 0 || sn.grey != s.grey)) {
