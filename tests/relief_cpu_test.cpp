@@ -121,37 +121,6 @@ TEST(ReliefCpu, RaysStartingInsideTheSphereExitWhereTheAnalyticAnswerSays) {
   }
 }
 
-TEST(ReliefCpu, AgreesWithEmbreeOnABumpySphereWhereTheSurfaceIsInBorderCells) {
-  static EmbreeDevice device;
-  const Mesh mesh = makeBumpySphere(6, 1.0f, 0.08f, 7.0f);
-  BuildOptions o;
-  o.grid = 4;
-  const Representation rep = buildRepresentation(mesh, o, device);
-  ReliefCpuBackend relief(rep);
-  EmbreeBackend embree(device, mesh);
-  const std::vector<int32_t> entries = buildCellEntryTable(rep);
-  const Camera cam = standardView(6, mesh.bounds, 64, 64);
-  const std::vector<Ray> rays = cam.generateRays();
-  std::vector<Hit> a(rays.size()), b(rays.size());
-  relief.trace(rays, a, BatchHints{true, cam.width});
-  embree.trace(rays, b, BatchHints{true, cam.width});
-  // Interior G cells (case 6, no external face) are counted too: the face-point status answers
-  // them (FINDINGS.md section 3; InteriorGreyCellsAreDecidedByTheFacePointStatus below).
-  size_t border = 0, close = 0, agree = 0, counted = 0;
-  for (size_t i = 0; i < rays.size(); ++i) {
-    ++counted;
-    agree += a[i].hit == b[i].hit;
-    if (a[i].hit && b[i].hit) {
-      ++border;
-      close += glm::length(a[i].p - b[i].p) < 0.005f * mesh.bounds.diagonal();
-    }
-  }
-  EXPECT_GE(double(agree) / double(counted), 0.99);
-  EXPECT_GE(double(close) / double(border), 0.98);
-  EXPECT_GT(border, rays.size() / 8);
-  (void)entries;
-}
-
 // Rays of one kind against Embree on the same rays, from four views: primary rays, or the
 // secondary rays Embree spawns from its own hits (mirror rays, or the legs inside the solid of the
 // refracted rays, which cross B and interior G cells).
@@ -168,6 +137,47 @@ struct RayAgreement {
     return double(e[k]);
   }
 };
+
+TEST(ReliefCpu, AgreesWithEmbreeOnABumpySphereWhereTheSurfaceIsInBorderCells) {
+  static EmbreeDevice device;
+  const Mesh mesh = makeBumpySphere(6, 1.0f, 0.08f, 7.0f);
+  BuildOptions o;
+  o.grid = 4;
+  const Representation rep = buildRepresentation(mesh, o, device);
+  ReliefCpuBackend relief(rep);
+  EmbreeBackend embree(device, mesh);
+  const std::vector<int32_t> entries = buildCellEntryTable(rep);
+  const Camera cam = standardView(6, mesh.bounds, 64, 64);
+  const std::vector<Ray> rays = cam.generateRays();
+  std::vector<Hit> a(rays.size()), b(rays.size());
+  relief.trace(rays, a, BatchHints{true, cam.width});
+  embree.trace(rays, b, BatchHints{true, cam.width});
+  // Interior G cells (case 6, no external face) are counted too: the face-point status answers
+  // them (FINDINGS.md section 3; InteriorGreyCellsAreDecidedByTheFacePointStatus below).
+  constexpr float kClose = 1e-3f;  // of the diagonal
+  RayAgreement r;
+  for (size_t i = 0; i < rays.size(); ++i) {
+    ++r.rays;
+    r.agree += a[i].hit == b[i].hit;
+    if (a[i].hit && b[i].hit) {
+      ++r.both;
+      const float e = glm::length(a[i].p - b[i].p) / mesh.bounds.diagonal();
+      r.close += e < kClose;
+      r.errors.push_back(e);
+    }
+  }
+  // Measured (2026-12-24): all 4096 rays the same hit or miss, 880 hits on both, the largest
+  // difference 3.3e-4 of the diagonal, p99 8.4e-5 (another run measured 7.7e-5). Bounds: 2 rays of
+  // 4096 and 2 hits of 880 beyond kClose (3x the largest difference), where none are measured, for
+  // another ISA's rounding on a grazing ray; p99 3.5x the measured. A search that walks through the
+  // bumps or loses the border cells' surface misses by tenths of a texel or more (a texel is 2.3e-3
+  // of the diagonal here; kClose is 0.44 of one, the p99 bound 0.13) on many rays.
+  EXPECT_GE(r.agreement(), 0.9995);
+  EXPECT_GE(r.closeFraction(), 0.997);
+  EXPECT_LE(r.quantile(0.99), 3e-4);
+  EXPECT_GT(r.both, rays.size() / 8);
+  (void)entries;
+}
 
 // `select` picks the rays to count by the reference hit (all when empty).
 RayAgreement agreeWithEmbree(const Mesh& mesh, const Representation& rep, RayKind kind,
@@ -350,16 +360,25 @@ TEST(ReliefCpu, SecondaryRaysLeaveTheSurfaceTheyStartOn) {
   const RayAgreement mirror = agreeWithEmbree(mesh, rep, RayKind::Reflected);
   const RayAgreement inside = agreeWithEmbree(mesh, rep, RayKind::RefractedInside);
   ASSERT_GT(mirror.rays, 2000u);
-  // Measured (bunny00, defaults, 4 views at 64 x 64): mirror rays agree 0.99854, 92.2% within 0.5%
-  // of the diagonal, error p90 2.0e-3 (the rest are the hits near creases and grazing starts that
-  // issue 14 is about: p99 0.14); inside legs agree 1.0, all close, p99 7.4e-4. Bounds a few rays
-  // below the measured fractions and 2.5x the p90 and p99 where the error is the representation's.
-  EXPECT_GE(mirror.agreement(), 0.997);
-  EXPECT_GE(mirror.closeFraction(), 0.90);
-  EXPECT_LE(mirror.quantile(0.9), 5e-3);
+  ASSERT_GT(mirror.both, 120u);  // most mirror rays leave the bunny for the sky
+  // Measured (bunny00, defaults: N = 16, T = 64; 4 views at 64 x 64, 2026-12-24): mirror rays
+  // 2741 of 2742 the same hit or miss, 181 of the 182 that hit on both within 0.5% of the diagonal,
+  // error p90 3.95e-5, p99 9.6e-4 (of 182 hits: the second largest; the largest is 7.9e-3, a
+  // grazing start); inside legs all 2742 the same, 2741 within 0.5%, p90 1.7e-5, p99 3.5e-4.
+  // Bounds: 4 rays of 2742 and 3 of the 182 mirror hits beyond 0.5% (3 to 4x the one ray
+  // measured, room for another ISA's Embree to move a grazing start), 2 of the inside legs another
+  // hit or miss and 4 beyond 0.5%; the quantiles 3x the measured. A texel is 6.1e-4 of the
+  // diagonal here: the p90 bounds are a fifth of one and a tenth, so that a start rule that hits
+  // the surface it leaves or misses the next one on a tenth of the rays fails them, and on a few
+  // rays the fractions (0.5% is 8 texels).
+  EXPECT_GE(mirror.agreement(), 0.9985);
+  EXPECT_GE(mirror.closeFraction(), 0.98);
+  EXPECT_LE(mirror.quantile(0.9), 1.2e-4);
+  EXPECT_LE(mirror.quantile(0.99), 3e-3);
   EXPECT_GE(inside.agreement(), 0.999);
-  EXPECT_GE(inside.closeFraction(), 0.998);
-  EXPECT_LE(inside.quantile(0.99), 2e-3);
+  EXPECT_GE(inside.closeFraction(), 0.9985);
+  EXPECT_LE(inside.quantile(0.9), 5e-5);
+  EXPECT_LE(inside.quantile(0.99), 1e-3);
 }
 
 // The rays through `rep` by the CPU relief backend with `search`.

@@ -532,7 +532,12 @@ TEST(Sampling, FacePointsNextToBlackCellsAreInsideAsTheirRaysSay) {
   size_t lines = 0;
   for (const DomainFace& face : grid.faces) {
     if (face.across != CellClass::Black) continue;
-    EXPECT_FALSE(face.external());
+    // Internal in the cell complex's own mask too (externalFaces, from which the cell's case and
+    // projection come, cases.cpp): the sampler's record of the neighbour and the classification's
+    // must agree that this face lies inside the solid.
+    EXPECT_EQ(grid.cells.externalFaces[face.grey] & (1u << face.face), 0u)
+        << "layer " << face.layer << " of cell " << face.cell.x << "," << face.cell.y << ","
+        << face.cell.z << " face " << face.face;
     for (int j = 0; j < T; ++j)
       for (int i = 0; i < T; ++i) {
         const size_t t = size_t(face.layer) * T * T + size_t(j) * T + size_t(i);

@@ -301,11 +301,15 @@ TEST(SceneCli, TraceSceneWritesAllOutputs) {
 
 // compare-scene's bars. The relief surface lies within a fraction of a texel of the mesh (grid 4,
 // T = 32 here: a texel is 1/128 of the grid, ~1.6% of the sphere's diameter), so primary rays
-// agree except on the few silhouette pixels whose centre passes between the two surfaces (a
-// 32x32 image has ~150 silhouette pixels of the two spheres); the bar leaves room for 2% of the
-// rays. Where both hit, the points lie within a texel: p99 under 1% of the objects' diagonal.
-constexpr double kMinPrimaryAgreement = 0.98;
-constexpr double kMaxPrimaryP99 = 1e-2;
+// agree except on silhouette pixels whose centre passes between the two surfaces, and where both
+// hit, the points lie within a small part of a texel. Measured (2026-12-24): all 1024 primary
+// rays the same hit or miss (752 hits on both, 589 of them on the ground, where both are exact),
+// position error p99 9.2e-5 of the objects' diagonal, largest 6.1e-4. Bounds: 2 rays of 1024
+// (none measured: room for another ISA's Embree to flip a silhouette pixel or two) and 3.3x the
+// p99; the 163 hits on the spheres set the p99 (a texel is about 3e-3 of the diagonal), and a
+// relief surface a fifth of a texel off on a twentieth of them fails it.
+constexpr double kMinPrimaryAgreement = 0.998;
+constexpr double kMaxPrimaryP99 = 3e-4;
 
 TEST(SceneCli, CompareSceneAgreesOnASmallScene) {
   test::TempDir dir;

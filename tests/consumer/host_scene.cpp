@@ -15,7 +15,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <limits>
+#include <string>
 #include <vector>
 
 #include <embree3/rtcore.h>
@@ -48,18 +50,21 @@ constexpr double kMinShadowShare = 0.02;
 // Relief against triangles, per pixel. Relief's surface is within 0.0008 cells of the mesh's on
 // this sphere (main.cpp's measurement, N = 4, T = 64): a pixel changes object only where its ray
 // grazes a silhouette within that distance, and a shadow ray only where it grazes the
-// terminator or a shadow's edge. Measured (192 x 128, llvmpipe machine's CPU, 2026-12-18): 100%
-// same object; largest point difference 0.00075 world units (0.0015 cells: 0.0008 cells of the
-// object stretched 1.3 times by the second instance, and the offset of the viewing ray's t);
-// 99.95% same shadow (about 7 of 13,400 pixels, near the terminator, where the relief surface is
+// terminator or a shadow's edge. Measured (192 x 128, the CPU of an llvmpipe machine,
+// 2026-12-24): all 24,576 pixels the same object; all 4,904 instance pixels within the point
+// bound, largest difference 0.00075 world units (0.0015 cells: 0.0008 cells of the object
+// stretched 1.3 times by the second instance, and the offset of the viewing ray's t); 18,297 of
+// 18,306 pixels the same shadow (0.99951: 9 pixels near the terminator, where the relief surface is
 // lit on one side of it and the triangles on the other). Points as main.cpp bounds them
 // (kPositionTolCells there: 2.5x its measured difference), scaled by the largest stretch of the
-// instances' transforms, here 1.7x the measured largest; the shares leave room for ten times as
-// many silhouette and terminator pixels as measured.
-constexpr double kMinSameObject = 0.995;
+// instances' transforms, here 1.7x the measured largest. Bounds on the shares: 4 pixels of 24,576
+// another object and 4 of 4,904 points beyond the bound where none are measured (room for
+// another ISA's Embree to flip a silhouette pixel or two), and 27 pixels of another shadow, 3x the
+// measured 9; a relief surface or shadow ray off by a texel would change hundreds.
+constexpr double kMinSameObject = 0.9998;
 constexpr float kPositionTolCells = 0.002f;
-constexpr double kMinSamePosition = 0.995;
-constexpr double kMinSameShadow = 0.99;
+constexpr double kMinSamePosition = 0.999;
+constexpr double kMinSameShadow = 0.9985;
 
 // Per pixel: what the primary ray hit, where, and whether its point sees the light.
 enum class Object { Miss, Plane, First, Second };
@@ -221,6 +226,77 @@ std::vector<Pixel> render(const HostScene& scene, const Placement& place, const 
   return image;
 }
 
+// The PNG's expected content: per object, the mean sRGB color of its pixels in the file (0 to 1).
+// Measured (192 x 128, 2026-12-24): the sky (0.769, 0.855, 0.953), the color it is given; the
+// plane's lit pixels (0.745, 0.745, 0.745) and its shadowed ones (0.341, 0.341,
+// 0.341), the checkers' mean; the first instance (0.779, 0.508, 0.434), red; the second (0.493,
+// 0.622, 0.810), blue. Bound: 0.02 per channel (5 of 255 levels). What differs between machines
+// (the few silhouette, terminator and shadow-edge pixels that Embree's rounding flips, 9 of
+// 18,306 here) moves a mean by under 0.002; an image that lost an object, its tint, the stored
+// colors, the shading or the shadows moves one by 0.1 or more.
+struct ExpectedColor {
+  const char* what;
+  glm::dvec3 srgb;
+};
+constexpr ExpectedColor kSky{"sky", {0.769, 0.855, 0.953}};
+constexpr ExpectedColor kLitPlane{"lit plane", {0.745, 0.745, 0.745}};
+constexpr ExpectedColor kShadowedPlane{"shadowed plane", {0.341, 0.341, 0.341}};
+constexpr ExpectedColor kFirst{"first instance", {0.779, 0.508, 0.434}};
+constexpr ExpectedColor kSecond{"second instance", {0.493, 0.622, 0.810}};
+constexpr double kColorTolerance = 0.02;
+
+// Reads the PNG back and checks it: the size and every byte that was written (the image module's
+// writer and reader round-trip 8-bit sRGB exactly), and that it shows the scene, not only has its
+// size: each object's mean color as measured (ExpectedColor). Prints what it found.
+bool checkPng(const std::string& path, const Rgb8Image& written, const std::vector<Pixel>& pixels) {
+  const FloatImage back = readImage(path);
+  const bool size_ok = back.width == written.width && back.height == written.height &&
+                       back.channels.size() == 3 && back.pixels.size() == written.rgb.size();
+  std::printf("host scene: wrote %s (%d x %d, read back %d x %d, %zu channels): %s\n", path.c_str(),
+              written.width, written.height, back.width, back.height, back.channels.size(),
+              size_ok ? "ok" : "FAILED");
+  if (!size_ok) return false;
+  int largest_byte_difference = 0;
+  // Sums and counts by class: sky, lit plane, shadowed plane, first and second instance.
+  glm::dvec3 sum[5] = {};
+  size_t count[5] = {};
+  for (size_t i = 0; i < pixels.size(); ++i) {
+    glm::dvec3 rgb;
+    for (size_t k = 0; k < 3; ++k) {
+      const float v = back.pixels[3 * i + k];
+      largest_byte_difference = std::max(
+          largest_byte_difference, std::abs(int(std::lround(v * 255.0f)) - written.rgb[3 * i + k]));
+      rgb[int(k)] = double(v);
+    }
+    const Pixel& px = pixels[i];
+    const int c = px.object == Object::Miss    ? 0
+                  : px.object == Object::Plane ? (px.lit ? 1 : 2)
+                  : px.object == Object::First ? 3
+                                               : 4;
+    sum[c] += rgb;
+    ++count[c];
+  }
+  const bool bytes_ok = largest_byte_difference == 0;
+  std::printf("host scene: PNG bytes as written, largest difference %d: %s\n",
+              largest_byte_difference, bytes_ok ? "ok" : "FAILED");
+  bool colors_ok = true;
+  const ExpectedColor* expected[5] = {&kSky, &kLitPlane, &kShadowedPlane, &kFirst, &kSecond};
+  for (int c = 0; c < 5; ++c) {
+    const glm::dvec3 mean = count[c] ? sum[c] / double(count[c]) : glm::dvec3(-1.0);
+    const glm::dvec3 e = expected[c]->srgb;
+    const double off =
+        std::max({std::abs(mean.x - e.x), std::abs(mean.y - e.y), std::abs(mean.z - e.z)});
+    const bool ok = off <= kColorTolerance;
+    colors_ok &= ok;
+    std::printf(
+        "host scene: PNG %s, %zu pixels, mean sRGB (%.3f, %.3f, %.3f), need (%.3f, %.3f, %.3f)"
+        " within %.2f: %s\n",
+        expected[c]->what, count[c], mean.x, mean.y, mean.z, e.x, e.y, e.z, kColorTolerance,
+        ok ? "ok" : "FAILED");
+  }
+  return bytes_ok && colors_ok;
+}
+
 }  // namespace
 
 bool renderHostScene(const Mesh& mesh, const Representation& rep, const std::string& png_path) {
@@ -255,11 +331,7 @@ bool renderHostScene(const Mesh& mesh, const Representation& rep, const std::str
   for (const Pixel& px : with_relief)
     for (int k = 0; k < 3; ++k) png.rgb.push_back(toSrgb8(px.color[k]));
   writeRgb8Image(png, png_path);
-  const FloatImage back = readImage(png_path);
-  const bool png_ok = back.width == kWidth && back.height == kHeight && back.channels.size() == 3;
-  std::printf("host scene: wrote %s (%d x %d, read back %d x %d, %zu channels): %s\n",
-              png_path.c_str(), kWidth, kHeight, back.width, back.height, back.channels.size(),
-              png_ok ? "ok" : "FAILED");
+  const bool png_ok = checkPng(png_path, png, with_relief);
 
   size_t count[4] = {0, 0, 0, 0}, plane_shadowed = 0;
   size_t same_object = 0, both_on_instance = 0, close = 0, same_shadow = 0, both_hit = 0;
@@ -303,9 +375,9 @@ bool renderHostScene(const Mesh& mesh, const Representation& rep, const std::str
                         position_agreement >= kMinSamePosition &&
                         shadow_agreement >= kMinSameShadow;
   std::printf(
-      "host scene, relief vs triangles: same object %.4f (need %.3f), instance points within"
-      " %g of each other %.4f (need %.3f), largest difference %g (%.5f cells), same shadow"
-      " %.4f (need %.2f): %s\n",
+      "host scene, relief vs triangles: same object %.5f (need %.4f), instance points within"
+      " %g of each other %.5f (need %.4f), largest difference %g (%.5f cells), same shadow"
+      " %.5f (need %.4f): %s\n",
       object_agreement, kMinSameObject, double(tol), position_agreement, kMinSamePosition,
       double(worst), double(worst / rep.cell_size), shadow_agreement, kMinSameShadow,
       agree_ok ? "ok" : "FAILED");

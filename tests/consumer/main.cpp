@@ -36,21 +36,30 @@ using namespace cr;
 // interpolation between texels 1/64 of a cell apart on a curved surface, the distance code's
 // quantum and the refinement's tolerance (1/4096 of a cell), together well under a hundredth
 // of a cell. Rays grazing the silhouette may go either way, hence a fraction, not all.
-// Measured on llvmpipe and the CPU (sphere, N = 4, T = 64, 96 x 96 rays, 1992 hits, 2026-12-18):
-// 100% same hit or miss, largest position difference 0.0008 cells on every relief backend. The
-// bounds: 2.5x that distance (room for another GL's rounding, which moves the refinement's answer
-// by at most its 1/4096-cell interval), and one ray in a thousand on the silhouette.
-constexpr double kMinHitAgreement = 0.999;
+// Measured on llvmpipe and the CPU (sphere, N = 4, T = 64, 96 x 96 rays, 1992 hits, 2026-12-24):
+// all 9216 rays the same hit or miss, largest position difference 0.0008 cells on every relief
+// backend. The bounds: 2.5x that distance (room for another GL's rounding, which moves the
+// refinement's answer by at most its 1/4096-cell interval), and 2 rays of 9216 on the silhouette
+// (none measured; room for another ISA's or GPU's rounding to flip a grazing ray or two) and 1
+// hit of 1992 beyond the distance.
+constexpr double kMinHitAgreement = 0.9997;
 constexpr float kPositionTolCells = 0.002f;
 constexpr double kMinPositionAgreement = 0.999;
 
 // GPU against CPU relief: the same relief_skip.glsl text on both, which differ only by GLSL's
-// rounding latitude (fused multiply-adds, 2.5-ulp divisions). Where that moves a refinement probe
-// across the crossing, the two final brackets differ, each within the refinement interval
-// (reliefRefinementInterval) of the crossing: that is the position bound. Measured on llvmpipe:
-// 1989 of 1992 hits equal to 1e-6 cells, the rest within 1.2e-4 cells.
-constexpr double kMinGpuCpuHitAgreement = 0.999;
-constexpr double kMinGpuCpuPositionAgreement = 0.999;
+// rounding latitude (fused multiply-adds, 2.5-ulp divisions). The refinement mostly ends in a
+// Newton step on the same interpolated gap (kReliefNewtonTexels there), which lands both on the
+// same root to rounding. Measured on llvmpipe (2026-12-24): all 9216 rays the same hit or miss, all
+// 1992 hits within 7.2e-7 world units (1.4e-6 cells, a few float ulps at |p| ~ 1) of each other.
+// Bounds: 2e-5 cells (1.0e-5 world units, 14x the measured: the rounding of another GPU, scaled
+// by a grazing ray's 1 / cos) for all but 3 hits of 1992, which a probe moved across the crossing
+// can end at another bracket end within the refinement interval (llvmpipe did that on 3 hits
+// before the Newton step); 2 rays of 9216 another hit or miss. A GLSL path that reads the maps
+// differently from the C++ one (a texel's offset, a filter's weights) moves most hits by far more
+// (a texel is 7.8e-3 world units here), which the refinement interval (4.9e-4) hid in part.
+constexpr double kMinGpuCpuHitAgreement = 0.9997;
+constexpr float kGpuCpuPositionTolCells = 2e-5f;
+constexpr double kMinGpuCpuPositionAgreement = 0.998;
 
 struct Agreement {
   double min_hit_agreement;
@@ -81,8 +90,8 @@ bool agree(const char* what, const std::vector<Hit>& a, const std::vector<Hit>& 
   const bool ok = both > a.size() / 10 && hit_agreement >= need.min_hit_agreement &&
                   position_agreement >= need.min_position_agreement;
   std::printf(
-      "%s: %zu rays, hits %zu / %zu, same hit or miss %.4f (need %.4f), positions within "
-      "%g of each other %.4f (need %.4f), largest difference %g: %s\n",
+      "%s: %zu rays, hits %zu / %zu, same hit or miss %.5f (need %.4f), positions within "
+      "%g of each other %.5f (need %.4f), largest difference %g: %s\n",
       what, a.size(), hits_a, hits_b, hit_agreement, need.min_hit_agreement,
       double(need.position_tol), position_agreement, need.min_position_agreement, double(worst),
       ok ? "ok" : "FAILED");
@@ -139,8 +148,7 @@ int run(const std::string& png_path) {
     gpu.trace(rays, gpu_hits, hints);  // the compute path, the default for every batch
     ok &= agree("relief-gpu (compute) vs embree", gpu_hits, reference, against_embree);
     ok &= agree("relief-gpu (compute) vs relief-cpu", gpu_hits, cpu_hits,
-                Agreement{kMinGpuCpuHitAgreement,
-                          reliefRefinementInterval(ReliefSearchOptions{}, cell, rep.texture_size),
+                Agreement{kMinGpuCpuHitAgreement, kGpuCpuPositionTolCells * cell,
                           kMinGpuCpuPositionAgreement});
 
     // The paper's path for a camera's primary rays: the G cells' boxes rasterized.
