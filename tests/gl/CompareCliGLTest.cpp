@@ -204,16 +204,20 @@ TEST(CompareCliGLTest, TheProjectGateFailsOnADegradedBuild) {
   EXPECT_TRUE(contains(r.err, "max_position_p99")) << r.err;
 }
 
-// A mild degradation fails too: maps of 56^2 texels instead of 64^2. With the thresholds at the
-// measured values plus their margins (results/gate.json, re-derived for issue 14's defaults by
-// scripts/gate_thresholds.py) this fails 7 of 60 checks, among them bunny00's reflected p99 (29%
-// over) and primary agreement, and normals on bunny00, hand and bones.
+// A mild degradation fails too: maps of 56^2 texels instead of 64^2. Measured (llvmpipe,
+// 2026-12-24): 9 of 60 checks fail, among them bunny00's reflected p99 (0.00050 against 0.00039,
+// 29% over), hand's reflected p99 (0.0063 against 0.0051, 24% over) and bones' primary normal p90
+// (0.31 degrees against 0.25, 25% over); the others by 2% to 12%, or by one ray (bunny00's
+// primary agreement). The test asserts the three that fail by a wide margin, not the count, which
+// one ray changes.
 TEST(CompareCliGLTest, TheProjectGateFailsOnAMildDegradation) {
   const test::CommandResult r = runProjectGate("--tex 56");
   EXPECT_EQ(r.exit_code, int(ExitCode::GateFailed)) << r.out << r.err;
-  EXPECT_TRUE(contains(r.err, "bunny00 reflected_same_rays max_position_p99")) << r.err;
-  EXPECT_TRUE(contains(r.err, "bunny00 primary min_hit_agreement")) << r.err;
-  EXPECT_TRUE(contains(r.err, "bones primary max_normal_p90_deg")) << r.err;
+  EXPECT_TRUE(contains(r.err, "of 60 gate checks failed")) << r.err;
+  for (const char* check :
+       {"bunny00 reflected_same_rays max_position_p99", "hand reflected_same_rays max_position_p99",
+        "bones primary max_normal_p90_deg"})
+    EXPECT_TRUE(contains(r.err, std::string(check) + ":")) << check << "\n" << r.err;
 }
 
 // The gate guards the search's speed too: the linear search (the one the skip search replaced)
