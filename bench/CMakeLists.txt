@@ -9,10 +9,13 @@ target_compile_definitions(cuberelief_bench PRIVATE CUBERELIEF_SOURCE_DIR="${PRO
 if(CUBERELIEF_BUILD_TESTS)
   # The bench binary runs: one small relief GPU case (bunny00, 256 x 256 primary rays), which also
   # loads the model, builds its representation and makes the batches; a few seconds on llvmpipe.
+  # It must exit 0 and print the case's line with its rate (tests/expect_output.cmake: a
+  # PASS_REGULAR_EXPRESSION here would make ctest ignore the exit code), and report no error.
   enable_testing()
-  add_test(NAME BenchSmokeGLTest COMMAND cuberelief_bench
-    --benchmark_filter=^relief/bunny00/primary/gpu-compute/256/)
+  add_test(NAME BenchSmokeGLTest COMMAND ${CMAKE_COMMAND}
+    "-DEXPECT=relief/bunny00/primary/gpu-compute/256/[^\n]*rays_per_second"
+    -P ${PROJECT_SOURCE_DIR}/tests/expect_output.cmake --
+    $<TARGET_FILE:cuberelief_bench> --benchmark_filter=^relief/bunny00/primary/gpu-compute/256/)
   set_tests_properties(BenchSmokeGLTest PROPERTIES TIMEOUT 60 LABELS gl
-    PASS_REGULAR_EXPRESSION "relief/bunny00/primary/gpu-compute/256/[^\n]*rays_per_second"
     FAIL_REGULAR_EXPRESSION "ERROR OCCURRED")
 endif()

@@ -8,7 +8,7 @@ install_packages "${BUILD_PACKAGES[@]}"
 "$ROOT/scripts/fetch-data.sh"
 configure_and_build -DCUBERELIEF_WERROR=ON
 cd "$BUILD"
-ctest --output-on-failure -j"$(nproc)" --timeout 900
+ctest --output-on-failure --no-tests=error -j"$(nproc)" --timeout 900
 
 # The sanitizer pass (README "Robustness"): clang with AddressSanitizer, UndefinedBehaviorSanitizer
 # and libFuzzer's coverage, in build-fuzz/: the tests that need no GL under the sanitizers, then
@@ -21,6 +21,6 @@ cmake -S "$ROOT" -B "$SAN_BUILD" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_C
 cmake --build "$SAN_BUILD" -j"$(nproc)" --target cuberelief_tests cuberelief_fuzz_replay
 # The relief geometry's agreement with the CPU backend runs on bunny00 alone here: the other four
 # default models take the same code paths and would add minutes under the sanitizers.
-(cd "$SAN_BUILD" && ctest --output-on-failure -j"$(nproc)" --timeout 900 \
+(cd "$SAN_BUILD" && ctest --output-on-failure --no-tests=error -j"$(nproc)" --timeout 900 \
   -E 'GL|gl_tests|^report_|AccuracyGate|ReliefGeometryAgrees.*(armadillo|refined_elephant|knot1|fandisk)')
 "$ROOT/scripts/fuzz.sh" "${CUBERELIEF_CI_FUZZ_SECONDS:-10}"
