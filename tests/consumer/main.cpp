@@ -53,10 +53,11 @@ constexpr double kMinPositionAgreement = 0.999;
 // 1992 hits within 7.2e-7 world units (1.4e-6 cells, a few float ulps at |p| ~ 1) of each other.
 // Bounds: 2e-5 cells (1.0e-5 world units, 14x the measured: the rounding of another GPU, scaled
 // by a grazing ray's 1 / cos) for all but 3 hits of 1992, which a probe moved across the crossing
-// can end at another bracket end within the refinement interval (llvmpipe did that on 3 hits
-// before the Newton step); 2 rays of 9216 another hit or miss. A GLSL path that reads the maps
-// differently from the C++ one (a texel's offset, a filter's weights) moves most hits by far more
-// (a texel is 7.8e-3 world units here), which the refinement interval (4.9e-4) hid in part.
+// can end at another bracket end within the refinement interval (llvmpipe did on 3 hits when
+// this test was written, 2026-12-18); 2 rays of 9216 another hit or miss. A GLSL path that reads
+// the maps differently from the C++ one (a texel's offset, a filter's weights) moves most hits by
+// far more than 1e-5, and often by less than the refinement interval (4.9e-4 world units), the
+// bound before.
 constexpr double kMinGpuCpuHitAgreement = 0.9997;
 constexpr float kGpuCpuPositionTolCells = 2e-5f;
 constexpr double kMinGpuCpuPositionAgreement = 0.998;
