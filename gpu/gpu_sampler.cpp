@@ -114,9 +114,11 @@ constexpr uint32_t kOutsideExternal = withFacePointStatus(0u, false, StatusRule:
 // sampler.frag's mark on a sample's triangle: the line meets it from its back.
 constexpr uint32_t kBackFaceBit = 0x80000000u;
 
+}  // namespace
+
 // What one draw holds: faces [first, end) of the grid at slots 0.., the indexed draws of the
 // perspective, planar and parallel faces, the points of the axial ones.
-struct Batch {
+struct SamplerBatch {
   size_t end = 0;
   std::vector<glsl::SamplerGpuFace> records;  // by slot
   std::vector<DrawElementsCommand> commands;
@@ -137,11 +139,13 @@ struct Batch {
   }
 };
 
+namespace {
+
 // Fills `b` with the faces from `first` on: at most `perDraw` of them, and no more triangles than
 // kMaxSamplerTrianglesPerDraw unless one face alone has more.
 void collectBatch(const ClassifiedGrid& grid, const std::vector<glm::vec3>& positions,
                   const std::vector<glm::uvec3>& triangles, size_t first, size_t perDraw, int T,
-                  Batch& b) {
+                  SamplerBatch& b) {
   const CellComplex& cells = grid.cells;
   b.clear();
   size_t end = first;
@@ -376,6 +380,237 @@ void GpuSampler::ensurePointBuffer(size_t points) {
   points_capacity_ = capacity;
 }
 
+namespace {
+
+// The maps of `faces` faces of `texels` texels each before the draws: every texel empty, and
+// outside as an external face's empty texel is (an IG cell's get theirs after the draws).
+SingleLayerMaps emptyMaps(size_t faces, size_t texels) {
+  SingleLayerMaps m;
+  m.distance.assign(faces * texels, kDistanceEmpty);
+  m.normal.assign(faces * texels, 0u);
+  m.color.assign(faces * texels, kOutsideExternal);
+  return m;
+}
+
+// Throws unless every triangle the cells hold is one of the sampler's mesh, which the draws read.
+void checkGridMesh(const CellComplex& cells, size_t triangleCount) {
+  for (uint32_t t : cells.triangleIndices)
+    if (t >= triangleCount)
+      throw Error(ExitCode::Failure, "The GPU sampler was given a grid of another mesh (triangle " +
+                                         std::to_string(t) + " of " +
+                                         std::to_string(triangleCount) + ").");
+}
+
+// The fixed-function state of the draws: the depth test keeps each texel's closest surface point,
+// the stencil counts them all, the clip distances bound each face's tile.
+void enableSamplerRaster() {
+  glDisable(GL_BLEND);
+  glDisable(GL_CULL_FACE);
+  glDisable(GL_SCISSOR_TEST);
+  glEnable(GL_DEPTH_TEST);
+  glDepthFunc(GL_LEQUAL);  // d = L (the line's end: CoP, axis or plane) is the cleared depth 1
+  glDepthMask(GL_TRUE);
+  // Every fragment that survives the fragment shader is one surface point on its texel's line:
+  // the stencil counts them whether or not the depth test keeps it (paper section 3.3.3).
+  glEnable(GL_STENCIL_TEST);
+  glStencilFunc(GL_ALWAYS, 0, 0xff);
+  glStencilOp(GL_INCR, GL_INCR, GL_INCR);
+  glStencilMask(0xff);
+  for (int d = 0; d < 4; ++d) glEnable(GLenum(GL_CLIP_DISTANCE0 + d));
+}
+
+// Undoes enableSamplerRaster and the draws' bindings, for whoever uses the context next.
+void disableSamplerRaster() {
+  glBindVertexArray(0);
+  for (int d = 0; d < 4; ++d) glDisable(GLenum(GL_CLIP_DISTANCE0 + d));
+  glDisable(GL_STENCIL_TEST);
+  glDisable(GL_DEPTH_TEST);
+  glDepthFunc(GL_LESS);
+  glBindFramebuffer(GL_FRAMEBUFFER, 0);
+  glUseProgram(0);
+  checkGlError("the GPU sampler");
+}
+
+// Decodes face f's tile, at (x0, y0) in the read-back atlas rows `width` texels wide, into the
+// maps (and the texels' triangles, when kept): each texel's closest sample, and its fragment
+// count capped at kMaxCrossingsPerLine. Returns the face's counts; an IG cell's lines add their
+// votes on its CoP to copInside (resolveInteriorStatus).
+FaceCounts decodeTile(const DomainFace& f, size_t x0, size_t y0, size_t width, size_t T,
+                      std::span<const glm::uvec4> samples, std::span<const uint8_t> counts,
+                      SingleLayerMaps& m, std::vector<uint32_t>* triangles,
+                      std::vector<int64_t>& copInside) {
+  const size_t base = size_t(f.layer) * T * T;
+  const bool external = f.external();
+  uint32_t total = 0, hidden = 0, truncated = 0;
+  for (size_t j = 0; j < T; ++j) {
+    const size_t row = (y0 + j) * width + x0;
+    for (size_t i = 0; i < T; ++i) {
+      const uint32_t n = counts[row + i];
+      if (n == 0) continue;
+      const uint32_t kept = std::min<uint32_t>(n, kMaxCrossingsPerLine);
+      total += kept;
+      hidden += kept - 1;
+      truncated += n > uint32_t(kMaxCrossingsPerLine) ? 1u : 0u;
+      const glm::uvec4& v = samples[row + i];
+      const size_t t = base + j * T + i;
+      m.distance[t] = uint16_t(std::min<uint32_t>(v.x, kDistanceMaxCode));
+      m.normal[t] = v.y;
+      m.color[t] = v.z;
+      if (triangles) (*triangles)[t] = v.w & ~kBackFaceBit;
+      // One crossing per line decides the face point's status (sampling.cpp's rule), so no
+      // line can break the alternation: orientation_breaks stays 0, as the CPU's at K = 1.
+      // Along the line from the face point to the CoP each crossing flips inside and
+      // outside: the CoP's status is the face point's, flipped once per crossing.
+      if (!external) copInside[f.grey] += facePointInside(v.z) != (n % 2 == 1) ? 1 : -1;
+    }
+  }
+  FaceCounts c;
+  c.crossings = total;
+  c.hidden = hidden;
+  // One crossing stored per line: every hidden one is beyond the stored layers.
+  c.beyond_layers = hidden;
+  c.truncated = truncated;
+  return c;
+}
+
+// The face point status of the empty texels of IG cells' faces (representation.h), which
+// the CPU sampler takes from the first surface along the line beyond the cell. Such a line
+// has no crossing up to its end, the cell's CoP (all of case 6's lines end there), so its face
+// point has the CoP's status, which every line of the cell with crossings tells: the status
+// of its face point (from the first crossing's orientation) flipped at each crossing. The
+// cell's lines vote; the rule recorded is BeyondCell (decided by surfaces off the line). A
+// cell without any crossing on its lines is outside by NoSurface (counted in `unresolved`), as
+// the CPU's is when nothing lies beyond.
+void resolveInteriorStatus(const std::vector<DomainFace>& faces,
+                           const std::vector<int64_t>& copInside, size_t texels, SingleLayerMaps& m,
+                           uint64_t& unresolved) {
+  for (const DomainFace& f : faces) {
+    if (f.external()) continue;
+    const int64_t vote = copInside[f.grey];
+    if (vote == 0) ++unresolved;
+    const uint32_t status = withFacePointStatus(
+        0u, vote > 0, vote == 0 ? StatusRule::NoSurface : StatusRule::BeyondCell);
+    const size_t base = size_t(f.layer) * texels;
+    for (size_t t = base; t < base + texels; ++t)
+      if (m.distance[t] == kDistanceEmpty) m.color[t] = status;
+  }
+}
+
+}  // namespace
+
+size_t GpuSampler::beginDraws(const Grid& grid, int mapSize, size_t faces,
+                              GpuSamplerTiming& timing) {
+  // The atlas only grows (per map size): allocating one costs about as much as clearing it
+  // (llvmpipe: 0.1 s for 32 MiB of fresh memory), and a draw clears and reads only the rows
+  // it uses.
+  ensureAtlas(mapSize, std::min(faces, facesPerDraw(mapSize)));
+  const size_t perDraw =
+      std::min({faces, facesPerDraw(mapSize), size_t(atlas_tiles_.x) * size_t(atlas_tiles_.y)});
+  const glm::ivec2 atlasSize = atlas_tiles_ * mapSize;
+  for (const GlProgram* p : {&linear_, &axial_}) {
+    p->setUniform("uGridLo", grid.lo);
+    p->setUniform("uCellSize", grid.cellSize);
+    p->setUniform("uMapSize", mapSize);
+    p->setUniform("uAtlasTiles", atlas_tiles_);
+  }
+  glBindFramebuffer(GL_FRAMEBUFFER, framebuffer_);
+  glViewport(0, 0, atlasSize.x, atlasSize.y);
+  enableSamplerRaster();
+  vertices_.bindBase(GL_SHADER_STORAGE_BUFFER, GLuint(glsl::kSamplerVertexBinding));
+  triangles_buffer_.bindBase(GL_SHADER_STORAGE_BUFFER, GLuint(glsl::kSamplerTriangleBinding));
+
+  const Clock::time_point tg = Clock::now();
+  if (slots_.size() < perDraw * sizeof(uint32_t)) {
+    std::vector<uint32_t> slots(perDraw);
+    for (size_t k = 0; k < perDraw; ++k) slots[k] = uint32_t(k);
+    slots_ = GlBuffer::fromSpan(std::span<const uint32_t>(slots), GL_DYNAMIC_STORAGE_BIT,
+                                "sampler slots");
+  }
+  glVertexArrayVertexBuffer(triangle_array_, 1, slots_.id(), 0, sizeof(uint32_t));
+  timing.prepare_seconds += secondsSince(tg);
+  return perDraw;
+}
+
+void GpuSampler::uploadBatch(const SamplerBatch& batch, size_t perDraw) {
+  const std::vector<glsl::SamplerGpuFace>& records = batch.records;
+  const std::vector<DrawElementsCommand>& commands = batch.commands;
+  const std::vector<glm::uvec4>& points = batch.points;
+  if (records.size() > faces_capacity_ || faces_buffer_.id() == 0) {
+    faces_capacity_ = std::max(records.size(), perDraw);
+    faces_buffer_ = GlBuffer(faces_capacity_ * sizeof(glsl::SamplerGpuFace), nullptr,
+                             GL_DYNAMIC_STORAGE_BIT, "sampler faces");
+    commands_ = GlBuffer(faces_capacity_ * sizeof(DrawElementsCommand), nullptr,
+                         GL_DYNAMIC_STORAGE_BIT, "sampler draws");
+  }
+  faces_buffer_.upload(std::span<const glsl::SamplerGpuFace>(records));
+  faces_buffer_.bindBase(GL_SHADER_STORAGE_BUFFER, GLuint(glsl::kSamplerFaceBinding));
+  if (!commands.empty()) {
+    commands_.upload(std::span<const DrawElementsCommand>(commands));
+    if (draw_triangles_.size() < batch.triangles.size() * sizeof(uint32_t)) {
+      const size_t capacity = std::max<size_t>(batch.triangles.size(), 1 << 16);
+      draw_triangles_ = GlBuffer(capacity * sizeof(uint32_t), nullptr, GL_DYNAMIC_STORAGE_BIT,
+                                 "sampler draw triangles");
+      draw_indices_ = GlBuffer(3 * capacity * sizeof(uint32_t), nullptr, GL_DYNAMIC_STORAGE_BIT,
+                               "sampler draw indices");
+    }
+    draw_triangles_.upload(std::span<const uint32_t>(batch.triangles));
+    draw_indices_.upload(std::span<const uint32_t>(batch.indices));
+    draw_triangles_.bindBase(GL_SHADER_STORAGE_BUFFER, GLuint(glsl::kSamplerDrawTriangleBinding));
+    glVertexArrayElementBuffer(triangle_array_, draw_indices_.id());
+  }
+  if (!points.empty()) {
+    ensurePointBuffer(points.size());
+    points_.upload(std::span<const glm::uvec4>(points));
+    glVertexArrayVertexBuffer(point_array_, 0, points_.id(), 0, sizeof(glm::uvec4));
+  }
+}
+
+void GpuSampler::drawBatch(const SamplerBatch& batch, size_t faces, size_t width, size_t rows,
+                           GpuSamplerTiming& timing) {
+  const Clock::time_point td = Clock::now();
+  const size_t drawn = batch.pairs - batch.culled;
+  const GLuint zero[4] = {0, 0, 0, 0};
+  glEnable(GL_SCISSOR_TEST);
+  glScissor(0, 0, GLsizei(width), GLsizei(rows));
+  glClearNamedFramebufferuiv(framebuffer_, GL_COLOR, glsl::kSamplerSampleAttachment, zero);
+  glClearNamedFramebufferfi(framebuffer_, GL_DEPTH_STENCIL, 0, 1.0f, 0);
+  glDisable(GL_SCISSOR_TEST);
+  if (!batch.commands.empty()) {
+    linear_.use();
+    glBindVertexArray(triangle_array_);
+    glBindBuffer(GL_DRAW_INDIRECT_BUFFER, commands_.id());
+    glMultiDrawElementsIndirect(GL_TRIANGLES, GL_UNSIGNED_INT, nullptr,
+                                GLsizei(batch.commands.size()), sizeof(DrawElementsCommand));
+    glBindBuffer(GL_DRAW_INDIRECT_BUFFER, 0);
+    ++timing.draws;
+  }
+  if (!batch.points.empty()) {
+    axial_.use();
+    glBindVertexArray(point_array_);
+    glDrawArrays(GL_POINTS, 0, GLsizei(batch.points.size()));
+    ++timing.draws;
+  }
+  GlFence().wait("the GPU sampler's draw of " + std::to_string(faces) + " domain faces (" +
+                 std::to_string(drawn) + " triangles)");
+  timing.draw_seconds += secondsSince(td);
+  timing.triangles += drawn;
+  timing.culled += batch.culled;
+}
+
+void GpuSampler::readBack(size_t width, size_t rows, GpuSamplerTiming& timing) {
+  // Only the atlas rows this draw used.
+  const Clock::time_point tr = Clock::now();
+  read_samples_.resize(rows * width);
+  read_counts_.resize(rows * width);
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  glReadnPixels(0, 0, GLsizei(width), GLsizei(rows), GL_RGBA_INTEGER, GL_UNSIGNED_INT,
+                GLsizei(read_samples_.size() * sizeof(glm::uvec4)), read_samples_.data());
+  glReadnPixels(0, 0, GLsizei(width), GLsizei(rows), GL_STENCIL_INDEX, GL_UNSIGNED_BYTE,
+                GLsizei(read_counts_.size()), read_counts_.data());
+  checkGlError("reading back the GPU sampler's atlas");
+  timing.read_back_seconds += secondsSince(tr);
+}
+
 SingleLayerMaps GpuSampler::sample(const ClassifiedGrid& grid, int mapSize,
                                    const ProgressCallback& progress) {
   const Clock::time_point t0 = Clock::now();
@@ -385,218 +620,45 @@ SingleLayerMaps GpuSampler::sample(const ClassifiedGrid& grid, int mapSize,
   const CellComplex& cells = grid.cells;
   const size_t T = size_t(mapSize);
   const size_t texels = T * T;
-  SingleLayerMaps m;
-  m.distance.assign(faces.size() * texels, kDistanceEmpty);
-  m.normal.assign(faces.size() * texels, 0u);
-  m.color.assign(faces.size() * texels, kOutsideExternal);
+  SingleLayerMaps m = emptyMaps(faces.size(), texels);
   if (options_.record_triangles)
     triangles_.assign(faces.size() * texels, kNoSampledTriangle);
   else
     triangles_.clear();
   std::vector<FaceCounts> faceCounts(faces.size());
-  // Votes of an IG cell's texels on whether its CoP is inside (see the status below).
+  // Votes of an IG cell's texels on whether its CoP is inside (resolveInteriorStatus).
   std::vector<int64_t> copInside(cells.greyCount(), 0);
-  for (uint32_t t : cells.triangleIndices)
-    if (t >= triangle_count_)
-      throw Error(ExitCode::Failure, "The GPU sampler was given a grid of another mesh (triangle " +
-                                         std::to_string(t) + " of " +
-                                         std::to_string(triangle_count_) + ").");
+  checkGridMesh(cells, triangle_count_);
 
   if (!faces.empty()) {
-    // The atlas only grows (per map size): allocating one costs about as much as clearing it
-    // (llvmpipe: 0.1 s for 32 MiB of fresh memory), and a draw clears and reads only the rows
-    // it uses.
-    ensureAtlas(mapSize, std::min(faces.size(), facesPerDraw(mapSize)));
-    const size_t perDraw = std::min(
-        {faces.size(), facesPerDraw(mapSize), size_t(atlas_tiles_.x) * size_t(atlas_tiles_.y)});
-    const glm::ivec2 atlasSize = atlas_tiles_ * mapSize;
-    for (const GlProgram* p : {&linear_, &axial_}) {
-      p->setUniform("uGridLo", cells.grid.lo);
-      p->setUniform("uCellSize", cells.grid.cellSize);
-      p->setUniform("uMapSize", mapSize);
-      p->setUniform("uAtlasTiles", atlas_tiles_);
-    }
-    glBindFramebuffer(GL_FRAMEBUFFER, framebuffer_);
-    glViewport(0, 0, atlasSize.x, atlasSize.y);
-    glDisable(GL_BLEND);
-    glDisable(GL_CULL_FACE);
-    glDisable(GL_SCISSOR_TEST);
-    glEnable(GL_DEPTH_TEST);
-    glDepthFunc(GL_LEQUAL);  // d = L (the line's end: CoP, axis or plane) is the cleared depth 1
-    glDepthMask(GL_TRUE);
-    // Every fragment that survives the fragment shader is one surface point on its texel's line:
-    // the stencil counts them whether or not the depth test keeps it (paper section 3.3.3).
-    glEnable(GL_STENCIL_TEST);
-    glStencilFunc(GL_ALWAYS, 0, 0xff);
-    glStencilOp(GL_INCR, GL_INCR, GL_INCR);
-    glStencilMask(0xff);
-    for (int d = 0; d < 4; ++d) glEnable(GLenum(GL_CLIP_DISTANCE0 + d));
-    vertices_.bindBase(GL_SHADER_STORAGE_BUFFER, GLuint(glsl::kSamplerVertexBinding));
-    triangles_buffer_.bindBase(GL_SHADER_STORAGE_BUFFER, GLuint(glsl::kSamplerTriangleBinding));
-
-    const Clock::time_point tg = Clock::now();
-    if (slots_.size() < perDraw * sizeof(uint32_t)) {
-      std::vector<uint32_t> slots(perDraw);
-      for (size_t k = 0; k < perDraw; ++k) slots[k] = uint32_t(k);
-      slots_ = GlBuffer::fromSpan(std::span<const uint32_t>(slots), GL_DYNAMIC_STORAGE_BIT,
-                                  "sampler slots");
-    }
-    glVertexArrayVertexBuffer(triangle_array_, 1, slots_.id(), 0, sizeof(uint32_t));
-    timing.prepare_seconds += secondsSince(tg);
-
-    Batch batch;
-    std::vector<glm::uvec4>& samples = read_samples_;
-    std::vector<uint8_t>& counts = read_counts_;
+    const size_t perDraw = beginDraws(cells.grid, mapSize, faces.size(), timing);
+    const size_t tilesX = size_t(atlas_tiles_.x);
+    const size_t width = tilesX * T;
+    SamplerBatch batch;
     for (size_t first = 0; first < faces.size();) {
       const Clock::time_point tp = Clock::now();
       collectBatch(grid, mesh_positions_, mesh_triangles_, first, perDraw, mapSize, batch);
-      const size_t end = batch.end;
-      const std::vector<glsl::SamplerGpuFace>& records = batch.records;
-      const std::vector<DrawElementsCommand>& commands = batch.commands;
-      const std::vector<glm::uvec4>& points = batch.points;
-      const size_t drawn = batch.pairs - batch.culled;
-      const size_t count = end - first;
-      if (records.size() > faces_capacity_ || faces_buffer_.id() == 0) {
-        faces_capacity_ = std::max(records.size(), perDraw);
-        faces_buffer_ = GlBuffer(faces_capacity_ * sizeof(glsl::SamplerGpuFace), nullptr,
-                                 GL_DYNAMIC_STORAGE_BIT, "sampler faces");
-        commands_ = GlBuffer(faces_capacity_ * sizeof(DrawElementsCommand), nullptr,
-                             GL_DYNAMIC_STORAGE_BIT, "sampler draws");
-      }
-      faces_buffer_.upload(std::span<const glsl::SamplerGpuFace>(records));
-      faces_buffer_.bindBase(GL_SHADER_STORAGE_BUFFER, GLuint(glsl::kSamplerFaceBinding));
-      if (!commands.empty()) {
-        commands_.upload(std::span<const DrawElementsCommand>(commands));
-        if (draw_triangles_.size() < batch.triangles.size() * sizeof(uint32_t)) {
-          const size_t capacity = std::max<size_t>(batch.triangles.size(), 1 << 16);
-          draw_triangles_ = GlBuffer(capacity * sizeof(uint32_t), nullptr, GL_DYNAMIC_STORAGE_BIT,
-                                     "sampler draw triangles");
-          draw_indices_ = GlBuffer(3 * capacity * sizeof(uint32_t), nullptr, GL_DYNAMIC_STORAGE_BIT,
-                                   "sampler draw indices");
-        }
-        draw_triangles_.upload(std::span<const uint32_t>(batch.triangles));
-        draw_indices_.upload(std::span<const uint32_t>(batch.indices));
-        draw_triangles_.bindBase(GL_SHADER_STORAGE_BUFFER,
-                                 GLuint(glsl::kSamplerDrawTriangleBinding));
-        glVertexArrayElementBuffer(triangle_array_, draw_indices_.id());
-      }
-      if (!points.empty()) {
-        ensurePointBuffer(points.size());
-        points_.upload(std::span<const glm::uvec4>(points));
-        glVertexArrayVertexBuffer(point_array_, 0, points_.id(), 0, sizeof(glm::uvec4));
-      }
+      uploadBatch(batch, perDraw);
       timing.prepare_seconds += secondsSince(tp);
-
-      const Clock::time_point td = Clock::now();
-      const size_t rows = (count + size_t(atlas_tiles_.x) - 1) / size_t(atlas_tiles_.x) * T;
-      const GLuint zero[4] = {0, 0, 0, 0};
-      glEnable(GL_SCISSOR_TEST);
-      glScissor(0, 0, atlasSize.x, GLsizei(rows));
-      glClearNamedFramebufferuiv(framebuffer_, GL_COLOR, glsl::kSamplerSampleAttachment, zero);
-      glClearNamedFramebufferfi(framebuffer_, GL_DEPTH_STENCIL, 0, 1.0f, 0);
-      glDisable(GL_SCISSOR_TEST);
-      if (!commands.empty()) {
-        linear_.use();
-        glBindVertexArray(triangle_array_);
-        glBindBuffer(GL_DRAW_INDIRECT_BUFFER, commands_.id());
-        glMultiDrawElementsIndirect(GL_TRIANGLES, GL_UNSIGNED_INT, nullptr,
-                                    GLsizei(commands.size()), sizeof(DrawElementsCommand));
-        glBindBuffer(GL_DRAW_INDIRECT_BUFFER, 0);
-        ++timing.draws;
-      }
-      if (!points.empty()) {
-        axial_.use();
-        glBindVertexArray(point_array_);
-        glDrawArrays(GL_POINTS, 0, GLsizei(points.size()));
-        ++timing.draws;
-      }
-      GlFence().wait("the GPU sampler's draw of " + std::to_string(count) + " domain faces (" +
-                     std::to_string(drawn) + " triangles)");
-      timing.draw_seconds += secondsSince(td);
-      timing.triangles += drawn;
-      timing.culled += batch.culled;
-
-      // Only the atlas rows this draw used.
-      const Clock::time_point tr = Clock::now();
-      const size_t width = size_t(atlasSize.x);
-      samples.resize(rows * width);
-      counts.resize(rows * width);
-      glPixelStorei(GL_PACK_ALIGNMENT, 1);
-      glReadnPixels(0, 0, GLsizei(width), GLsizei(rows), GL_RGBA_INTEGER, GL_UNSIGNED_INT,
-                    GLsizei(samples.size() * sizeof(glm::uvec4)), samples.data());
-      glReadnPixels(0, 0, GLsizei(width), GLsizei(rows), GL_STENCIL_INDEX, GL_UNSIGNED_BYTE,
-                    GLsizei(counts.size()), counts.data());
-      checkGlError("reading back the GPU sampler's atlas");
-      timing.read_back_seconds += secondsSince(tr);
+      const size_t count = batch.end - first;
+      const size_t rows = (count + tilesX - 1) / tilesX * T;
+      drawBatch(batch, count, width, rows, timing);
+      readBack(width, rows, timing);
 
       const Clock::time_point tc = Clock::now();
       for (size_t s = 0; s < count; ++s) {
         const DomainFace& f = faces[first + s];
-        const size_t x0 = (s % size_t(atlas_tiles_.x)) * T;
-        const size_t y0 = (s / size_t(atlas_tiles_.x)) * T;
-        const size_t base = size_t(f.layer) * texels;
-        const bool external = f.external();
-        uint32_t total = 0, hidden = 0, truncated = 0;
-        for (size_t j = 0; j < T; ++j) {
-          const size_t row = (y0 + j) * width + x0;
-          for (size_t i = 0; i < T; ++i) {
-            const uint32_t n = counts[row + i];
-            if (n == 0) continue;
-            const uint32_t kept = std::min<uint32_t>(n, kMaxCrossingsPerLine);
-            total += kept;
-            hidden += kept - 1;
-            truncated += n > uint32_t(kMaxCrossingsPerLine) ? 1u : 0u;
-            const glm::uvec4& v = samples[row + i];
-            const size_t t = base + j * T + i;
-            m.distance[t] = uint16_t(std::min<uint32_t>(v.x, kDistanceMaxCode));
-            m.normal[t] = v.y;
-            m.color[t] = v.z;
-            if (options_.record_triangles) triangles_[t] = v.w & ~kBackFaceBit;
-            // One crossing per line decides the face point's status (sampling.cpp's rule), so no
-            // line can break the alternation: orientation_breaks stays 0, as the CPU's at K = 1.
-            // Along the line from the face point to the CoP each crossing flips inside and
-            // outside: the CoP's status is the face point's, flipped once per crossing.
-            if (!external) copInside[f.grey] += facePointInside(v.z) != (n % 2 == 1) ? 1 : -1;
-          }
-        }
-        faceCounts[f.layer].crossings = total;
-        faceCounts[f.layer].hidden = hidden;
-        // One crossing stored per line: every hidden one is beyond the stored layers.
-        faceCounts[f.layer].beyond_layers = hidden;
-        faceCounts[f.layer].truncated = truncated;
+        faceCounts[f.layer] =
+            decodeTile(f, (s % tilesX) * T, (s / tilesX) * T, width, T, read_samples_, read_counts_,
+                       m, options_.record_triangles ? &triangles_ : nullptr, copInside);
       }
       timing.decode_seconds += secondsSince(tc);
       timing.faces += count;
-      first = end;
+      first = batch.end;
       if (progress) progress(first, faces.size());
     }
-    glBindVertexArray(0);
-    for (int d = 0; d < 4; ++d) glDisable(GLenum(GL_CLIP_DISTANCE0 + d));
-    glDisable(GL_STENCIL_TEST);
-    glDisable(GL_DEPTH_TEST);
-    glDepthFunc(GL_LESS);
-    glBindFramebuffer(GL_FRAMEBUFFER, 0);
-    glUseProgram(0);
-    checkGlError("the GPU sampler");
-
-    // The face point status of the empty texels of IG cells' faces (representation.h), which
-    // the CPU sampler takes from the first surface along the line beyond the cell. Such a line
-    // has no crossing up to its end, the cell's CoP (all of case 6's lines end there), so its face
-    // point has the CoP's status, which every line of the cell with crossings tells: the status
-    // of its face point (from the first crossing's orientation) flipped at each crossing. The
-    // cell's lines vote; the rule recorded is BeyondCell (decided by surfaces off the line). A
-    // cell without any crossing on its lines is outside by NoSurface (counted in
-    // unresolved_faces), as the CPU's is when nothing lies beyond.
-    for (const DomainFace& f : faces) {
-      if (f.external()) continue;
-      const int64_t vote = copInside[f.grey];
-      if (vote == 0) ++timing.unresolved_faces;
-      const uint32_t status = withFacePointStatus(
-          0u, vote > 0, vote == 0 ? StatusRule::NoSurface : StatusRule::BeyondCell);
-      const size_t base = size_t(f.layer) * texels;
-      for (size_t t = base; t < base + texels; ++t)
-        if (m.distance[t] == kDistanceEmpty) m.color[t] = status;
-    }
+    disableSamplerRaster();
+    resolveInteriorStatus(faces, copInside, texels, m, timing.unresolved_faces);
   }
 
   addFaceCounts(m, faces, faceCounts, cells.greyCount());

@@ -81,6 +81,9 @@ struct GpuSamplerTiming {
 // holds, or kNoSampledTriangle on an empty texel. For tests and diagnostics.
 inline constexpr uint32_t kNoSampledTriangle = 0xffffffffu;
 
+// One draw's faces, triangles and axial points (gpu_sampler.cpp).
+struct SamplerBatch;
+
 class GpuSampler {
  public:
   // Builds the programs, uploads the mesh (vertices, normals, colors, triangles) once and warms up
@@ -116,6 +119,13 @@ class GpuSampler {
   void ensureAtlas(int mapSize, size_t faces);
   void warmUp(const Mesh& mesh);
   void ensurePointBuffer(size_t points);
+  // The phases of sample(): the draws' state and the atlas for `faces` faces (returns how many
+  // one draw takes), a batch's buffers, its draw, and the read-back of its atlas rows.
+  size_t beginDraws(const Grid& grid, int mapSize, size_t faces, GpuSamplerTiming& timing);
+  void uploadBatch(const SamplerBatch& batch, size_t perDraw);
+  void drawBatch(const SamplerBatch& batch, size_t faces, size_t width, size_t rows,
+                 GpuSamplerTiming& timing);
+  void readBack(size_t width, size_t rows, GpuSamplerTiming& timing);
 
   GlContext& context_;
   GpuSamplerOptions options_;
