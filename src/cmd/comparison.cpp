@@ -127,6 +127,41 @@ nlohmann::json modelJson(const Representation& rep, const std::string& model_pat
           {"overlap_ratio", rep.stats.overlapRatio()}};
 }
 
+SameRayPasses traceSameRays(RayBackend& relief, const RenderResult& reference) {
+  SameRayPasses same;
+  same.reflected.rays = reference.pass(RayKind::Reflected).rays;
+  tracePass(relief, same.reflected, BatchHints{});
+  same.refracted.rays = reference.pass(RayKind::RefractedInside).rays;
+  tracePass(relief, same.refracted, BatchHints{});
+  return same;
+}
+
+KindPasses kindPasses(const RenderResult& reference, const RenderResult& relief,
+                      const SameRayPasses& same) {
+  return {{{&reference.pass(RayKind::Primary), &relief.pass(RayKind::Primary)},
+           {&reference.pass(RayKind::Reflected), &relief.pass(RayKind::Reflected)},
+           {&reference.pass(RayKind::RefractedInside), &relief.pass(RayKind::RefractedInside)},
+           {&reference.pass(RayKind::Reflected), &same.reflected},
+           {&reference.pass(RayKind::RefractedInside), &same.refracted}}};
+}
+
+Rgb8Image writeErrorHeatmap(const std::vector<SlotOutcome>& outcome,
+                            const std::vector<float>& error, const Camera& camera,
+                            const fs::path& dir, const std::string& name, const char* kind,
+                            nlohmann::json& errorImages) {
+  const Rgb8Image heat = errorHeatmap(outcome, error, camera.width, camera.height);
+  const std::string file = std::string("error_") + kind + ".png";
+  writeRgb8Image(heat, (dir / file).string());
+  errorImages[kind] = name + "/" + file;
+  return heat;
+}
+
+nlohmann::json compareKindsJson() {
+  nlohmann::json kinds = nlohmann::json::array();
+  for (int k = 0; k < kCompareKindCount; ++k) kinds.push_back(compareKindName(CompareKind(k)));
+  return kinds;
+}
+
 namespace {
 
 // The relief backend for one representation.
@@ -140,30 +175,29 @@ struct ReliefSide {
   }
 };
 
-}  // namespace
-
-nlohmann::json Comparison::run(const Representation& rep, const std::string& model_path,
-                               const CompareSettings& s, const std::string& out_dir,
-                               bool cache_reference) {
+// The relief backend the settings choose, warmed up (GPU); `gl` may be null for the CPU's.
+ReliefSide openReliefSide(GlContext* gl, const Representation& rep, const CompareSettings& s) {
   ReliefSide relief;
   if (s.relief_on_cpu) {
     relief.cpu = std::make_unique<ReliefCpuBackend>(rep, s.search);
-  } else {
-    if (!gl_) throw Error(ExitCode::Failure, "Comparison: the GPU relief backend needs GL");
-    relief.gpu = std::make_unique<ReliefGpuBackend>(*gl_, rep, s.search);
-    relief.gpu->setPrimaryPath(s.primary);
-    if (s.mesh) {
-      relief.mesh = std::make_unique<MeshRasterBackend>(*gl_, rep, *relief.gpu, s.mesh_lod);
-      relief.mesh->warmUp();
-    } else {
-      relief.gpu->warmUp(s.primary == PrimaryPath::Fragment);
-    }
+    return relief;
   }
-  const bool images = s.write_images && !out_dir.empty();
-  // Disagreements by the class of the cell holding the hit: W, B or the G cell's base case (or
-  // "outside" the grid), so the report shows which projections the errors come from.
-  const std::vector<int32_t> entries = buildCellEntryTable(rep);
-  const CellClassifier classify = [&](const glm::vec3& p) -> const char* {
+  if (!gl) throw Error(ExitCode::Failure, "Comparison: the GPU relief backend needs GL");
+  relief.gpu = std::make_unique<ReliefGpuBackend>(*gl, rep, s.search);
+  relief.gpu->setPrimaryPath(s.primary);
+  if (s.mesh) {
+    relief.mesh = std::make_unique<MeshRasterBackend>(*gl, rep, *relief.gpu, s.mesh_lod);
+    relief.mesh->warmUp();
+  } else {
+    relief.gpu->warmUp(s.primary == PrimaryPath::Fragment);
+  }
+  return relief;
+}
+
+// Disagreements by the class of the cell holding the hit: W, B or the G cell's base case (or
+// "outside" the grid), so the report shows which projections the errors come from.
+CellClassifier cellClassifier(const Representation& rep) {
+  return [&rep, entries = buildCellEntryTable(rep)](const glm::vec3& p) -> const char* {
     const glm::vec3 c = (p - rep.grid_lo) / rep.cell_size;
     const int n = rep.grid_n;
     const int i = int(std::floor(c.x)), j = int(std::floor(c.y)), k = int(std::floor(c.z));
@@ -173,129 +207,166 @@ nlohmann::json Comparison::run(const Representation& rep, const std::string& mod
     if (e == -2) return "B";
     return baseCaseName(BaseCase(rep.cells[size_t(e)].base_case));
   };
+}
+
+// What every view of one Comparison::run shares.
+struct RunSetup {
+  ReliefSide& relief;
+  const CompareSettings& s;
+  const CellClassifier& classify;
+  const IntegratorOptions& integ;
+  double diagonal;
+  bool images;  // write EXRs, shaded images and heatmaps under out_dir
+  fs::path out_dir;
+  std::string gl_renderer;
+};
+
+// The view's kinds compared into v (and merged into pooled), with their heatmaps written when
+// run.images; returns the primary kind's heatmap (empty without images).
+Rgb8Image compareViewKinds(const RunSetup& run, const KindPasses& pairs, const std::string& name,
+                           const Camera& camera, KindComparison* pooled, nlohmann::json& v,
+                           nlohmann::json& errorImages) {
+  const fs::path dir = run.out_dir / name;
+  Rgb8Image primaryHeatmap;
+  for (int k = 0; k < kCompareKindCount; ++k) {
+    std::vector<SlotOutcome> outcome;
+    std::vector<float> error;
+    KindComparison c =
+        compareKind(*pairs[k][0], *pairs[k][1], run.diagonal, run.images ? &outcome : nullptr,
+                    run.images ? &error : nullptr, &run.classify);
+    pooled[k].merge(c);
+    const char* kind = compareKindName(CompareKind(k));
+    v[kind] = c.toJson();
+    if (run.images) {
+      ensureDirectory(dir.string());
+      const Rgb8Image heat =
+          writeErrorHeatmap(outcome, error, camera, dir, name, kind, errorImages);
+      if (k == 0) primaryHeatmap = heat;
+    }
+  }
+  return primaryHeatmap;
+}
+
+void printViewLine(const std::string& name, const nlohmann::json& v, double shadedPsnr) {
+  const nlohmann::json& pj = v["primary"];
+  const auto pos = pj["position_error"]["p99"];
+  std::printf("  %s: primary agree %s, p99 %s, refl same %s, refr same %s, PSNR %.1f dB\n",
+              name.c_str(), percent(pj["hit_agreement"].get<double>()).c_str(),
+              pos.is_null() ? "-" : percent(pos.get<double>()).c_str(),
+              percent(v["reflected_same_rays"]["hit_agreement"].get<double>()).c_str(),
+              percent(v["refracted_same_rays"]["hit_agreement"].get<double>()).c_str(), shadedPsnr);
+  std::fflush(stdout);
+}
+
+// One view: the relief render on `camera` against the reference's `ref`, kind by kind. Returns
+// the view's entry of report.json's "views"; its shaded PSNR goes to `shadedPsnr`.
+nlohmann::json compareView(const RunSetup& run, const std::string& name, const Camera& camera,
+                           const RenderResult& ref, KindComparison* pooled, double& shadedPsnr) {
+  ReliefSide& relief = run.relief;
+  if (relief.gpu) relief.gpu->setCamera(camera);
+  if (relief.mesh) relief.mesh->setCamera(camera);
+  const RenderResult rel = renderAll(relief.backend(), camera, run.integ);
+  const SameRayPasses same = traceSameRays(relief.backend(), ref);
+  const KindPasses pairs = kindPasses(ref, rel, same);
+
+  const fs::path dir = run.out_dir / name;
+  nlohmann::json v = {{"name", name}, {"dir", name}, {"camera", cameraToJson(camera)}};
+  if (name.rfind("view_", 0) == 0) v["view"] = std::stoi(name.substr(5));
+  nlohmann::json errorImages = nlohmann::json::object();
+  const Rgb8Image primaryHeatmap =
+      compareViewKinds(run, pairs, name, camera, pooled, v, errorImages);
+  const Rgb8Image refShaded = shadeImage(ref, run.s.ior), relShaded = shadeImage(rel, run.s.ior);
+  shadedPsnr = psnr(refShaded, relShaded);
+  v["shaded_psnr_db"] = shadedPsnr;
+  if (run.images) {
+    writeRenderPasses(ref, (dir / "reference").string(), false,
+                      "cuberelief compare (reference, Embree)");
+    writeRenderPasses(
+        rel, (dir / "relief").string(), true,
+        "cuberelief compare (" + relief.backend().name() + ", " + run.gl_renderer + ")");
+    v["images"] = writeShadedImages(dir, name, refShaded, relShaded, primaryHeatmap, errorImages);
+  }
+  if (!run.s.quiet) printViewLine(name, v, shadedPsnr);
+  return v;
+}
+
+// report.json (README "report.json") from the views and the kinds pooled over them.
+nlohmann::json runReport(const Comparison& cmp, const Representation& rep,
+                         const std::string& model_path, const CompareSettings& s,
+                         ReliefSide& relief, nlohmann::json views, nlohmann::json summary) {
+  return {{"tool", "cuberelief compare"},
+          {"version", CUBERELIEF_VERSION},
+          {"mesh", meshJson(cmp)},
+          {"model", modelJson(rep, model_path)},
+          {"relief_backend", relief.backend().name()},
+          {"gl_renderer", cmp.glRenderer()},
+          {"gl_version", cmp.glVersion()},
+          {"size", {s.width, s.height}},
+          {"ior", s.ior},
+          {"search",
+           {{"search", reliefSearchName(s.search.search)},
+            {"linear_steps", s.search.linear_steps},
+            {"binary_steps", s.search.binary_steps},
+            {"subcells", s.search.subcells}}},
+          {"primary_path", relief.mesh  ? kMeshRasterPathName
+                           : relief.gpu ? primaryPathName(s.primary)
+                                        : "cpu"},
+          // Which render made the relief side: the ray-cast search, or the mesh raster for primary
+          // rays with the search tracing the reflected and refracted rays spawned from its hits
+          // (and the *_same_rays kinds, which are the search's alone).
+          {"relief_mode", relief.mesh ? "mesh" : "raycast"},
+          {"mesh_lod", relief.mesh ? nlohmann::json(relief.mesh->level()) : nlohmann::json()},
+          {"mesh_level_size",
+           relief.mesh ? nlohmann::json(relief.mesh->levelSize()) : nlohmann::json()},
+          {"heatmap", heatmapJson()},
+          {"kinds", compareKindsJson()},
+          {"views", std::move(views)},
+          {"summary", std::move(summary)}};
+}
+
+}  // namespace
+
+const RenderResult& Comparison::referenceRender(const std::string& name, const Camera& camera,
+                                                const IntegratorOptions& integ,
+                                                bool cache_reference, RenderResult& local) {
+  const std::string key = name + "@" + cameraToJson(camera).dump();
+  if (auto it = reference_cache_.find(key); it != reference_cache_.end()) return it->second;
+  local = renderAll(*reference_, camera, integ);
+  if (cache_reference) return reference_cache_.emplace(key, std::move(local)).first->second;
+  return local;
+}
+
+nlohmann::json Comparison::run(const Representation& rep, const std::string& model_path,
+                               const CompareSettings& s, const std::string& out_dir,
+                               bool cache_reference) {
+  ReliefSide relief = openReliefSide(gl_.get(), rep, s);
+  const CellClassifier classify = cellClassifier(rep);
   IntegratorOptions integ;
   integ.ior = s.ior;
+  const RunSetup setup{relief,  s,           classify,
+                       integ,   diagonal_,   s.write_images && !out_dir.empty(),
+                       out_dir, glRenderer()};
 
   KindComparison pooled[kCompareKindCount];
   nlohmann::json views = nlohmann::json::array();
   double psnrSum = 0.0;
   int psnrCount = 0;
   for (const auto& [name, camera] : cameras(s)) {
-    const std::string key = name + "@" + cameraToJson(camera).dump();
     RenderResult refLocal;
-    const RenderResult* ref = nullptr;
-    if (auto it = reference_cache_.find(key); it != reference_cache_.end()) {
-      ref = &it->second;
-    } else {
-      refLocal = renderAll(*reference_, camera, integ);
-      if (cache_reference)
-        ref = &reference_cache_.emplace(key, std::move(refLocal)).first->second;
-      else
-        ref = &refLocal;
-    }
-    if (relief.gpu) relief.gpu->setCamera(camera);
-    if (relief.mesh) relief.mesh->setCamera(camera);
-    const RenderResult rel = renderAll(relief.backend(), camera, integ);
-    RayPass sameReflected, sameRefracted;
-    sameReflected.rays = ref->pass(RayKind::Reflected).rays;
-    tracePass(relief.backend(), sameReflected, BatchHints{});
-    sameRefracted.rays = ref->pass(RayKind::RefractedInside).rays;
-    tracePass(relief.backend(), sameRefracted, BatchHints{});
-
-    const RayPass* pairs[kCompareKindCount][2] = {
-        {&ref->pass(RayKind::Primary), &rel.pass(RayKind::Primary)},
-        {&ref->pass(RayKind::Reflected), &rel.pass(RayKind::Reflected)},
-        {&ref->pass(RayKind::RefractedInside), &rel.pass(RayKind::RefractedInside)},
-        {&ref->pass(RayKind::Reflected), &sameReflected},
-        {&ref->pass(RayKind::RefractedInside), &sameRefracted}};
-
-    const fs::path dir = fs::path(out_dir) / name;
-    nlohmann::json v = {{"name", name}, {"dir", name}, {"camera", cameraToJson(camera)}};
-    if (name.rfind("view_", 0) == 0) v["view"] = std::stoi(name.substr(5));
-    nlohmann::json errorImages = nlohmann::json::object();
-    Rgb8Image primaryHeatmap;
-    for (int k = 0; k < kCompareKindCount; ++k) {
-      std::vector<SlotOutcome> outcome;
-      std::vector<float> error;
-      KindComparison c =
-          compareKind(*pairs[k][0], *pairs[k][1], diagonal_, images ? &outcome : nullptr,
-                      images ? &error : nullptr, &classify);
-      pooled[k].merge(c);
-      const char* kind = compareKindName(CompareKind(k));
-      v[kind] = c.toJson();
-      if (images) {
-        const Rgb8Image heat = errorHeatmap(outcome, error, camera.width, camera.height);
-        const std::string file = std::string("error_") + kind + ".png";
-        ensureDirectory(dir.string());
-        writeRgb8Image(heat, (dir / file).string());
-        errorImages[kind] = name + "/" + file;
-        if (k == 0) primaryHeatmap = heat;
-      }
-    }
-    const Rgb8Image refShaded = shadeImage(*ref, s.ior), relShaded = shadeImage(rel, s.ior);
-    const double p = psnr(refShaded, relShaded);
-    v["shaded_psnr_db"] = p;
+    const RenderResult& ref = referenceRender(name, camera, integ, cache_reference, refLocal);
+    double p = 0.0;
+    views.push_back(compareView(setup, name, camera, ref, pooled, p));
     if (std::isfinite(p)) {
       psnrSum += p;
       ++psnrCount;
     }
-    if (images) {
-      writeRenderPasses(*ref, (dir / "reference").string(), false,
-                        "cuberelief compare (reference, Embree)");
-      writeRenderPasses(
-          rel, (dir / "relief").string(), true,
-          "cuberelief compare (" + relief.backend().name() + ", " + glRenderer() + ")");
-      v["images"] = writeShadedImages(dir, name, refShaded, relShaded, primaryHeatmap, errorImages);
-    }
-    if (!s.quiet) {
-      const nlohmann::json& pj = v["primary"];
-      const auto pos = pj["position_error"]["p99"];
-      std::printf("  %s: primary agree %s, p99 %s, refl same %s, refr same %s, PSNR %.1f dB\n",
-                  name.c_str(), percent(pj["hit_agreement"].get<double>()).c_str(),
-                  pos.is_null() ? "-" : percent(pos.get<double>()).c_str(),
-                  percent(v["reflected_same_rays"]["hit_agreement"].get<double>()).c_str(),
-                  percent(v["refracted_same_rays"]["hit_agreement"].get<double>()).c_str(), p);
-      std::fflush(stdout);
-    }
-    views.push_back(std::move(v));
   }
 
   nlohmann::json summary = nlohmann::json::object();
   for (int k = 0; k < kCompareKindCount; ++k)
     summary[compareKindName(CompareKind(k))] = pooled[k].toJson();
   summary["shaded_psnr_db"] = psnrCount ? nlohmann::json(psnrSum / psnrCount) : nlohmann::json();
-  nlohmann::json kinds = nlohmann::json::array();
-  for (int k = 0; k < kCompareKindCount; ++k) kinds.push_back(compareKindName(CompareKind(k)));
-  nlohmann::json report = {
-      {"tool", "cuberelief compare"},
-      {"version", CUBERELIEF_VERSION},
-      {"mesh", meshJson(*this)},
-      {"model", modelJson(rep, model_path)},
-      {"relief_backend", relief.backend().name()},
-      {"gl_renderer", glRenderer()},
-      {"gl_version", glVersion()},
-      {"size", {s.width, s.height}},
-      {"ior", s.ior},
-      {"search",
-       {{"search", reliefSearchName(s.search.search)},
-        {"linear_steps", s.search.linear_steps},
-        {"binary_steps", s.search.binary_steps},
-        {"subcells", s.search.subcells}}},
-      {"primary_path", relief.mesh  ? kMeshRasterPathName
-                       : relief.gpu ? primaryPathName(s.primary)
-                                    : "cpu"},
-      // Which render made the relief side: the ray-cast search, or the mesh raster for primary
-      // rays with the search tracing the reflected and refracted rays spawned from its hits (and
-      // the *_same_rays kinds, which are the search's alone).
-      {"relief_mode", relief.mesh ? "mesh" : "raycast"},
-      {"mesh_lod", relief.mesh ? nlohmann::json(relief.mesh->level()) : nlohmann::json()},
-      {"mesh_level_size",
-       relief.mesh ? nlohmann::json(relief.mesh->levelSize()) : nlohmann::json()},
-      {"heatmap", heatmapJson()},
-      {"kinds", kinds},
-      {"views", views},
-      {"summary", summary}};
-  return report;
+  return runReport(*this, rep, model_path, s, relief, std::move(views), std::move(summary));
 }
 
 nlohmann::json writeShadedImages(const std::filesystem::path& dir, const std::string& name,

@@ -3,6 +3,7 @@
 // representations of it traced by the relief backend on the same cameras, compared ray by ray
 // (src/cuberelief/eval/compare.h). The report.json layout is documented in README ("report.json").
 #pragma once
+#include <array>
 #include <filesystem>
 #include <map>
 #include <memory>
@@ -13,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cuberelief/construction/embree_scene.h>
+#include <cuberelief/eval/compare.h>
 #include <cuberelief/gl/gl_context.h>
 #include <cuberelief/gpu/mesh_raster.h>
 #include <cuberelief/gpu/relief_gpu.h>
@@ -80,6 +82,12 @@ class Comparison {
   std::vector<std::pair<std::string, Camera>> cameras(const CompareSettings& s) const;
 
  private:
+  // Embree's render of the view: from the cache when a run kept it, else rendered into `local`
+  // (and kept, with `cache_reference`).
+  const RenderResult& referenceRender(const std::string& name, const Camera& camera,
+                                      const IntegratorOptions& integ, bool cache_reference,
+                                      RenderResult& local);
+
   std::string mesh_path_;
   Mesh mesh_;
   double diagonal_ = 0.0;
@@ -93,9 +101,28 @@ class Comparison {
 nlohmann::json meshJson(const Comparison& c);
 nlohmann::json modelJson(const Representation& rep, const std::string& model_path);
 
-// Writes OUTDIR/index.html from OUTDIR's report.json or sweep.json with scripts/make_report.py
-// (found next to the installed binary, or in the source tree); returns false, with a message on
-// stderr saying how to run it, when Python or matplotlib is missing.
+// The relief side's trace of the reference's own reflected and refracted rays: the *_same_rays
+// kinds, which measure the search alone on the same rays.
+struct SameRayPasses {
+  RayPass reflected, refracted;
+};
+SameRayPasses traceSameRays(RayBackend& relief, const RenderResult& reference);
+
+// The (reference, relief) passes of each compare kind, in CompareKind order.
+using KindPasses = std::array<std::array<const RayPass*, 2>, kCompareKindCount>;
+KindPasses kindPasses(const RenderResult& reference, const RenderResult& relief,
+                      const SameRayPasses& same);
+
+// Writes a kind's error heatmap to dir/error_KIND.png and enters it in errorImages as
+// name/error_KIND.png (the view's folder); returns it.
+Rgb8Image writeErrorHeatmap(const std::vector<SlotOutcome>& outcome,
+                            const std::vector<float>& error, const Camera& camera,
+                            const std::filesystem::path& dir, const std::string& name,
+                            const char* kind, nlohmann::json& errorImages);
+
+// report.json's "kinds": the compare kinds' names in order.
+nlohmann::json compareKindsJson();
+
 // The shaded images of a comparison's view `name` under dir: reference/shaded.png,
 // relief/shaded.png and side_by_side.png (both and the primary heatmap); returns the view's
 // "images" entry of report.json, with `errorImages` (the heatmaps) under "error".
@@ -104,6 +131,9 @@ nlohmann::json writeShadedImages(const std::filesystem::path& dir, const std::st
                                  const Rgb8Image& primaryHeatmap,
                                  const nlohmann::json& errorImages);
 
+// Writes OUTDIR/index.html from OUTDIR's report.json or sweep.json with scripts/make_report.py
+// (found next to the installed binary, or in the source tree); returns false, with a message on
+// stderr saying how to run it, when Python or matplotlib is missing.
 bool writeHtmlReport(const std::vector<std::string>& dirs, const std::string& out_dir);
 
 }  // namespace cr::cmd
