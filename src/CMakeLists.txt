@@ -62,7 +62,7 @@ add_executable(cuberelief
   cmd/main.cpp cmd/cmd_build.cpp cmd/cmd_compare.cpp cmd/cmd_export_maps.cpp cmd/cmd_extract.cpp
   cmd/cmd_gate.cpp cmd/cmd_info.cpp cmd/cmd_render.cpp cmd/cmd_scene.cpp cmd/cmd_subdivide.cpp
   cmd/cmd_sweep.cpp cmd/cmd_trace_ref.cpp cmd/build_options.cpp cmd/comparison.cpp
-  cmd/relief_options.cpp cmd/render_options.cpp)
+  cmd/relief_options.cpp cmd/render_options.cpp cmd/cli_util.cpp)
 # cuberelief::gpu (the relief backend, for `render`) is defined later, in gpu/; CMake resolves
 # target names when it generates, so linking it by name here works.
 target_link_libraries(cuberelief PRIVATE cuberelief_warnings cuberelief::core cuberelief::reference

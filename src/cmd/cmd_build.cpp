@@ -25,6 +25,7 @@
 #include <cuberelief/util/error.h>
 #include <cuberelief/util/format.h>
 #include "build_options.h"
+#include "cli_util.h"
 #include "commands.h"
 
 namespace cr::cmd {
@@ -104,25 +105,23 @@ std::string faceCount(uint64_t n) {
   return buf;
 }
 
-void runBuild(BuildArgs& a) {
-  a.options = resolveBuildOptions(a.build);
+// Checks --sampler; the GPU sampler keeps each texel's closest fragment only (the paper's single
+// layer), so with it the file says it holds one crossing per texel line. Returns whether the GPU
+// samples.
+bool resolveSampler(BuildArgs& a) {
   if (a.sampler != "cpu" && a.sampler != "gpu")
     throw Error(ExitCode::Usage, "--sampler '" + a.sampler + "' must be cpu or gpu.");
   const bool onGpu = a.sampler == "gpu";
-  // The GPU sampler keeps each texel's closest fragment only (the paper's single layer): the file
-  // then says it holds one crossing per texel line.
   if (onGpu && a.options.max_layers > 1) {
     std::printf("--sampler gpu keeps one crossing per texel line: --max-layers %d becomes 1\n",
                 a.options.max_layers);
     a.options.max_layers = 1;
   }
-  GlOptions gl;
-  gl.device = parseGlDeviceOption(a.gl_device);
-  gl.debug = a.gl_debug;
-  EmbreeDevice device(a.embree_config);
-  ProgressBar bar;
-  BuildHooks hooks;
-  const bool autoGrid = a.options.grid == 0;
+  return onGpu;
+}
+
+// The progress bar while a grid size samples, and a line per grid size tried.
+void addProgressHooks(BuildHooks& hooks, ProgressBar& bar) {
   hooks.onGridStart = [&](int n) { bar.start("sampling N = " + std::to_string(n)); };
   hooks.onSampling = [&](size_t done, size_t total) { bar.update(done, total); };
   hooks.onGridDone = [&](const GridTrial& t) {
@@ -134,54 +133,31 @@ void runBuild(BuildArgs& a) {
         100.0 * double(t.overlap_ratio), t.cells_seconds, t.sampling_seconds, t.probe_seconds);
     std::fflush(stdout);
   };
+}
 
-  // FNV-1a is one serial chain of multiplies (0.1 s for a 74 MB file): it runs beside the load
-  // and the build, which leave a core idle part of the time, instead of after them.
-  std::future<uint64_t> sourceHash =
-      std::async(std::launch::async, [&] { return fnv1a64File(a.mesh); });
-  const Mesh mesh = loadMesh(a.mesh);
-  std::printf("%s\n", formatLoadReport(mesh.report).c_str());
-  // The GPU sampler settles an empty line's face point by its cell's CoP, which only case 6's
-  // lines all reach: it has no two-sided rule for external faces (sampling.h sampleMaps).
-  if (onGpu && a.options.surface == SurfaceRule::TwoSided)
+// The GPU sampler settles an empty line's face point by its cell's CoP, which only case 6's
+// lines all reach: it has no two-sided rule for external faces (sampling.h sampleMaps).
+void checkGpuSurfaceRule(const BuildOptions& options, const Mesh& mesh) {
+  if (options.surface == SurfaceRule::TwoSided)
     throw Error(ExitCode::Usage,
                 "--sampler gpu has no two-sided rule; use --sampler cpu for --surface two-sided.");
-  if (onGpu && a.options.surface == SurfaceRule::Auto && mesh.report.boundary_edges > 0)
+  if (options.surface == SurfaceRule::Auto && mesh.report.boundary_edges > 0)
     std::printf(
         "--sampler gpu has no two-sided rule: the open mesh is built solid "
         "(--sampler cpu tries both rules)\n");
-  std::optional<GlContext> context;
-  std::optional<GpuSampler> gpu;
-  if (onGpu) {
-    try {
-      context.emplace(gl);
-    } catch (const Error& e) {
-      if (e.code() != ExitCode::NoGL) throw;
-      throw Error(ExitCode::NoGL,
-                  std::string(e.what()) + " (--sampler cpu samples the maps with Embree, no GL)");
-    }
-    std::printf("GL: %s, %s (%s)\n", context->renderer().c_str(), context->version().c_str(),
-                context->eglDescription().c_str());
-    gpu.emplace(*context, mesh);
-    hooks.sampler = [&](const ClassifiedGrid& grid, int mapSize, const ProgressCallback& progress) {
-      return gpu->sample(grid, mapSize, progress);
-    };
-  }
-  BuildReport report;
-  if (autoGrid)
-    std::printf(
-        "choosing the grid size: doubling N until the stored surface meets the error budget on "
-        "%zu probe rays: p99 position error <= %.3f%% of the diagonal, <= %.3f%% of rays hitting "
-        "only one surface (up to N = %d)\n",
-        kProbeRayCount, 100.0 * double(a.options.error_p99),
-        100.0 * double(a.options.error_disagreement), a.options.max_grid);
-  std::fflush(stdout);
-  Representation rep = buildRepresentation(mesh, a.options, device, hooks, &report);
-  bar.finish();
-  recordSourceFile(rep, a.mesh, sourceHash.get());
-  saveRepresentation(rep, a.out);
+}
 
-  const GridTrial& t = report.chosen;
+void printGridSearch(const BuildOptions& options) {
+  std::printf(
+      "choosing the grid size: doubling N until the stored surface meets the error budget on "
+      "%zu probe rays: p99 position error <= %.3f%% of the diagonal, <= %.3f%% of rays hitting "
+      "only one surface (up to N = %d)\n",
+      kProbeRayCount, 100.0 * double(options.error_p99), 100.0 * double(options.error_disagreement),
+      options.max_grid);
+}
+
+// The model's row in the shape of the paper's Table 1, and how the grid was chosen.
+void printModelTable(const Representation& rep, const GridTrial& t, const BuildReport& report) {
   const std::string tex = std::to_string(rep.texture_size) + "x" + std::to_string(rep.texture_size);
   std::printf("\n%-22s %8s %5s %8s %8s %9s %10s %10s %9s %9s %8s\n", "model", "faces", "N",
               "G cells", "domain", "texture", "distance", "all maps", "cells", "sampling",
@@ -193,7 +169,10 @@ void runBuild(BuildArgs& a) {
               t.cells_seconds, t.sampling_seconds, 100.0 * rep.stats.overlapRatio());
   std::printf("\ngrid: %s (%u of the G cells interior, case 6); projections: --cop %s\n",
               report.stop_reason.c_str(), t.interior_grey_cells, rep.options.cop.c_str());
-  // The layers per face (README "The representation"): how many faces needed each count.
+}
+
+// The layers per face (README "The representation"): how many faces needed each count.
+void printCrossings(const Representation& rep) {
   std::vector<uint64_t> faces(size_t(kMaxCrossingLayers) + 1, 0);
   for (uint32_t l = 0; l < rep.layer_count; ++l) ++faces[rep.crossingLayers(l)];
   std::string histogram;
@@ -208,24 +187,25 @@ void runBuild(BuildArgs& a) {
       formatBytes(rep.singleLayerMapBytes()).c_str(),
       static_cast<unsigned long long>(rep.stats.crossings_beyond_layers),
       static_cast<unsigned long long>(rep.stats.orientation_breaks));
-  if (onGpu) {
-    const GpuSamplerTiming& g = gpu->lastTiming();
-    std::printf(
-        "GPU sampler (%s): set-up %.3f s (programs, mesh upload, warm-up); at N = %d: %llu "
-        "draws of %llu triangles, prepare %.3f s, draw %.3f s, read-back %.3f s, decode %.3f s; "
-        "build total %.3f s (set-up and every N tried)\n",
-        context->renderer().c_str(), gpu->setupSeconds(), rep.grid_n,
-        static_cast<unsigned long long>(g.draws), static_cast<unsigned long long>(g.triangles),
-        g.prepare_seconds, g.draw_seconds, g.read_back_seconds, g.decode_seconds,
-        gpu->setupSeconds() + report.total_seconds);
-    if (context->debug() && context->hasSevereDebugMessages())
-      std::fprintf(stderr, "cuberelief: GL reported:\n%s\n",
-                   context->describeSevereDebugMessages().c_str());
-  } else {
-    std::printf("Embree scene %.3f s (%s, %s); build total %.3f s (scene and every N tried)\n",
-                report.scene_seconds, device.describe().c_str(), traceCallName(hooks.call),
-                report.total_seconds);
-  }
+}
+
+void printGpuSamplerTimes(const GlContext& context, const GpuSampler& gpu, int gridN,
+                          const BuildReport& report) {
+  const GpuSamplerTiming& g = gpu.lastTiming();
+  std::printf(
+      "GPU sampler (%s): set-up %.3f s (programs, mesh upload, warm-up); at N = %d: %llu "
+      "draws of %llu triangles, prepare %.3f s, draw %.3f s, read-back %.3f s, decode %.3f s; "
+      "build total %.3f s (set-up and every N tried)\n",
+      context.renderer().c_str(), gpu.setupSeconds(), gridN,
+      static_cast<unsigned long long>(g.draws), static_cast<unsigned long long>(g.triangles),
+      g.prepare_seconds, g.draw_seconds, g.read_back_seconds, g.decode_seconds,
+      gpu.setupSeconds() + report.total_seconds);
+  printSevereGlMessages(context);
+}
+
+// The probe rays' cost, the truncation warning, the surface rule and the file written.
+void printBuildEnd(const Representation& rep, const GridTrial& t, const BuildReport& report,
+                   const std::string& out) {
   std::printf(
       "probe rays through the mesh %.3f s (once), through the maps %.3f s (every N tried)\n",
       report.probe_seconds, [&] {
@@ -241,33 +221,78 @@ void runBuild(BuildArgs& a) {
         kMaxCrossingsPerLine);
   std::printf("surface %s: %s\n", surfaceRuleName(rep.surface), rep.surface_reason.c_str());
   std::error_code ec;
-  const auto size = std::filesystem::file_size(a.out, ec);
-  std::printf("wrote %s (%s)\n", a.out.c_str(), ec ? "?" : formatBytes(size).c_str());
+  const auto size = std::filesystem::file_size(out, ec);
+  std::printf("wrote %s (%s)\n", out.c_str(), ec ? "?" : formatBytes(size).c_str());
+}
+
+void runBuild(BuildArgs& a) {
+  a.options = resolveBuildOptions(a.build);
+  const bool onGpu = resolveSampler(a);
+  GlOptions gl;
+  gl.device = parseGlDeviceOption(a.gl_device);
+  gl.debug = a.gl_debug;
+  EmbreeDevice device(a.embree_config);
+  ProgressBar bar;
+  BuildHooks hooks;
+  addProgressHooks(hooks, bar);
+
+  // FNV-1a is one serial chain of multiplies (0.1 s for a 74 MB file): it runs beside the load
+  // and the build, which leave a core idle part of the time, instead of after them.
+  std::future<uint64_t> sourceHash =
+      std::async(std::launch::async, [&] { return fnv1a64File(a.mesh); });
+  const Mesh mesh = loadMesh(a.mesh);
+  std::printf("%s\n", formatLoadReport(mesh.report).c_str());
+  if (onGpu) checkGpuSurfaceRule(a.options, mesh);
+  std::optional<GlContext> context;
+  std::optional<GpuSampler> gpu;
+  if (onGpu) {
+    openGlContext(context, gl, "--sampler cpu samples the maps with Embree, no GL");
+    gpu.emplace(*context, mesh);
+    hooks.sampler = [&](const ClassifiedGrid& grid, int mapSize, const ProgressCallback& progress) {
+      return gpu->sample(grid, mapSize, progress);
+    };
+  }
+  BuildReport report;
+  if (a.options.grid == 0) printGridSearch(a.options);
+  std::fflush(stdout);
+  Representation rep = buildRepresentation(mesh, a.options, device, hooks, &report);
+  bar.finish();
+  recordSourceFile(rep, a.mesh, sourceHash.get());
+  saveRepresentation(rep, a.out);
+
+  const GridTrial& t = report.chosen;
+  printModelTable(rep, t, report);
+  printCrossings(rep);
+  if (onGpu)
+    printGpuSamplerTimes(*context, *gpu, rep.grid_n, report);
+  else
+    std::printf("Embree scene %.3f s (%s, %s); build total %.3f s (scene and every N tried)\n",
+                report.scene_seconds, device.describe().c_str(), traceCallName(hooks.call),
+                report.total_seconds);
+  printBuildEnd(rep, t, report, a.out);
 }
 
 }  // namespace
 
 void registerBuild(CLI::App& app) {
-  auto args = std::make_shared<BuildArgs>();
-  CLI::App* sub =
-      app.add_subcommand("build", "Build the cubic-cell relief representation of a mesh (.ccr)");
-  sub->add_option("mesh", args->mesh, "Mesh file (PLY, OFF, OBJ, STL)")->required();
-  sub->add_option("-o,--output", args->out, "Output representation (.ccr)")->required();
-  addBuildCliOptions(*sub, args->build);
-  sub->add_option("--embree-config", args->embree_config,
-                  "Embree device configuration, e.g. isa=avx2 to pin the ISA");
-  sub->add_option("--sampler", args->sampler,
-                  "Who samples the maps: cpu (Embree traces each texel's projection line) or gpu "
-                  "(the rasterizer draws each cell's triangles through its projection, the "
-                  "paper's section 3.3.2)")
+  auto [sub, args] = addCommand<BuildArgs>(
+      app, "build", "Build the cubic-cell relief representation of a mesh (.ccr)", runBuild);
+  sub.add_option("mesh", args.mesh, "Mesh file (PLY, OFF, OBJ, STL)")->required();
+  sub.add_option("-o,--output", args.out, "Output representation (.ccr)")->required();
+  addBuildCliOptions(sub, args.build);
+  sub.add_option("--embree-config", args.embree_config,
+                 "Embree device configuration, e.g. isa=avx2 to pin the ISA");
+  sub.add_option("--sampler", args.sampler,
+                 "Who samples the maps: cpu (Embree traces each texel's projection line) or gpu "
+                 "(the rasterizer draws each cell's triangles through its projection, the "
+                 "paper's section 3.3.2)")
       ->default_val(kDefaultSampler);
-  sub->add_option("--gl-device", args->gl_device,
-                  "EGL device for --sampler gpu: auto, surfaceless, or an index "
-                  "(cuberelief_gl_probe --list)")
+  sub.add_option("--gl-device", args.gl_device,
+                 "EGL device for --sampler gpu: auto, surfaceless, or an index "
+                 "(cuberelief_gl_probe --list)")
       ->default_val("auto");
-  sub->add_flag("--gl-debug", args->gl_debug,
-                "Debug GL context for --sampler gpu; prints GL errors and high-severity messages");
-  sub->callback([args] { runBuild(*args); });
+  sub.add_flag("--gl-debug", args.gl_debug,
+               "Debug GL context for --sampler gpu; prints GL errors and high-severity messages");
 }
 
 }  // namespace cr::cmd

@@ -15,6 +15,7 @@
 #include <cuberelief/util/fileutil.h>
 #include <cuberelief/util/image_io.h>
 #include "build_options.h"
+#include "cli_util.h"
 #include "commands.h"
 #include "comparison.h"
 #include "render_options.h"
@@ -36,13 +37,6 @@ struct CompareArgs {
   bool no_html = false;
   bool reconstruction = false;
 };
-
-std::string pct(const nlohmann::json& v) {
-  if (v.is_null()) return "-";
-  char b[32];
-  std::snprintf(b, sizeof b, "%.3f%%", 100.0 * v.get<double>());
-  return b;
-}
 
 std::string num(const nlohmann::json& v, const char* fmt) {
   if (v.is_null()) return "-";
@@ -92,63 +86,58 @@ void runCompare(const CompareArgs& a) {
     report["reconstruction"] = reconstructionJson(
         cmp.device(), rep, cmp.mesh(), kDefaultDistanceSamples, kDefaultDistanceSeed, true);
   }
-  namespace fs = std::filesystem;
-  writeFileAtomic((fs::path(a.out) / "report.json").string(), report.dump(2) + "\n");
+  writeJsonFile(std::filesystem::path(a.out) / "report.json", report);
 
   std::printf("\n%-20s %9s %10s %9s %9s %9s %9s %8s %11s %11s %8s\n", "ray kind", "rays",
               "agreement", "rel-only", "ref-only", "pos p50", "pos p99", "nrm p90", "relief r/s",
               "embree r/s", "samples");
   for (const auto& kind : report["kinds"]) {
     const nlohmann::json& b = report["summary"][kind.get<std::string>()];
-    std::printf("%-20s %9llu %10s %9llu %9llu %9s %9s %8s %11s %11s %8s\n",
-                kind.get<std::string>().c_str(), b["rays"].get<unsigned long long>(),
-                pct(b["hit_agreement"]).c_str(), b["relief_only"].get<unsigned long long>(),
-                b["reference_only"].get<unsigned long long>(),
-                pct(b["position_error"]["p50"]).c_str(), pct(b["position_error"]["p99"]).c_str(),
-                num(b["normal_error_deg"]["p90"], "%.2f").c_str(),
-                num(b["relief_rays_per_second"], "%.3g").c_str(),
-                num(b["reference_rays_per_second"], "%.3g").c_str(),
-                num(b["samples_per_ray"]["mean"], "%.1f").c_str());
+    std::printf(
+        "%-20s %9llu %10s %9llu %9llu %9s %9s %8s %11s %11s %8s\n", kind.get<std::string>().c_str(),
+        b["rays"].get<unsigned long long>(), percentOrDash(b["hit_agreement"]).c_str(),
+        b["relief_only"].get<unsigned long long>(), b["reference_only"].get<unsigned long long>(),
+        percentOrDash(b["position_error"]["p50"]).c_str(),
+        percentOrDash(b["position_error"]["p99"]).c_str(),
+        num(b["normal_error_deg"]["p90"], "%.2f").c_str(),
+        num(b["relief_rays_per_second"], "%.3g").c_str(),
+        num(b["reference_rays_per_second"], "%.3g").c_str(),
+        num(b["samples_per_ray"]["mean"], "%.1f").c_str());
   }
   std::printf(
       "(position errors as a fraction of the bounding-box diagonal %.4g; normal errors in "
       "degrees; shaded PSNR %s dB)\n",
       cmp.diagonal(), num(report["summary"]["shaded_psnr_db"], "%.2f").c_str());
-  std::printf("wrote %s/report.json\n", a.out.c_str());
-  if (!a.no_html && writeHtmlReport({a.out}, a.out))
-    std::printf("report: %s\n", (fs::absolute(a.out) / "index.html").string().c_str());
+  finishReport(a.out, "report.json", a.no_html);
 }
 
 }  // namespace
 
 void registerCompare(CLI::App& app) {
-  auto args = std::make_shared<CompareArgs>();
-  CLI::App* sub = app.add_subcommand(
-      "compare",
+  auto [sub, args] = addCommand<CompareArgs>(
+      app, "compare",
       "Compare the relief representation with Embree on the mesh, ray by ray: primary, "
-      "reflected and refracted rays; writes report.json, heatmaps and index.html");
-  sub->add_option("mesh", args->mesh, "Source mesh (PLY, OFF, OBJ, STL)")->required();
-  sub->add_option("-o,--output", args->out, "Output folder")->required();
-  sub->add_option("--model", args->model,
-                  "A .ccr built from this mesh (without it, the model is built with the build "
-                  "options below)");
-  addBuildCliOptions(*sub, args->build);
+      "reflected and refracted rays; writes report.json, heatmaps and index.html",
+      runCompare);
+  addSourceMesh(sub, args.mesh);
+  addOutputFolder(sub, args.out);
+  sub.add_option("--model", args.model,
+                 "A .ccr built from this mesh (without it, the model is built with the build "
+                 "options below)");
+  addBuildCliOptions(sub, args.build);
   auto* views =
-      sub->add_option("--views", args->views, "Standard views: all, or a list like 0,6,13 or 0-5")
+      sub.add_option("--views", args.views, "Standard views: all, or a list like 0,6,13 or 0-5")
           ->default_val("all");
-  sub->add_option("--camera", args->camera, "One JSON camera instead of the standard views")
+  sub.add_option("--camera", args.camera, "One JSON camera instead of the standard views")
       ->excludes(views);
-  sub->add_option("--size", args->size, "Image size WxH for the standard views")
+  sub.add_option("--size", args.size, "Image size WxH for the standard views")
       ->default_val("512x512");
-  sub->add_option("--ior", args->ior, "Index of refraction of the object")
-      ->default_val(1.5f)
-      ->check(CLI::Range(1.0f, 4.0f));
-  addReliefCliOptions(*sub, args->relief);
-  sub->add_flag("--no-html", args->no_html, "Write report.json and images, not index.html");
-  sub->add_flag("--reconstruction", args->reconstruction,
-                "Also measure the maps' triangle mesh at every level of detail against the mesh "
-                "(as extract --measure --all-levels does): report.json \"reconstruction\"");
-  sub->callback([args] { runCompare(*args); });
+  addIorOption(sub, args.ior);
+  addReliefCliOptions(sub, args.relief);
+  addNoHtmlFlag(sub, args.no_html);
+  sub.add_flag("--reconstruction", args.reconstruction,
+               "Also measure the maps' triangle mesh at every level of detail against the mesh "
+               "(as extract --measure --all-levels does): report.json \"reconstruction\"");
 }
 
 }  // namespace cr::cmd

@@ -43,6 +43,7 @@
 #include <cuberelief/util/error.h>
 #include <cuberelief/util/fileutil.h>
 #include <cuberelief/util/image_io.h>
+#include "cli_util.h"
 #include "commands.h"
 
 namespace cr::cmd {
@@ -118,75 +119,82 @@ uint8_t unitToByte(float x) {
   return uint8_t(std::lround(std::clamp(x, 0.0f, 1.0f) * float(kByteMax)));
 }
 
-void runExportMaps(const ExportArgs& a) {
-  requireImageModule();  // its outputs include images
-  const Representation rep = loadRepresentation(a.model);
-  if (rep.layer_count == 0)
-    throw Error(ExitCode::BadInput,
-                a.model + ": has no domain faces, so there are no maps to export");
-  ensureDirectory(a.out);
+// The five images of the atlas (FILES above), pixel by pixel.
+struct AtlasImages {
+  std::vector<float> distance_exr, normal_exr;  // distance, normalized, A; N.X, N.Y, N.Z
+  std::vector<uint8_t> distance_png, normal_png, color_png;
+};
 
-  const Atlas atlas = atlasFor(rep);
-  const std::vector<LayerOwner> owners = layerOwners(rep);
-  const int T = rep.texture_size;
-  const size_t n = atlas.pixelCount();
+// The images before any tile: every pixel outside (NaN, A = 0; black, alpha 0).
+AtlasImages emptyAtlasImages(size_t n) {
   constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+  AtlasImages im;
+  im.distance_exr.assign(n * 3, kNaN);
+  im.normal_exr.assign(n * 3, kNaN);
+  for (size_t p = 0; p < n; ++p) im.distance_exr[p * 3 + 2] = 0.0f;
+  im.distance_png.assign(n * 3, 0);
+  im.normal_png.assign(n * 3, 0);
+  im.color_png.assign(n * 4, 0);
+  return im;
+}
 
-  // distance.exr: distance, normalized, A. normal.exr: N.X, N.Y, N.Z.
-  std::vector<float> distance_exr(n * 3, kNaN), normal_exr(n * 3, kNaN);
-  for (size_t p = 0; p < n; ++p) distance_exr[p * 3 + 2] = 0.0f;
-  std::vector<uint8_t> distance_png(n * 3, 0), normal_png(n * 3, 0), color_png(n * 4, 0);
-
-  for (uint32_t l = 0; l < rep.layer_count; ++l) {
-    const GreyCellRecord& cell = rep.cells[owners[l].cell];
-    const int face = owners[l].face;
-    for (int j = 0; j < T; ++j)
-      for (int i = 0; i < T; ++i) {
-        const size_t t = (size_t(l) * size_t(T) + size_t(j)) * size_t(T) + size_t(i);
-        const size_t p = atlas.pixel(l, i, j);
-        const uint16_t code = rep.distance[t];
-        if (code == kDistanceEmpty) {
-          distance_png[p * 3 + 0] = kByteMax;
-          distance_png[p * 3 + 2] = kByteMax;
-          continue;
-        }
-        // decodeDistance is the sampler's own inverse (sampling.h), so the export cannot drift
-        // from the encoding; d / L is the same decode on a line of length 1.
-        const float normalized = decodeDistance(code, 1.0f);
-        const float line =
-            glsl::projectionLine(cell.projection, face, glsl::texelCenterUV(glm::ivec2(i, j), T))
-                .length;
-        distance_exr[p * 3 + 0] = decodeDistance(code, line) * rep.cell_size;
-        distance_exr[p * 3 + 1] = normalized;
-        distance_exr[p * 3 + 2] = 1.0f;
-        const uint8_t grey = unitToByte(1.0f - normalized);
-        for (int k = 0; k < 3; ++k) distance_png[p * 3 + size_t(k)] = grey;
-
-        const glm::vec3 normal = glsl::octUnpack(rep.normal[t]);
-        for (int k = 0; k < 3; ++k) {
-          normal_exr[p * 3 + size_t(k)] = normal[k];
-          normal_png[p * 3 + size_t(k)] = unitToByte(0.5f * (normal[k] + 1.0f));
-        }
-        const uint32_t rgba = rep.color[t];
-        for (int k = 0; k < 3; ++k)
-          color_png[p * 4 + size_t(k)] = uint8_t((rgba >> (8 * k)) & 0xffu);
-        color_png[p * 4 + 3] = kByteMax;
+// Layer l's texels into its tile of every image.
+void fillTile(const Representation& rep, const Atlas& atlas, uint32_t l, const LayerOwner& owner,
+              AtlasImages& im) {
+  const GreyCellRecord& cell = rep.cells[owner.cell];
+  const int T = rep.texture_size;
+  for (int j = 0; j < T; ++j)
+    for (int i = 0; i < T; ++i) {
+      const size_t t = (size_t(l) * size_t(T) + size_t(j)) * size_t(T) + size_t(i);
+      const size_t p = atlas.pixel(l, i, j);
+      const uint16_t code = rep.distance[t];
+      if (code == kDistanceEmpty) {
+        im.distance_png[p * 3 + 0] = kByteMax;
+        im.distance_png[p * 3 + 2] = kByteMax;
+        continue;
       }
-  }
+      // decodeDistance is the sampler's own inverse (sampling.h), so the export cannot drift
+      // from the encoding; d / L is the same decode on a line of length 1.
+      const float normalized = decodeDistance(code, 1.0f);
+      const float line = glsl::projectionLine(cell.projection, owner.face,
+                                              glsl::texelCenterUV(glm::ivec2(i, j), T))
+                             .length;
+      im.distance_exr[p * 3 + 0] = decodeDistance(code, line) * rep.cell_size;
+      im.distance_exr[p * 3 + 1] = normalized;
+      im.distance_exr[p * 3 + 2] = 1.0f;
+      const uint8_t grey = unitToByte(1.0f - normalized);
+      for (int k = 0; k < 3; ++k) im.distance_png[p * 3 + size_t(k)] = grey;
 
+      const glm::vec3 normal = glsl::octUnpack(rep.normal[t]);
+      for (int k = 0; k < 3; ++k) {
+        im.normal_exr[p * 3 + size_t(k)] = normal[k];
+        im.normal_png[p * 3 + size_t(k)] = unitToByte(0.5f * (normal[k] + 1.0f));
+      }
+      const uint32_t rgba = rep.color[t];
+      for (int k = 0; k < 3; ++k)
+        im.color_png[p * 4 + size_t(k)] = uint8_t((rgba >> (8 * k)) & 0xffu);
+      im.color_png[p * 4 + 3] = kByteMax;
+    }
+}
+
+void writeAtlasImages(const fs::path& dir, const Atlas& atlas, const AtlasImages& im) {
   const int w = atlas.width(), h = atlas.height();
-  const fs::path dir(a.out);
   writeMap((dir / "distance.exr").string(), w, h, {"distance", "normalized", "A"},
-           PixelType::Float32, distance_exr.data(), 2);
+           PixelType::Float32, im.distance_exr.data(), 2);
   writeMap((dir / "normal.exr").string(), w, h, {"N.X", "N.Y", "N.Z"}, PixelType::Float32,
-           normal_exr.data(), -1);
+           im.normal_exr.data(), -1);
   writeMap((dir / "distance.png").string(), w, h, {"R", "G", "B"}, PixelType::UInt8,
-           distance_png.data(), -1);
+           im.distance_png.data(), -1);
   writeMap((dir / "normal.png").string(), w, h, {"R", "G", "B"}, PixelType::UInt8,
-           normal_png.data(), -1);
+           im.normal_png.data(), -1);
   writeMap((dir / "color.png").string(), w, h, {"R", "G", "B", "A"}, PixelType::UInt8,
-           color_png.data(), 3);
+           im.color_png.data(), 3);
+}
 
+// maps.json's "tiles": which cell and face each tile holds, and where.
+nlohmann::json tilesJson(const Representation& rep, const Atlas& atlas,
+                         const std::vector<LayerOwner>& owners) {
+  const int T = rep.texture_size;
   Grid grid;
   grid.n = rep.grid_n;
   nlohmann::json tiles = nlohmann::json::array();
@@ -206,14 +214,19 @@ void runExportMaps(const ExportArgs& a) {
                      {"case", baseCaseName(BaseCase(cell.base_case))},
                      {"projection", kProjectionNames[cell.projection.kind]}});
   }
-  const nlohmann::json index = {
-      {"model", a.model},
-      {"texture_size", T},
+  return tiles;
+}
+
+nlohmann::json mapsIndexJson(const std::string& model, const Representation& rep,
+                             const Atlas& atlas, const std::vector<LayerOwner>& owners) {
+  return {
+      {"model", model},
+      {"texture_size", rep.texture_size},
       {"layers", rep.layer_count},
       {"columns", atlas.columns},
       {"rows", atlas.rows},
-      {"width", w},
-      {"height", h},
+      {"width", atlas.width()},
+      {"height", atlas.height()},
       {"cell_size", rep.cell_size},
       {"texel_to_pixel",
        "texel (i, j) of a tile is pixel (x + i, y + j); v = (j + 0.5) / T grows downwards"},
@@ -226,25 +239,42 @@ void runExportMaps(const ExportArgs& a) {
         {"distance.png", "grey = 255 (1 - d / L); empty texels magenta; outside tiles black"},
         {"normal.png", "RGB = 255 (n + 1) / 2; empty texels black"},
         {"color.png", "sRGB color; alpha 0 on empty texels"}}},
-      {"tiles", tiles},
+      {"tiles", tilesJson(rep, atlas, owners)},
   };
-  writeFileAtomic((dir / "maps.json").string(), index.dump(2) + "\n");
+}
+
+void runExportMaps(const ExportArgs& a) {
+  requireImageModule();  // its outputs include images
+  const Representation rep = loadRepresentation(a.model);
+  if (rep.layer_count == 0)
+    throw Error(ExitCode::BadInput,
+                a.model + ": has no domain faces, so there are no maps to export");
+  ensureDirectory(a.out);
+
+  const Atlas atlas = atlasFor(rep);
+  const std::vector<LayerOwner> owners = layerOwners(rep);
+  AtlasImages images = emptyAtlasImages(atlas.pixelCount());
+  for (uint32_t l = 0; l < rep.layer_count; ++l) fillTile(rep, atlas, l, owners[l], images);
+  const fs::path dir(a.out);
+  writeAtlasImages(dir, atlas, images);
+  writeJsonFile(dir / "maps.json", mapsIndexJson(a.model, rep, atlas, owners));
+  const int T = rep.texture_size;
   std::printf(
       "wrote %s/{distance.exr, normal.exr, distance.png, normal.png, color.png, maps.json}: %u "
       "layers "
       "of %dx%d in a %dx%d atlas (%d x %d tiles)\n",
-      a.out.c_str(), rep.layer_count, T, T, w, h, atlas.columns, atlas.rows);
+      a.out.c_str(), rep.layer_count, T, T, atlas.width(), atlas.height(), atlas.columns,
+      atlas.rows);
 }
 
 }  // namespace
 
 void registerExportMaps(CLI::App& app) {
-  auto args = std::make_shared<ExportArgs>();
-  CLI::App* sub = app.add_subcommand(
-      "export-maps", "Write a .ccr file's distance, normal and color maps as EXR and PNG atlases");
-  sub->add_option("model", args->model, "Representation file (.ccr)")->required();
-  sub->add_option("-o,--output", args->out, "Output folder")->required();
-  sub->callback([args] { runExportMaps(*args); });
+  auto [sub, args] = addCommand<ExportArgs>(
+      app, "export-maps",
+      "Write a .ccr file's distance, normal and color maps as EXR and PNG atlases", runExportMaps);
+  addModelFile(sub, args.model);
+  addOutputFolder(sub, args.out);
 }
 
 }  // namespace cr::cmd

@@ -17,6 +17,7 @@
 #include <cuberelief/util/error.h>
 #include <cuberelief/util/fileutil.h>
 #include <cuberelief/util/stopwatch.h>
+#include "cli_util.h"
 #include "commands.h"
 #include "comparison.h"
 
@@ -67,7 +68,7 @@ void runExtract(const ExtractArgs& a) {
     const nlohmann::json j =
         reconstructionJson(device, rep, original->mesh(), a.samples, kDefaultDistanceSeed, true);
     if (!a.json.empty())
-      writeFileAtomic(a.json, j.dump(2) + "\n");
+      writeJsonFile(a.json, j);
     else
       std::printf("%s\n", j.dump(2).c_str());
     if (a.out.empty()) return;
@@ -109,7 +110,7 @@ void runExtract(const ExtractArgs& a) {
       j["model"] = a.model;
       j["mesh"] = a.measure;
       j["bbox_diagonal"] = original->diagonal();
-      writeFileAtomic(a.json, j.dump(2) + "\n");
+      writeJsonFile(a.json, j);
     }
   }
   if (!a.out.empty()) std::printf("  wrote %s\n", a.out.c_str());
@@ -119,39 +120,38 @@ void runExtract(const ExtractArgs& a) {
 }  // namespace
 
 void registerExtract(CLI::App& app) {
-  auto args = std::make_shared<ExtractArgs>();
-  CLI::App* sub = app.add_subcommand("extract",
-                                     "Reconstruct the triangle mesh of a .ccr representation's "
-                                     "maps (one vertex per stored crossing, "
-                                     "two triangles per 2x2 texels), at a level of detail; "
-                                     "optionally measure it against the original");
-  sub->add_option("model", args->model, "Representation file (.ccr)")->required();
-  sub->add_option("-o,--output", args->out,
-                  "Mesh to write (.ply, .obj or .off; vertex normals and colors)");
-  sub->add_option("--lod", args->lod,
-                  "Level of detail: 0 = the maps as stored, L = maps of T >> L texels (down to 2)")
+  auto [sub, args] = addCommand<ExtractArgs>(
+      app, "extract",
+      "Reconstruct the triangle mesh of a .ccr representation's maps (one vertex per stored "
+      "crossing, two triangles per 2x2 texels), at a level of detail; optionally measure it "
+      "against the original",
+      runExtract);
+  addModelFile(sub, args.model);
+  sub.add_option("-o,--output", args.out,
+                 "Mesh to write (.ply, .obj or .off; vertex normals and colors)");
+  sub.add_option("--lod", args.lod,
+                 "Level of detail: 0 = the maps as stored, L = maps of T >> L texels (down to 2)")
       ->capture_default_str();
-  sub->add_option(
-      "--measure", args->measure,
+  sub.add_option(
+      "--measure", args.measure,
       "The original mesh (the one the model was built from): print the distances between "
       "it and the reconstruction, both ways, as fractions of its bounding-box diagonal");
-  sub->add_option("--json", args->json, "With --measure: write the figures as JSON to this file");
-  sub->add_option("--samples", args->samples, "Points sampled on the original for --measure")
+  sub.add_option("--json", args.json, "With --measure: write the figures as JSON to this file");
+  sub.add_option("--samples", args.samples, "Points sampled on the original for --measure")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
-  sub->add_flag(
-      "--all-levels", args->all_levels,
+  sub.add_flag(
+      "--all-levels", args.all_levels,
       "With --measure: measure every level (the accuracy report's table) instead of --lod alone");
-  sub->add_flag(
-      "--stitch-folds", args->options.stitch_folds,
+  sub.add_flag(
+      "--stitch-folds", args.options.stitch_folds,
       "Stitch the folds between crossing layers (closes some cracks, bridges some wrong places: "
       "results/reconstruction/README.md)");
-  sub->add_flag(
-      "--no-border-groups", args->no_border_groups,
+  sub.add_flag(
+      "--no-border-groups", args.no_border_groups,
       "Stop each patch at its last texel centers, half a texel inside its face, instead of "
       "going on to the face's border to meet the next patch (as render --mode mesh draws); for the "
       "--lod mesh, not for --all-levels' table");
-  sub->callback([args] { runExtract(*args); });
 }
 
 }  // namespace cr::cmd

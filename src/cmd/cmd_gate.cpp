@@ -13,6 +13,7 @@
 #include <cuberelief/util/error.h>
 #include <cuberelief/util/fileutil.h>
 #include "build_options.h"
+#include "cli_util.h"
 #include "commands.h"
 #include "comparison.h"
 
@@ -59,8 +60,7 @@ void runGate(const GateArgs& a) {
     const std::string dir = a.out.empty() ? "" : (fs::path(a.out) / name).string();
     if (!dir.empty()) ensureDirectory(dir);
     const nlohmann::json report = cmp.run(rep, "", s, dir, false);
-    if (!dir.empty())
-      writeFileAtomic((fs::path(dir) / "report.json").string(), report.dump(2) + "\n");
+    if (!dir.empty()) writeJsonFile(fs::path(dir) / "report.json", report);
     for (GateCheck& c : evaluateGate(model.thresholds, report["summary"], name, model.where)) {
       std::printf("  %s\n", c.describe().c_str());
       checks.push_back(std::move(c));
@@ -84,19 +84,18 @@ void runGate(const GateArgs& a) {
 }  // namespace
 
 void registerGate(CLI::App& app) {
-  auto args = std::make_shared<GateArgs>();
-  CLI::App* sub = app.add_subcommand(
-      "gate",
+  auto [sub, args] = addCommand<GateArgs>(
+      app, "gate",
       "The accuracy regression gate: run the comparisons of a gate file (results/"
-      "gate.json) and fail naming every metric past its threshold");
-  sub->add_option("gate", args->gate, "Gate file (JSON)")->required();
-  sub->add_option("-o,--output", args->out, "Also write each model's report and images here");
-  sub->add_option("--tex", args->texture_size,
-                  "Override every model's texture size (to check that a degraded build fails)")
+      "gate.json) and fail naming every metric past its threshold",
+      runGate);
+  sub.add_option("gate", args.gate, "Gate file (JSON)")->required();
+  sub.add_option("-o,--output", args.out, "Also write each model's report and images here");
+  sub.add_option("--tex", args.texture_size,
+                 "Override every model's texture size (to check that a degraded build fails)")
       ->check(CLI::Range(kMinTextureSize, kMaxTextureSize));
-  sub->add_option("--grid", args->grid, "Override every model's grid (auto or N)");
-  addReliefCliOptions(*sub, args->relief);
-  sub->callback([args] { runGate(*args); });
+  sub.add_option("--grid", args.grid, "Override every model's grid (auto or N)");
+  addReliefCliOptions(sub, args.relief);
 }
 
 }  // namespace cr::cmd

@@ -17,6 +17,7 @@
 #include <cuberelief/util/checksum.h>
 #include <cuberelief/util/error.h>
 #include <cuberelief/util/format.h>
+#include "cli_util.h"
 #include "commands.h"
 
 namespace cr::cmd {
@@ -325,15 +326,14 @@ void runInfo(const InfoArgs& a) {
 }  // namespace
 
 void registerInfo(CLI::App& app) {
-  auto args = std::make_shared<InfoArgs>();
-  CLI::App* sub = app.add_subcommand(
-      "info",
-      "Summarize a .ccr representation (the paper's Table 1, overlap, cases, source, options)");
-  sub->add_option("model", args->model, "Representation file (.ccr)")->required();
-  sub->add_flag("--json", args->json, "Print one JSON object instead of text");
-  sub->add_flag("--cells", args->cells,
-                "Add the G-cell table: ijk, case, external faces, projection, per-cell overlap");
-  sub->callback([args] { runInfo(*args); });
+  auto [sub, args] = addCommand<InfoArgs>(
+      app, "info",
+      "Summarize a .ccr representation (the paper's Table 1, overlap, cases, source, options)",
+      runInfo);
+  addModelFile(sub, args.model);
+  sub.add_flag("--json", args.json, "Print one JSON object instead of text");
+  sub.add_flag("--cells", args.cells,
+               "Add the G-cell table: ijk, case, external faces, projection, per-cell overlap");
 }
 
 }  // namespace cr::cmd

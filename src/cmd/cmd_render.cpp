@@ -22,6 +22,7 @@
 #include <cuberelief/util/error.h>
 #include <cuberelief/util/fileutil.h>
 #include <cuberelief/util/image_io.h>
+#include "cli_util.h"
 #include "commands.h"
 #include "relief_options.h"
 #include "render_options.h"
@@ -106,17 +107,192 @@ double samplesPerRay(const RayPass& p) {
   return p.active ? sum / double(p.active) : 0.0;
 }
 
+ReliefGpuOptions gpuMapOptions(const std::string& maps) {
+  ReliefGpuOptions gpuOptions;
+  if (maps == "textures")
+    gpuOptions.map_storage = MapStorage::Textures;
+  else if (maps != "buffers")
+    throw Error(ExitCode::Usage, "--gpu-maps '" + maps + "' must be buffers or textures.");
+  return gpuOptions;
+}
+
+// stats.json before the render: the model, the search and the camera.
+nlohmann::json modelStatsJson(const RenderArgs& a, const Representation& rep,
+                              const ReliefChoice& relief, const Camera& camera) {
+  return {{"model", a.model},
+          {"grid_n", rep.grid_n},
+          {"texture_size", rep.texture_size},
+          {"grey_cells", rep.cells.size()},
+          {"map_layers", rep.layer_count},
+          {"search", reliefSearchName(relief.search.search)},
+          {"linear_steps", relief.search.linear_steps},
+          {"binary_steps", relief.search.binary_steps},
+          {"subcells", relief.search.subcells},
+          {"ior", a.render.ior},
+          {"camera", cameraToJson(camera)}};
+}
+
+// One render with the backend the options chose, and what the GPU backend reported per trace()
+// call (in kind order, one per kind with live rays; none on the CPU).
+struct RenderRun {
+  RenderResult result;
+  std::string note;  // the EXRs' note: who rendered them
+  std::vector<ReliefGpuTiming> gpuCalls;
+  std::vector<std::string> gpuPaths;
+};
+
+RenderRun renderOnCpu(const Representation& rep, const ReliefChoice& relief, const Camera& camera,
+                      const IntegratorOptions& integ, nlohmann::json& stats) {
+  ReliefCpuBackend backend(rep, relief.search);
+  printSkipGrid(relief.search, backend.skipGrid().seconds, backend.skipGrid().bytes(),
+                backend.skipGrid().occupiedFraction(), stats);
+  RenderRun run;
+  run.result = renderAll(backend, camera, integ);
+  run.note = "cuberelief render (relief-cpu oracle)";
+  stats["backend"] = "relief-cpu";
+  return run;
+}
+
+void printMeshRaster(const MeshRasterBackend& mesh) {
+  std::printf("mesh raster: level %d (%dx%d maps), %llu groups of 2 x 2 texels per draw\n",
+              mesh.level(), mesh.levelSize(), mesh.levelSize(),
+              static_cast<unsigned long long>(mesh.groupCount()));
+}
+
+void printGpuBackend(const ReliefGpuBackend& gpu, double warmUp) {
+  constexpr double kMiB = 1024.0 * 1024.0;
+  std::printf(
+      "relief GPU backend: maps in %s; %.1f MiB on the GPU (representation %.1f, batch %.1f); "
+      "warm-up %.3f s\n",
+      mapStorageName(gpu.mapStorage()), double(gpu.gpuBytes()) / kMiB,
+      double(gpu.representationBytes()) / kMiB, double(gpu.batchBytes()) / kMiB, warmUp);
+}
+
+// The raster gives primary hits; the integrator spawns the secondary rays from them and the
+// relief compute search traces those (gpu/cuberelief/gpu/mesh_raster.h).
+nlohmann::json meshRasterJson(const MeshRasterBackend& mesh) {
+  return {{"lod", mesh.level()},
+          {"level_size", mesh.levelSize()},
+          {"groups", mesh.groupCount()},
+          {"vertices", mesh.vertexCount()},
+          {"gpu_bytes", mesh.gpuBytes()},
+          {"secondary_rays", "relief compute search from the raster's primary hits"}};
+}
+
+void addGpuStats(nlohmann::json& stats, const GlContext& context, const ReliefGpuBackend& gpu) {
+  stats["gpu_maps"] = mapStorageName(gpu.mapStorage());
+  stats["gl_renderer"] = context.renderer();
+  stats["gl_version"] = context.version();
+  stats["gl_vendor"] = context.vendor();
+  stats["egl"] = context.eglDescription();
+  stats["gpu_bytes"] = gpu.gpuBytes();
+  stats["gpu_batch_bytes"] = gpu.batchBytes();
+  stats["gpu_representation_bytes"] = gpu.representationBytes();
+}
+
+RenderRun renderOnGpu(const Representation& rep, const ReliefChoice& relief,
+                      const ReliefGpuOptions& gpuOptions, const Camera& camera,
+                      const IntegratorOptions& integ, nlohmann::json& stats) {
+  const PrimaryPath primary = relief.primary;
+  std::optional<GlContext> context;
+  openGlContext(context, relief.gl, "--backend cpu renders the same search without GL");
+  ReliefGpuBackend gpu(*context, rep, relief.search, gpuOptions);
+  printSkipGrid(relief.search, gpu.skipGridSeconds(), gpu.skipGridBytes(), gpu.skipGridOccupied(),
+                stats);
+  gpu.setPrimaryPath(primary);
+  gpu.setCamera(camera);
+  std::optional<MeshRasterBackend> mesh;
+  if (relief.mesh) {
+    mesh.emplace(*context, rep, gpu, relief.lod);
+    mesh->setCamera(camera);
+    printMeshRaster(*mesh);
+  }
+  // First-use shader compilation is not ray tracing; trace-ref likewise leaves out its BVH build.
+  const double warmUp = mesh ? mesh->warmUp() : gpu.warmUp(primary == PrimaryPath::Fragment);
+  printGpuBackend(gpu, warmUp);
+  stats["warm_up_seconds"] = warmUp;
+  TimedGpuBackend timed(gpu, mesh ? &*mesh : nullptr);
+  RenderRun run;
+  run.result = renderAll(timed, camera, integ);
+  run.gpuCalls = timed.calls();
+  run.gpuPaths = timed.paths();
+  printSevereGlMessages(*context);
+  const std::string gl = context->renderer() + ", " + context->version();
+  run.note = "cuberelief render (relief-gpu, " + gl + ")";
+  stats["backend"] = "relief-gpu";
+  stats["primary_path"] = mesh ? kMeshRasterPathName : primaryPathName(primary);
+  stats["mode"] = mesh ? "mesh" : "raycast";
+  if (mesh) {
+    run.note = "cuberelief render (relief-mesh, " + gl + ")";
+    stats["backend"] = "relief-mesh";
+    stats["mesh"] = meshRasterJson(*mesh);
+  }
+  addGpuStats(stats, *context, gpu);
+  return run;
+}
+
+// Each ray kind's GPU timing (none on the CPU or for a kind without live rays) and path.
+struct KindTimings {
+  std::vector<std::optional<ReliefGpuTiming>> timing;
+  std::vector<std::string> path;
+};
+
+KindTimings timingsByKind(const RenderRun& run, bool onCpu) {
+  // The calls are in kind order, one per kind with live rays.
+  size_t call = 0;
+  KindTimings k{std::vector<std::optional<ReliefGpuTiming>>(kRayKindCount),
+                std::vector<std::string>(kRayKindCount, onCpu ? "cpu" : "-")};
+  for (int kind = 0; kind < kRayKindCount; ++kind)
+    if (run.result.passes[kind].active > 0 && call < run.gpuCalls.size()) {
+      k.path[kind] = run.gpuPaths[call];
+      k.timing[kind] = run.gpuCalls[call++];
+    }
+  return k;
+}
+
+void addKindStats(nlohmann::json& kinds, const RenderResult& result, const KindTimings& byKind) {
+  for (int k = 0; k < kRayKindCount; ++k) {
+    const RayPass& p = result.passes[k];
+    nlohmann::json& j = kinds[rayKindName(RayKind(k))];
+    j["samples_per_ray"] = samplesPerRay(p);
+    if (const std::optional<ReliefGpuTiming>& t = byKind.timing[k]) {
+      // gpu_seconds: GL timer queries (which time only draws on llvmpipe: relief_gpu.h);
+      // device_seconds: dispatch or draw until its fence, without transfers.
+      j["gpu_seconds"] = t->gpu_seconds;
+      j["device_seconds"] = t->device_seconds;
+      j["wall_seconds_backend"] = t->wall_seconds;
+      j["device_rays_per_second"] =
+          t->device_seconds > 0.0 ? double(p.active) / t->device_seconds : 0.0;
+      j["dispatches"] = t->dispatches;
+      j["path"] = byKind.path[k];
+    }
+  }
+}
+
+// Mrays/s: the whole trace call (as trace-ref reports Embree's); device Mrays/s: the search
+// alone (dispatch or draw until its fence); GPU ms: GL_TIME_ELAPSED, about 0 for compute on
+// llvmpipe, whose timer queries time only the rasterizer (relief_gpu.h).
+void printKindTable(const RenderResult& result, const KindTimings& byKind) {
+  std::printf("%-18s %10s %10s %10s %10s %10s %12s %8s\n", "ray kind", "rays", "hits", "Mrays/s",
+              "device", "GPU ms", "samples/ray", "path");
+  for (int k = 0; k < kRayKindCount; ++k) {
+    const RayPass& p = result.passes[k];
+    const std::optional<ReliefGpuTiming>& t = byKind.timing[k];
+    auto rate = [&](double seconds) {
+      return seconds > 0.0 ? double(p.active) / seconds / 1e6 : 0.0;
+    };
+    const double device = t ? rate(t->device_seconds) : 0.0;
+    const double timerMs = t ? 1e3 * t->gpu_seconds : 0.0;
+    std::printf("%-18s %10zu %10zu %10.2f %10.2f %10.2f %12.2f %8s\n", rayKindName(RayKind(k)),
+                p.active, p.hit_count, p.raysPerSecond() / 1e6, device, timerMs, samplesPerRay(p),
+                byKind.path[k].c_str());
+  }
+}
+
 void runRender(const RenderArgs& a) {
   requireImageModule();  // its outputs include images
   const ReliefChoice relief = resolveReliefCliOptions(a.relief);
-  const PrimaryPath primary = relief.primary;
-
-  ReliefGpuOptions gpuOptions;
-  if (a.maps == "textures")
-    gpuOptions.map_storage = MapStorage::Textures;
-  else if (a.maps != "buffers")
-    throw Error(ExitCode::Usage, "--gpu-maps '" + a.maps + "' must be buffers or textures.");
-
+  const ReliefGpuOptions gpuOptions = gpuMapOptions(a.maps);
   const Representation rep = loadRepresentation(a.model);
   const Camera camera = resolveCamera(a.render, viewBounds(a, rep));
   std::printf("model %s: N = %d, T = %d, %zu G cells, %u map layers\n", a.model.c_str(), rep.grid_n,
@@ -125,169 +301,40 @@ void runRender(const RenderArgs& a) {
 
   IntegratorOptions integ;
   integ.ior = a.render.ior;
-  nlohmann::json stats = {{"model", a.model},
-                          {"grid_n", rep.grid_n},
-                          {"texture_size", rep.texture_size},
-                          {"grey_cells", rep.cells.size()},
-                          {"map_layers", rep.layer_count},
-                          {"search", reliefSearchName(relief.search.search)},
-                          {"linear_steps", relief.search.linear_steps},
-                          {"binary_steps", relief.search.binary_steps},
-                          {"subcells", relief.search.subcells},
-                          {"ior", a.render.ior},
-                          {"camera", cameraToJson(camera)}};
-  std::string note;
-  RenderResult result;
-  std::vector<ReliefGpuTiming> gpuCalls;
-  std::vector<std::string> gpuPaths;
-  if (relief.on_cpu) {
-    ReliefCpuBackend backend(rep, relief.search);
-    printSkipGrid(relief.search, backend.skipGrid().seconds, backend.skipGrid().bytes(),
-                  backend.skipGrid().occupiedFraction(), stats);
-    result = renderAll(backend, camera, integ);
-    note = "cuberelief render (relief-cpu oracle)";
-    stats["backend"] = "relief-cpu";
-  } else {
-    std::optional<GlContext> context;
-    try {
-      context.emplace(relief.gl);
-    } catch (const Error& e) {
-      if (e.code() != ExitCode::NoGL) throw;
-      throw Error(ExitCode::NoGL,
-                  std::string(e.what()) + " (--backend cpu renders the same search without GL)");
-    }
-    std::printf("GL: %s, %s (%s)\n", context->renderer().c_str(), context->version().c_str(),
-                context->eglDescription().c_str());
-    ReliefGpuBackend gpu(*context, rep, relief.search, gpuOptions);
-    printSkipGrid(relief.search, gpu.skipGridSeconds(), gpu.skipGridBytes(), gpu.skipGridOccupied(),
-                  stats);
-    gpu.setPrimaryPath(primary);
-    gpu.setCamera(camera);
-    std::optional<MeshRasterBackend> mesh;
-    if (relief.mesh) {
-      mesh.emplace(*context, rep, gpu, relief.lod);
-      mesh->setCamera(camera);
-      std::printf("mesh raster: level %d (%dx%d maps), %llu groups of 2 x 2 texels per draw\n",
-                  mesh->level(), mesh->levelSize(), mesh->levelSize(),
-                  static_cast<unsigned long long>(mesh->groupCount()));
-    }
-    // First-use shader compilation is not ray tracing; trace-ref likewise leaves out its BVH build.
-    const double warmUp = mesh ? mesh->warmUp() : gpu.warmUp(primary == PrimaryPath::Fragment);
-    constexpr double kMiB = 1024.0 * 1024.0;
-    std::printf(
-        "relief GPU backend: maps in %s; %.1f MiB on the GPU (representation %.1f, batch %.1f); "
-        "warm-up %.3f s\n",
-        mapStorageName(gpu.mapStorage()), double(gpu.gpuBytes()) / kMiB,
-        double(gpu.representationBytes()) / kMiB, double(gpu.batchBytes()) / kMiB, warmUp);
-    stats["warm_up_seconds"] = warmUp;
-    TimedGpuBackend timed(gpu, mesh ? &*mesh : nullptr);
-    result = renderAll(timed, camera, integ);
-    gpuCalls = timed.calls();
-    gpuPaths = timed.paths();
-    if (context->debug() && context->hasSevereDebugMessages())
-      std::fprintf(stderr, "cuberelief: GL reported:\n%s\n",
-                   context->describeSevereDebugMessages().c_str());
-    note =
-        "cuberelief render (relief-gpu, " + context->renderer() + ", " + context->version() + ")";
-    stats["backend"] = "relief-gpu";
-    stats["primary_path"] = mesh ? kMeshRasterPathName : primaryPathName(primary);
-    stats["mode"] = mesh ? "mesh" : "raycast";
-    if (mesh) {
-      // The raster gives primary hits; the integrator spawns the secondary rays from them and the
-      // relief compute search traces those (gpu/cuberelief/gpu/mesh_raster.h).
-      note = "cuberelief render (relief-mesh, " + context->renderer() + ", " + context->version() +
-             ")";
-      stats["backend"] = "relief-mesh";
-      stats["mesh"] = {{"lod", mesh->level()},
-                       {"level_size", mesh->levelSize()},
-                       {"groups", mesh->groupCount()},
-                       {"vertices", mesh->vertexCount()},
-                       {"gpu_bytes", mesh->gpuBytes()},
-                       {"secondary_rays", "relief compute search from the raster's primary hits"}};
-    }
-    stats["gpu_maps"] = mapStorageName(gpu.mapStorage());
-    stats["gl_renderer"] = context->renderer();
-    stats["gl_version"] = context->version();
-    stats["gl_vendor"] = context->vendor();
-    stats["egl"] = context->eglDescription();
-    stats["gpu_bytes"] = gpu.gpuBytes();
-    stats["gpu_batch_bytes"] = gpu.batchBytes();
-    stats["gpu_representation_bytes"] = gpu.representationBytes();
-  }
+  nlohmann::json stats = modelStatsJson(a, rep, relief, camera);
+  const RenderRun run = relief.on_cpu ? renderOnCpu(rep, relief, camera, integ, stats)
+                                      : renderOnGpu(rep, relief, gpuOptions, camera, integ, stats);
 
   namespace fs = std::filesystem;
-  writeRenderPasses(result, a.out, true, note);
-  writeShadedPng(result, a.render.ior, (fs::path(a.out) / "shaded.png").string());
-
-  nlohmann::json kinds = passStatsJson(result);
-  // GPU timings per kind: the calls are in kind order, one per kind with live rays.
-  size_t call = 0;
-  std::vector<std::optional<ReliefGpuTiming>> perKind(kRayKindCount);
-  std::vector<std::string> perKindPath(kRayKindCount, relief.on_cpu ? "cpu" : "-");
-  for (int k = 0; k < kRayKindCount; ++k)
-    if (result.passes[k].active > 0 && call < gpuCalls.size()) {
-      perKindPath[k] = gpuPaths[call];
-      perKind[k] = gpuCalls[call++];
-    }
-  for (int k = 0; k < kRayKindCount; ++k) {
-    const RayPass& p = result.passes[k];
-    nlohmann::json& j = kinds[rayKindName(RayKind(k))];
-    j["samples_per_ray"] = samplesPerRay(p);
-    if (perKind[k]) {
-      // gpu_seconds: GL timer queries (which time only draws on llvmpipe: relief_gpu.h);
-      // device_seconds: dispatch or draw until its fence, without transfers.
-      j["gpu_seconds"] = perKind[k]->gpu_seconds;
-      j["device_seconds"] = perKind[k]->device_seconds;
-      j["wall_seconds_backend"] = perKind[k]->wall_seconds;
-      j["device_rays_per_second"] =
-          perKind[k]->device_seconds > 0.0 ? double(p.active) / perKind[k]->device_seconds : 0.0;
-      j["dispatches"] = perKind[k]->dispatches;
-      j["path"] = perKindPath[k];
-    }
-  }
+  writeRenderPasses(run.result, a.out, true, run.note);
+  writeShadedPng(run.result, a.render.ior, (fs::path(a.out) / "shaded.png").string());
+  const KindTimings byKind = timingsByKind(run, relief.on_cpu);
+  nlohmann::json kinds = passStatsJson(run.result);
+  addKindStats(kinds, run.result, byKind);
   stats["kinds"] = kinds;
-  writeFileAtomic((fs::path(a.out) / "stats.json").string(), stats.dump(2) + "\n");
-
-  // Mrays/s: the whole trace call (as trace-ref reports Embree's); device Mrays/s: the search
-  // alone (dispatch or draw until its fence); GPU ms: GL_TIME_ELAPSED, about 0 for compute on
-  // llvmpipe, whose timer queries time only the rasterizer (relief_gpu.h).
-  std::printf("%-18s %10s %10s %10s %10s %10s %12s %8s\n", "ray kind", "rays", "hits", "Mrays/s",
-              "device", "GPU ms", "samples/ray", "path");
-  for (int k = 0; k < kRayKindCount; ++k) {
-    const RayPass& p = result.passes[k];
-    auto rate = [&](double seconds) {
-      return seconds > 0.0 ? double(p.active) / seconds / 1e6 : 0.0;
-    };
-    const double device = perKind[k] ? rate(perKind[k]->device_seconds) : 0.0;
-    const double timerMs = perKind[k] ? 1e3 * perKind[k]->gpu_seconds : 0.0;
-    std::printf("%-18s %10zu %10zu %10.2f %10.2f %10.2f %12.2f %8s\n", rayKindName(RayKind(k)),
-                p.active, p.hit_count, p.raysPerSecond() / 1e6, device, timerMs, samplesPerRay(p),
-                perKindPath[k].c_str());
-  }
-  std::printf(
-      "wrote %s/{camera.json, primary.exr, reflected.exr, refracted.exr, shaded.png, stats.json}\n",
-      a.out.c_str());
+  writeJsonFile(fs::path(a.out) / "stats.json", stats);
+  printKindTable(run.result, byKind);
+  printWroteRenderOutputs(a.out);
 }
 
 }  // namespace
 
 void registerRender(CLI::App& app) {
-  auto args = std::make_shared<RenderArgs>();
-  CLI::App* sub = app.add_subcommand(
-      "render",
-      "Render a .ccr model with the relief backend: primary, reflected and refracted rays");
-  sub->add_option("model", args->model, "Representation file (.ccr, from `cuberelief build`)")
+  auto [sub, args] = addCommand<RenderArgs>(
+      app, "render",
+      "Render a .ccr model with the relief backend: primary, reflected and refracted rays",
+      runRender);
+  sub.add_option("model", args.model, "Representation file (.ccr, from `cuberelief build`)")
       ->required();
-  sub->add_option("-o,--output", args->out, "Output folder")->required();
-  addRenderOptions(*sub, args->render);
-  sub->add_option("--mesh", args->mesh,
-                  "Frame --view on this mesh's bounds instead of the source bounds the model "
-                  "stores (for a model built from another file)");
-  addReliefCliOptions(*sub, args->relief);
-  sub->add_option("--gpu-maps", args->maps,
-                  "Where the GPU keeps the maps: buffers (faster on llvmpipe) or textures")
+  addOutputFolder(sub, args.out);
+  addRenderOptions(sub, args.render);
+  sub.add_option("--mesh", args.mesh,
+                 "Frame --view on this mesh's bounds instead of the source bounds the model "
+                 "stores (for a model built from another file)");
+  addReliefCliOptions(sub, args.relief);
+  sub.add_option("--gpu-maps", args.maps,
+                 "Where the GPU keeps the maps: buffers (faster on llvmpipe) or textures")
       ->default_val("buffers");
-  sub->callback([args] { runRender(*args); });
 }
 
 }  // namespace cr::cmd

@@ -22,6 +22,7 @@
 #include <cuberelief/util/fileutil.h>
 #include <cuberelief/util/image_io.h>
 #include <cuberelief/util/stopwatch.h>
+#include "cli_util.h"
 #include "commands.h"
 #include "comparison.h"
 
@@ -84,18 +85,9 @@ void runTraceScene(const SceneArgs& a) {
                 {"scene", sceneJson(backend)},
                 {"camera", cameraToJson(camera)},
                 {"kinds", passStatsJson(result)}};
-  writeFileAtomic((out / "stats.json").string(), stats.dump(2) + "\n");
+  writeJsonFile(out / "stats.json", stats);
   std::printf("%s", passTable(result).c_str());
-  std::printf(
-      "wrote %s/{camera.json, primary.exr, reflected.exr, refracted.exr, shaded.png, stats.json}\n",
-      a.out.c_str());
-}
-
-std::string pct(const json& v) {
-  if (v.is_null()) return "-";
-  char b[32];
-  std::snprintf(b, sizeof b, "%.3f%%", 100.0 * v.get<double>());
-  return b;
+  printWroteRenderOutputs(a.out);
 }
 
 // The report's "model" block (make_report.py reads one model): the scene's models together.
@@ -125,6 +117,97 @@ float firstGlassIor(const SceneDesc& d) {
   return 1.5f;
 }
 
+RenderResult traceScene(SceneBackend& backend, const Camera& camera, const char* which) {
+  std::printf("tracing %dx%d, %s\n", camera.width, camera.height, which);
+  std::fflush(stdout);
+  return renderAll(backend, camera, backend.integrator());
+}
+
+// Disagreements by the object, so the report shows which model they come from: the slots where
+// either side hit, put with the object the reference hit (else the relief's); bad as in
+// compare.h (one side alone, or the position above kBadPositionError).
+std::map<std::string, ClassCounts> countsByObject(const std::vector<SlotOutcome>& outcome,
+                                                  const std::vector<float>& error,
+                                                  const RayPass& reference, const RayPass& relief,
+                                                  const SceneDesc& desc) {
+  std::map<std::string, ClassCounts> objects;
+  for (size_t i = 0; i < outcome.size(); ++i) {
+    const Hit& hr = reference.hits[i];
+    const Hit& hc = relief.hits[i];
+    if (outcome[i] == SlotOutcome::NoRay || outcome[i] == SlotOutcome::BothMiss) continue;
+    const uint32_t o = hr.hit ? hr.object : hc.object;
+    const std::string label = o < desc.objects.size() ? desc.objects[o].name : "ground";
+    ClassCounts& cc = objects[label];
+    ++cc.hits;
+    if (outcome[i] != SlotOutcome::BothHit || !(error[i] <= kBadPositionError)) ++cc.bad;
+  }
+  return objects;
+}
+
+// The view's kinds compared into v and summary, with their heatmaps written under dir; returns
+// the primary kind's heatmap.
+Rgb8Image compareSceneKinds(const KindPasses& pairs, const SceneDesc& desc, double diagonal,
+                            const Camera& camera, const fs::path& dir, const std::string& name,
+                            json& v, json& summary, json& errorImages) {
+  Rgb8Image primaryHeatmap;
+  for (int k = 0; k < kCompareKindCount; ++k) {
+    std::vector<SlotOutcome> outcome;
+    std::vector<float> error;
+    KindComparison c = compareKind(*pairs[k][0], *pairs[k][1], diagonal, &outcome, &error);
+    c.by_cell_class = countsByObject(outcome, error, *pairs[k][0], *pairs[k][1], desc);
+    const char* kind = compareKindName(CompareKind(k));
+    json block = c.toJson();
+    v[kind] = block;
+    summary[kind] = block;
+    const Rgb8Image heat = writeErrorHeatmap(outcome, error, camera, dir, name, kind, errorImages);
+    if (k == 0) primaryHeatmap = heat;
+  }
+  return primaryHeatmap;
+}
+
+// The layout of `compare`'s report.json (README "report.json"), so make_report.py reads it:
+// "mesh" is the scene (faces: the triangles the reference traced, the diagonal the objects'
+// world bounds'), "model" its models together; "by_cell_class" holds the objects.
+json sceneReportJson(const SceneDesc& desc, const SceneBackend& reference,
+                     const SceneBackend& relief, const EmbreeDevice& device, double diagonal,
+                     const Camera& camera, json view, json summary) {
+  return {{"tool", "cuberelief compare-scene"},
+          {"version", CUBERELIEF_VERSION},
+          {"scene", sceneJson(relief)},
+          {"mesh",
+           {{"path", desc.path}, {"faces", reference.triangles()}, {"bbox_diagonal", diagonal}}},
+          {"model", modelsJson(relief, desc.path)},
+          {"relief_backend", relief.name()},
+          {"reference_backend", reference.name()},
+          {"embree", device.describe()},
+          {"gl_renderer", "none (relief-embree)"},
+          {"gl_version", "none"},
+          {"size", {camera.width, camera.height}},
+          {"ior", firstGlassIor(desc)},  // the glass objects' own are in "scene"
+          {"heatmap", heatmapJson()},
+          {"kinds", compareKindsJson()},
+          {"views", json::array({std::move(view)})},
+          {"summary", std::move(summary)}};
+}
+
+void printSceneSummary(const json& summary, double diagonal, double psnr) {
+  std::printf("\n%-20s %9s %10s %9s %9s %9s %9s\n", "ray kind", "rays", "agreement", "rel-only",
+              "ref-only", "pos p50", "pos p99");
+  for (const auto& kind : compareKindsJson()) {
+    const json& b = summary[kind.get<std::string>()];
+    std::printf("%-20s %9llu %10s %9llu %9llu %9s %9s\n", kind.get<std::string>().c_str(),
+                b["rays"].get<unsigned long long>(), percentOrDash(b["hit_agreement"]).c_str(),
+                b["relief_only"].get<unsigned long long>(),
+                b["reference_only"].get<unsigned long long>(),
+                percentOrDash(b["position_error"]["p50"]).c_str(),
+                percentOrDash(b["position_error"]["p99"]).c_str());
+  }
+  std::printf(
+      "(position errors as a fraction of the objects' world bounding-box diagonal %.4g; "
+      "shaded PSNR %s dB)\n",
+      diagonal, std::isfinite(psnr) ? std::to_string(psnr).c_str() : "inf");
+}
+
 void runCompareScene(const SceneArgs& a) {
   requireImageModule();
   const SceneDesc desc = loadScene(a);
@@ -143,24 +226,11 @@ void runCompareScene(const SceneArgs& a) {
   // meshes' bounds, but the cameras must not differ by a rounding).
   const Camera camera = sceneCamera(desc, reference.bounds());
   const double diagonal = reference.bounds().diagonal();
-  std::printf("tracing %dx%d, reference\n", camera.width, camera.height);
-  std::fflush(stdout);
-  const RenderResult ref = renderAll(reference, camera, reference.integrator());
-  std::printf("tracing %dx%d, relief\n", camera.width, camera.height);
-  std::fflush(stdout);
-  const RenderResult rel = renderAll(relief, camera, relief.integrator());
-  RayPass sameReflected, sameRefracted;
-  sameReflected.rays = ref.pass(RayKind::Reflected).rays;
-  tracePass(relief, sameReflected, BatchHints{});
-  sameRefracted.rays = ref.pass(RayKind::RefractedInside).rays;
-  tracePass(relief, sameRefracted, BatchHints{});
+  const RenderResult ref = traceScene(reference, camera, "reference");
+  const RenderResult rel = traceScene(relief, camera, "relief");
+  const SameRayPasses same = traceSameRays(relief, ref);
+  const KindPasses pairs = kindPasses(ref, rel, same);
 
-  const RayPass* pairs[kCompareKindCount][2] = {
-      {&ref.pass(RayKind::Primary), &rel.pass(RayKind::Primary)},
-      {&ref.pass(RayKind::Reflected), &rel.pass(RayKind::Reflected)},
-      {&ref.pass(RayKind::RefractedInside), &rel.pass(RayKind::RefractedInside)},
-      {&ref.pass(RayKind::Reflected), &sameReflected},
-      {&ref.pass(RayKind::RefractedInside), &sameRefracted}};
   const std::string name =
       desc.camera && a.view < 0 ? "camera" : "view_" + std::to_string(desc.view);
   const fs::path out(a.out);
@@ -170,37 +240,8 @@ void runCompareScene(const SceneArgs& a) {
   v["view"] = name == "camera" ? json("camera") : json(desc.view);
   json errorImages = json::object();
   json summary = json::object();
-  json byObject = json::object();
-  Rgb8Image primaryHeatmap;
-  for (int k = 0; k < kCompareKindCount; ++k) {
-    std::vector<SlotOutcome> outcome;
-    std::vector<float> error;
-    KindComparison c = compareKind(*pairs[k][0], *pairs[k][1], diagonal, &outcome, &error);
-    // Disagreements by the object, so the report shows which model they come from: the slots where
-    // either side hit, put with the object the reference hit (else the relief's); bad as in
-    // compare.h (one side alone, or the position above kBadPositionError).
-    std::map<std::string, ClassCounts> objects;
-    for (size_t i = 0; i < outcome.size(); ++i) {
-      const Hit& hr = pairs[k][0]->hits[i];
-      const Hit& hc = pairs[k][1]->hits[i];
-      if (outcome[i] == SlotOutcome::NoRay || outcome[i] == SlotOutcome::BothMiss) continue;
-      const uint32_t o = hr.hit ? hr.object : hc.object;
-      const std::string label = o < desc.objects.size() ? desc.objects[o].name : "ground";
-      ClassCounts& cc = objects[label];
-      ++cc.hits;
-      if (outcome[i] != SlotOutcome::BothHit || !(error[i] <= kBadPositionError)) ++cc.bad;
-    }
-    c.by_cell_class = objects;
-    const char* kind = compareKindName(CompareKind(k));
-    json block = c.toJson();
-    v[kind] = block;
-    summary[kind] = block;
-    const Rgb8Image heat = errorHeatmap(outcome, error, camera.width, camera.height);
-    const std::string file = std::string("error_") + kind + ".png";
-    writeRgb8Image(heat, (dir / file).string());
-    errorImages[kind] = name + "/" + file;
-    if (k == 0) primaryHeatmap = heat;
-  }
+  const Rgb8Image primaryHeatmap =
+      compareSceneKinds(pairs, desc, diagonal, camera, dir, name, v, summary, errorImages);
   const Rgb8Image refShaded = shadeScene(ref, reference), relShaded = shadeScene(rel, relief);
   const double p = psnr(refShaded, relShaded);
   v["shaded_psnr_db"] = std::isfinite(p) ? json(p) : json(nullptr);
@@ -210,88 +251,47 @@ void runCompareScene(const SceneArgs& a) {
   writeRenderPasses(rel, (dir / "relief").string(), false,
                     "cuberelief compare-scene (" + relief.name() + ")");
   v["images"] = writeShadedImages(dir, name, refShaded, relShaded, primaryHeatmap, errorImages);
-  json kinds = json::array();
-  for (int k = 0; k < kCompareKindCount; ++k) kinds.push_back(compareKindName(CompareKind(k)));
-  // The layout of `compare`'s report.json (README "report.json"), so make_report.py reads it:
-  // "mesh" is the scene (faces: the triangles the reference traced, the diagonal the objects'
-  // world bounds'), "model" its models together; "by_cell_class" holds the objects.
-  json report = {
-      {"tool", "cuberelief compare-scene"},
-      {"version", CUBERELIEF_VERSION},
-      {"scene", sceneJson(relief)},
-      {"mesh",
-       {{"path", desc.path}, {"faces", reference.triangles()}, {"bbox_diagonal", diagonal}}},
-      {"model", modelsJson(relief, desc.path)},
-      {"relief_backend", relief.name()},
-      {"reference_backend", reference.name()},
-      {"embree", device.describe()},
-      {"gl_renderer", "none (relief-embree)"},
-      {"gl_version", "none"},
-      {"size", {camera.width, camera.height}},
-      {"ior", firstGlassIor(desc)},  // the glass objects' own are in "scene"
-      {"heatmap", heatmapJson()},
-      {"kinds", kinds},
-      {"views", json::array({v})},
-      {"summary", summary}};
-  writeFileAtomic((out / "report.json").string(), report.dump(2) + "\n");
-
-  std::printf("\n%-20s %9s %10s %9s %9s %9s %9s\n", "ray kind", "rays", "agreement", "rel-only",
-              "ref-only", "pos p50", "pos p99");
-  for (const auto& kind : kinds) {
-    const json& b = summary[kind.get<std::string>()];
-    std::printf("%-20s %9llu %10s %9llu %9llu %9s %9s\n", kind.get<std::string>().c_str(),
-                b["rays"].get<unsigned long long>(), pct(b["hit_agreement"]).c_str(),
-                b["relief_only"].get<unsigned long long>(),
-                b["reference_only"].get<unsigned long long>(),
-                pct(b["position_error"]["p50"]).c_str(), pct(b["position_error"]["p99"]).c_str());
-  }
-  std::printf(
-      "(position errors as a fraction of the objects' world bounding-box diagonal %.4g; "
-      "shaded PSNR %s dB)\n",
-      diagonal, std::isfinite(p) ? std::to_string(p).c_str() : "inf");
-  std::printf("wrote %s/report.json\n", a.out.c_str());
-  if (!a.no_html && writeHtmlReport({a.out}, a.out))
-    std::printf("report: %s\n", (fs::absolute(out) / "index.html").string().c_str());
+  const json report =
+      sceneReportJson(desc, reference, relief, device, diagonal, camera, v, summary);
+  writeJsonFile(out / "report.json", report);
+  printSceneSummary(summary, diagonal, p);
+  finishReport(a.out, "report.json", a.no_html);
 }
 
 void addSceneOptions(CLI::App& sub, SceneArgs& a) {
   sub.add_option("scene", a.scene, "Scene file (JSON; README \"Scenes\")")->required();
-  sub.add_option("-o,--output", a.out, "Output folder")->required();
+  addOutputFolder(sub, a.out);
   sub.add_option("--size", a.size, "Image size WxH, instead of the scene file's");
   sub.add_option("--view", a.view,
                  "Standard view 0..13 framing the objects, instead of the scene file's camera")
       ->check(CLI::Range(0, kStandardViewCount - 1));
-  sub.add_option(
-      "--embree-config", a.embree_config,
-      "Embree device configuration, e.g. isa=avx2 to pin the ISA for reproducible images");
+  addEmbreeConfigOption(sub, a.embree_config);
 }
 
 }  // namespace
 
 void registerTraceScene(CLI::App& app) {
-  auto args = std::make_shared<SceneArgs>();
-  CLI::App* sub = app.add_subcommand(
-      "trace-scene",
+  auto [sub, args] = addCommand<SceneArgs>(
+      app, "trace-scene",
       "Render a scene of meshes and relief models (instances with transforms and materials, a "
-      "ground plane) through one Embree scene: the outputs of trace-ref");
-  addSceneOptions(*sub, *args);
-  sub->add_option("--as", args->as,
-                  "Trace the objects as: auto (the model where an object has one, else its mesh), "
-                  "mesh (every object's mesh), relief (every object's model)")
+      "ground plane) through one Embree scene: the outputs of trace-ref",
+      runTraceScene);
+  addSceneOptions(sub, args);
+  sub.add_option("--as", args.as,
+                 "Trace the objects as: auto (the model where an object has one, else its mesh), "
+                 "mesh (every object's mesh), relief (every object's model)")
       ->default_val("auto")
       ->check(CLI::IsMember({"auto", "mesh", "relief"}));
-  sub->callback([args] { runTraceScene(*args); });
 }
 
 void registerCompareScene(CLI::App& app) {
-  auto args = std::make_shared<SceneArgs>();
-  CLI::App* sub = app.add_subcommand(
-      "compare-scene",
+  auto [sub, args] = addCommand<SceneArgs>(
+      app, "compare-scene",
       "Trace a scene with every object's mesh (reference) and with every object's relief model, "
-      "and compare them ray by ray: report.json, heatmaps and index.html as compare writes");
-  addSceneOptions(*sub, *args);
-  sub->add_flag("--no-html", args->no_html, "Write report.json and images, not index.html");
-  sub->callback([args] { runCompareScene(*args); });
+      "and compare them ray by ray: report.json, heatmaps and index.html as compare writes",
+      runCompareScene);
+  addSceneOptions(sub, args);
+  addNoHtmlFlag(sub, args.no_html);
 }
 
 }  // namespace cr::cmd

@@ -11,6 +11,7 @@
 #include <cuberelief/mesh/mesh.h>
 #include <cuberelief/util/error.h>
 #include <cuberelief/util/stopwatch.h>
+#include "cli_util.h"
 #include "commands.h"
 
 namespace cr::cmd {
@@ -68,23 +69,21 @@ void runSubdivide(const SubdivideArgs& a) {
 }  // namespace
 
 void registerSubdivide(CLI::App& app) {
-  auto args = std::make_shared<SubdivideArgs>();
-  CLI::App* sub = app.add_subcommand(
-      "subdivide",
+  auto [sub, args] = addCommand<SubdivideArgs>(
+      app, "subdivide",
       "Loop-subdivide a mesh (OpenMesh LoopT): each level splits every triangle in four.\n"
       "Vertices are welded by position first, so the result is smooth; colors are subdivided\n"
       "like positions, normals recomputed (angle-weighted).\n"
-      "Example: cuberelief subdivide bunny00.off -o bunny2.ply --levels 2");
-  sub->add_option("mesh", args->mesh, "Input mesh (PLY, OFF, OBJ or STL, by extension)")
+      "Example: cuberelief subdivide bunny00.off -o bunny2.ply --levels 2",
+      runSubdivide);
+  sub.add_option("mesh", args.mesh, "Input mesh (PLY, OFF, OBJ or STL, by extension)")->required();
+  sub.add_option("-o,--output", args.out,
+                 "Output mesh; the extension picks the format: .ply (binary, normals, colors), "
+                 ".off (normals, colors), .obj (normals), .stl (binary, geometry only)")
       ->required();
-  sub->add_option("-o,--output", args->out,
-                  "Output mesh; the extension picks the format: .ply (binary, normals, colors), "
-                  ".off (normals, colors), .obj (normals), .stl (binary, geometry only)")
-      ->required();
-  sub->add_option("--levels", args->levels, "Subdivision levels, 0 to 4 (faces x 4 per level)")
+  sub.add_option("--levels", args.levels, "Subdivision levels, 0 to 4 (faces x 4 per level)")
       ->default_val(1)
       ->check(CLI::Range(0, kMaxLevels));
-  sub->callback([args] { runSubdivide(*args); });
 }
 
 }  // namespace cr::cmd

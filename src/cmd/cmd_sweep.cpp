@@ -15,6 +15,7 @@
 #include <cuberelief/util/fileutil.h>
 #include <cuberelief/util/image_io.h>
 #include "build_options.h"
+#include "cli_util.h"
 #include "commands.h"
 #include "comparison.h"
 
@@ -113,39 +114,33 @@ void runSweep(const SweepArgs& a) {
                                 {"size", {s.width, s.height}},
                                 {"ior", s.ior},
                                 {"runs", out}};
-  namespace fs = std::filesystem;
-  writeFileAtomic((fs::path(a.out) / "sweep.json").string(), sweep.dump(2) + "\n");
-  std::printf("wrote %s/sweep.json\n", a.out.c_str());
-  if (!a.no_html && writeHtmlReport({a.out}, a.out))
-    std::printf("report: %s\n", (fs::absolute(a.out) / "index.html").string().c_str());
+  writeJsonFile(std::filesystem::path(a.out) / "sweep.json", sweep);
+  finishReport(a.out, "sweep.json", a.no_html);
 }
 
 }  // namespace
 
 void registerSweep(CLI::App& app) {
-  auto args = std::make_shared<SweepArgs>();
-  CLI::App* sub =
-      app.add_subcommand("sweep",
-                         "Accuracy against texture size and grid size, with storage: one build and "
-                         "comparison per pair; writes sweep.json and index.html");
-  sub->add_option("mesh", args->mesh, "Source mesh (PLY, OFF, OBJ, STL)")->required();
-  sub->add_option("-o,--output", args->out, "Output folder")->required();
-  sub->add_option("--tex", args->tex, "Texture sizes T, comma-separated")
+  auto [sub, args] = addCommand<SweepArgs>(
+      app, "sweep",
+      "Accuracy against texture size and grid size, with storage: one build and comparison per "
+      "pair; writes sweep.json and index.html",
+      runSweep);
+  addSourceMesh(sub, args.mesh);
+  addOutputFolder(sub, args.out);
+  sub.add_option("--tex", args.tex, "Texture sizes T, comma-separated")
       ->default_val("16,32,64,128,256");
-  sub->add_option("--grid", args->grids, "Grid sizes N (or auto), comma-separated")
+  sub.add_option("--grid", args.grids, "Grid sizes N (or auto), comma-separated")
       ->default_val("auto");
-  sub->add_option("--max-layers", args->layers,
-                  "Crossings stored per texel line (K), comma-separated: 1 is the paper's maps")
-      ->default_val(args->layers);
-  sub->add_option("--views", args->views, "Standard views: all, or a list like 0,6")
+  sub.add_option("--max-layers", args.layers,
+                 "Crossings stored per texel line (K), comma-separated: 1 is the paper's maps")
+      ->default_val(args.layers);
+  sub.add_option("--views", args.views, "Standard views: all, or a list like 0,6")
       ->default_val("0,6");
-  sub->add_option("--size", args->size, "Image size WxH")->default_val("256x256");
-  sub->add_option("--ior", args->ior, "Index of refraction of the object")
-      ->default_val(1.5f)
-      ->check(CLI::Range(1.0f, 4.0f));
-  addReliefCliOptions(*sub, args->relief);
-  sub->add_flag("--no-html", args->no_html, "Write sweep.json only");
-  sub->callback([args] { runSweep(*args); });
+  sub.add_option("--size", args.size, "Image size WxH")->default_val("256x256");
+  addIorOption(sub, args.ior);
+  addReliefCliOptions(sub, args.relief);
+  sub.add_flag("--no-html", args.no_html, "Write sweep.json only");
 }
 
 }  // namespace cr::cmd

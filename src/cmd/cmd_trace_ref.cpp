@@ -13,6 +13,7 @@
 #include <cuberelief/util/error.h>
 #include <cuberelief/util/fileutil.h>
 #include <cuberelief/util/image_io.h>
+#include "cli_util.h"
 #include "commands.h"
 #include "render_options.h"
 
@@ -65,32 +66,27 @@ void runTraceRef(const TraceRefArgs& a) {
                           {"ior", a.render.ior},
                           {"camera", cameraToJson(camera)},
                           {"kinds", passStatsJson(result)}};
-  writeFileAtomic((fs::path(a.out) / "stats.json").string(), stats.dump(2) + "\n");
+  writeJsonFile(fs::path(a.out) / "stats.json", stats);
 
   std::printf("%s", passTable(result).c_str());
-  std::printf(
-      "wrote %s/{camera.json, primary.exr, reflected.exr, refracted.exr, shaded.png, stats.json}\n",
-      a.out.c_str());
+  printWroteRenderOutputs(a.out);
 }
 
 }  // namespace
 
 void registerTraceRef(CLI::App& app) {
-  auto args = std::make_shared<TraceRefArgs>();
-  CLI::App* sub = app.add_subcommand(
-      "trace-ref",
-      "Render a mesh with the Embree reference: primary, reflected and refracted rays");
-  sub->add_option("mesh", args->mesh, "Mesh file (PLY, OFF, OBJ, STL)")->required();
-  sub->add_option("-o,--output", args->out, "Output folder")->required();
-  addRenderOptions(*sub, args->render);
-  sub->add_option(
-      "--embree-config", args->embree_config,
-      "Embree device configuration, e.g. isa=avx2 to pin the ISA for reproducible images");
-  sub->add_option("--embree-call", args->embree_call,
-                  "Embree call: auto (packets for primary rays, the measured fastest otherwise), "
-                  "single, packet16, stream")
+  auto [sub, args] = addCommand<TraceRefArgs>(
+      app, "trace-ref",
+      "Render a mesh with the Embree reference: primary, reflected and refracted rays",
+      runTraceRef);
+  sub.add_option("mesh", args.mesh, "Mesh file (PLY, OFF, OBJ, STL)")->required();
+  addOutputFolder(sub, args.out);
+  addRenderOptions(sub, args.render);
+  addEmbreeConfigOption(sub, args.embree_config);
+  sub.add_option("--embree-call", args.embree_call,
+                 "Embree call: auto (packets for primary rays, the measured fastest otherwise), "
+                 "single, packet16, stream")
       ->default_val("auto");
-  sub->callback([args] { runTraceRef(*args); });
 }
 
 }  // namespace cr::cmd

@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 
 #include <cuberelief/util/error.h>
+#include "cli_util.h"
 
 namespace cr {
 
@@ -18,9 +19,7 @@ void addRenderOptions(CLI::App& sub, RenderOptions& o) {
       ->excludes(view);
   sub.add_option("--size", o.size, "Image size WxH (ignored with --camera)")
       ->default_val("512x512");
-  sub.add_option("--ior", o.ior, "Index of refraction of the object")
-      ->default_val(1.5f)
-      ->check(CLI::Range(1.0f, 4.0f));
+  cmd::addIorOption(sub, o.ior);
 }
 
 Camera resolveCamera(const RenderOptions& o, const Bounds3& bounds) {

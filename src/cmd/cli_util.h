@@ -1,0 +1,64 @@
+// SPDX-License-Identifier: MIT
+// What the subcommands share beyond their options: registering a subcommand with its arguments,
+// the output folder option, writing JSON and index.html, the messages every render writes, and
+// opening GL with a hint at the option that works without it.
+#pragma once
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <utility>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include <cuberelief/gl/gl_context.h>
+
+namespace cr::cmd {
+
+// Adds subcommand `name`, whose options fill one Args (default-constructed) that `run` is called
+// with once the command line is parsed. Returns the subcommand and its Args, to add the options.
+template <class Args, class Run>
+std::pair<CLI::App&, Args&> addCommand(CLI::App& app, const std::string& name,
+                                       const std::string& description, Run run) {
+  auto args = std::make_shared<Args>();
+  CLI::App* sub = app.add_subcommand(name, description);
+  sub->callback([args, run] { run(*args); });
+  return {*sub, *args};
+}
+
+// -o,--output: the folder a command writes its outputs into (required).
+void addOutputFolder(CLI::App& sub, std::string& out);
+// The positional .ccr file a command reads (required).
+void addModelFile(CLI::App& sub, std::string& model);
+// The positional mesh a comparison's reference traces (required).
+void addSourceMesh(CLI::App& sub, std::string& mesh);
+// --ior: the object's index of refraction, 1.5 unless told.
+void addIorOption(CLI::App& sub, float& ior);
+// --embree-config: the Embree device's configuration string.
+void addEmbreeConfigOption(CLI::App& sub, std::string& config);
+// --no-html: a comparison's report.json and images without index.html.
+void addNoHtmlFlag(CLI::App& sub, bool& no_html);
+
+// `j` as indented JSON with a final newline, written atomically.
+void writeJsonFile(const std::filesystem::path& path, const nlohmann::json& j);
+
+// How a command that writes a report ends: says it wrote out/file, then writes out/index.html
+// from it (writeHtmlReport) unless `no_html`, and says where that is.
+void finishReport(const std::string& out, const std::string& file, bool no_html);
+
+// The line a render's outputs end with: the files trace-ref, render and trace-scene write.
+void printWroteRenderOutputs(const std::string& out);
+
+// A fraction of report.json as a percentage with three decimals, "-" where it is null.
+std::string percentOrDash(const nlohmann::json& v);
+
+// Creates the GL context in `context` and prints its renderer, version and EGL device. Where there
+// is no GL (ExitCode::NoGL) the error says `without`: what to run instead.
+void openGlContext(std::optional<GlContext>& context, const GlOptions& gl,
+                   const std::string& without);
+
+// A debug context's high-severity messages on stderr, if it has any.
+void printSevereGlMessages(const GlContext& context);
+
+}  // namespace cr::cmd
