@@ -87,7 +87,7 @@ bench::Matrix fullMatrix() {
 
 bench::Matrix quickMatrix() {
   bench::Matrix m;
-  // bunny00_sub3 for issue 16's rows (relief inside Embree, the instanced scene); its
+  // bunny00_sub3 for the rows of relief inside Embree and the instanced scene; its
   // construction rows, the slowest, stay in the full set.
   m.models = {"bunny00", "bunny00_sub2", "bunny00_sub3"};
   m.sizes = {{512, 512}};

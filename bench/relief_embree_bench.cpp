@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// The relief model inside Embree (issue 16): the representation as an RTC_GEOMETRY_TYPE_USER
+// The relief model inside Embree: the representation as an RTC_GEOMETRY_TYPE_USER
 // geometry whose primitives are the occupied regions of its G cells (relief_geometry.h), traced
 // by ReliefEmbreeBackend on all cores through TBB, on the same batches as the Embree rows on the
 // triangles and the relief GPU backend (bench_models.h). Every call runs, as for the Embree rows:

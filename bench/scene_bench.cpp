@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// A scene of many copies of one model (issue 16): kLatticeSide^3 instances (a lattice of
+// A scene of many copies of one model: kLatticeSide^3 instances (a lattice of
 // translated, rotated copies) of the model as relief user geometry, ONE ReliefGeometry (one
 // representation, one skip grid, one user-geometry BVH over its G cells) under every instance,
 // against the same instances of the model's one triangle scene (EmbreeScene: one BVH under every

@@ -386,8 +386,8 @@ namespace {
 
 // The maps of `faces` faces of `texels` texels each before the draws: every texel empty, and
 // outside as an external face's empty texel is (an IG cell's get theirs after the draws).
-SingleLayerMaps emptyMaps(size_t faces, size_t texels) {
-  SingleLayerMaps m;
+SampledMaps emptyMaps(size_t faces, size_t texels) {
+  SampledMaps m;
   m.distance.assign(faces * texels, kDistanceEmpty);
   m.normal.assign(faces * texels, 0u);
   m.color.assign(faces * texels, kOutsideExternal);
@@ -439,7 +439,7 @@ void disableSamplerRaster() {
 // votes on its CoP to copInside (resolveInteriorStatus).
 FaceCounts decodeTile(const DomainFace& f, size_t x0, size_t y0, size_t width, size_t T,
                       std::span<const glm::uvec4> samples, std::span<const uint8_t> counts,
-                      SingleLayerMaps& m, std::vector<uint32_t>* triangles,
+                      SampledMaps& m, std::vector<uint32_t>* triangles,
                       std::vector<int64_t>& copInside) {
   const size_t base = size_t(f.layer) * T * T;
   const bool external = f.external();
@@ -484,7 +484,7 @@ FaceCounts decodeTile(const DomainFace& f, size_t x0, size_t y0, size_t width, s
 // cell without any crossing on its lines is outside by NoSurface (counted in `unresolved`), as
 // the CPU's is when nothing lies beyond.
 void resolveInteriorStatus(const std::vector<DomainFace>& faces,
-                           const std::vector<int64_t>& copInside, size_t texels, SingleLayerMaps& m,
+                           const std::vector<int64_t>& copInside, size_t texels, SampledMaps& m,
                            uint64_t& unresolved) {
   for (const DomainFace& f : faces) {
     if (f.external()) continue;
@@ -613,8 +613,8 @@ void GpuSampler::readBack(size_t width, size_t rows, GpuSamplerTiming& timing) {
   timing.read_back_seconds += secondsSince(tr);
 }
 
-SingleLayerMaps GpuSampler::sample(const ClassifiedGrid& grid, int mapSize,
-                                   const ProgressCallback& progress) {
+SampledMaps GpuSampler::sample(const ClassifiedGrid& grid, int mapSize,
+                               const ProgressCallback& progress) {
   const Clock::time_point t0 = Clock::now();
   if (mapSize < 1) throw Error(ExitCode::Usage, "The GPU sampler needs a map size of at least 1.");
   GpuSamplerTiming timing;
@@ -622,7 +622,7 @@ SingleLayerMaps GpuSampler::sample(const ClassifiedGrid& grid, int mapSize,
   const CellComplex& cells = grid.cells;
   const size_t T = size_t(mapSize);
   const size_t texels = T * T;
-  SingleLayerMaps m = emptyMaps(faces.size(), texels);
+  SampledMaps m = emptyMaps(faces.size(), texels);
   if (options_.record_triangles)
     triangles_.assign(faces.size() * texels, kNoSampledTriangle);
   else

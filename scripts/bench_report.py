@@ -7,7 +7,7 @@
 Writes OUT/rays_vs_faces.png and OUT/rays_per_kind.png (matplotlib), and the tables (rays/s per
 backend, ray kind, model and size with the relief/Embree ratio per row; the issue's aims as
 measured figures; the linear search against the skip search; ns per sample per projection kind;
-relief time three ways; construction; memory; issue 16's relief geometry inside Embree and the
+relief time three ways; construction; memory; the relief geometry inside Embree and the
 instanced scene) between the markers
 <!-- bench_report:begin --> and <!-- bench_report:end --> of OUT/README.md, leaving the text around
 them as it is (the markers are appended when missing). --stdout prints the tables instead.
@@ -40,7 +40,7 @@ BEGIN = "<!-- bench_report:begin -->"
 END = "<!-- bench_report:end -->"
 KINDS = ["primary", "reflected", "refracted"]
 MODEL_ORDER = ["bunny00", "bunny00_sub1", "bunny00_sub2", "bunny00_sub3"]
-# Issue 13's aims, as figures of one run.
+# The search's speed aims, as figures of one run.
 AIM_OUTPUT_SENSITIVITY = 0.9  # relief rays/s on the largest model / on bunny00
 AIM_SAMPLES_PER_HIT = {"primary": 8.0, "reflected": 10.0, "refracted": 10.0}
 # Relief GPU compute / Embree's best call: (models, sizes, kinds, aim).
@@ -49,7 +49,7 @@ AIM_RATIOS = [(["bunny00"], ["512", "1024"], ["primary"], 0.25),
               (["bunny00_sub2", "bunny00_sub3"], ["512", "1024"], ["reflected", "refracted"], 1.0)]
 AIM_SAMPLES_PER_SECOND = 3.0  # the search's samples/s, after / before
 AIM_BUILD_SECONDS = 1.5  # the whole build command of the 1.2M-face model (results/construction)
-# Issue 16's aims: relief inside Embree (its best call) / Embree's best call on the triangles, by
+# The relief geometry's aims: relief inside Embree (its best call) / Embree's best call on the triangles, by
 # (models, kinds, aim), every size; and the instanced scene's relief bytes / triangle bytes.
 AIM_RELIEF_EMBREE = [(["bunny00_sub3"], ["reflected", "refracted"], 1.0)]
 AIM_SCENE_MEMORY = 0.1
@@ -248,7 +248,7 @@ def embree_calls_table(rows):
 
 
 def aims(rows, key):
-    """Issue 13's aims as measured figures, one line per aim, model and size."""
+    """The search's speed aims as measured figures, one line per aim, model and size."""
     models = models_in(rows)
     out = []
     if not models:
@@ -432,8 +432,8 @@ def context_lines(context, rows):
 
 
 def relief_embree_table(rows, key):
-    """Issue 16: the relief geometry inside Embree (best call) beside Embree on the triangles and
-    the relief GPU backend, on the same rays, with the issue's aims."""
+    """The relief geometry inside Embree (best call) beside Embree on the triangles and
+    the relief GPU backend, on the same rays, with the aims."""
     out = [f"Relief inside Embree (its best call) / Embree on the triangles (its best call); aim: " +
            "; ".join(f"{', '.join(m)} {', '.join(k)} >= {a}" for m, k, a in AIM_RELIEF_EMBREE) + ".",
            "", "| model | faces | ray kind | size | rays | relief in Embree (call) | hits |"
@@ -497,7 +497,7 @@ def best_of(calls, key):
 
 
 def scene_table(rows):
-    """Issue 16's scene: instances of one model as relief user geometry against the same instances
+    """The instanced scene: instances of one model as relief user geometry against the same instances
     of its triangles: rays/s of each (best call) and memory of each."""
     found = scene_rows(rows)
     if not found:
@@ -761,7 +761,7 @@ def report(context, rows, source, extra=()):
     lines += list(extra)
     lines += ["", "### Measured against the issue's aims, by wall time (the headline)", ""]
     lines += aims(rows, WALL)
-    lines += ["", "Samples per hitting ray (issue 13's aim) and per ray:", ""] + samples_aims(rows)
+    lines += ["", "Samples per hitting ray (the search's aim) and per ray:", ""] + samples_aims(rows)
     lines += ["", "### The same ratios by CPU time of the process (rays per CPU-second)", ""]
     lines += aims(rows, CPU)
     lines += [""] + construction_aim(rows)
@@ -774,12 +774,12 @@ def report(context, rows, source, extra=()):
     lines += ["", "### Relief time three ways", ""] + timing_table(rows)
     lines += ["", "### Embree per call", ""] + embree_calls_table(rows)
     if any("/embree-" in k for k in rows) or scene_rows(rows):
-        lines += ["", "### Issue 16: relief inside Embree, by wall time", ""]
+        lines += ["", "### Relief inside Embree, by wall time", ""]
         lines += relief_embree_table(rows, WALL)
         lines += ["", "By CPU time of the process (rays per CPU-second):", ""]
         lines += relief_embree_table(rows, CPU)
         lines += ["", "Relief inside Embree per call:", ""] + relief_embree_calls_table(rows)
-        lines += ["", "### Issue 16: instances of one model, relief user geometry against triangles",
+        lines += ["", "### Instances of one model, relief user geometry against triangles",
                   ""] + scene_table(rows)
     lines += ["", "### Construction", ""] + construction_table(rows)
     lines += ["", "### Memory", ""] + memory_table(rows)

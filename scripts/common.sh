@@ -4,7 +4,7 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 BUILD="${CUBERELIEF_BUILD_DIR:-$ROOT/build}"
 
-# Debian 12 packages the build and its tools need (shared/design/DEPENDENCIES.md).
+# Debian 12 packages the build and its tools need (src/DESIGN.md 4: what the code relies on).
 # openimageio-tools and python3-imath: OpenImageIO's CMake package references their files.
 BUILD_PACKAGES=(cmake g++ make pkg-config libembree-dev libtbb-dev libopenmesh-dev
   libopenimageio-dev openimageio-tools python3-imath libglm-dev libepoxy-dev libegl-dev
@@ -14,6 +14,9 @@ BUILD_PACKAGES=(cmake g++ make pkg-config libembree-dev libtbb-dev libopenmesh-d
 # The GPU bundle (scripts/gpu-bundle.sh): xz for its archive, which no package above brings without
 # recommends (gcc and binutils, for its stubs and readelf, come with g++).
 BUNDLE_PACKAGES=(xz-utils)
+
+# The layout check (scripts/check_tree.sh): the formatter the C++ is held to (.clang-format).
+LINT_PACKAGES=(clang-format git python3)
 
 # The fuzz targets and the sanitizer build (scripts/fuzz.sh, scripts/test.sh): clang 14 with its
 # libFuzzer and sanitizer runtimes, llvm-symbolizer for readable reports.

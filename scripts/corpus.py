@@ -103,7 +103,7 @@ def meets(r):
 
 
 def readme(rows, out):
-    lines = ["# The corpus at the default build options (issue 14)", "",
+    lines = ["# The corpus at the default build options", "",
              "`scripts/corpus.sh` (regenerates this file): each mesh built with `cuberelief build MESH` "
              "(defaults: `--grid auto` by the error budget p99 0.05%% of the diagonal and 0.05%% of probe rays "
              "disagreeing, `--surface auto`, T = 64, K = 3), then `cuberelief compare MESH --model` on views "

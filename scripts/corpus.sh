@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: MIT
-# The corpus (issue 14): every mesh below built at the default options and compared with Embree
+# The corpus: every mesh below built at the default options and compared with Embree
 # (`compare`, views 0, 3, 6 and 11 at 256 x 256), one JSON per mesh and a README table in
 # results/corpus/. Usage: scripts/corpus.sh [MESH...] (default: all 31). Needs a build (build/)
 # and the meshes (scripts/fetch-data.sh); the models and compare folders go to out/corpus/.

@@ -5,7 +5,7 @@
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 DEST="$ROOT/data/meshes"
-# The five default models, then the corpus of scripts/corpus.sh (issue 14): 22 closed, 9 open.
+# The five default models, then the corpus of scripts/corpus.sh: 22 closed, 9 open.
 WANTED=(bunny00 armadillo refined_elephant knot1 fandisk
   bear bull cheese dino elephant elk femur hand man fandisk_large knot2 rotor_small anchor_dense
   couplingdown retinal blobby bones cow handle cactus eight sphere966

@@ -1,10 +1,13 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: MIT
-# Installs what the tests need, builds with warnings as errors, fetches the data, runs ctest (the
+# Installs what the tests need, checks the tree's layout and format (scripts/check_tree.sh), builds
+# with warnings as errors, fetches the data, runs ctest (the
 # accuracy regression gate on the default models among its tests: AccuracyGateGL), checks the GPU
 # bundle, then the tests that need no GL again under the sanitizers and each fuzz target for a few
 # seconds.
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
+install_packages "${LINT_PACKAGES[@]}"
+"$ROOT/scripts/check_tree.sh"
 install_packages "${BUILD_PACKAGES[@]}"
 "$ROOT/scripts/fetch-data.sh"
 configure_and_build -DCUBERELIEF_WERROR=ON

@@ -14,14 +14,14 @@
 // The search: samples along the ray, h = cellSize / linearSteps apart inside G cells; a W or B cell
 // is crossed in one step (its state is known without a lookup: the flood fill classified it). A
 // sample in a G cell is inside when it lies farther along its projection line than the stored
-// surface: the face point's status (outside, except on an IG cell's faces: FINDINGS.md section 3)
+// surface: the face point's status (outside, except on an IG cell's faces: src/DESIGN.md 3.2)
 // toggled by every stored crossing of its line closer than the sample (the paper's test is the
 // case of one stored crossing and an outside face point). The first sample
 // whose state differs from the ray's starting state is refined by binary search against the one
 // before it, as in relief mapping. Rays may start anywhere: outside the grid (outside the solid),
 // in a W cell, in a B cell (inside), or in a G cell, where the test at the origin decides, except
 // within kReliefStartBand of the stored surface: there the origin is on the surface (a secondary
-// ray), and which way the ray leaves it is read from the stored normal (FINDINGS.md section 8).
+// ray), and which way the ray leaves it is read from the stored normal (src/DESIGN.md 3.6).
 
 const int kReliefWhite = -1;
 const int kReliefBlack = -2;
@@ -243,20 +243,12 @@ CR_CPU_GPU float reliefSheetSide(float gap, float slope, bool inside) {
 }
 
 // A start-band sample on the sheet the ray leaves: on the stored surface (reliefOnSurface), its
-// nearest stored crossing not facing the ray. The band is there for the surface the ray leaves;
-// another sheet within the band of the ray (a crevice, a crease, the far side of a thin part) faces
-// the ray where the ray goes to meet it, and the band ends there so that the search sees it (it
-// walked through it before: 2/3 of the misses and late hits of reflected rays that Embree hits
-// farther than 0.26% of the diagonal away, armadillo). On the sheet the ray leaves, the ray's
-// cosine with the sheet's normal is its leaving cosine, >= 0 by the start rule. Which way the ray
-// crosses the sheet is read from the stored distances (`side`, reliefSheetSide), not from the
-// stored normal: that is the mesh's interpolated shading normal, which on a coarse mesh tilts from
-// the facets by several degrees, so a reflected ray grazing a facet (validReflection's floor,
-// cosine 0.01) towards the next facet up a concave crease met a stored normal still turned away
-// from it and walked through the facet (hand.off: 2/3 of the misses). The stored normal decides
-// only where the distances give no slope (`side` 0). A tolerance for the stored normal's error
-// along the sheet measured no better (0.05 and -0.05 on six meshes: the same disagreements within
-// 5%; 0.1 and 0.2 worse). `leaving` is +1 where the ray leaves to the outside, -1 to the inside.
+// nearest stored crossing not facing the ray, so that the band ends at another sheet within it (a
+// crevice, a crease, the far side of a thin part) and the search sees that sheet. Which way the ray
+// crosses the sheet is `side` (reliefSheetSide, from the stored distances); the stored normal, the
+// mesh's smoothed shading normal, decides only where the distances give no slope (`side` 0); what
+// each rule fixed, measured, is in src/DESIGN.md 3.6. `leaving` is +1 where the ray leaves to the
+// outside, -1 to the inside.
 CR_CPU_GPU bool reliefOnStartSheet(ReliefParams P, ReliefSample s, float band, vec3 d, float leaving,
                                    float side) {
   if (!reliefOnSurface(P, s, band)) {

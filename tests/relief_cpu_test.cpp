@@ -153,7 +153,7 @@ TEST(ReliefCpu, AgreesWithEmbreeOnABumpySphereWhereTheSurfaceIsInBorderCells) {
   relief.trace(rays, a, BatchHints{true, cam.width});
   embree.trace(rays, b, BatchHints{true, cam.width});
   // Interior G cells (case 6, no external face) are counted too: the face-point status answers
-  // them (FINDINGS.md section 3; InteriorGreyCellsAreDecidedByTheFacePointStatus below).
+  // them (src/DESIGN.md 3.2; InteriorGreyCellsAreDecidedByTheFacePointStatus below).
   constexpr float kClose = 1e-3f;  // of the diagonal
   RayAgreement r;
   for (size_t i = 0; i < rays.size(); ++i) {
@@ -250,7 +250,7 @@ TEST(ReliefCpu, InteriorGreyCellsAreDecidedByTheFacePointStatus) {
 }
 
 // Two sheets of surface on one texel line: one stored crossing reads everything behind the first as
-// solid (a ghost surface, FINDINGS.md section 1); storing both crossings removes it.
+// solid (a ghost surface, src/DESIGN.md 3.1); storing both crossings removes it.
 TEST(ReliefCpu, SeveralCrossingsPerTexelRemoveGhostSurfaces) {
   static EmbreeDevice device;
   const Mesh mesh = makeTorus(1.0f, 0.3f, 96, 48);
@@ -277,7 +277,7 @@ TEST(ReliefCpu, SeveralCrossingsPerTexelRemoveGhostSurfaces) {
 
 // A closed sphere with one triangle taken out: a hole far smaller than a cell. The flood fill
 // cannot leak through it, the cells around it stay G, and the status of their face points comes
-// from the orientation of the crossings, not from parity (FINDINGS.md section 4), so the relief
+// from the orientation of the crossings, not from parity (src/DESIGN.md 3.3), so the relief
 // still agrees with Embree everywhere but through the hole itself, built as a solid, two-sided,
 // and as `--surface auto` builds it: solid, which meets the error budget (construction.h).
 TEST(ReliefCpu, ASmallHoleDoesNotSpoilTheSolid) {
@@ -309,7 +309,7 @@ TEST(ReliefCpu, ASmallHoleDoesNotSpoilTheSolid) {
 
 // A sphere with a cap a cell wide cut off: through the opening its inside is seen from the back.
 // A solid reads the back of the far wall as inside and stops short of it, at the boundary of the
-// cells whose face points it takes for outside (FINDINGS.md section 5); two-sided, each cell
+// cells whose face points it takes for outside (src/DESIGN.md 3.4); two-sided, each cell
 // tells the sides of its own sheets apart (relief_trace.glsl), and rays through the opening reach
 // the inner wall where Embree does. What stays wrong is at the cut's rim (lines that pass the
 // sheet's end disagree about its side) and so a small fraction of the rays.
@@ -348,7 +348,7 @@ TEST(ReliefCpu, AnOpenSurfaceIsSeenFromBothSidesWhenTwoSided) {
 // Secondary rays start on the mesh, within the representation's own error of its surface: the
 // start rule (relief_trace.glsl reliefOnSurface, the stored normal, and crossings within the band
 // of the origin taken as the surface left) must neither hit the surface they leave nor miss the
-// one they reach. FINDINGS.md section 8 measured 94.7% to 97.8% agreement without such a rule.
+// one they reach (src/DESIGN.md 3.6).
 TEST(ReliefCpu, SecondaryRaysLeaveTheSurfaceTheyStartOn) {
   // A real mesh: its thin parts and grazing projection lines are where the start rule is tested
   // (a bumpy sphere passes with any rule). scripts/fetch-data.sh provides it.

@@ -37,11 +37,11 @@ namespace {
 using test::sameRays;
 using test::traceAll;
 
-// Issue 16's bars: hit or miss the same on 99.99% of rays and, where both hit, t within 1e-5 of
-// the diagonal (the refinement tolerance, 1/64 texel, is 9e-6 of the diagonal at N = 16, T = 64).
-// Measured (five default models, 128x128, views 0, 6, 11, the four kinds, 2026-12-18): hit or
-// miss the same on every ray; t within 1e-5 on 0.99931 to 1 of the common hits (bunny00: all):
-// the rest are brackets holding two crossings, whose probes a rounding (the ray's start point
+// What the user geometry must keep: hit or miss the same on 99.99% of rays and, where both hit, t
+// within 1e-5 of the diagonal (the refinement tolerance, 1/64 texel, is 9e-6 of the diagonal at N =
+// 16, T = 64). Measured (five default models, 128x128, views 0, 6, 11, the four kinds, 2026-12-18):
+// hit or miss the same on every ray; t within 1e-5 on 0.99931 to 1 of the common hits (bunny00:
+// all): the rest are brackets holding two crossings, whose probes a rounding (the ray's start point
 // recomputed from the walk back) sends to the other one. The bar for those: half a percent.
 constexpr double kMinHitAgreement = 0.9999;
 constexpr double kMaxTError = 1e-5;

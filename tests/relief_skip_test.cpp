@@ -36,10 +36,10 @@ namespace {
 using test::sameRays;
 using test::traceAll;
 
-// Hit or miss the same: issue 13's bar. Measured: at least 0.99992 per model and kind (one ray in
-// 12,000 of armadillo's refracted legs; all others 0.99994 to 1).
+// Hit or miss the same as the linear search on all but one ray in 10^4. Measured: at least 0.99992
+// per model and kind (one ray in 12,000 of armadillo's refracted legs; all others 0.99994 to 1).
 constexpr double kMinHitAgreement = 0.9999;
-// Both hits within 1e-4 of the diagonal (issue 13's distance) on this fraction of the common
+// Both hits within 1e-4 of the diagonal on this fraction of the common
 // hits. Measured 0.9957 to 0.9990: the rest are the several-crossing brackets above. A search that
 // misreads the tables or refines to the wrong place lands far below (a bug in the Illinois
 // halving measured 0.95).
@@ -129,7 +129,7 @@ TEST_P(ReliefSkipAgrees, WithTheLinearSearchOnTheDefaultModels) {
     EXPECT_GE(same, kMinHitAgreement);
     EXPECT_GE(close, kMinCloseFraction);
     EXPECT_LE(p99Skip, kMaxP99Ratio * p99Linear);
-    // Fewer samples is the point (issue 13's bars are per hitting ray, the bench measures them).
+    // Fewer samples is the point (per hitting ray, which the bench measures).
     EXPECT_LT(a.samplesSkip, 0.7 * a.samplesLinear);
   }
 }

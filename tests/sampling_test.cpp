@@ -156,7 +156,7 @@ double lineSphere(glm::dvec3 s, glm::dvec3 dir, glm::dvec3 c, double r) {
 
 struct SampledGrid {
   ClassifiedGrid grid;
-  SingleLayerMaps maps;
+  SampledMaps maps;
 };
 
 SampledGrid sample(const Mesh& mesh, int n, TraceCall call = kDefaultTraceCall, int mapSize = 32) {

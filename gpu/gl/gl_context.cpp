@@ -473,7 +473,7 @@ void GlContext::queryStrings() {
 void GlContext::installDebugCallback() {
   GLint flags = 0;
   glGetIntegerv(GL_CONTEXT_FLAGS, &flags);
-  // KHR_debug guarantees messages only in a debug context (DEPENDENCIES.md pitfall 11); say so
+  // KHR_debug guarantees messages only in a debug context (src/DESIGN.md 4.11); say so
   // when the driver ignored the request instead of pretending the record is complete.
   debug_ = (flags & GL_CONTEXT_FLAG_DEBUG_BIT) != 0;
   if (!debug_) {

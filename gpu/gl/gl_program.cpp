@@ -230,7 +230,8 @@ GlProgram buildProgram(const std::string& label, const std::vector<ShaderStage>&
                                          (log.empty() ? "(the driver gave no log)" : log));
     }
     if (!log.empty()) {
-      // Pitfall 11: logs are always shown; a warning today is often tomorrow's error elsewhere.
+      // src/DESIGN.md 4.11: logs are always shown; a warning today is often tomorrow's error
+      // elsewhere.
       std::fprintf(stderr, "cuberelief: warnings compiling the %s:\n%s\n", what.c_str(),
                    log.c_str());
       program.buildLog_ += log + "\n";

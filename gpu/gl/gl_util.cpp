@@ -337,8 +337,8 @@ GlTexture GlTexture::create(GLenum target, GLenum internalFormat, glm::ivec3 siz
   else
     glTextureStorage3D(t.id_, 1, internalFormat, size.x, size.y, size.z);
   if (std::optional<Error> error = allocationError(what)) throw *error;
-  // Pitfall 12: the default min filter is GL_NEAREST_MIPMAP_LINEAR; with one level it would need
-  // mipmaps that do not exist.
+  // src/DESIGN.md 4.12: the default min filter is GL_NEAREST_MIPMAP_LINEAR; with one level it would
+  // need mipmaps that do not exist.
   glTextureParameteri(t.id_, GL_TEXTURE_MIN_FILTER, static_cast<GLint>(filter));
   glTextureParameteri(t.id_, GL_TEXTURE_MAG_FILTER, static_cast<GLint>(filter));
   glTextureParameteri(t.id_, GL_TEXTURE_MAX_LEVEL, 0);

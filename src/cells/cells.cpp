@@ -204,7 +204,7 @@ int axisRayFacing(const CellComplex& cx, const std::vector<glm::dvec3>& gridPos,
 // outside space can be walled in by G cells (between a hand's fingers at N = 16: reflected rays
 // that entered it hit the pocket's walls, 3-5% of the diagonal from any triangle). Each component
 // of B cells is tested by the 6 axis rays from one cell's center: it is W where most of them meet
-// a front face first or leave the grid (the mesh's orientation, FINDINGS.md section 4). Only on a
+// a front face first or leave the grid (the mesh's orientation, src/DESIGN.md 3.3). Only on a
 // closed, consistently oriented mesh; elsewhere the fill's answer stands.
 void whitenOutsidePockets(CellComplex& cx, const std::vector<glm::dvec3>& gridPos,
                           const Mesh& mesh) {

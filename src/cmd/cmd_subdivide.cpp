@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // `cuberelief subdivide`: Loop subdivision of a mesh file, to make finely tessellated inputs
-// (bunny00 at 2 levels is the 1.2M-face mesh of the Embree figures in DEPENDENCIES.md).
+// (bunny00 at 2 levels is the 1.2M-face mesh of the bench, data/generated/).
 #include <chrono>
 #include <cmath>
 #include <cstdio>

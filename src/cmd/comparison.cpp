@@ -96,7 +96,7 @@ std::vector<std::pair<std::string, Camera>> Comparison::cameras(const CompareSet
 
 nlohmann::json meshJson(const Comparison& c) {
   // An open or inconsistently oriented mesh breaks the solid the representation models
-  // (FINDINGS.md section 5): the counts go with every report, so its errors are read with them.
+  // (src/DESIGN.md 3.4): the counts go with every report, so its errors are read with them.
   return {{"path", c.meshPath()},
           {"faces", c.mesh().faceCount()},
           {"bbox_diagonal", c.diagonal()},

@@ -75,7 +75,7 @@ std::optional<GridResult> buildOneGrid(const Mesh& mesh, const EmbreeScene* scen
     return std::nullopt;
   }
   const auto t1 = Clock::now();
-  SingleLayerMaps maps;
+  SampledMaps maps;
   if (hooks.sampler) {
     maps = hooks.sampler(grid, options.texture_size, hooks.onSampling);
   } else {
@@ -200,7 +200,7 @@ void checkMapMemory(const ClassifiedGrid& grid, int textureSize, const std::stri
                     formatBytes(kMaxMapBytes) + "; choose a smaller --grid, --max-grid or --tex.");
 }
 
-Representation assembleRepresentation(const ClassifiedGrid& grid, SingleLayerMaps&& maps,
+Representation assembleRepresentation(const ClassifiedGrid& grid, SampledMaps&& maps,
                                       int textureSize) {
   Representation rep;
   const CellComplex& cx = grid.cells;

@@ -57,7 +57,7 @@ EmbreeScene::EmbreeScene(EmbreeDevice& device, const Mesh& mesh) : mesh_(mesh) {
   rtcSetSceneFlags(scene_, RTC_SCENE_FLAG_ROBUST);
   RTCGeometry geom = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE);
   // Buffers made by rtcSetNewGeometryBuffer are padded for Embree's 16-byte loads; the mesh's
-  // arrays are not, so they are copied (pitfall 6).
+  // arrays are not, so they are copied (src/DESIGN.md 4.6).
   auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0,
                                                         RTC_FORMAT_FLOAT3, 3 * sizeof(float),
                                                         mesh.positions.size()));

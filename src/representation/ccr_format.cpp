@@ -291,24 +291,28 @@ std::string encodeRepresentation(const Representation& rep) {
   return out;
 }
 
-Representation decodeRepresentation(std::string_view bytes, const std::string& name) {
-  auto fail = [&](const std::string& cause) {
-    return Error(ExitCode::BadInput, name + ": " + cause);
-  };
-  const size_t size = bytes.size();
+namespace {
 
+Error corrupt(const std::string& name, const std::string& cause) {
+  return Error(ExitCode::BadInput, name + ": " + cause);
+}
+
+// The prefix (magic, version, header size) and the header's checksum; returns where the header
+// ends (its checksum follows).
+size_t checkPrefix(std::string_view bytes, const std::string& name) {
+  const size_t size = bytes.size();
   // Magic first, over as much of it as there is, so a short file of another kind is named as such.
   const size_t magic_seen = std::min(size, sizeof kCcrMagic);
   if (magic_seen > 0 && std::memcmp(bytes.data(), kCcrMagic, magic_seen) != 0)
-    throw fail("not a cuberelief representation (.ccr): wrong magic number");
+    throw corrupt(name, "not a cuberelief representation (.ccr): wrong magic number");
   if (size < kCcrPrefixBytes)
-    throw fail("truncated: " + std::to_string(size) + " bytes, shorter than the " +
-               std::to_string(kCcrPrefixBytes) + "-byte file prefix");
+    throw corrupt(name, "truncated: " + std::to_string(size) + " bytes, shorter than the " +
+                            std::to_string(kCcrPrefixBytes) + "-byte file prefix");
   const uint32_t version = readU32At(bytes, kCcrOffsetVersion);
   if (version > kCcrVersion)
-    throw fail("format version " + std::to_string(version) +
-               " is newer than this cuberelief reads (" + std::to_string(kCcrVersion) +
-               "); use a newer cuberelief");
+    throw corrupt(name, "format version " + std::to_string(version) +
+                            " is newer than this cuberelief reads (" + std::to_string(kCcrVersion) +
+                            "); use a newer cuberelief");
   if (version < kCcrVersion) {
     const char* lacks =
         version == 1   ? ": version 1 has one crossing per texel and no face point status"
@@ -316,31 +320,34 @@ Representation decodeRepresentation(std::string_view bytes, const std::string& n
         : version == 3 ? ": version 3 does not record the source mesh's bounds or the error each "
                          "grid size measured"
                        : "";
-    throw fail("format version " + std::to_string(version) +
-               " is older than this cuberelief reads (" + std::to_string(kCcrVersion) + lacks +
-               "); rebuild the representation with `cuberelief build`");
+    throw corrupt(name, "format version " + std::to_string(version) +
+                            " is older than this cuberelief reads (" + std::to_string(kCcrVersion) +
+                            lacks + "); rebuild the representation with `cuberelief build`");
   }
   const uint32_t header_body = readU32At(bytes, kCcrOffsetHeaderSize);
   if (header_body < kCcrHeaderFixedBytes || header_body > kCcrMaxHeaderBytes)
-    throw fail("implausible header size " + std::to_string(header_body) +
-               " bytes (valid: " + std::to_string(kCcrHeaderFixedBytes) + ".." +
-               std::to_string(kCcrMaxHeaderBytes) + "): the file is corrupt");
+    throw corrupt(name, "implausible header size " + std::to_string(header_body) +
+                            " bytes (valid: " + std::to_string(kCcrHeaderFixedBytes) + ".." +
+                            std::to_string(kCcrMaxHeaderBytes) + "): the file is corrupt");
   const size_t header_end = kCcrPrefixBytes + header_body;
-  const size_t payload_begin = header_end + kCcrChecksumBytes;
-  if (size < payload_begin)
-    throw fail("truncated: " + std::to_string(size) + " bytes, inside the header, which needs " +
-               std::to_string(payload_begin));
+  if (size < header_end + kCcrChecksumBytes)
+    throw corrupt(name, "truncated: " + std::to_string(size) +
+                            " bytes, inside the header, which needs " +
+                            std::to_string(header_end + kCcrChecksumBytes));
   const uint32_t header_crc = crc32(bytes.substr(0, header_end));
   const uint32_t header_stored = readU32At(bytes, header_end);
   if (header_crc != header_stored)
-    throw fail("header checksum mismatch (stored " + hex32(header_stored) + ", computed " +
-               hex32(header_crc) + "): the file is corrupt");
+    throw corrupt(name, "header checksum mismatch (stored " + hex32(header_stored) + ", computed " +
+                            hex32(header_crc) + "): the file is corrupt");
+  return header_end;
+}
 
-  Representation rep;
+// The header's fields into `rep`, the counts that size the payload into `counts`.
+void readHeader(std::string_view bytes, size_t header_end, const std::string& name,
+                Representation& rep, Counts& counts) {
   ByteReader h(bytes.substr(0, header_end), kCcrPrefixBytes, name);
   rep.grid_lo = h.vec3();
   rep.cell_size = h.f32();
-  Counts counts{};
   counts.grid_n = h.u32();
   counts.texture_size = h.u32();
   counts.cells = h.u32();
@@ -369,37 +376,46 @@ Representation decodeRepresentation(std::string_view bytes, const std::string& n
   rep.grid_reason = h.str("grid reason");
   rep.surface_reason = h.str("surface reason");
   if (trials > kCcrMaxTrials)
-    throw fail("implausible header: " + std::to_string(trials) + " grid trials (at most " +
-               std::to_string(kCcrMaxTrials) + "): the file is corrupt");
+    throw corrupt(name, "implausible header: " + std::to_string(trials) + " grid trials (at most " +
+                            std::to_string(kCcrMaxTrials) + "): the file is corrupt");
   rep.grid_trials.reserve(trials);
   for (uint32_t i = 0; i < trials; ++i) rep.grid_trials.push_back(readTrial(h));
   if (h.pos() != header_end)
-    throw fail("malformed header: " + std::to_string(header_end - h.pos()) +
-               " bytes after its last field: the file is corrupt");
+    throw corrupt(name, "malformed header: " + std::to_string(header_end - h.pos()) +
+                            " bytes after its last field: the file is corrupt");
+}
 
+// The payload's size against the header's counts (checked for plausibility first, so a corrupt
+// count never becomes an allocation) and its checksum; returns where the payload ends.
+size_t checkPayload(std::string_view bytes, size_t payload_begin, const Counts& counts,
+                    const std::string& name) {
+  const size_t size = bytes.size();
   const std::string implausible = implausibleCount(counts);
   if (!implausible.empty())
-    throw fail("implausible header: " + implausible + ": the file is corrupt");
+    throw corrupt(name, "implausible header: " + implausible + ": the file is corrupt");
   const uint64_t expected = uint64_t(payload_begin) + counts.payloadBytes() + kCcrChecksumBytes;
   if (size < expected)
-    throw fail("truncated: " + std::to_string(size) + " bytes, but its header's counts (" +
-               counts.describe() + ") need " + std::to_string(expected));
+    throw corrupt(name, "truncated: " + std::to_string(size) + " bytes, but its header's counts (" +
+                            counts.describe() + ") need " + std::to_string(expected));
   if (size > expected)
-    throw fail("header counts do not match the file size: " + counts.describe() + " need " +
-               std::to_string(expected) + " bytes, the file has " + std::to_string(size));
+    throw corrupt(name, "header counts do not match the file size: " + counts.describe() +
+                            " need " + std::to_string(expected) + " bytes, the file has " +
+                            std::to_string(size));
   const size_t payload_end = size - kCcrChecksumBytes;
   const uint32_t payload_crc = crc32(bytes.substr(payload_begin, payload_end - payload_begin));
   const uint32_t payload_stored = readU32At(bytes, payload_end);
   if (payload_crc != payload_stored)
-    throw fail("payload checksum mismatch (stored " + hex32(payload_stored) + ", computed " +
-               hex32(payload_crc) + "): the file is corrupt");
+    throw corrupt(name, "payload checksum mismatch (stored " + hex32(payload_stored) +
+                            ", computed " + hex32(payload_crc) + "): the file is corrupt");
+  return payload_end;
+}
 
-  // Every size below is backed by the file's bytes, checked above.
+// The cells and maps, every size backed by the file's bytes (checkPayload).
+void readPayload(ByteReader& p, const Counts& counts, Representation& rep) {
   rep.grid_n = int(counts.grid_n);
   rep.texture_size = int(counts.texture_size);
   rep.layer_count = counts.layers;
   rep.extra_layers = counts.extra;
-  ByteReader p(bytes.substr(0, payload_end), payload_begin, name);
   rep.cells.resize(counts.cells);
   for (GreyCellRecord& c : rep.cells) {
     c.cell = p.u32();
@@ -418,17 +434,27 @@ Representation decodeRepresentation(std::string_view bytes, const std::string& n
   for (uint32_t& b : rep.black_cells) b = p.u32();
   rep.face_layers.resize(counts.layers);
   for (uint32_t& f : rep.face_layers) f = p.u32();
-  const size_t texels = size_t(counts.texels());
-  const size_t stored = size_t(counts.storedTexels());
-  rep.distance.resize(stored);
+  rep.distance.resize(size_t(counts.storedTexels()));
   for (uint16_t& d : rep.distance) d = p.u16();
-  rep.normal.resize(stored);
+  rep.normal.resize(size_t(counts.storedTexels()));
   for (uint32_t& v : rep.normal) v = p.u32();
-  rep.color.resize(texels);
+  rep.color.resize(size_t(counts.texels()));
   for (uint32_t& v : rep.color) v = p.u32();
+}
 
+}  // namespace
+
+Representation decodeRepresentation(std::string_view bytes, const std::string& name) {
+  const size_t header_end = checkPrefix(bytes, name);
+  Representation rep;
+  Counts counts{};
+  readHeader(bytes, header_end, name, rep, counts);
+  const size_t payload_begin = header_end + kCcrChecksumBytes;
+  const size_t payload_end = checkPayload(bytes, payload_begin, counts, name);
+  ByteReader p(bytes.substr(0, payload_end), payload_begin, name);
+  readPayload(p, counts, rep);
   const std::string problem = findRepresentationProblem(rep);
-  if (!problem.empty()) throw fail("invalid content: " + problem);
+  if (!problem.empty()) throw corrupt(name, "invalid content: " + problem);
   return rep;
 }
 

@@ -107,8 +107,8 @@ bool glOptional() {
 int run(const std::string& png_path) {
   EmbreeDevice device;
   // A convex mesh: every ray has one surface to find, which the single-layer maps hold (on a torus
-  // at N = 8, 3.5% of the hits land on another sheet, the method's ghost surfaces of FINDINGS.md
-  // section 1, which are not what this test is about).
+  // at N = 8, 3.5% of the hits land on another sheet, the method's ghost surfaces of src/DESIGN.md
+  // 3.1, which are not what this test is about).
   const Mesh mesh = makeIcosphere(5, 1.0f);
   BuildOptions options;
   options.grid = 4;  // fixed, so the test does not depend on the auto selection's threshold

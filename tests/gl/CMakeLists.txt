@@ -15,7 +15,7 @@ target_compile_definitions(cuberelief_gl_tests PRIVATE
   CUBERELIEF_CLI="$<TARGET_FILE:cuberelief>"
   CUBERELIEF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(cuberelief_gl_tests cuberelief_gl_probe cuberelief)
-# llvmpipe has no watchdog (DEPENDENCIES.md pitfall 10): a hung shader must end as a failed test.
+# llvmpipe has no watchdog (src/DESIGN.md 4.10): a hung shader must end as a failed test.
 # The slowest test here takes a few seconds on two cores.
 gtest_discover_tests(cuberelief_gl_tests DISCOVERY_TIMEOUT 60
   PROPERTIES TIMEOUT 120 LABELS gl ENVIRONMENT "${CUBERELIEF_TEST_ENVIRONMENT}")

@@ -104,7 +104,7 @@ TEST(CompareCliGLTest, RefusesAModelBuiltFromAnotherMesh) {
   EXPECT_FALSE(fs::exists(fs::path(dir.file("cmp")) / "report.json"));
 }
 
-// An open mesh breaks the solid the representation models (FINDINGS.md section 5): compare
+// An open mesh breaks the solid the representation models (src/DESIGN.md 3.4): compare
 // still runs, warns with the number of boundary edges, records it in the report, so the errors
 // that follow are read with it, and builds the model two-sided (`--surface auto`); `--surface
 // solid` is still there to measure against, and the GPU sampler, which has no two-sided rule,

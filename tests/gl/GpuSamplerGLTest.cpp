@@ -138,7 +138,7 @@ int channelDifference(uint32_t a, uint32_t b) {
 }
 
 Agreement compareSamplers(const Mesh& mesh, const LineTracer& tracer, const ClassifiedGrid& grid,
-                          int T, const SingleLayerMaps& cpu, const SingleLayerMaps& gpu,
+                          int T, const SampledMaps& cpu, const SampledMaps& gpu,
                           const std::vector<uint32_t>& gpuTriangles) {
   Agreement a;
   const Grid& g = grid.cells.grid;
@@ -218,7 +218,7 @@ Agreement compareSamplers(const Mesh& mesh, const LineTracer& tracer, const Clas
 }
 
 struct Comparison {
-  SingleLayerMaps cpu, gpu;
+  SampledMaps cpu, gpu;
   Agreement agreement;
   size_t kind_faces[4] = {};
 };
@@ -406,9 +406,9 @@ TEST_F(GpuSamplerGLTest, BatchesDoNotChangeTheMaps) {
   GpuSamplerOptions small;
   small.batch_bytes = 5 * 16 * 16 * 24;  // five 16 x 16 tiles per draw
   GpuSampler many(context(), mesh, small);
-  const SingleLayerMaps a = one.sample(grid, 16);
+  const SampledMaps a = one.sample(grid, 16);
   size_t progressCalls = 0;
-  const SingleLayerMaps b = many.sample(grid, 16, [&](size_t, size_t) { ++progressCalls; });
+  const SampledMaps b = many.sample(grid, 16, [&](size_t, size_t) { ++progressCalls; });
   EXPECT_EQ(one.lastTiming().faces, grid.faces.size());
   EXPECT_GE(many.lastTiming().draws, grid.faces.size() / 5);
   EXPECT_EQ(progressCalls, (grid.faces.size() + 4) / 5);

@@ -479,9 +479,10 @@ TEST_F(ReliefGLTest, DispatchesAreBoundedByTheWorstCaseRay) {
 // path the whole grid from the ray's start. Their samples fall at different places along the ray,
 // so the positions agree to the refinement's final interval, not bit for bit. On a sphere at N = 4
 // the maps are consistent from cell to cell and the two agree on every ray. Where they are not
-// (thin slivers of surface in a cell, faces whose points lie inside the solid: FINDINGS.md 1-3,
-// e.g. a torus at N = 8) the two paths err differently: 0.1% to 0.8% of the rays differ in hit or
-// miss there and 5% to 10% of the common hits by more than a refinement interval.
+// (thin slivers of surface in a cell, faces whose points lie inside the solid:
+// src/DESIGN.md 3.1-3.2, e.g. a torus at N = 8) the two paths err differently: 0.1% to 0.8% of the
+// rays differ in hit or miss there and 5% to 10% of the common hits by more than a refinement
+// interval.
 TEST_F(ReliefGLTest, FragmentPathAgreesWithTheComputePathOnPrimaryRays) {
   for (const Model* model : {&sphereModel(4, 64), &openSphereModel()}) {
     const Model& m = *model;

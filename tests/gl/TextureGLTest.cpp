@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
 // The texture helpers as the relief shader will use them: an integer 3D texture (cell indices) and
 // 2D array textures (per-face maps) read with texelFetch, and a float 2D image written with
-// imageStore. Pitfall 12 is the point: an integer texture with GL's default min filter reads 0
-// everywhere without an error, so each read here must see the uploaded values.
+// imageStore. src/DESIGN.md 4.12 is the point: an integer texture with GL's default min filter
+// reads 0 everywhere without an error, so each read here must see the uploaded values.
 #include <cstdint>
 #include <vector>
 
@@ -124,7 +124,7 @@ TEST_F(TextureGLTest, ComputeWritesAFloatImage) {
 }
 
 TEST_F(TextureGLTest, MisuseIsAClearError) {
-  // Pitfall 12 made impossible: a linear filter would make an integer texture incomplete.
+  // src/DESIGN.md 4.12 made impossible: a linear filter would make an integer texture incomplete.
   EXPECT_THROW(GlTexture::create3D(GL_R32I, 2, 2, 2, GL_LINEAR), Error);
   EXPECT_THROW(GlTexture::create2DArray(GL_R16, 2, 2, 2, GL_LINEAR_MIPMAP_LINEAR), Error);
   EXPECT_NO_THROW(GlTexture::create2DArray(GL_R16, 2, 2, 2, GL_LINEAR));

@@ -1,10 +1,10 @@
 // SPDX-License-Identifier: MIT
 // Small owners of GL objects and the waits on the GPU, for code that drives compute shaders:
-// fences with a timeout (llvmpipe has no watchdog: a wait without one can hang forever, pitfall
-// 10), GL_TIME_ELAPSED timer queries, immutable buffers, and 3D / 2D-array / 2D textures whose
-// filters make integer formats complete (pitfall 12). All need a current GL 4.5 context and use
-// direct state access; every wait that can time out throws cr::Error(ExitCode::Failure) instead of
-// hanging.
+// fences with a timeout (llvmpipe has no watchdog: a wait without one can hang forever,
+// src/DESIGN.md 4.10), GL_TIME_ELAPSED timer queries, immutable buffers, and 3D / 2D-array / 2D
+// textures whose filters make integer formats complete (4.12). All need a current GL 4.5 context
+// and use direct state access; every wait that can time out throws cr::Error(ExitCode::Failure)
+// instead of hanging.
 #pragma once
 #include <epoxy/gl.h>
 
@@ -24,7 +24,7 @@ namespace cr {
 GLint glInteger(GLenum name);
 
 // How long a wait on the GPU may take before it is an error. llvmpipe renders a 512x512 frame of
-// a few hundred steps per ray in about a second on two cores (DEPENDENCIES.md figures), so a minute
+// a few hundred steps per ray in about a second on two cores (src/DESIGN.md 4), so a minute
 // means something is wrong (an unbounded loop, a huge dispatch), not that the machine is slow.
 inline constexpr std::chrono::milliseconds kDefaultGpuTimeout{60000};
 
@@ -153,7 +153,7 @@ bool isIntegerFormat(GLenum internalFormat);
 
 // A single-level texture (no mipmaps, so the min filter never needs one) with clamp-to-edge wrap.
 // Filters default to GL_NEAREST; integer formats refuse GL_LINEAR, because GL would make such a
-// texture incomplete and texelFetch would read 0 everywhere without an error (pitfall 12).
+// texture incomplete and texelFetch would read 0 everywhere without an error (DESIGN.md 4.12).
 class GlTexture {
  public:
   GlTexture() = default;

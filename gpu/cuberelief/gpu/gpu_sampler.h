@@ -100,8 +100,8 @@ class GpuSampler {
   // fragments (crossings) and of those behind each texel's first (hidden), each texel's count
   // capped at kMaxCrossingsPerLine (truncated_lines counts the texels over it). `progress` is
   // called on this thread after each draw with the faces done so far.
-  SingleLayerMaps sample(const ClassifiedGrid& grid, int mapSize,
-                         const ProgressCallback& progress = {});
+  SampledMaps sample(const ClassifiedGrid& grid, int mapSize,
+                     const ProgressCallback& progress = {});
 
   // Per texel of the last sample() with options.record_triangles (else empty): see
   // kNoSampledTriangle.

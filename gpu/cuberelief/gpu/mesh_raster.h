@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Geometry-based rendering of a representation on the GPU (paper section 3.5.1, issue 7): the
+// Geometry-based rendering of a representation on the GPU (paper section 3.5.1): the
 // maps are geometry images, rasterized without a stored mesh. One draw of 4 vertices per 2 x 2
 // group of texels and no vertex buffer: the vertex shader (shaders/mesh_raster.vert) unprojects
 // each corner texel of a level of the distance maps (distance_lod.h) with its cell's projection,

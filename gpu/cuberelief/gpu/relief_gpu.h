@@ -79,7 +79,7 @@ GlBuffer makeCodeBuffer(std::span<const uint32_t> codes, std::string_view label)
 // device after about 2 s. A dispatch covers at most kMaxRaysPerDispatch rays and at most
 // kMaxSamplesPerDispatch samples in the worst case the search's loop bounds allow (2 N (linear
 // steps + 3) + 4 + binary steps per ray): 2^26 samples take 1 to 3 s on llvmpipe's two cores at
-// FINDINGS.md's 20-40M full samples per second, though real rays take far fewer (8 to 19 on
+// 20-40M full samples per second (the linear search's), though real rays take far fewer (8 to 19 on
 // bunny00), so typical dispatches last milliseconds. At N = 8 and 16 steps the ray cap applies.
 inline constexpr size_t kMaxRaysPerDispatch = size_t(1) << 16;
 inline constexpr size_t kMaxSamplesPerDispatch = size_t(1) << 26;

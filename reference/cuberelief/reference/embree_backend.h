@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // The reference backend: Embree 3 tracing the original mesh, on all cores through TBB, with the
-// fastest call for each kind of batch (DEPENDENCIES.md pitfall 2; the bench measures them).
+// fastest call for each kind of batch (src/DESIGN.md 4.2; the bench measures them).
 #pragma once
 #include <memory>
 

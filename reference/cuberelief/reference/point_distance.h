@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: MIT
-// Distances between surfaces, for the accuracy of the reconstruction (issue 7): from points to a
-// triangle mesh by Embree's point queries (rtcPointQuery over a BVH of the triangles, the closest
-// point on each candidate triangle computed here), points sampled on a mesh by area, the two
-// directions' statistics as fractions of the original's bounding-box diagonal, and the cracks of
-// a reconstruction.
+// Distances between surfaces, for the accuracy of the reconstruction (lod/reconstruct.h): from
+// points to a triangle mesh by Embree's point queries (rtcPointQuery over a BVH of the triangles,
+// the closest point on each candidate triangle computed here), points sampled on a mesh by area,
+// the two directions' statistics as fractions of the original's bounding-box diagonal, and the
+// cracks of a reconstruction.
 #pragma once
 #include <cstdint>
 #include <limits>

@@ -39,9 +39,9 @@ inline constexpr uint64_t kCellTableBytesPerCell = 10;
 // Bytes per texel of the three maps (representation.h: 2 distance, 4 normal, 4 color).
 inline constexpr uint64_t kMapBytesPerTexel = 10;
 
-// --grid auto (issue 14): the smallest power of two N whose stored surface meets the error budget
-// on the probe rays (probe_error.h: 2^17 random lines through the bounding sphere, traced through
-// the mesh by Embree and through the maps by the CPU relief search). The budget's defaults
+// --grid auto (src/DESIGN.md 3.7): the smallest power of two N whose stored surface meets the error
+// budget on the probe rays (probe_error.h: 2^17 random lines through the bounding sphere, traced
+// through the mesh by Embree and through the maps by the CPU relief search). The budget's defaults
 // (kDefaultErrorP99, kDefaultErrorDisagreement: p99 0.05% of the diagonal, 0.05% of the rays hit by
 // one surface only) are the issue's aims for `compare`, whose hit agreement is over the pixels of
 // views that frame the same sphere; the probe p99 follows compare's (fandisk at N = 4: 0.300%
@@ -113,8 +113,8 @@ struct ClassifiedGrid;
 // return what sampleSingleLayer returns for grid.faces (maps, per-cell counts of crossings and
 // hidden ones, from which the overlap ratio of --grid auto comes), and call the progress callback
 // as it goes.
-using MapSampler = std::function<SingleLayerMaps(const ClassifiedGrid& grid, int mapSize,
-                                                 const ProgressCallback& progress)>;
+using MapSampler = std::function<SampledMaps(const ClassifiedGrid& grid, int mapSize,
+                                             const ProgressCallback& progress)>;
 
 // Hooks for progress display and the sampler; all optional. onSampling is called from worker
 // threads (from the sampler's own thread with `sampler`).
@@ -161,7 +161,7 @@ ClassifiedGrid classifyGrid(const Mesh& mesh, int n, ProjectionFit fit);
 // Throws cr::Error(Usage) naming `what` when the grid's maps at texture size T exceed kMaxMapBytes.
 void checkMapMemory(const ClassifiedGrid& grid, int textureSize, const std::string& what);
 // The representation of a classified grid from its sampled maps (moved in).
-Representation assembleRepresentation(const ClassifiedGrid& grid, SingleLayerMaps&& maps,
+Representation assembleRepresentation(const ClassifiedGrid& grid, SampledMaps&& maps,
                                       int textureSize);
 
 }  // namespace cr

@@ -56,7 +56,7 @@ inline void setRtcRay16(RTCRayHit16& rh, int k, const glm::vec3& o, const glm::v
 class EmbreeDevice {
  public:
   // `config` is Embree's device configuration string, e.g. "isa=avx2" to pin the ISA for
-  // reproducible images (DEPENDENCIES.md pitfall 7). Never "threads=N" (pitfall 3).
+  // reproducible images (src/DESIGN.md 4.7). Never "threads=N" (4.3).
   explicit EmbreeDevice(const std::string& config = "");
   ~EmbreeDevice();
   EmbreeDevice(const EmbreeDevice&) = delete;

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
-// The stored surface's error, measured at build time (issue 14): probe rays, random lines through
-// the mesh's bounding sphere, are traced through the mesh by Embree and through a built
+// The stored surface's error, measured at build time (src/DESIGN.md 3.7): probe rays, random lines
+// through the mesh's bounding sphere, are traced through the mesh by Embree and through a built
 // representation by the CPU relief search, and compared as `compare` compares primary rays: the
 // rays where only one of the two hits, and the position error where both hit, as a fraction of the
 // bounding-box diagonal.
@@ -8,7 +8,7 @@
 // Why random lines: a line uniform in direction and in its offset across the bounding sphere (the
 // isotropic measure on lines) is what the pixels of orthographic views from every direction are,
 // so the measure weighs each part of the surface by how often a camera sees it, counts silhouettes,
-// ghost surfaces in front of the true one (single layers, FINDINGS.md section 1) and false hits in
+// ghost surfaces in front of the true one (single layers, src/DESIGN.md 3.1) and false hits in
 // empty space alike, and needs no view. The same seed gives the same rays on every machine.
 #pragma once
 #include <cstdint>

@@ -7,8 +7,8 @@
 // (section 3.3.3) is the number of crossings behind the first.
 //
 // Two layers of code: the tracer collects, for each texel, the ordered surface crossings with their
-// orientation (what a multi-layer store needs); the single-layer store (the paper's representation)
-// keeps the first crossing's distance, shading normal and color and counts the rest as overlap.
+// orientation; the store keeps the first K of each line (distance and shading normal each, the
+// first one's color; K = 1 is the paper's maps) and counts the rest as overlap.
 #pragma once
 #include <cstdint>
 #include <functional>
@@ -35,7 +35,7 @@ struct Crossing {
 };
 
 // Crossings kept per texel line: a line that crosses the surface more often than this is cut
-// short (and counted in SingleLayerMaps::truncated_lines). 64 crossings along one cell-long segment
+// short (and counted in SampledMaps::truncated_lines). 64 crossings along one cell-long segment
 // is far beyond any mesh whose grid suits the method; the bound exists so a pathological mesh (a
 // fan of coplanar sheets) cannot stall construction.
 inline constexpr int kMaxCrossingsPerLine = 64;
@@ -103,7 +103,7 @@ class LineTracer {
   SurfaceAttributes attributesAt(const Crossing& c) const;
   // Whether the start of a line (its face point) is inside the solid, for a line with no crossing
   // in the cell: from the orientation of the first surface beyond, along the line and past the
-  // cell (a back face first means inside; nothing at all means outside). FINDINGS.md section 4:
+  // cell (a back face first means inside; nothing at all means outside). src/DESIGN.md 3.3:
   // orientation is robust to holes where the parity of crossings is not.
   // *found (when given) says whether there was a surface at all.
   bool lineStartInside(glm::ivec3 cell, const glsl::ProjectionLine& line,
@@ -148,7 +148,7 @@ using ProgressCallback = std::function<void(size_t done, size_t total)>;
 void traceDomainFaces(const LineTracer& tracer, std::span<const DomainFace> faces, int mapSize,
                       const FaceVisitor& visit, const ProgressCallback& progress = {});
 
-// The paper's maps: each texel's first crossing, encoded as representation.h says.
+// The sampled maps: each texel line's first K crossings, encoded as representation.h says.
 struct SampledMaps {
   // distance and normal: (faces + extra_layers) * T^2, laid out as Representation's (face_layers);
   // color: faces * T^2. kDistanceEmpty where a line has no crossing of that rank; normal 0 there.
@@ -169,7 +169,6 @@ struct SampledMaps {
     return crossings ? double(hidden_crossings) / double(crossings) : 0.0;
   }
 };
-using SingleLayerMaps = SampledMaps;
 // One face's counts, as a sampler gathers them (SampledMaps' fields of the same names).
 struct FaceCounts {
   uint32_t crossings = 0, hidden = 0, beyond_layers = 0, orientation_breaks = 0, truncated = 0;

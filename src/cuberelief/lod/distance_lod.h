@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Levels of detail of a representation's maps (issue 7, the paper's section 3.5.1: the maps are
+// Levels of detail of a representation's maps (the paper's section 3.5.1: the maps are
 // geometry images, so they mip-map). Level 0 is the maps as stored (T x T); level L has
 // size T >> L, down to 2 x 2. Each level keeps Representation's layer layout: distanceLayerCount()
 // distance and normal layers (every stored crossing), layer_count color layers.

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// A triangle mesh from a representation's maps (issue 7, the paper's section 3.5.1: the maps are
+// A triangle mesh from a representation's maps (the paper's section 3.5.1: the maps are
 // geometry images). For each distance layer (every stored crossing of every domain face) of a
 // level (distance_lod.h), each texel holding a crossing gives a vertex: its center's projection
 // line at the stored distance (texelSurfacePoint), in world coordinates, with the normal of that

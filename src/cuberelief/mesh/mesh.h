@@ -107,7 +107,7 @@ double signedVolume(const Mesh& mesh);
 // kind of drop and for an open or inconsistently oriented mesh.
 std::string formatLoadReport(const LoadReport& r);
 
-// Embree drops vertices beyond ~1.844e18 silently (DEPENDENCIES.md pitfall 4); we refuse 1e18.
+// Embree drops vertices beyond ~1.844e18 silently (src/DESIGN.md 4.4); we refuse 1e18.
 inline constexpr float kMaxCoordinate = 1e18f;
 
 }  // namespace cr

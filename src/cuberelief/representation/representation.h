@@ -28,7 +28,7 @@ namespace cr {
 inline constexpr uint16_t kDistanceEmpty = uint16_t(glsl::kDistanceEmpty);
 inline constexpr uint16_t kDistanceMaxCode = uint16_t(glsl::kDistanceMaxCode);
 
-// The face point status (FINDINGS.md sections 3 and 4): whether a texel's face point P' is inside
+// The face point status (src/DESIGN.md 3.2, 3.3): whether a texel's face point P' is inside
 // the solid, and which rule decided it, in the alpha byte of its color: 255 - rule outside, the
 // rule itself inside. The orientation of the line's first crossing decides (a back face first: the
 // point is inside), on every face; on a line without one, an external face's point is outside
@@ -53,7 +53,7 @@ inline constexpr uint32_t withFacePointStatus(uint32_t color, bool inside,
   return (color & ~kColorAlphaMask) | (inside ? uint32_t(rule) : 255u - uint32_t(rule)) << 24;
 }
 
-// Crossings per texel line (FINDINGS.md section 2): a face stores up to BuildOptions::max_layers
+// Crossings per texel line (src/DESIGN.md 3.1): a face stores up to BuildOptions::max_layers
 // of its lines' crossings, as many as its own texels need. Per face layer l, face_layers[l] packs
 // the number of crossing layers (low 4 bits, 1..kMaxCrossingLayers) and the first of its extra
 // layers (the rest). Crossing 0 of face l is in distance/normal layer l; crossing m >= 1 in layer
@@ -92,7 +92,7 @@ struct GreyCellRecord {
   }
 };
 
-// How the surface bounds space (FINDINGS.md section 5). Solid: a closed surface, inside and outside
+// How the surface bounds space (src/DESIGN.md 3.4). Solid: a closed surface, inside and outside
 // hold along the whole ray (the paper). TwoSided: an open surface, a sheet a ray hits from either
 // side: the search's inside/outside state is local to each G cell (relief_trace.glsl). Auto (build
 // only): Solid on a closed mesh; on an open one, each grid size is built under both rules and
