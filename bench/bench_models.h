@@ -145,6 +145,16 @@ struct Matrix {
   double min_time = 0.3;  // seconds per benchmark
 };
 
+// Registers `body` (guarded) as a row timed in wall-clock milliseconds for at least the matrix's
+// min_time, as every row of the bench is.
+template <class Body>
+void registerTimed(const std::string& name, const Matrix& matrix, Body body) {
+  benchmark::RegisterBenchmark(name.c_str(), guarded(body))
+      ->Unit(benchmark::kMillisecond)
+      ->UseRealTime()
+      ->MinTime(matrix.min_time);
+}
+
 void registerEmbree(const Matrix& matrix, const std::string& model, ImageSize size);
 void registerRelief(const Matrix& matrix, const std::string& model, ImageSize size);
 // The relief geometry inside Embree (ReliefEmbreeBackend, all cores) with each call, on the same

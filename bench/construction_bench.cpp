@@ -192,10 +192,7 @@ void memoryBench(benchmark::State& state, const std::string& name) {
 
 void registerConstruction(const Matrix& matrix, const std::string& name) {
   const auto add = [&](const std::string& bench_name, auto fn) {
-    benchmark::RegisterBenchmark(("construction/" + bench_name).c_str(), guarded(fn))
-        ->Unit(benchmark::kMillisecond)
-        ->UseRealTime()
-        ->MinTime(matrix.min_time);
+    registerTimed("construction/" + bench_name, matrix, fn);
   };
   add("cells/" + name, [name](benchmark::State& s) { cellsBench(s, name); });
   add("sampling/" + name + "/cpu", [name](benchmark::State& s) { samplingCpuBench(s, name); });

@@ -38,12 +38,8 @@ void registerEmbree(const Matrix& matrix, const std::string& name, ImageSize siz
       if (!matrix.all_embree_calls && call != bestKnownCall(kind)) continue;
       const std::string bench_name = "embree/" + name + "/" + rayKindName(kind) + "/" +
                                      embreeCallName(call) + "/" + size.name();
-      benchmark::RegisterBenchmark(bench_name.c_str(), guarded([=](benchmark::State& s) {
-                                     embreeBench(s, name, kind, call, size);
-                                   }))
-          ->Unit(benchmark::kMillisecond)
-          ->UseRealTime()
-          ->MinTime(matrix.min_time);
+      registerTimed(bench_name, matrix,
+                    [=](benchmark::State& s) { embreeBench(s, name, kind, call, size); });
     }
 }
 

@@ -191,21 +191,13 @@ void registerRelief(const Matrix& matrix, const std::string& name, ImageSize siz
     if (kind == RayKind::Primary) paths.push_back(PrimaryPath::Fragment);
     for (ReliefSearch search : searches) {
       for (PrimaryPath path : paths)
-        benchmark::RegisterBenchmark(
-            (prefix + "gpu-" + primaryPathName(path) + searchSuffix(search) + "/" + size_name)
-                .c_str(),
-            guarded(
-                [=](benchmark::State& s) { reliefGpuBench(s, name, kind, path, search, size); }))
-            ->Unit(benchmark::kMillisecond)
-            ->UseRealTime()
-            ->MinTime(matrix.min_time);
+        registerTimed(
+            prefix + "gpu-" + primaryPathName(path) + searchSuffix(search) + "/" + size_name,
+            matrix,
+            [=](benchmark::State& s) { reliefGpuBench(s, name, kind, path, search, size); });
       if (matrix.relief_cpu && size == kCpuSize)
-        benchmark::RegisterBenchmark(
-            (prefix + "cpu" + searchSuffix(search) + "/" + size_name).c_str(),
-            guarded([=](benchmark::State& s) { reliefCpuBench(s, name, kind, search, size); }))
-            ->Unit(benchmark::kMillisecond)
-            ->UseRealTime()
-            ->MinTime(matrix.min_time);
+        registerTimed(prefix + "cpu" + searchSuffix(search) + "/" + size_name, matrix,
+                      [=](benchmark::State& s) { reliefCpuBench(s, name, kind, search, size); });
     }
   }
 }

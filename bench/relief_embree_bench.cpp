@@ -42,12 +42,8 @@ void registerReliefEmbree(const Matrix& matrix, const std::string& name, ImageSi
     for (EmbreeCall call : {EmbreeCall::Single, EmbreeCall::Packet16, EmbreeCall::Stream}) {
       const std::string bench_name = "relief/" + name + "/" + rayKindName(kind) + "/embree-" +
                                      embreeCallName(call) + "/" + size.name();
-      benchmark::RegisterBenchmark(bench_name.c_str(), guarded([=](benchmark::State& s) {
-                                     reliefEmbreeBench(s, name, kind, call, size);
-                                   }))
-          ->Unit(benchmark::kMillisecond)
-          ->UseRealTime()
-          ->MinTime(matrix.min_time);
+      registerTimed(bench_name, matrix,
+                    [=](benchmark::State& s) { reliefEmbreeBench(s, name, kind, call, size); });
     }
 }
 

@@ -198,14 +198,9 @@ void registerScene(const Matrix& matrix, const std::string& name) {
   for (RayKind kind : {RayKind::Primary, RayKind::Reflected})
     for (Side side : {Side::Relief, Side::Triangles})
       for (EmbreeCall call : {EmbreeCall::Single, EmbreeCall::Packet16, EmbreeCall::Stream})
-        benchmark::RegisterBenchmark(
-            (prefix + sideName(side) + "/" + rayKindName(kind) + "/" + embreeCallName(call) + "/" +
-             kSceneSize.name())
-                .c_str(),
-            guarded([=](benchmark::State& s) { sceneBench(s, name, side, kind, call); }))
-            ->Unit(benchmark::kMillisecond)
-            ->UseRealTime()
-            ->MinTime(matrix.min_time);
+        registerTimed(prefix + sideName(side) + "/" + rayKindName(kind) + "/" +
+                          embreeCallName(call) + "/" + kSceneSize.name(),
+                      matrix, [=](benchmark::State& s) { sceneBench(s, name, side, kind, call); });
 }
 
 }  // namespace cr::bench

@@ -9,8 +9,6 @@
 #include <cmath>
 #include <limits>
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
 #include <nlohmann/json.hpp>
 
 #include <cuberelief/mesh/mesh.h>
@@ -285,33 +283,18 @@ Rgb8Image shadeScene(const RenderResult& result, const SceneBackend& scene) {
   const RayPass& primary = result.pass(RayKind::Primary);
   const RayPass& reflected = result.pass(RayKind::Reflected);
   const RayPass& refracted = result.pass(RayKind::Refracted);
-  Rgb8Image img;
-  img.width = result.camera.width;
-  img.height = result.camera.height;
-  const size_t n = size_t(img.width) * size_t(img.height);
-  img.rgb.resize(n * 3);
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 256), [&](const auto& range) {
-    for (size_t i = range.begin(); i != range.end(); ++i) {
-      const Ray& r = primary.rays[i];
-      const Hit& h = primary.hits[i];
-      glm::vec3 c = sky(r.d);
-      if (h.hit) {
-        const SceneMaterial& m = scene.material(h.object);
-        const glm::vec3 tint = m.color.value_or(glm::vec3(1.0f));
-        if (m.type == MaterialType::Diffuse) {
-          c = direct(scene, r, h);
-        } else if (m.type == MaterialType::Mirror) {
-          c = tint * seenBy(scene, reflected, i);
-        } else {
-          // Schlick's approximation of the Fresnel reflectance at the entry.
-          const float f = schlickFresnel(std::abs(glm::dot(h.n, r.d)), m.ior);
-          c = f * seenBy(scene, reflected, i) + (1.0f - f) * tint * seenBy(scene, refracted, i);
-        }
-      }
-      for (int k = 0; k < 3; ++k) img.rgb[i * 3 + size_t(k)] = toSrgb8(c[k]);
-    }
+  return shadePixels(result.camera, [&](size_t i) {
+    const Ray& r = primary.rays[i];
+    const Hit& h = primary.hits[i];
+    if (!h.hit) return sky(r.d);
+    const SceneMaterial& m = scene.material(h.object);
+    const glm::vec3 tint = m.color.value_or(glm::vec3(1.0f));
+    if (m.type == MaterialType::Diffuse) return direct(scene, r, h);
+    if (m.type == MaterialType::Mirror) return tint * seenBy(scene, reflected, i);
+    // Schlick's approximation of the Fresnel reflectance at the entry.
+    const float f = schlickFresnel(std::abs(glm::dot(h.n, r.d)), m.ior);
+    return f * seenBy(scene, reflected, i) + (1.0f - f) * tint * seenBy(scene, refracted, i);
   });
-  return img;
 }
 
 json sceneJson(const SceneBackend& scene) {

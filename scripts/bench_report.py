@@ -230,21 +230,26 @@ def throughput_table(rows):
     return out
 
 
-def embree_calls_table(rows):
+def calls_table(rows, name, best_of):
+    """Rays/s of each Embree call per model, kind and size: `name(model, kind, call, size)` is the
+    row's name, `best_of(model, kind, size)` the best call's (rate, call)."""
     out = ["| model | ray kind | size | rtcIntersect1 | rtcIntersect16 | rtcIntersect1M | best |",
            "|---|---|---|---|---|---|---|"]
     for model in models_in(rows):
         for kind in KINDS:
             for size in sizes_in(rows):
-                cells = []
-                for call in ["rtcIntersect1", "rtcIntersect16", "rtcIntersect1M"]:
-                    b = rows.get(f"embree/{model}/{kind}/{call}/{size}")
-                    cells.append(fmt_rate(rate(b)) if ok(b) else "-")
+                cells = [fmt_rate(rate(rows.get(name(model, kind, call, size))))
+                         if ok(rows.get(name(model, kind, call, size))) else "-" for call in CALLS]
                 if cells == ["-"] * 3:
                     continue
-                best = embree_best(rows, model, kind, size)[1]
+                best = best_of(model, kind, size)[1]
                 out.append(f"| {model} | {kind} | {size} | " + " | ".join(cells) + f" | {best} |")
     return out
+
+
+def embree_calls_table(rows):
+    return calls_table(rows, lambda m, k, c, s: f"embree/{m}/{k}/{c}/{s}",
+                       lambda m, k, s: embree_best(rows, m, k, s))
 
 
 def aims(rows, key):
@@ -461,19 +466,8 @@ def relief_embree_table(rows, key):
 
 
 def relief_embree_calls_table(rows):
-    out = ["| model | ray kind | size | rtcIntersect1 | rtcIntersect16 | rtcIntersect1M | best |",
-           "|---|---|---|---|---|---|---|"]
-    for model in models_in(rows):
-        for kind in KINDS:
-            for size in sizes_in(rows):
-                cells = [fmt_rate(rate(rows.get(f"relief/{model}/{kind}/embree-{call}/{size}")))
-                         if ok(rows.get(f"relief/{model}/{kind}/embree-{call}/{size}")) else "-"
-                         for call in CALLS]
-                if cells == ["-"] * 3:
-                    continue
-                best = relief_embree_best(rows, model, kind, size)[1]
-                out.append(f"| {model} | {kind} | {size} | " + " | ".join(cells) + f" | {best} |")
-    return out
+    return calls_table(rows, lambda m, k, c, s: f"relief/{m}/{k}/embree-{c}/{s}",
+                       lambda m, k, s: relief_embree_best(rows, m, k, s))
 
 
 def scene_rows(rows):

@@ -587,32 +587,45 @@ def no_data(ax, what):
             color="#666")
 
 
-def plot_cdf(rep, path):
+def cdf_points(cdf):
+    """A report's position_error_cdf (quantiles, values) as (percent of the diagonal, fraction)
+    points, where the error is positive (a log axis)."""
+    q, v = cdf
+    return [(100.0 * x, y) for x, y in zip(v, q) if x is not None and y is not None and x > 0]
+
+
+def plot_error_cdfs(curves, path, title, target_label, what):
+    """Position error CDFs on one log axis, the primary p99 target dashed: curves are (label,
+    color or None, points) and need two points to be drawn."""
     fig, ax = plt.subplots(figsize=(6.4, 3.6), layout="constrained")
-    drawn, xs_all = False, []
-    for kind in rep["kinds"]:
-        q, v = rep["summary"][kind]["cdf"]
-        pts = [(100.0 * x, y) for x, y in zip(v, q) if x is not None and y is not None and x > 0]
+    xs_all = []
+    for label, color, pts in curves:
         if len(pts) < 2:
             continue
         xs, ys = zip(*pts)
         xs_all += xs
-        ax.plot(xs, ys, label=KIND_LABELS.get(kind, kind), color=KIND_COLORS.get(kind))
-        drawn = True
+        ax.plot(xs, ys, label=label, color=color)
     ax.axvline(100 * TARGETS["primary"]["position_error.p99"][1], color="#888", ls="--", lw=1,
-               label="primary p99 target")
-    if drawn:
+               label=target_label)
+    if xs_all:
         ax.set_xscale("log")
         log_axis(ax.xaxis, "%", xs_all)
         ax.legend(fontsize=8, loc="lower right")
     else:
-        no_data(ax, "the position error CDF")
+        no_data(ax, what)
     ax.set_xlabel("position error, % of bounding-box diagonal (log)")
     ax.set_ylabel("fraction of both-hit rays")
     ax.set_ylim(0, 1.01)
     ax.grid(True, which="major", alpha=0.3)
-    ax.set_title("Position error CDF, all views", fontsize=10)
+    ax.set_title(title, fontsize=10)
     save(fig, path)
+
+
+def plot_cdf(rep, path):
+    curves = [(KIND_LABELS.get(kind, kind), KIND_COLORS.get(kind),
+               cdf_points(rep["summary"][kind]["cdf"])) for kind in rep["kinds"]]
+    plot_error_cdfs(curves, path, "Position error CDF, all views", "primary p99 target",
+                    "the position error CDF")
 
 
 def plot_rates(rep, path):
@@ -795,28 +808,10 @@ def plot_sweep_bytes(sweep, path):
 
 def plot_models_cdf(reps, names, path):
     """Primary position error CDF of every compare DIR on one plot (multi-DIR pages)."""
-    fig, ax = plt.subplots(figsize=(6.4, 3.6), layout="constrained")
-    xs_all = []
-    for rep, name in zip(reps, names):
-        q, v = rep["summary"]["primary"]["cdf"] if "primary" in rep["summary"] else ([], [])
-        pts = [(100.0 * x, y) for x, y in zip(v, q) if x is not None and y is not None and x > 0]
-        if len(pts) >= 2:
-            ax.plot(*zip(*pts), label=name)
-            xs_all += [p[0] for p in pts]
-    ax.axvline(100 * TARGETS["primary"]["position_error.p99"][1], color="#888", ls="--", lw=1,
-               label="p99 target")
-    if xs_all:
-        ax.set_xscale("log")
-        log_axis(ax.xaxis, "%", xs_all)
-        ax.legend(fontsize=8, loc="lower right")
-    else:
-        no_data(ax, "the primary position error")
-    ax.set_xlabel("position error, % of bounding-box diagonal (log)")
-    ax.set_ylabel("fraction of both-hit rays")
-    ax.set_ylim(0, 1.01)
-    ax.grid(True, which="major", alpha=0.3)
-    ax.set_title("Primary position error CDF, all models", fontsize=10)
-    save(fig, path)
+    curves = [(name, None, cdf_points(rep["summary"]["primary"]["cdf"])
+               if "primary" in rep["summary"] else []) for rep, name in zip(reps, names)]
+    plot_error_cdfs(curves, path, "Primary position error CDF, all models", "p99 target",
+                    "the primary position error")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -976,6 +971,8 @@ summary { cursor: pointer; color: var(--muted); }
 ul.sentences li { margin: 4px 0; }
 @media (max-width: 1000px) { .images { grid-template-columns: repeat(3, minmax(0, 1fr)); } }
 """
+# The style as the page carries it: one line, so every page does not repeat the script's text.
+STYLE = " ".join(CSS.split())
 
 
 def link_path(target, out_dir):
@@ -1322,7 +1319,7 @@ def render(reps, out_dir, title):
                 f"{sources}.</p>")
     return ("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
             '<meta name="viewport" content="width=device-width, initial-scale=1">\n'
-            f"<title>{esc(title)}</title>\n<style>{CSS}</style>\n</head>\n<body>\n"
+            f"<title>{esc(title)}</title>\n<style>{STYLE}</style>\n</head>\n<body>\n"
             f"<h1>{esc(title)}</h1>\n" + "\n".join(body) + "\n</body>\n</html>\n"), page.missing
 
 

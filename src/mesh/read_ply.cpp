@@ -358,48 +358,28 @@ PolygonSoup readPlyText(const std::string& path, std::string_view data, const Pl
   return soup;
 }
 
+// The value of type T in the bytes at b (host order).
+template <class T>
+double loadAs(const unsigned char* b) {
+  T v;
+  std::memcpy(&v, b, sizeof v);
+  return double(v);
+}
+
 // A binary PLY value at p.
 double plyValue(const char* p, PlyType t, bool bigEndian) {
   unsigned char b[8];
   const int n = plyBytes(t);
   for (int k = 0; k < n; ++k) b[k] = static_cast<unsigned char>(p[bigEndian ? n - 1 - k : k]);
   switch (t) {
-    case PlyType::Int8: {
-      int8_t v;
-      std::memcpy(&v, b, 1);
-      return v;
-    }
+    case PlyType::Int8: return loadAs<int8_t>(b);
     case PlyType::UInt8: return b[0];
-    case PlyType::Int16: {
-      int16_t v;
-      std::memcpy(&v, b, 2);
-      return v;
-    }
-    case PlyType::UInt16: {
-      uint16_t v;
-      std::memcpy(&v, b, 2);
-      return v;
-    }
-    case PlyType::Int32: {
-      int32_t v;
-      std::memcpy(&v, b, 4);
-      return v;
-    }
-    case PlyType::UInt32: {
-      uint32_t v;
-      std::memcpy(&v, b, 4);
-      return v;
-    }
-    case PlyType::Float32: {
-      float v;
-      std::memcpy(&v, b, 4);
-      return v;
-    }
-    case PlyType::Float64: {
-      double v;
-      std::memcpy(&v, b, 8);
-      return v;
-    }
+    case PlyType::Int16: return loadAs<int16_t>(b);
+    case PlyType::UInt16: return loadAs<uint16_t>(b);
+    case PlyType::Int32: return loadAs<int32_t>(b);
+    case PlyType::UInt32: return loadAs<uint32_t>(b);
+    case PlyType::Float32: return loadAs<float>(b);
+    case PlyType::Float64: return loadAs<double>(b);
     case PlyType::Unknown: break;
   }
   return 0.0;

@@ -7,6 +7,8 @@
 #include <cstdio>
 #include <filesystem>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 #include <nlohmann/json.hpp>
 
 #include <cuberelief/render/camera.h>
@@ -130,16 +132,26 @@ glm::vec3 seen(const RayPass& pass, size_t i) {
 
 uint8_t toSrgb8(float linear) { return uint8_t(std::lround(srgbEncode(linear) * 255.0f)); }
 
+Rgb8Image shadePixels(const Camera& camera, const std::function<glm::vec3(size_t pixel)>& color) {
+  Rgb8Image img;
+  img.width = camera.width;
+  img.height = camera.height;
+  const size_t n = size_t(img.width) * size_t(img.height);
+  img.rgb.resize(n * 3);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 256), [&](const auto& range) {
+    for (size_t i = range.begin(); i != range.end(); ++i) {
+      const glm::vec3 c = color(i);
+      for (int k = 0; k < 3; ++k) img.rgb[i * 3 + size_t(k)] = toSrgb8(c[k]);
+    }
+  });
+  return img;
+}
+
 Rgb8Image shadeImage(const RenderResult& result, float ior) {
   const RayPass& primary = result.pass(RayKind::Primary);
   const RayPass& reflected = result.pass(RayKind::Reflected);
   const RayPass& refracted = result.pass(RayKind::Refracted);
-  Rgb8Image img;
-  img.width = result.camera.width;
-  img.height = result.camera.height;
-  const size_t n = size_t(img.width) * size_t(img.height);
-  img.rgb.resize(n * 3);
-  for (size_t i = 0; i < n; ++i) {
+  return shadePixels(result.camera, [&](size_t i) {
     const Ray& r = primary.rays[i];
     const Hit& hit = primary.hits[i];
     glm::vec3 c = background(r.d);
@@ -150,9 +162,8 @@ Rgb8Image shadeImage(const RenderResult& result, float ior) {
       c = (1.0f - kr - kt) * headlightDiffuse(r, hit) + kr * seen(reflected, i) +
           kt * seen(refracted, i);
     }
-    for (int k = 0; k < 3; ++k) img.rgb[i * 3 + size_t(k)] = toSrgb8(c[k]);
-  }
-  return img;
+    return c;
+  });
 }
 
 void writeRgb8Image(const Rgb8Image& image, const std::string& path) {

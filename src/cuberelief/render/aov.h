@@ -7,7 +7,9 @@
 // A pixel whose ray does not exist has hit = 0 and D = 0; prim is -1 on a miss (exact as a
 // float up to 2^24 triangles).
 #pragma once
+#include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -32,6 +34,9 @@ struct Rgb8Image {
 
 // The 8-bit sRGB code of a linear value (clamped to [0, 1]), as the shaded images store it.
 uint8_t toSrgb8(float linear);
+// The image of `camera`'s pixels, pixel i (row-major from the top row) the linear color `color(i)`,
+// sRGB-encoded; the pixels are shaded in parallel, so `color` must be safe to call concurrently.
+Rgb8Image shadePixels(const Camera& camera, const std::function<glm::vec3(size_t pixel)>& color);
 
 // Headlight shading a person can look at: diffuse primary hits, with what the reflected and
 // refracted rays see mixed in by a Schlick Fresnel weight.
