@@ -52,30 +52,17 @@ std::optional<Error> allocationError(const std::string& what) {
 
 }  // namespace
 
-GlFence::GlFence() {
-  sync_ = glFenceSync(GL_SYNC_GPU_COMMANDS_COMPLETE, 0);
-  if (sync_ == nullptr) throw Error(ExitCode::Failure, "glFenceSync failed.");
+static_assert(GlOwner<GlFence> && GlOwner<GlTimerQuery> && GlOwner<GlBuffer> && GlOwner<GlTexture>);
+
+GlFence::GlFence() : sync_(glFenceSync(GL_SYNC_GPU_COMMANDS_COMPLETE, 0)) {
+  if (!sync_) throw Error(ExitCode::Failure, "glFenceSync failed.");
   // Without a flush the fence may never reach the GPU, and a wait on it would never return.
   glFlush();
 }
 
-GlFence::GlFence(GlFence&& other) noexcept : sync_(std::exchange(other.sync_, nullptr)) {}
-
-GlFence& GlFence::operator=(GlFence&& other) noexcept {
-  if (this != &other) {
-    if (sync_ != nullptr) glDeleteSync(sync_);
-    sync_ = std::exchange(other.sync_, nullptr);
-  }
-  return *this;
-}
-
-GlFence::~GlFence() {
-  if (sync_ != nullptr) glDeleteSync(sync_);
-}
-
 bool GlFence::signaled() const {
   GLint status = GL_UNSIGNALED;
-  glGetSynciv(sync_, GL_SYNC_STATUS, 1, nullptr, &status);
+  glGetSynciv(sync_.get(), GL_SYNC_STATUS, 1, nullptr, &status);
   return status == GL_SIGNALED;
 }
 
@@ -85,8 +72,8 @@ FenceStatus GlFence::waitFor(std::chrono::nanoseconds timeout) const {
     auto left = std::chrono::duration_cast<std::chrono::nanoseconds>(deadline - Clock::now());
     auto slice =
         std::clamp<std::chrono::nanoseconds>(left, std::chrono::nanoseconds(0), kWaitSlice);
-    GLenum r =
-        glClientWaitSync(sync_, GL_SYNC_FLUSH_COMMANDS_BIT, static_cast<GLuint64>(slice.count()));
+    GLenum r = glClientWaitSync(sync_.get(), GL_SYNC_FLUSH_COMMANDS_BIT,
+                                static_cast<GLuint64>(slice.count()));
     if (r == GL_ALREADY_SIGNALED || r == GL_CONDITION_SATISFIED) return FenceStatus::Signaled;
     if (r == GL_WAIT_FAILED) throw Error(ExitCode::Failure, "glClientWaitSync failed.");
     if (left <= slice) return FenceStatus::TimedOut;
@@ -124,27 +111,10 @@ void dispatchCompute(glm::uvec3 groups) {
   glDispatchCompute(groups.x, groups.y, groups.z);
 }
 
-GlTimerQuery::GlTimerQuery() { glCreateQueries(GL_TIME_ELAPSED, 1, &id_); }
-
-GlTimerQuery::GlTimerQuery(GlTimerQuery&& other) noexcept
-    : id_(std::exchange(other.id_, 0)), begun_(other.begun_), ended_(other.ended_) {}
-
-GlTimerQuery& GlTimerQuery::operator=(GlTimerQuery&& other) noexcept {
-  if (this != &other) {
-    if (id_ != 0) glDeleteQueries(1, &id_);
-    id_ = std::exchange(other.id_, 0);
-    begun_ = other.begun_;
-    ended_ = other.ended_;
-  }
-  return *this;
-}
-
-GlTimerQuery::~GlTimerQuery() {
-  if (id_ != 0) glDeleteQueries(1, &id_);
-}
+GlTimerQuery::GlTimerQuery() { glCreateQueries(GL_TIME_ELAPSED, 1, id_.out()); }
 
 void GlTimerQuery::begin() {
-  glBeginQuery(GL_TIME_ELAPSED, id_);
+  glBeginQuery(GL_TIME_ELAPSED, id_.get());
   begun_ = true;
   ended_ = false;
 }
@@ -157,10 +127,10 @@ void GlTimerQuery::end() {
 std::optional<std::chrono::nanoseconds> GlTimerQuery::tryResult() const {
   if (!begun_ || !ended_) return std::nullopt;
   GLint available = GL_FALSE;
-  glGetQueryObjectiv(id_, GL_QUERY_RESULT_AVAILABLE, &available);
+  glGetQueryObjectiv(id_.get(), GL_QUERY_RESULT_AVAILABLE, &available);
   if (available != GL_TRUE) return std::nullopt;
   GLuint64 ns = 0;
-  glGetQueryObjectui64v(id_, GL_QUERY_RESULT, &ns);
+  glGetQueryObjectui64v(id_.get(), GL_QUERY_RESULT, &ns);
   return std::chrono::nanoseconds(static_cast<std::chrono::nanoseconds::rep>(ns));
 }
 
@@ -185,7 +155,7 @@ double GlTimerQuery::milliseconds(std::chrono::nanoseconds timeout) const {
 GlBuffer::GlBuffer(std::size_t bytes, const void* data, GLbitfield flags, std::string_view label)
     : size_(bytes) {
   glGetError();  // so allocationError sees this allocation's error, not an older one
-  glCreateBuffers(1, &id_);
+  glCreateBuffers(1, id_.out());
   // GL refuses zero-sized storage; a few bytes let an empty array still be bound. GL reads the
   // whole storage size from `data`, so a smaller array is copied into zeros of that size first
   // (AddressSanitizer caught GL reading past an 8-byte array).
@@ -195,31 +165,22 @@ GlBuffer::GlBuffer(std::size_t bytes, const void* data, GLbitfield flags, std::s
     std::memcpy(padded.data(), data, bytes);
     data = padded.data();
   }
-  glNamedBufferStorage(id_, static_cast<GLsizeiptr>(std::max(bytes, kMinBytes)),
+  glNamedBufferStorage(id(), static_cast<GLsizeiptr>(std::max(bytes, kMinBytes)),
                        bytes > 0 ? data : nullptr, flags);
   std::string what = "a buffer of " + std::to_string(bytes) + " bytes" +
                      (label.empty() ? std::string() : " (" + std::string(label) + ")");
-  if (std::optional<Error> error = allocationError(what)) {
-    glDeleteBuffers(1, &id_);  // the destructor does not run for a throwing constructor
-    throw *error;
-  }
-  labelObject(GL_BUFFER, id_, label);
+  // The destructor does not run for a throwing constructor, but id_'s does: the buffer goes.
+  if (std::optional<Error> error = allocationError(what)) throw *error;
+  labelObject(GL_BUFFER, id(), label);
 }
 
 GlBuffer::GlBuffer(GlBuffer&& other) noexcept
-    : id_(std::exchange(other.id_, 0)), size_(std::exchange(other.size_, 0)) {}
+    : id_(std::move(other.id_)), size_(std::exchange(other.size_, 0)) {}
 
 GlBuffer& GlBuffer::operator=(GlBuffer&& other) noexcept {
-  if (this != &other) {
-    if (id_ != 0) glDeleteBuffers(1, &id_);
-    id_ = std::exchange(other.id_, 0);
-    size_ = std::exchange(other.size_, 0);
-  }
+  id_ = std::move(other.id_);
+  size_ = std::exchange(other.size_, 0);  // keeps the size on a self-move, as id_ keeps the name
   return *this;
-}
-
-GlBuffer::~GlBuffer() {
-  if (id_ != 0) glDeleteBuffers(1, &id_);
 }
 
 void GlBuffer::upload(const void* data, std::size_t bytes, std::size_t offset) {
@@ -228,14 +189,16 @@ void GlBuffer::upload(const void* data, std::size_t bytes, std::size_t offset) {
                                        std::to_string(offset) + " overruns its " +
                                        std::to_string(size_) + " bytes.");
   if (bytes == 0) return;
-  glNamedBufferSubData(id_, static_cast<GLintptr>(offset), static_cast<GLsizeiptr>(bytes), data);
+  glNamedBufferSubData(id(), static_cast<GLintptr>(offset), static_cast<GLsizeiptr>(bytes), data);
 }
 
 void GlBuffer::clearToZero() {
-  glClearNamedBufferData(id_, GL_R8UI, GL_RED_INTEGER, GL_UNSIGNED_BYTE, nullptr);
+  glClearNamedBufferData(id(), GL_R8UI, GL_RED_INTEGER, GL_UNSIGNED_BYTE, nullptr);
 }
 
-void GlBuffer::bindBase(GLenum target, GLuint index) const { glBindBufferBase(target, index, id_); }
+void GlBuffer::bindBase(GLenum target, GLuint index) const {
+  glBindBufferBase(target, index, id());
+}
 
 void GlBuffer::download(void* dst, std::size_t bytes, std::size_t offset,
                         std::chrono::nanoseconds timeout) const {
@@ -247,7 +210,7 @@ void GlBuffer::download(void* dst, std::size_t bytes, std::size_t offset,
   glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT);
   // glGetNamedBufferSubData would block without a limit until the writers finish.
   finishGpuWork("the work before a buffer read-back", timeout);
-  glGetNamedBufferSubData(id_, static_cast<GLintptr>(offset), static_cast<GLsizeiptr>(bytes), dst);
+  glGetNamedBufferSubData(id(), static_cast<GLintptr>(offset), static_cast<GLsizeiptr>(bytes), dst);
 }
 
 bool isIntegerFormat(GLenum f) {
@@ -331,21 +294,21 @@ GlTexture GlTexture::create(GLenum target, GLenum internalFormat, glm::ivec3 siz
   t.internalFormat_ = internalFormat;
   t.size_ = target == GL_TEXTURE_2D ? glm::ivec3(size.x, size.y, 1) : size;
   glGetError();  // so the check below sees this allocation's error, not an older one
-  glCreateTextures(target, 1, &t.id_);
+  glCreateTextures(target, 1, t.id_.out());
   if (target == GL_TEXTURE_2D)
-    glTextureStorage2D(t.id_, 1, internalFormat, size.x, size.y);
+    glTextureStorage2D(t.id(), 1, internalFormat, size.x, size.y);
   else
-    glTextureStorage3D(t.id_, 1, internalFormat, size.x, size.y, size.z);
+    glTextureStorage3D(t.id(), 1, internalFormat, size.x, size.y, size.z);
   if (std::optional<Error> error = allocationError(what)) throw *error;
   // src/DESIGN.md 4.12: the default min filter is GL_NEAREST_MIPMAP_LINEAR; with one level it would
   // need mipmaps that do not exist.
-  glTextureParameteri(t.id_, GL_TEXTURE_MIN_FILTER, static_cast<GLint>(filter));
-  glTextureParameteri(t.id_, GL_TEXTURE_MAG_FILTER, static_cast<GLint>(filter));
-  glTextureParameteri(t.id_, GL_TEXTURE_MAX_LEVEL, 0);
-  glTextureParameteri(t.id_, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-  glTextureParameteri(t.id_, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
-  glTextureParameteri(t.id_, GL_TEXTURE_WRAP_R, GL_CLAMP_TO_EDGE);
-  labelObject(GL_TEXTURE, t.id_, label);
+  glTextureParameteri(t.id(), GL_TEXTURE_MIN_FILTER, static_cast<GLint>(filter));
+  glTextureParameteri(t.id(), GL_TEXTURE_MAG_FILTER, static_cast<GLint>(filter));
+  glTextureParameteri(t.id(), GL_TEXTURE_MAX_LEVEL, 0);
+  glTextureParameteri(t.id(), GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+  glTextureParameteri(t.id(), GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+  glTextureParameteri(t.id(), GL_TEXTURE_WRAP_R, GL_CLAMP_TO_EDGE);
+  labelObject(GL_TEXTURE, t.id(), label);
   return t;
 }
 
@@ -395,10 +358,10 @@ GlTexture GlTexture::createBuffer(GLenum internalFormat, const GlBuffer& buffer,
   t.internalFormat_ = internalFormat;
   t.size_ = glm::ivec3(int(texels), 1, 1);
   glGetError();
-  glCreateTextures(GL_TEXTURE_BUFFER, 1, &t.id_);
-  glTextureBuffer(t.id_, internalFormat, buffer.id());
+  glCreateTextures(GL_TEXTURE_BUFFER, 1, t.id_.out());
+  glTextureBuffer(t.id(), internalFormat, buffer.id());
   if (std::optional<Error> error = allocationError(what)) throw *error;
-  labelObject(GL_TEXTURE, t.id_, label);
+  labelObject(GL_TEXTURE, t.id(), label);
   return t;
 }
 
@@ -418,27 +381,6 @@ GlTexture GlTexture::create3D(GLenum internalFormat, int width, int height, int 
   return create(GL_TEXTURE_3D, internalFormat, glm::ivec3(width, height, depth), filter, label);
 }
 
-GlTexture::GlTexture(GlTexture&& other) noexcept
-    : id_(std::exchange(other.id_, 0)),
-      target_(other.target_),
-      internalFormat_(other.internalFormat_),
-      size_(other.size_) {}
-
-GlTexture& GlTexture::operator=(GlTexture&& other) noexcept {
-  if (this != &other) {
-    if (id_ != 0) glDeleteTextures(1, &id_);
-    id_ = std::exchange(other.id_, 0);
-    target_ = other.target_;
-    internalFormat_ = other.internalFormat_;
-    size_ = other.size_;
-  }
-  return *this;
-}
-
-GlTexture::~GlTexture() {
-  if (id_ != 0) glDeleteTextures(1, &id_);
-}
-
 void GlTexture::upload(GLenum format, GLenum type, const void* data, glm::ivec3 offset,
                        glm::ivec3 extent) {
   if (glm::any(glm::lessThan(offset, glm::ivec3(0))) ||
@@ -447,16 +389,16 @@ void GlTexture::upload(GLenum format, GLenum type, const void* data, glm::ivec3 
   // Rows of R8 / R16 texels are rarely a multiple of 4 bytes, GL's default row alignment.
   glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
   if (target_ == GL_TEXTURE_2D)
-    glTextureSubImage2D(id_, 0, offset.x, offset.y, extent.x, extent.y, format, type, data);
+    glTextureSubImage2D(id(), 0, offset.x, offset.y, extent.x, extent.y, format, type, data);
   else
-    glTextureSubImage3D(id_, 0, offset.x, offset.y, offset.z, extent.x, extent.y, extent.z, format,
+    glTextureSubImage3D(id(), 0, offset.x, offset.y, offset.z, extent.x, extent.y, extent.z, format,
                         type, data);
 }
 
-void GlTexture::bindUnit(GLuint unit) const { glBindTextureUnit(unit, id_); }
+void GlTexture::bindUnit(GLuint unit) const { glBindTextureUnit(unit, id()); }
 
 void GlTexture::bindImage(GLuint unit, GLenum access) const {
-  glBindImageTexture(unit, id_, 0, target_ == GL_TEXTURE_2D ? GL_FALSE : GL_TRUE, 0, access,
+  glBindImageTexture(unit, id(), 0, target_ == GL_TEXTURE_2D ? GL_FALSE : GL_TRUE, 0, access,
                      internalFormat_);
 }
 
@@ -465,7 +407,7 @@ void GlTexture::download(GLenum format, GLenum type, void* dst, std::size_t byte
   glMemoryBarrier(GL_TEXTURE_UPDATE_BARRIER_BIT);
   finishGpuWork("the work before a texture read-back", timeout);
   glPixelStorei(GL_PACK_ALIGNMENT, 1);
-  glGetTextureImage(id_, 0, format, type, static_cast<GLsizei>(bytes), dst);
+  glGetTextureImage(id(), 0, format, type, static_cast<GLsizei>(bytes), dst);
   // A too-small `bytes` is GL_INVALID_OPERATION with nothing written: say so here.
   checkGlError("glGetTextureImage (is the destination large enough?)");
 }

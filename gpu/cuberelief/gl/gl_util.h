@@ -4,7 +4,8 @@
 // src/DESIGN.md 4.10), GL_TIME_ELAPSED timer queries, immutable buffers, and 3D / 2D-array / 2D
 // textures whose filters make integer formats complete (4.12). All need a current GL 4.5 context
 // and use direct state access; every wait that can time out throws cr::Error(ExitCode::Failure)
-// instead of hanging.
+// instead of hanging. Each owner holds its object in a GlHandle (gl_handle.h): movable, not
+// copyable, the object deleted with the owner.
 #pragma once
 #include <epoxy/gl.h>
 
@@ -17,6 +18,8 @@
 #include <vector>
 
 #include <glm/glm.hpp>
+
+#include <cuberelief/gl/gl_handle.h>
 
 namespace cr {
 
@@ -34,11 +37,6 @@ enum class FenceStatus { Signaled, TimedOut };
 class GlFence {
  public:
   GlFence();
-  GlFence(GlFence&& other) noexcept;
-  GlFence& operator=(GlFence&& other) noexcept;
-  GlFence(const GlFence&) = delete;
-  GlFence& operator=(const GlFence&) = delete;
-  ~GlFence();
 
   // Non-blocking.
   bool signaled() const;
@@ -49,7 +47,7 @@ class GlFence {
   void wait(std::string_view what, std::chrono::nanoseconds timeout = kDefaultGpuTimeout) const;
 
  private:
-  GLsync sync_ = nullptr;
+  GlSyncHandle sync_;
 };
 
 // Waits for every command issued so far; a timeout is an error (see GlFence::wait).
@@ -70,11 +68,6 @@ glm::uvec3 workGroupsFor(glm::uvec3 items, glm::uvec3 localSize);
 class GlTimerQuery {
  public:
   GlTimerQuery();
-  GlTimerQuery(GlTimerQuery&& other) noexcept;
-  GlTimerQuery& operator=(GlTimerQuery&& other) noexcept;
-  GlTimerQuery(const GlTimerQuery&) = delete;
-  GlTimerQuery& operator=(const GlTimerQuery&) = delete;
-  ~GlTimerQuery();
 
   void begin();
   void end();
@@ -85,7 +78,7 @@ class GlTimerQuery {
   double milliseconds(std::chrono::nanoseconds timeout = kDefaultGpuTimeout) const;
 
  private:
-  GLuint id_ = 0;
+  GlQueryHandle id_;
   bool begun_ = false, ended_ = false;
 };
 
@@ -115,13 +108,11 @@ class GlBuffer {
                            std::string_view label = {}) {
     return GlBuffer(data.size_bytes(), data.data(), flags, label);
   }
+  // A moved-from buffer is empty, its size 0 too, so the range checks refuse every transfer.
   GlBuffer(GlBuffer&& other) noexcept;
   GlBuffer& operator=(GlBuffer&& other) noexcept;
-  GlBuffer(const GlBuffer&) = delete;
-  GlBuffer& operator=(const GlBuffer&) = delete;
-  ~GlBuffer();
 
-  GLuint id() const { return id_; }
+  GLuint id() const { return id_.get(); }
   std::size_t size() const { return size_; }
 
   void upload(const void* data, std::size_t bytes, std::size_t offset = 0);
@@ -144,7 +135,7 @@ class GlBuffer {
   }
 
  private:
-  GLuint id_ = 0;
+  GlBufferHandle id_;
   std::size_t size_ = 0;
 };
 
@@ -171,13 +162,8 @@ class GlTexture {
   static GlTexture createBuffer(GLenum internalFormat, const GlBuffer& buffer,
                                 std::string_view label = {});
   static bool fitsBufferTexture(GLenum internalFormat, std::size_t bytes);
-  GlTexture(GlTexture&& other) noexcept;
-  GlTexture& operator=(GlTexture&& other) noexcept;
-  GlTexture(const GlTexture&) = delete;
-  GlTexture& operator=(const GlTexture&) = delete;
-  ~GlTexture();
 
-  GLuint id() const { return id_; }
+  GLuint id() const { return id_.get(); }
   GLenum target() const { return target_; }
   GLenum internalFormat() const { return internalFormat_; }
   glm::ivec3 size() const { return size_; }  // width, height, layers or depth (1 for 2D)
@@ -201,7 +187,7 @@ class GlTexture {
  private:
   static GlTexture create(GLenum target, GLenum internalFormat, glm::ivec3 size, GLenum filter,
                           std::string_view label);
-  GLuint id_ = 0;
+  GlTextureHandle id_;
   GLenum target_ = 0;
   GLenum internalFormat_ = 0;
   glm::ivec3 size_{0};
