@@ -142,59 +142,42 @@ std::string rewriteInfoLog(std::string_view log, const std::vector<std::string>&
   return trimmed(std::move(out));
 }
 
-GlProgram::GlProgram(GlProgram&& other) noexcept
-    : id_(std::exchange(other.id_, 0)),
-      label_(std::move(other.label_)),
-      buildLog_(std::move(other.buildLog_)) {}
-
-GlProgram& GlProgram::operator=(GlProgram&& other) noexcept {
-  if (this != &other) {
-    if (id_ != 0) glDeleteProgram(id_);
-    id_ = std::exchange(other.id_, 0);
-    label_ = std::move(other.label_);
-    buildLog_ = std::move(other.buildLog_);
-  }
-  return *this;
-}
-
-GlProgram::~GlProgram() {
-  if (id_ != 0) glDeleteProgram(id_);
-}
+static_assert(GlOwner<GlProgram>);
 
 void GlProgram::setUniform(const char* name, int v) const {
-  glProgramUniform1i(id_, uniformLocation(name), v);
+  glProgramUniform1i(id(), uniformLocation(name), v);
 }
 void GlProgram::setUniform(const char* name, unsigned v) const {
-  glProgramUniform1ui(id_, uniformLocation(name), v);
+  glProgramUniform1ui(id(), uniformLocation(name), v);
 }
 void GlProgram::setUniform(const char* name, float v) const {
-  glProgramUniform1f(id_, uniformLocation(name), v);
+  glProgramUniform1f(id(), uniformLocation(name), v);
 }
 void GlProgram::setUniform(const char* name, const glm::vec2& v) const {
-  glProgramUniform2fv(id_, uniformLocation(name), 1, glm::value_ptr(v));
+  glProgramUniform2fv(id(), uniformLocation(name), 1, glm::value_ptr(v));
 }
 void GlProgram::setUniform(const char* name, const glm::vec3& v) const {
-  glProgramUniform3fv(id_, uniformLocation(name), 1, glm::value_ptr(v));
+  glProgramUniform3fv(id(), uniformLocation(name), 1, glm::value_ptr(v));
 }
 void GlProgram::setUniform(const char* name, const glm::vec4& v) const {
-  glProgramUniform4fv(id_, uniformLocation(name), 1, glm::value_ptr(v));
+  glProgramUniform4fv(id(), uniformLocation(name), 1, glm::value_ptr(v));
 }
 void GlProgram::setUniform(const char* name, const glm::ivec2& v) const {
-  glProgramUniform2iv(id_, uniformLocation(name), 1, glm::value_ptr(v));
+  glProgramUniform2iv(id(), uniformLocation(name), 1, glm::value_ptr(v));
 }
 void GlProgram::setUniform(const char* name, const glm::ivec3& v) const {
-  glProgramUniform3iv(id_, uniformLocation(name), 1, glm::value_ptr(v));
+  glProgramUniform3iv(id(), uniformLocation(name), 1, glm::value_ptr(v));
 }
 void GlProgram::setUniform(const char* name, const glm::uvec3& v) const {
-  glProgramUniform3uiv(id_, uniformLocation(name), 1, glm::value_ptr(v));
+  glProgramUniform3uiv(id(), uniformLocation(name), 1, glm::value_ptr(v));
 }
 void GlProgram::setUniform(const char* name, const glm::mat4& v) const {
-  glProgramUniformMatrix4fv(id_, uniformLocation(name), 1, GL_FALSE, glm::value_ptr(v));
+  glProgramUniformMatrix4fv(id(), uniformLocation(name), 1, GL_FALSE, glm::value_ptr(v));
 }
 
 glm::uvec3 GlProgram::computeLocalSize() const {
   GLint size[3] = {0, 0, 0};
-  glGetProgramiv(id_, GL_COMPUTE_WORK_GROUP_SIZE, size);
+  glGetProgramiv(id(), GL_COMPUTE_WORK_GROUP_SIZE, size);
   return glm::uvec3(size[0], size[1], size[2]);
 }
 
@@ -202,20 +185,14 @@ GlProgram buildProgram(const std::string& label, const std::vector<ShaderStage>&
                        const std::vector<ShaderDefine>& defines) {
   GlProgram program;
   program.label_ = label;
-  std::vector<GLuint> shaders;
-  auto deleteShaders = [&]() {
-    for (GLuint s : shaders) glDeleteShader(s);
-    shaders.clear();
-  };
+  // Owned, as the program is: a throw below deletes every shader created so far.
+  std::vector<GlShaderHandle> shaders;
   for (const ShaderStage& stage : stages) {
     ComposedShader composed = composeShader(stage.files, defines);
-    GLuint shader = glCreateShader(stage.type);
-    if (shader == 0) {
-      deleteShaders();
+    const GLuint shader = shaders.emplace_back(glCreateShader(stage.type)).get();
+    if (shader == 0)
       throw Error(ExitCode::Failure, "Cannot create a " + std::string(stageName(stage.type)) +
                                          " shader for program '" + label + "'.");
-    }
-    shaders.push_back(shader);
     const char* text = composed.source.c_str();
     glShaderSource(shader, 1, &text, nullptr);
     glCompileShader(shader);
@@ -224,11 +201,9 @@ GlProgram buildProgram(const std::string& label, const std::vector<ShaderStage>&
     std::string log = rewriteInfoLog(shaderInfoLog(shader), composed.sourceNames);
     std::string what = std::string(stageName(stage.type)) + " shader of program '" + label + "' (" +
                        joinNames(stage.files) + ")";
-    if (ok != GL_TRUE) {
-      deleteShaders();
+    if (ok != GL_TRUE)
       throw Error(ExitCode::Failure, "Cannot compile the " + what + ":\n" +
                                          (log.empty() ? "(the driver gave no log)" : log));
-    }
     if (!log.empty()) {
       // src/DESIGN.md 4.11: logs are always shown; a warning today is often tomorrow's error
       // elsewhere.
@@ -237,25 +212,23 @@ GlProgram buildProgram(const std::string& label, const std::vector<ShaderStage>&
       program.buildLog_ += log + "\n";
     }
   }
-  GLuint id = glCreateProgram();
-  for (GLuint s : shaders) glAttachShader(id, s);
+  program.id_.reset(glCreateProgram());
+  const GLuint id = program.id();
+  for (const GlShaderHandle& s : shaders) glAttachShader(id, s.get());
   glLinkProgram(id);
-  for (GLuint s : shaders) glDetachShader(id, s);
-  deleteShaders();
+  for (const GlShaderHandle& s : shaders) glDetachShader(id, s.get());
+  shaders.clear();
   GLint ok = GL_FALSE;
   glGetProgramiv(id, GL_LINK_STATUS, &ok);
   std::string log = programInfoLog(id);
-  if (ok != GL_TRUE) {
-    glDeleteProgram(id);
+  if (ok != GL_TRUE)  // `program` deletes the program object on the way out
     throw Error(ExitCode::Failure, "Cannot link program '" + label + "':\n" +
                                        (log.empty() ? "(the driver gave no log)" : log));
-  }
   if (!log.empty()) {
     std::fprintf(stderr, "cuberelief: warnings linking program '%s':\n%s\n", label.c_str(),
                  log.c_str());
     program.buildLog_ += log + "\n";
   }
-  program.id_ = id;
   // Names the program in debug messages and in tools such as apitrace / RenderDoc.
   glObjectLabel(GL_PROGRAM, id, static_cast<GLsizei>(label.size()), label.data());
   return program;

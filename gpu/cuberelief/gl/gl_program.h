@@ -15,6 +15,7 @@
 
 #include <glm/glm.hpp>
 
+#include <cuberelief/gl/gl_handle.h>
 #include <cuberelief/gl/shader_sources.h>
 
 namespace cr {
@@ -70,21 +71,16 @@ struct ShaderStage {
 class GlProgram {
  public:
   GlProgram() = default;
-  GlProgram(GlProgram&& other) noexcept;
-  GlProgram& operator=(GlProgram&& other) noexcept;
-  GlProgram(const GlProgram&) = delete;
-  GlProgram& operator=(const GlProgram&) = delete;
-  ~GlProgram();
 
-  GLuint id() const { return id_; }
+  GLuint id() const { return id_.get(); }
   const std::string& label() const { return label_; }
   // Compile and link warnings (rewritten like errors); empty on a clean build.
   const std::string& buildLog() const { return buildLog_; }
-  void use() const { glUseProgram(id_); }
+  void use() const { glUseProgram(id()); }
 
   // -1 when the program has no such active uniform: compilers drop unused ones, which is not an
   // error, so the setters below ignore -1 like GL does.
-  GLint uniformLocation(const char* name) const { return glGetUniformLocation(id_, name); }
+  GLint uniformLocation(const char* name) const { return glGetUniformLocation(id(), name); }
   void setUniform(const char* name, int v) const;
   void setUniform(const char* name, unsigned v) const;
   void setUniform(const char* name, float v) const;
@@ -102,7 +98,7 @@ class GlProgram {
  private:
   friend GlProgram buildProgram(const std::string& label, const std::vector<ShaderStage>& stages,
                                 const std::vector<ShaderDefine>& defines);
-  GLuint id_ = 0;
+  GlProgramHandle id_;
   std::string label_;
   std::string buildLog_;
 };
