@@ -280,24 +280,25 @@ GpuSampler::GpuSampler(GlContext& context, const Mesh& mesh, const GpuSamplerOpt
     p->setUniform("uUniformColorCode", unsigned(uniform_color_code_));
   }
   // The indexed draws: the mesh's positions (binding 0) and the slot per instance (binding 1).
-  glCreateVertexArrays(1, &triangle_array_);
-  glEnableVertexArrayAttrib(triangle_array_, GLuint(glsl::kSamplerPositionLocation));
-  glVertexArrayAttribFormat(triangle_array_, GLuint(glsl::kSamplerPositionLocation), 3, GL_FLOAT,
-                            GL_FALSE, GLuint(offsetof(glsl::SamplerGpuVertex, position)));
-  glVertexArrayAttribBinding(triangle_array_, GLuint(glsl::kSamplerPositionLocation), 0);
-  glVertexArrayVertexBuffer(triangle_array_, 0, vertices_.id(), 0, sizeof(glsl::SamplerGpuVertex));
-  glEnableVertexArrayAttrib(triangle_array_, GLuint(glsl::kSamplerSlotLocation));
-  glVertexArrayAttribIFormat(triangle_array_, GLuint(glsl::kSamplerSlotLocation), 1,
+  glCreateVertexArrays(1, triangle_array_.out());
+  glEnableVertexArrayAttrib(triangle_array_.get(), GLuint(glsl::kSamplerPositionLocation));
+  glVertexArrayAttribFormat(triangle_array_.get(), GLuint(glsl::kSamplerPositionLocation), 3,
+                            GL_FLOAT, GL_FALSE, GLuint(offsetof(glsl::SamplerGpuVertex, position)));
+  glVertexArrayAttribBinding(triangle_array_.get(), GLuint(glsl::kSamplerPositionLocation), 0);
+  glVertexArrayVertexBuffer(triangle_array_.get(), 0, vertices_.id(), 0,
+                            sizeof(glsl::SamplerGpuVertex));
+  glEnableVertexArrayAttrib(triangle_array_.get(), GLuint(glsl::kSamplerSlotLocation));
+  glVertexArrayAttribIFormat(triangle_array_.get(), GLuint(glsl::kSamplerSlotLocation), 1,
                              GL_UNSIGNED_INT, 0);
-  glVertexArrayAttribBinding(triangle_array_, GLuint(glsl::kSamplerSlotLocation), 1);
-  glVertexArrayBindingDivisor(triangle_array_, 1, 1);
+  glVertexArrayAttribBinding(triangle_array_.get(), GLuint(glsl::kSamplerSlotLocation), 1);
+  glVertexArrayBindingDivisor(triangle_array_.get(), 1, 1);
   // The axial cells' points (binding 0).
-  glCreateVertexArrays(1, &point_array_);
-  glEnableVertexArrayAttrib(point_array_, GLuint(glsl::kSamplerPointLocation));
-  glVertexArrayAttribIFormat(point_array_, GLuint(glsl::kSamplerPointLocation), 4, GL_UNSIGNED_INT,
-                             0);
-  glVertexArrayAttribBinding(point_array_, GLuint(glsl::kSamplerPointLocation), 0);
-  glCreateFramebuffers(1, &framebuffer_);
+  glCreateVertexArrays(1, point_array_.out());
+  glEnableVertexArrayAttrib(point_array_.get(), GLuint(glsl::kSamplerPointLocation));
+  glVertexArrayAttribIFormat(point_array_.get(), GLuint(glsl::kSamplerPointLocation), 4,
+                             GL_UNSIGNED_INT, 0);
+  glVertexArrayAttribBinding(point_array_.get(), GLuint(glsl::kSamplerPointLocation), 0);
+  glCreateFramebuffers(1, framebuffer_.out());
   checkGlError("setting up the GPU sampler");
   if (options_.warm_up) warmUp(mesh);
   setup_seconds_ = secondsSince(t0);
@@ -330,11 +331,7 @@ void GpuSampler::warmUp(const Mesh& mesh) {
   last_ = GpuSamplerTiming{};
 }
 
-GpuSampler::~GpuSampler() {
-  if (framebuffer_ != 0) glDeleteFramebuffers(1, &framebuffer_);
-  if (triangle_array_ != 0) glDeleteVertexArrays(1, &triangle_array_);
-  if (point_array_ != 0) glDeleteVertexArrays(1, &point_array_);
-}
+GpuSampler::~GpuSampler() = default;
 
 size_t GpuSampler::facesPerDraw(int mapSize) const {
   const size_t tileBytes = size_t(mapSize) * size_t(mapSize) * kAtlasBytesPerTexel;
@@ -359,13 +356,14 @@ void GpuSampler::ensureAtlas(int mapSize, size_t faces) {
   samples_ = GlTexture::create2D(GL_RGBA32UI, size.x, size.y, GL_NEAREST, "sampler samples");
   depth_stencil_ =
       GlTexture::create2D(GL_DEPTH32F_STENCIL8, size.x, size.y, GL_NEAREST, "sampler depth");
-  glNamedFramebufferTexture(framebuffer_, GL_COLOR_ATTACHMENT0 + glsl::kSamplerSampleAttachment,
-                            samples_.id(), 0);
-  glNamedFramebufferTexture(framebuffer_, GL_DEPTH_STENCIL_ATTACHMENT, depth_stencil_.id(), 0);
+  glNamedFramebufferTexture(
+      framebuffer_.get(), GL_COLOR_ATTACHMENT0 + glsl::kSamplerSampleAttachment, samples_.id(), 0);
+  glNamedFramebufferTexture(framebuffer_.get(), GL_DEPTH_STENCIL_ATTACHMENT, depth_stencil_.id(),
+                            0);
   const GLenum buffer = GL_COLOR_ATTACHMENT0 + glsl::kSamplerSampleAttachment;
-  glNamedFramebufferDrawBuffers(framebuffer_, 1, &buffer);
-  glNamedFramebufferReadBuffer(framebuffer_, buffer);
-  const GLenum status = glCheckNamedFramebufferStatus(framebuffer_, GL_FRAMEBUFFER);
+  glNamedFramebufferDrawBuffers(framebuffer_.get(), 1, &buffer);
+  glNamedFramebufferReadBuffer(framebuffer_.get(), buffer);
+  const GLenum status = glCheckNamedFramebufferStatus(framebuffer_.get(), GL_FRAMEBUFFER);
   if (status != GL_FRAMEBUFFER_COMPLETE)
     throw Error(ExitCode::Failure,
                 "The GPU sampler's " + std::to_string(size.x) + "x" + std::to_string(size.y) +
@@ -515,7 +513,7 @@ size_t GpuSampler::beginDraws(const Grid& grid, int mapSize, size_t faces,
     p->setUniform("uMapSize", mapSize);
     p->setUniform("uAtlasTiles", atlas_tiles_);
   }
-  glBindFramebuffer(GL_FRAMEBUFFER, framebuffer_);
+  glBindFramebuffer(GL_FRAMEBUFFER, framebuffer_.get());
   glViewport(0, 0, atlasSize.x, atlasSize.y);
   enableSamplerRaster();
   vertices_.bindBase(GL_SHADER_STORAGE_BUFFER, GLuint(glsl::kSamplerVertexBinding));
@@ -528,7 +526,7 @@ size_t GpuSampler::beginDraws(const Grid& grid, int mapSize, size_t faces,
     slots_ = GlBuffer::fromSpan(std::span<const uint32_t>(slots), GL_DYNAMIC_STORAGE_BIT,
                                 "sampler slots");
   }
-  glVertexArrayVertexBuffer(triangle_array_, 1, slots_.id(), 0, sizeof(uint32_t));
+  glVertexArrayVertexBuffer(triangle_array_.get(), 1, slots_.id(), 0, sizeof(uint32_t));
   timing.prepare_seconds += secondsSince(tg);
   return perDraw;
 }
@@ -558,12 +556,12 @@ void GpuSampler::uploadBatch(const SamplerBatch& batch, size_t perDraw) {
     draw_triangles_.upload(std::span<const uint32_t>(batch.triangles));
     draw_indices_.upload(std::span<const uint32_t>(batch.indices));
     draw_triangles_.bindBase(GL_SHADER_STORAGE_BUFFER, GLuint(glsl::kSamplerDrawTriangleBinding));
-    glVertexArrayElementBuffer(triangle_array_, draw_indices_.id());
+    glVertexArrayElementBuffer(triangle_array_.get(), draw_indices_.id());
   }
   if (!points.empty()) {
     ensurePointBuffer(points.size());
     points_.upload(std::span<const glm::uvec4>(points));
-    glVertexArrayVertexBuffer(point_array_, 0, points_.id(), 0, sizeof(glm::uvec4));
+    glVertexArrayVertexBuffer(point_array_.get(), 0, points_.id(), 0, sizeof(glm::uvec4));
   }
 }
 
@@ -574,12 +572,12 @@ void GpuSampler::drawBatch(const SamplerBatch& batch, size_t faces, size_t width
   const GLuint zero[4] = {0, 0, 0, 0};
   glEnable(GL_SCISSOR_TEST);
   glScissor(0, 0, GLsizei(width), GLsizei(rows));
-  glClearNamedFramebufferuiv(framebuffer_, GL_COLOR, glsl::kSamplerSampleAttachment, zero);
-  glClearNamedFramebufferfi(framebuffer_, GL_DEPTH_STENCIL, 0, 1.0f, 0);
+  glClearNamedFramebufferuiv(framebuffer_.get(), GL_COLOR, glsl::kSamplerSampleAttachment, zero);
+  glClearNamedFramebufferfi(framebuffer_.get(), GL_DEPTH_STENCIL, 0, 1.0f, 0);
   glDisable(GL_SCISSOR_TEST);
   if (!batch.commands.empty()) {
     linear_.use();
-    glBindVertexArray(triangle_array_);
+    glBindVertexArray(triangle_array_.get());
     glBindBuffer(GL_DRAW_INDIRECT_BUFFER, commands_.id());
     glMultiDrawElementsIndirect(GL_TRIANGLES, GL_UNSIGNED_INT, nullptr,
                                 GLsizei(batch.commands.size()), sizeof(DrawElementsCommand));
@@ -588,7 +586,7 @@ void GpuSampler::drawBatch(const SamplerBatch& batch, size_t faces, size_t width
   }
   if (!batch.points.empty()) {
     axial_.use();
-    glBindVertexArray(point_array_);
+    glBindVertexArray(point_array_.get());
     glDrawArrays(GL_POINTS, 0, GLsizei(batch.points.size()));
     ++timing.draws;
   }

@@ -113,14 +113,11 @@ MeshRasterBackend::MeshRasterBackend(GlContext& /*context: current, as the const
   program_.setUniform("uCellSize", rep.cell_size);
   program_.setUniform("uGridN", rep.grid_n);
   program_.setUniform("uMapSize", level_size_);
-  glCreateVertexArrays(1, &vertex_array_);
+  glCreateVertexArrays(1, vertex_array_.out());
   checkGlError("uploading the mesh raster's maps");
 }
 
-MeshRasterBackend::~MeshRasterBackend() {
-  if (framebuffer_ != 0) glDeleteFramebuffers(1, &framebuffer_);
-  if (vertex_array_ != 0) glDeleteVertexArrays(1, &vertex_array_);
-}
+MeshRasterBackend::~MeshRasterBackend() = default;
 
 void MeshRasterBackend::setBorderGroups(bool on) {
   if (on == border_) return;
@@ -205,25 +202,24 @@ double MeshRasterBackend::warmUp() {
 }
 
 void MeshRasterBackend::ensureFramebuffer(int width, int height) {
-  if (framebuffer_ != 0 && framebuffer_size_ == glm::ivec2(width, height)) return;
-  if (framebuffer_ != 0) glDeleteFramebuffers(1, &framebuffer_);
-  framebuffer_ = 0;
+  if (framebuffer_ && framebuffer_size_ == glm::ivec2(width, height)) return;
+  framebuffer_.reset();
   framebuffer_size_ = glm::ivec2(0);
   GlTexture* targets[3] = {&position_target_, &normal_target_, &color_target_};
   const int attachments[3] = {glsl::kMeshPositionAttachment, glsl::kMeshNormalAttachment,
                               glsl::kMeshColorAttachment};
   GLenum buffers[3];
-  glCreateFramebuffers(1, &framebuffer_);
+  glCreateFramebuffers(1, framebuffer_.out());
   for (int i = 0; i < 3; ++i) {
     *targets[i] = GlTexture::create2D(GL_RGBA32F, width, height, GL_NEAREST, "mesh raster target");
     buffers[i] = GLenum(GL_COLOR_ATTACHMENT0 + attachments[i]);
-    glNamedFramebufferTexture(framebuffer_, buffers[i], targets[i]->id(), 0);
+    glNamedFramebufferTexture(framebuffer_.get(), buffers[i], targets[i]->id(), 0);
   }
   depth_target_ =
       GlTexture::create2D(GL_DEPTH_COMPONENT32F, width, height, GL_NEAREST, "mesh raster depth");
-  glNamedFramebufferTexture(framebuffer_, GL_DEPTH_ATTACHMENT, depth_target_.id(), 0);
-  glNamedFramebufferDrawBuffers(framebuffer_, 3, buffers);
-  const GLenum status = glCheckNamedFramebufferStatus(framebuffer_, GL_FRAMEBUFFER);
+  glNamedFramebufferTexture(framebuffer_.get(), GL_DEPTH_ATTACHMENT, depth_target_.id(), 0);
+  glNamedFramebufferDrawBuffers(framebuffer_.get(), 3, buffers);
+  const GLenum status = glCheckNamedFramebufferStatus(framebuffer_.get(), GL_FRAMEBUFFER);
   if (status != GL_FRAMEBUFFER_COMPLETE)
     throw Error(ExitCode::Failure, "The mesh raster's framebuffer of " + std::to_string(width) +
                                        "x" + std::to_string(height) + " is incomplete (status " +
@@ -246,7 +242,7 @@ void MeshRasterBackend::rasterize(const Camera& camera, std::span<Hit> hits) {
   const ImageProjection view = imageProjection(camera, grid_lo_, grid_side_, grid_side_);
   counter_.clearToZero();
   beginHitPass(
-      framebuffer_, glm::ivec2(w, h),
+      framebuffer_.get(), glm::ivec2(w, h),
       {glsl::kMeshPositionAttachment, glsl::kMeshNormalAttachment, glsl::kMeshColorAttachment});
   glDisable(GL_CULL_FACE);  // the triangles' winding is arbitrary: both sides are surface
   program_.use();
@@ -263,7 +259,7 @@ void MeshRasterBackend::rasterize(const Camera& camera, std::span<Hit> hits) {
   counter_.bindBase(GL_SHADER_STORAGE_BUFFER, GLuint(glsl::kMeshCounterBinding));
   normal_map_.bindUnit(GLuint(glsl::kMeshNormalUnit));
   color_map_.bindUnit(GLuint(glsl::kMeshColorUnit));
-  glBindVertexArray(vertex_array_);
+  glBindVertexArray(vertex_array_.get());
   GlTimerQuery timer;
   const Clock::time_point drawn = Clock::now();
   timer.begin();

@@ -166,7 +166,7 @@ ReliefGpuBackend::ReliefGpuBackend(GlContext& context, const Representation& rep
     compute_outside_ = buildComputeProgram(computeFiles, shaderDefines(true));
     setSearchUniforms(compute_outside_);
   }
-  glCreateVertexArrays(1, &vertex_array_);
+  glCreateVertexArrays(1, vertex_array_.out());
   checkGlError("uploading the relief representation");
 }
 
@@ -309,10 +309,7 @@ std::vector<ShaderDefine> ReliefGpuBackend::shaderDefines(bool raysFromOutside) 
   return defines;
 }
 
-ReliefGpuBackend::~ReliefGpuBackend() {
-  if (framebuffer_ != 0) glDeleteFramebuffers(1, &framebuffer_);
-  if (vertex_array_ != 0) glDeleteVertexArrays(1, &vertex_array_);
-}
+ReliefGpuBackend::~ReliefGpuBackend() = default;
 
 size_t ReliefGpuBackend::batchBytes() const {
   const size_t pixels = size_t(framebuffer_size_.x) * size_t(framebuffer_size_.y);
@@ -524,9 +521,8 @@ bool ReliefGpuBackend::isCameraImage(const Camera& camera, std::span<const Ray> 
 }
 
 void ReliefGpuBackend::ensureFramebuffer(int width, int height) {
-  if (framebuffer_ != 0 && framebuffer_size_ == glm::ivec2(width, height)) return;
-  if (framebuffer_ != 0) glDeleteFramebuffers(1, &framebuffer_);
-  framebuffer_ = 0;
+  if (framebuffer_ && framebuffer_size_ == glm::ivec2(width, height)) return;
+  framebuffer_.reset();
   framebuffer_size_ = glm::ivec2(0);
   position_target_ = GlTexture::create2D(GL_RGBA32F, width, height, GL_NEAREST, "relief positions");
   normal_target_ = GlTexture::create2D(GL_RGBA32F, width, height, GL_NEAREST, "relief normals");
@@ -534,19 +530,21 @@ void ReliefGpuBackend::ensureFramebuffer(int width, int height) {
   depth_target_ =
       GlTexture::create2D(GL_DEPTH_COMPONENT32F, width, height, GL_NEAREST, "relief depth");
   samples_image_ = GlTexture::create2D(GL_R32UI, width, height, GL_NEAREST, "relief samples");
-  glCreateFramebuffers(1, &framebuffer_);
-  glNamedFramebufferTexture(framebuffer_, GL_COLOR_ATTACHMENT0 + glsl::kReliefPositionAttachment,
+  glCreateFramebuffers(1, framebuffer_.out());
+  glNamedFramebufferTexture(framebuffer_.get(),
+                            GL_COLOR_ATTACHMENT0 + glsl::kReliefPositionAttachment,
                             position_target_.id(), 0);
-  glNamedFramebufferTexture(framebuffer_, GL_COLOR_ATTACHMENT0 + glsl::kReliefNormalAttachment,
+  glNamedFramebufferTexture(framebuffer_.get(),
+                            GL_COLOR_ATTACHMENT0 + glsl::kReliefNormalAttachment,
                             normal_target_.id(), 0);
-  glNamedFramebufferTexture(framebuffer_, GL_COLOR_ATTACHMENT0 + glsl::kReliefColorAttachment,
+  glNamedFramebufferTexture(framebuffer_.get(), GL_COLOR_ATTACHMENT0 + glsl::kReliefColorAttachment,
                             color_target_.id(), 0);
-  glNamedFramebufferTexture(framebuffer_, GL_DEPTH_ATTACHMENT, depth_target_.id(), 0);
+  glNamedFramebufferTexture(framebuffer_.get(), GL_DEPTH_ATTACHMENT, depth_target_.id(), 0);
   const GLenum buffers[3] = {GL_COLOR_ATTACHMENT0 + glsl::kReliefPositionAttachment,
                              GL_COLOR_ATTACHMENT0 + glsl::kReliefNormalAttachment,
                              GL_COLOR_ATTACHMENT0 + glsl::kReliefColorAttachment};
-  glNamedFramebufferDrawBuffers(framebuffer_, 3, buffers);
-  const GLenum status = glCheckNamedFramebufferStatus(framebuffer_, GL_FRAMEBUFFER);
+  glNamedFramebufferDrawBuffers(framebuffer_.get(), 3, buffers);
+  const GLenum status = glCheckNamedFramebufferStatus(framebuffer_.get(), GL_FRAMEBUFFER);
   if (status != GL_FRAMEBUFFER_COMPLETE)
     throw Error(ExitCode::Failure, "The relief fragment path's framebuffer of " +
                                        std::to_string(width) + "x" + std::to_string(height) +
@@ -603,7 +601,7 @@ void ReliefGpuBackend::traceFragment(const Camera& camera, std::span<const Ray> 
   const glm::mat4& viewProjection = view.view_projection;
   const GLuint noSamples = 0;
   glClearTexImage(samples_image_.id(), 0, GL_RED_INTEGER, GL_UNSIGNED_INT, &noSamples);
-  beginHitPass(framebuffer_, glm::ivec2(w, h),
+  beginHitPass(framebuffer_.get(), glm::ivec2(w, h),
                {glsl::kReliefPositionAttachment, glsl::kReliefNormalAttachment,
                 glsl::kReliefColorAttachment});
   // Each box's back faces: they cover the same pixels as its front faces when the eye is outside
@@ -619,7 +617,7 @@ void ReliefGpuBackend::traceFragment(const Camera& camera, std::span<const Ray> 
   bindRepresentation();
   rays_.bindBase(GL_SHADER_STORAGE_BUFFER, GLuint(glsl::kReliefRayBinding));
   samples_image_.bindImage(GLuint(glsl::kReliefSamplesImageUnit), GL_READ_WRITE);
-  glBindVertexArray(vertex_array_);
+  glBindVertexArray(vertex_array_.get());
   GlTimerQuery timer;
   const Clock::time_point drawn = Clock::now();
   timer.begin();

@@ -144,8 +144,8 @@ class GpuSampler {
   // triangles and vertex indices, the axial points.
   GlBuffer faces_buffer_, slots_, commands_, draw_triangles_, draw_indices_, points_;
   size_t faces_capacity_ = 0, points_capacity_ = 0;
-  GLuint triangle_array_ = 0, point_array_ = 0;
-  GLuint framebuffer_ = 0;
+  GlVertexArrayHandle triangle_array_, point_array_;
+  GlFramebufferHandle framebuffer_;
   GlTexture samples_, depth_stencil_;
   int atlas_map_size_ = 0;
   glm::ivec2 atlas_tiles_{0};

@@ -101,7 +101,8 @@ class MeshRasterBackend final : public RayBackend {
   GlTexture distance_texture_, normal_code_texture_;  // the level's codes as buffer textures
   GlTexture normal_map_, color_map_;
   GlProgram program_;
-  GLuint vertex_array_ = 0, framebuffer_ = 0;
+  GlVertexArrayHandle vertex_array_;
+  GlFramebufferHandle framebuffer_;
   glm::ivec2 framebuffer_size_{0};
   GlTexture position_target_, normal_target_, color_target_, depth_target_;
   std::vector<glm::vec4> read_positions_, read_normals_, read_colors_;

@@ -226,7 +226,8 @@ class ReliefGpuBackend final : public RayBackend {
   GlBuffer rays_, hits_;
   size_t ray_capacity_ = 0, hit_capacity_ = 0;
   std::vector<glsl::ReliefGpuHit> read_back_;  // hit_capacity_ records, reused between batches
-  GLuint framebuffer_ = 0, vertex_array_ = 0;
+  GlFramebufferHandle framebuffer_;
+  GlVertexArrayHandle vertex_array_;
   glm::ivec2 framebuffer_size_{0};
   GlTexture position_target_, normal_target_, color_target_, depth_target_, samples_image_;
   struct FragmentReadBack {
