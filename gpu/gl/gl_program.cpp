@@ -3,6 +3,7 @@
 
 #include <cctype>
 #include <cstdio>
+#include <type_traits>
 #include <utility>
 
 #include <glm/gtc/type_ptr.hpp>
@@ -144,36 +145,48 @@ std::string rewriteInfoLog(std::string_view log, const std::vector<std::string>&
 
 static_assert(GlOwner<GlProgram>);
 
-void GlProgram::setUniform(const char* name, int v) const {
-  glProgramUniform1i(id(), uniformLocation(name), v);
+namespace {
+
+// The glProgramUniform*v entry point of each type setUniform takes. All take (program, location,
+// count, values), a scalar being a count of one; glm's mat4 is column-major, as GL reads it
+// without a transpose.
+auto uniformSetter(int) { return glProgramUniform1iv; }
+auto uniformSetter(unsigned) { return glProgramUniform1uiv; }
+auto uniformSetter(float) { return glProgramUniform1fv; }
+auto uniformSetter(const glm::vec2&) { return glProgramUniform2fv; }
+auto uniformSetter(const glm::vec3&) { return glProgramUniform3fv; }
+auto uniformSetter(const glm::vec4&) { return glProgramUniform4fv; }
+auto uniformSetter(const glm::ivec2&) { return glProgramUniform2iv; }
+auto uniformSetter(const glm::ivec3&) { return glProgramUniform3iv; }
+auto uniformSetter(const glm::uvec3&) { return glProgramUniform3uiv; }
+auto uniformSetter(const glm::mat4&) {
+  return [](GLuint program, GLint location, GLsizei count, const GLfloat* values) {
+    glProgramUniformMatrix4fv(program, location, count, GL_FALSE, values);
+  };
 }
-void GlProgram::setUniform(const char* name, unsigned v) const {
-  glProgramUniform1ui(id(), uniformLocation(name), v);
+
+// `v` into the uniform `name` of `program`: setUniform's one body for every type.
+template <class T>
+void upload(const GlProgram& program, const char* name, const T& v) {
+  const GLint location = program.uniformLocation(name);
+  if constexpr (std::is_arithmetic_v<T>)
+    uniformSetter(v)(program.id(), location, 1, &v);
+  else
+    uniformSetter(v)(program.id(), location, 1, glm::value_ptr(v));
 }
-void GlProgram::setUniform(const char* name, float v) const {
-  glProgramUniform1f(id(), uniformLocation(name), v);
-}
-void GlProgram::setUniform(const char* name, const glm::vec2& v) const {
-  glProgramUniform2fv(id(), uniformLocation(name), 1, glm::value_ptr(v));
-}
-void GlProgram::setUniform(const char* name, const glm::vec3& v) const {
-  glProgramUniform3fv(id(), uniformLocation(name), 1, glm::value_ptr(v));
-}
-void GlProgram::setUniform(const char* name, const glm::vec4& v) const {
-  glProgramUniform4fv(id(), uniformLocation(name), 1, glm::value_ptr(v));
-}
-void GlProgram::setUniform(const char* name, const glm::ivec2& v) const {
-  glProgramUniform2iv(id(), uniformLocation(name), 1, glm::value_ptr(v));
-}
-void GlProgram::setUniform(const char* name, const glm::ivec3& v) const {
-  glProgramUniform3iv(id(), uniformLocation(name), 1, glm::value_ptr(v));
-}
-void GlProgram::setUniform(const char* name, const glm::uvec3& v) const {
-  glProgramUniform3uiv(id(), uniformLocation(name), 1, glm::value_ptr(v));
-}
-void GlProgram::setUniform(const char* name, const glm::mat4& v) const {
-  glProgramUniformMatrix4fv(id(), uniformLocation(name), 1, GL_FALSE, glm::value_ptr(v));
-}
+
+}  // namespace
+
+void GlProgram::setUniform(const char* name, int v) const { upload(*this, name, v); }
+void GlProgram::setUniform(const char* name, unsigned v) const { upload(*this, name, v); }
+void GlProgram::setUniform(const char* name, float v) const { upload(*this, name, v); }
+void GlProgram::setUniform(const char* name, const glm::vec2& v) const { upload(*this, name, v); }
+void GlProgram::setUniform(const char* name, const glm::vec3& v) const { upload(*this, name, v); }
+void GlProgram::setUniform(const char* name, const glm::vec4& v) const { upload(*this, name, v); }
+void GlProgram::setUniform(const char* name, const glm::ivec2& v) const { upload(*this, name, v); }
+void GlProgram::setUniform(const char* name, const glm::ivec3& v) const { upload(*this, name, v); }
+void GlProgram::setUniform(const char* name, const glm::uvec3& v) const { upload(*this, name, v); }
+void GlProgram::setUniform(const char* name, const glm::mat4& v) const { upload(*this, name, v); }
 
 glm::uvec3 GlProgram::computeLocalSize() const {
   GLint size[3] = {0, 0, 0};
