@@ -308,40 +308,34 @@ GlContext::GlContext(const GlOptions& options) : debug_(options.debug) {
   bool surfaceless = hasExtension(client, "EGL_MESA_platform_surfaceless");
 
   std::vector<std::string> failures;
-  auto tryDevice = [&](const Device& d) {
-    std::string what = describeDevice(d.info);
-    EGLDisplay display = eglGetPlatformDisplayEXT(EGL_PLATFORM_DEVICE_EXT, d.handle, nullptr);
-    std::string failure;
+  // A context on the display of `platform` for `native`, recorded as `platformName`, `index` and
+  // `description`; when there is none, a line in `failures` that starts with `what`.
+  auto tryPlatform = [&](EGLenum platform, void* native, const std::string& what,
+                         const char* platformName, int index, const std::string& description) {
+    EGLDisplay display = eglGetPlatformDisplayEXT(platform, native, nullptr);
     if (display == EGL_NO_DISPLAY) {
       failures.push_back(what + ": eglGetPlatformDisplayEXT failed (" + lastEglError() + ")");
       return false;
     }
-    if (tryCreate(display, failure)) {
-      eglPlatform_ = "device";
-      deviceIndex_ = d.info.index;
-      eglDescription_ = what + (d.info.extensions.empty() ? "" : ", " + d.info.extensions);
-      return true;
+    std::string failure;
+    if (!tryCreate(display, failure)) {
+      failures.push_back(what + ": " + failure);
+      return false;
     }
-    failures.push_back(what + ": " + failure);
-    return false;
+    eglPlatform_ = platformName;
+    deviceIndex_ = index;
+    eglDescription_ = description;
+    return true;
+  };
+  auto tryDevice = [&](const Device& d) {
+    const std::string what = describeDevice(d.info);
+    return tryPlatform(EGL_PLATFORM_DEVICE_EXT, d.handle, what, "device", d.info.index,
+                       what + (d.info.extensions.empty() ? "" : ", " + d.info.extensions));
   };
   auto trySurfaceless = [&]() {
-    std::string what = "EGL_MESA_platform_surfaceless";
-    EGLDisplay display =
-        eglGetPlatformDisplayEXT(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
-    std::string failure;
-    if (display == EGL_NO_DISPLAY) {
-      failures.push_back(what + ": eglGetPlatformDisplayEXT failed (" + lastEglError() + ")");
-      return false;
-    }
-    if (tryCreate(display, failure)) {
-      eglPlatform_ = "surfaceless";
-      deviceIndex_ = -1;
-      eglDescription_ = what;
-      return true;
-    }
-    failures.push_back(what + ": " + failure);
-    return false;
+    const std::string what = "EGL_MESA_platform_surfaceless";
+    return tryPlatform(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, what, "surfaceless", -1,
+                       what);
   };
   auto fail = [&](const std::string& head) {
     std::string message = "No OpenGL 4.5 core context with compute shaders: " + head;
