@@ -15,6 +15,8 @@
 #include <cuberelief/util/error.h>
 #include <cuberelief/util/stopwatch.h>
 
+#include "timing_totals.h"
+
 namespace cr {
 
 namespace {
@@ -208,16 +210,10 @@ int maxAtlasSide() {
 }  // namespace
 
 void GpuSamplerTiming::add(const GpuSamplerTiming& t) {
-  prepare_seconds += t.prepare_seconds;
-  draw_seconds += t.draw_seconds;
-  read_back_seconds += t.read_back_seconds;
-  decode_seconds += t.decode_seconds;
-  wall_seconds += t.wall_seconds;
-  draws += t.draws;
-  triangles += t.triangles;
-  culled += t.culled;
-  faces += t.faces;
-  unresolved_faces += t.unresolved_faces;
+  using T = GpuSamplerTiming;
+  addMembers(*this, t, &T::prepare_seconds, &T::draw_seconds, &T::read_back_seconds,
+             &T::decode_seconds, &T::wall_seconds, &T::draws, &T::triangles, &T::culled, &T::faces,
+             &T::unresolved_faces);
 }
 
 GpuSampler::GpuSampler(GlContext& context, const Mesh& mesh, const GpuSamplerOptions& options)

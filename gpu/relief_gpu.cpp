@@ -14,6 +14,8 @@
 #include <cuberelief/util/error.h>
 #include <cuberelief/util/stopwatch.h>
 
+#include "timing_totals.h"
+
 namespace cr {
 
 namespace {
@@ -79,12 +81,9 @@ const char* mapStorageName(MapStorage m) {
 }
 
 void ReliefGpuTiming::add(const ReliefGpuTiming& t) {
-  gpu_seconds += t.gpu_seconds;
-  device_seconds += t.device_seconds;
-  wall_seconds += t.wall_seconds;
-  rays += t.rays;
-  batches += t.batches;
-  dispatches += t.dispatches;
+  using T = ReliefGpuTiming;
+  addMembers(*this, t, &T::gpu_seconds, &T::device_seconds, &T::wall_seconds, &T::rays, &T::batches,
+             &T::dispatches);
 }
 
 ReliefGpuBackend::ReliefGpuBackend(GlContext& context, const Representation& rep,
