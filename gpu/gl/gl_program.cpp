@@ -45,20 +45,28 @@ std::string trimmed(std::string s) {
   return s;
 }
 
-std::string shaderInfoLog(GLuint shader) {
+// The info log of a shader (glGetShaderiv, glGetShaderInfoLog) or a program (glGetProgramiv,
+// glGetProgramInfoLog), trimmed.
+template <class GetParameter, class GetLog>
+std::string infoLog(GLuint object, GetParameter getParameter, GetLog getLog) {
   GLint length = 0;
-  glGetShaderiv(shader, GL_INFO_LOG_LENGTH, &length);
+  getParameter(object, GL_INFO_LOG_LENGTH, &length);
   std::string log(static_cast<std::size_t>(length > 0 ? length : 0), '\0');
-  if (length > 0) glGetShaderInfoLog(shader, length, nullptr, log.data());
+  if (length > 0) getLog(object, length, nullptr, log.data());
   return trimmed(std::move(log));
 }
 
-std::string programInfoLog(GLuint program) {
-  GLint length = 0;
-  glGetProgramiv(program, GL_INFO_LOG_LENGTH, &length);
-  std::string log(static_cast<std::size_t>(length > 0 ? length : 0), '\0');
-  if (length > 0) glGetProgramInfoLog(program, length, nullptr, log.data());
-  return trimmed(std::move(log));
+// The end of a compile or link of `what`: a failure throws cr::Error(ExitCode::Failure) with the
+// driver's log; warnings go to stderr and into `buildLog` (src/DESIGN.md 4.11: logs are always
+// shown; a warning today is often tomorrow's error elsewhere).
+void checkBuildStep(bool ok, const std::string& log, const char* verb, const char* doing,
+                    const std::string& what, std::string& buildLog) {
+  if (!ok)
+    throw Error(ExitCode::Failure, std::string("Cannot ") + verb + " " + what + ":\n" +
+                                       (log.empty() ? "(the driver gave no log)" : log));
+  if (log.empty()) return;
+  std::fprintf(stderr, "cuberelief: warnings %s %s:\n%s\n", doing, what.c_str(), log.c_str());
+  buildLog += log + "\n";
 }
 
 // Reads a decimal number at s[pos...]; returns the position after it, or npos when there is none.
@@ -211,19 +219,11 @@ GlProgram buildProgram(const std::string& label, const std::vector<ShaderStage>&
     glCompileShader(shader);
     GLint ok = GL_FALSE;
     glGetShaderiv(shader, GL_COMPILE_STATUS, &ok);
-    std::string log = rewriteInfoLog(shaderInfoLog(shader), composed.sourceNames);
-    std::string what = std::string(stageName(stage.type)) + " shader of program '" + label + "' (" +
-                       joinNames(stage.files) + ")";
-    if (ok != GL_TRUE)
-      throw Error(ExitCode::Failure, "Cannot compile the " + what + ":\n" +
-                                         (log.empty() ? "(the driver gave no log)" : log));
-    if (!log.empty()) {
-      // src/DESIGN.md 4.11: logs are always shown; a warning today is often tomorrow's error
-      // elsewhere.
-      std::fprintf(stderr, "cuberelief: warnings compiling the %s:\n%s\n", what.c_str(),
-                   log.c_str());
-      program.buildLog_ += log + "\n";
-    }
+    std::string log =
+        rewriteInfoLog(infoLog(shader, glGetShaderiv, glGetShaderInfoLog), composed.sourceNames);
+    std::string what = "the " + std::string(stageName(stage.type)) + " shader of program '" +
+                       label + "' (" + joinNames(stage.files) + ")";
+    checkBuildStep(ok == GL_TRUE, log, "compile", "compiling", what, program.buildLog_);
   }
   program.id_.reset(glCreateProgram());
   const GLuint id = program.id();
@@ -233,15 +233,10 @@ GlProgram buildProgram(const std::string& label, const std::vector<ShaderStage>&
   shaders.clear();
   GLint ok = GL_FALSE;
   glGetProgramiv(id, GL_LINK_STATUS, &ok);
-  std::string log = programInfoLog(id);
-  if (ok != GL_TRUE)  // `program` deletes the program object on the way out
-    throw Error(ExitCode::Failure, "Cannot link program '" + label + "':\n" +
-                                       (log.empty() ? "(the driver gave no log)" : log));
-  if (!log.empty()) {
-    std::fprintf(stderr, "cuberelief: warnings linking program '%s':\n%s\n", label.c_str(),
-                 log.c_str());
-    program.buildLog_ += log + "\n";
-  }
+  std::string log = infoLog(id, glGetProgramiv, glGetProgramInfoLog);
+  // A throw here leaves `program` to delete the program object.
+  checkBuildStep(ok == GL_TRUE, log, "link", "linking", "program '" + label + "'",
+                 program.buildLog_);
   // Names the program in debug messages and in tools such as apitrace / RenderDoc.
   glObjectLabel(GL_PROGRAM, id, static_cast<GLsizei>(label.size()), label.data());
   return program;
