@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: MIT
 // The owner of one GL object name that every GL owner holds (GlFence, GlTimerQuery, GlBuffer and
-// GlTexture in gl_util.h, GlProgram in gl_program.h, the GPU backends' vertex arrays and
-// framebuffers): movable, not copyable, the object deleted with its owner or when replaced. An
-// owner built on it writes no move, copy or destructor of its own. Needs a current context
-// wherever a name is deleted.
+// GlTexture in gl_util.h, GlProgram in gl_program.h and the shaders buildProgram links, the GPU
+// backends' vertex arrays and framebuffers): movable, not copyable, the object deleted with its
+// owner or when replaced, so an owner built on it needs no move, copy or destructor of its own.
+// Needs a current context wherever a name is deleted.
 #pragma once
 #include <epoxy/gl.h>
 
