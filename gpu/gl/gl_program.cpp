@@ -3,6 +3,7 @@
 
 #include <cctype>
 #include <cstdio>
+#include <type_traits>
 #include <utility>
 
 #include <glm/gtc/type_ptr.hpp>
@@ -44,20 +45,28 @@ std::string trimmed(std::string s) {
   return s;
 }
 
-std::string shaderInfoLog(GLuint shader) {
+// The info log of a shader (glGetShaderiv, glGetShaderInfoLog) or a program (glGetProgramiv,
+// glGetProgramInfoLog), trimmed.
+template <class GetParameter, class GetLog>
+std::string infoLog(GLuint object, GetParameter getParameter, GetLog getLog) {
   GLint length = 0;
-  glGetShaderiv(shader, GL_INFO_LOG_LENGTH, &length);
+  getParameter(object, GL_INFO_LOG_LENGTH, &length);
   std::string log(static_cast<std::size_t>(length > 0 ? length : 0), '\0');
-  if (length > 0) glGetShaderInfoLog(shader, length, nullptr, log.data());
+  if (length > 0) getLog(object, length, nullptr, log.data());
   return trimmed(std::move(log));
 }
 
-std::string programInfoLog(GLuint program) {
-  GLint length = 0;
-  glGetProgramiv(program, GL_INFO_LOG_LENGTH, &length);
-  std::string log(static_cast<std::size_t>(length > 0 ? length : 0), '\0');
-  if (length > 0) glGetProgramInfoLog(program, length, nullptr, log.data());
-  return trimmed(std::move(log));
+// The end of a compile or link of `what`: a failure throws cr::Error(ExitCode::Failure) with the
+// driver's log; warnings go to stderr and into `buildLog` (src/DESIGN.md 4.11: logs are always
+// shown; a warning today is often tomorrow's error elsewhere).
+void checkBuildStep(bool ok, const std::string& log, const char* verb, const char* doing,
+                    const std::string& what, std::string& buildLog) {
+  if (!ok)
+    throw Error(ExitCode::Failure, std::string("Cannot ") + verb + " " + what + ":\n" +
+                                       (log.empty() ? "(the driver gave no log)" : log));
+  if (log.empty()) return;
+  std::fprintf(stderr, "cuberelief: warnings %s %s:\n%s\n", doing, what.c_str(), log.c_str());
+  buildLog += log + "\n";
 }
 
 // Reads a decimal number at s[pos...]; returns the position after it, or npos when there is none.
@@ -142,59 +151,54 @@ std::string rewriteInfoLog(std::string_view log, const std::vector<std::string>&
   return trimmed(std::move(out));
 }
 
-GlProgram::GlProgram(GlProgram&& other) noexcept
-    : id_(std::exchange(other.id_, 0)),
-      label_(std::move(other.label_)),
-      buildLog_(std::move(other.buildLog_)) {}
+static_assert(GlOwner<GlProgram>);
 
-GlProgram& GlProgram::operator=(GlProgram&& other) noexcept {
-  if (this != &other) {
-    if (id_ != 0) glDeleteProgram(id_);
-    id_ = std::exchange(other.id_, 0);
-    label_ = std::move(other.label_);
-    buildLog_ = std::move(other.buildLog_);
-  }
-  return *this;
+namespace {
+
+// The glProgramUniform*v entry point of each type setUniform takes. All take (program, location,
+// count, values), a scalar being a count of one; glm's mat4 is column-major, as GL reads it
+// without a transpose.
+auto uniformSetter(int) { return glProgramUniform1iv; }
+auto uniformSetter(unsigned) { return glProgramUniform1uiv; }
+auto uniformSetter(float) { return glProgramUniform1fv; }
+auto uniformSetter(const glm::vec2&) { return glProgramUniform2fv; }
+auto uniformSetter(const glm::vec3&) { return glProgramUniform3fv; }
+auto uniformSetter(const glm::vec4&) { return glProgramUniform4fv; }
+auto uniformSetter(const glm::ivec2&) { return glProgramUniform2iv; }
+auto uniformSetter(const glm::ivec3&) { return glProgramUniform3iv; }
+auto uniformSetter(const glm::uvec3&) { return glProgramUniform3uiv; }
+auto uniformSetter(const glm::mat4&) {
+  return [](GLuint program, GLint location, GLsizei count, const GLfloat* values) {
+    glProgramUniformMatrix4fv(program, location, count, GL_FALSE, values);
+  };
 }
 
-GlProgram::~GlProgram() {
-  if (id_ != 0) glDeleteProgram(id_);
+// `v` into the uniform `name` of `program`: setUniform's one body for every type.
+template <class T>
+void upload(const GlProgram& program, const char* name, const T& v) {
+  const GLint location = program.uniformLocation(name);
+  if constexpr (std::is_arithmetic_v<T>)
+    uniformSetter(v)(program.id(), location, 1, &v);
+  else
+    uniformSetter(v)(program.id(), location, 1, glm::value_ptr(v));
 }
 
-void GlProgram::setUniform(const char* name, int v) const {
-  glProgramUniform1i(id_, uniformLocation(name), v);
-}
-void GlProgram::setUniform(const char* name, unsigned v) const {
-  glProgramUniform1ui(id_, uniformLocation(name), v);
-}
-void GlProgram::setUniform(const char* name, float v) const {
-  glProgramUniform1f(id_, uniformLocation(name), v);
-}
-void GlProgram::setUniform(const char* name, const glm::vec2& v) const {
-  glProgramUniform2fv(id_, uniformLocation(name), 1, glm::value_ptr(v));
-}
-void GlProgram::setUniform(const char* name, const glm::vec3& v) const {
-  glProgramUniform3fv(id_, uniformLocation(name), 1, glm::value_ptr(v));
-}
-void GlProgram::setUniform(const char* name, const glm::vec4& v) const {
-  glProgramUniform4fv(id_, uniformLocation(name), 1, glm::value_ptr(v));
-}
-void GlProgram::setUniform(const char* name, const glm::ivec2& v) const {
-  glProgramUniform2iv(id_, uniformLocation(name), 1, glm::value_ptr(v));
-}
-void GlProgram::setUniform(const char* name, const glm::ivec3& v) const {
-  glProgramUniform3iv(id_, uniformLocation(name), 1, glm::value_ptr(v));
-}
-void GlProgram::setUniform(const char* name, const glm::uvec3& v) const {
-  glProgramUniform3uiv(id_, uniformLocation(name), 1, glm::value_ptr(v));
-}
-void GlProgram::setUniform(const char* name, const glm::mat4& v) const {
-  glProgramUniformMatrix4fv(id_, uniformLocation(name), 1, GL_FALSE, glm::value_ptr(v));
-}
+}  // namespace
+
+void GlProgram::setUniform(const char* name, int v) const { upload(*this, name, v); }
+void GlProgram::setUniform(const char* name, unsigned v) const { upload(*this, name, v); }
+void GlProgram::setUniform(const char* name, float v) const { upload(*this, name, v); }
+void GlProgram::setUniform(const char* name, const glm::vec2& v) const { upload(*this, name, v); }
+void GlProgram::setUniform(const char* name, const glm::vec3& v) const { upload(*this, name, v); }
+void GlProgram::setUniform(const char* name, const glm::vec4& v) const { upload(*this, name, v); }
+void GlProgram::setUniform(const char* name, const glm::ivec2& v) const { upload(*this, name, v); }
+void GlProgram::setUniform(const char* name, const glm::ivec3& v) const { upload(*this, name, v); }
+void GlProgram::setUniform(const char* name, const glm::uvec3& v) const { upload(*this, name, v); }
+void GlProgram::setUniform(const char* name, const glm::mat4& v) const { upload(*this, name, v); }
 
 glm::uvec3 GlProgram::computeLocalSize() const {
   GLint size[3] = {0, 0, 0};
-  glGetProgramiv(id_, GL_COMPUTE_WORK_GROUP_SIZE, size);
+  glGetProgramiv(id(), GL_COMPUTE_WORK_GROUP_SIZE, size);
   return glm::uvec3(size[0], size[1], size[2]);
 }
 
@@ -202,60 +206,37 @@ GlProgram buildProgram(const std::string& label, const std::vector<ShaderStage>&
                        const std::vector<ShaderDefine>& defines) {
   GlProgram program;
   program.label_ = label;
-  std::vector<GLuint> shaders;
-  auto deleteShaders = [&]() {
-    for (GLuint s : shaders) glDeleteShader(s);
-    shaders.clear();
-  };
+  // Owned, as the program is: a throw below deletes every shader created so far.
+  std::vector<GlShaderHandle> shaders;
   for (const ShaderStage& stage : stages) {
     ComposedShader composed = composeShader(stage.files, defines);
-    GLuint shader = glCreateShader(stage.type);
-    if (shader == 0) {
-      deleteShaders();
+    const GLuint shader = shaders.emplace_back(glCreateShader(stage.type)).get();
+    if (shader == 0)
       throw Error(ExitCode::Failure, "Cannot create a " + std::string(stageName(stage.type)) +
                                          " shader for program '" + label + "'.");
-    }
-    shaders.push_back(shader);
     const char* text = composed.source.c_str();
     glShaderSource(shader, 1, &text, nullptr);
     glCompileShader(shader);
     GLint ok = GL_FALSE;
     glGetShaderiv(shader, GL_COMPILE_STATUS, &ok);
-    std::string log = rewriteInfoLog(shaderInfoLog(shader), composed.sourceNames);
-    std::string what = std::string(stageName(stage.type)) + " shader of program '" + label + "' (" +
-                       joinNames(stage.files) + ")";
-    if (ok != GL_TRUE) {
-      deleteShaders();
-      throw Error(ExitCode::Failure, "Cannot compile the " + what + ":\n" +
-                                         (log.empty() ? "(the driver gave no log)" : log));
-    }
-    if (!log.empty()) {
-      // src/DESIGN.md 4.11: logs are always shown; a warning today is often tomorrow's error
-      // elsewhere.
-      std::fprintf(stderr, "cuberelief: warnings compiling the %s:\n%s\n", what.c_str(),
-                   log.c_str());
-      program.buildLog_ += log + "\n";
-    }
+    std::string log =
+        rewriteInfoLog(infoLog(shader, glGetShaderiv, glGetShaderInfoLog), composed.sourceNames);
+    std::string what = "the " + std::string(stageName(stage.type)) + " shader of program '" +
+                       label + "' (" + joinNames(stage.files) + ")";
+    checkBuildStep(ok == GL_TRUE, log, "compile", "compiling", what, program.buildLog_);
   }
-  GLuint id = glCreateProgram();
-  for (GLuint s : shaders) glAttachShader(id, s);
+  program.id_.reset(glCreateProgram());
+  const GLuint id = program.id();
+  for (const GlShaderHandle& s : shaders) glAttachShader(id, s.get());
   glLinkProgram(id);
-  for (GLuint s : shaders) glDetachShader(id, s);
-  deleteShaders();
+  for (const GlShaderHandle& s : shaders) glDetachShader(id, s.get());
+  shaders.clear();
   GLint ok = GL_FALSE;
   glGetProgramiv(id, GL_LINK_STATUS, &ok);
-  std::string log = programInfoLog(id);
-  if (ok != GL_TRUE) {
-    glDeleteProgram(id);
-    throw Error(ExitCode::Failure, "Cannot link program '" + label + "':\n" +
-                                       (log.empty() ? "(the driver gave no log)" : log));
-  }
-  if (!log.empty()) {
-    std::fprintf(stderr, "cuberelief: warnings linking program '%s':\n%s\n", label.c_str(),
-                 log.c_str());
-    program.buildLog_ += log + "\n";
-  }
-  program.id_ = id;
+  std::string log = infoLog(id, glGetProgramiv, glGetProgramInfoLog);
+  // A throw here leaves `program` to delete the program object.
+  checkBuildStep(ok == GL_TRUE, log, "link", "linking", "program '" + label + "'",
+                 program.buildLog_);
   // Names the program in debug messages and in tools such as apitrace / RenderDoc.
   glObjectLabel(GL_PROGRAM, id, static_cast<GLsizei>(label.size()), label.data());
   return program;
