@@ -15,7 +15,7 @@ set_target_properties(cuberelief_oiio PROPERTIES
 
 add_library(cuberelief_core
   # util: errors, files, checksums, images, formatting
-  util/checksum.cpp util/fileutil.cpp util/format.cpp util/image_io.cpp
+  util/checksum.cpp util/error.cpp util/fileutil.cpp util/format.cpp util/image_io.cpp
   # mesh: reading mesh files (one reader per format), validating them into a Mesh, edge counts
   # and winding repair, writing, subdivision, meshes made in code
   mesh/mesh_read.cpp mesh/read_common.cpp mesh/read_off.cpp mesh/read_ply.cpp mesh/read_obj.cpp

@@ -4,7 +4,6 @@
 // got, and runs shaders/smoke.comp. Exit codes as cuberelief's (src/cuberelief/util/error.h): 0
 // works, 4 (NoGL) no EGL, no device or no GL 4.5 with working compute shaders.
 #include <cstdio>
-#include <exception>
 
 #include <CLI/CLI.hpp>
 
@@ -31,7 +30,7 @@ int main(int argc, char** argv) {
     int rc = app.exit(e);
     return rc == 0 ? 0 : static_cast<int>(cr::ExitCode::Usage);
   }
-  try {
+  return cr::runReportingErrors("cuberelief_gl_probe", [&] {
     if (list) {
       std::vector<cr::EglDeviceInfo> devices = cr::listEglDevices();
       std::printf("EGL devices: %zu\n", devices.size());
@@ -62,12 +61,6 @@ int main(int argc, char** argv) {
                    context.describeSevereDebugMessages().c_str());
       return static_cast<int>(cr::ExitCode::Failure);
     }
-  } catch (const cr::Error& e) {
-    std::fprintf(stderr, "cuberelief_gl_probe: error: %s\n", e.what());
-    return static_cast<int>(e.code());
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "cuberelief_gl_probe: internal error: %s\n", e.what());
-    return static_cast<int>(cr::ExitCode::Failure);
-  }
-  return 0;
+    return 0;
+  });
 }

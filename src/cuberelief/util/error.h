@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: MIT
 #pragma once
+#include <functional>
 #include <stdexcept>
 #include <string>
 
@@ -26,5 +27,10 @@ class Error : public std::runtime_error {
  private:
   ExitCode code_;
 };
+
+// How a command-line tool's main() ends: what `body` returns, or, where it throws, a line on
+// stderr and the exit code: "<program>: error: <message>" and the Error's code, or
+// "<program>: internal error: <message>" and ExitCode::Failure for any other exception.
+int runReportingErrors(const char* program, const std::function<int()>& body);
 
 }  // namespace cr
