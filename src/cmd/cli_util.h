@@ -1,13 +1,11 @@
 // SPDX-License-Identifier: MIT
-// What the subcommands share beyond their options: registering a subcommand with its arguments,
-// the output folder option, writing JSON and index.html, the messages every render writes, and
-// opening GL with a hint at the option that works without it.
+// What the subcommands share beyond their options: the option groups several of them take (the
+// output folder, the input files, the GL device), writing JSON and index.html, the messages every
+// render writes, and opening GL with a hint at the option that works without it.
 #pragma once
 #include <filesystem>
-#include <memory>
 #include <optional>
 #include <string>
-#include <utility>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -15,17 +13,6 @@
 #include <cuberelief/gl/gl_context.h>
 
 namespace cr::cmd {
-
-// Adds subcommand `name`, whose options fill one Args (default-constructed) that `run` is called
-// with once the command line is parsed. Returns the subcommand and its Args, to add the options.
-template <class Args, class Run>
-std::pair<CLI::App&, Args&> addCommand(CLI::App& app, const std::string& name,
-                                       const std::string& description, Run run) {
-  auto args = std::make_shared<Args>();
-  CLI::App* sub = app.add_subcommand(name, description);
-  sub->callback([args, run] { run(*args); });
-  return {*sub, *args};
-}
 
 // -o,--output: the folder a command writes its outputs into (required).
 void addOutputFolder(CLI::App& sub, std::string& out);

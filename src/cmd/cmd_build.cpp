@@ -272,11 +272,7 @@ void runBuild(BuildArgs& a) {
   printBuildEnd(rep, t, report, a.out);
 }
 
-}  // namespace
-
-void registerBuild(CLI::App& app) {
-  auto [sub, args] = addCommand<BuildArgs>(
-      app, "build", "Build the cubic-cell relief representation of a mesh (.ccr)", runBuild);
+void addBuildOptions(CLI::App& sub, BuildArgs& args) {
   sub.add_option("mesh", args.mesh, "Mesh file (PLY, OFF, OBJ, STL)")->required();
   sub.add_option("-o,--output", args.out, "Output representation (.ccr)")->required();
   addBuildCliOptions(sub, args.build);
@@ -294,5 +290,11 @@ void registerBuild(CLI::App& app) {
   sub.add_flag("--gl-debug", args.gl_debug,
                "Debug GL context for --sampler gpu; prints GL errors and high-severity messages");
 }
+
+}  // namespace
+
+constinit const Command kBuild{"build",
+                               "Build the cubic-cell relief representation of a mesh (.ccr)",
+                               defineCommand<BuildArgs, runBuild, addBuildOptions>};
 
 }  // namespace cr::cmd

@@ -111,14 +111,7 @@ void runCompare(const CompareArgs& a) {
   finishReport(a.out, "report.json", a.no_html);
 }
 
-}  // namespace
-
-void registerCompare(CLI::App& app) {
-  auto [sub, args] = addCommand<CompareArgs>(
-      app, "compare",
-      "Compare the relief representation with Embree on the mesh, ray by ray: primary, "
-      "reflected and refracted rays; writes report.json, heatmaps and index.html",
-      runCompare);
+void addCompareOptions(CLI::App& sub, CompareArgs& args) {
   addSourceMesh(sub, args.mesh);
   addOutputFolder(sub, args.out);
   sub.add_option("--model", args.model,
@@ -139,5 +132,13 @@ void registerCompare(CLI::App& app) {
                "Also measure the maps' triangle mesh at every level of detail against the mesh "
                "(as extract --measure --all-levels does): report.json \"reconstruction\"");
 }
+
+}  // namespace
+
+constinit const Command kCompare{
+    "compare",
+    "Compare the relief representation with Embree on the mesh, ray by ray: primary, "
+    "reflected and refracted rays; writes report.json, heatmaps and index.html",
+    defineCommand<CompareArgs, runCompare, addCompareOptions>};
 
 }  // namespace cr::cmd

@@ -267,14 +267,15 @@ void runExportMaps(const ExportArgs& a) {
       atlas.rows);
 }
 
-}  // namespace
-
-void registerExportMaps(CLI::App& app) {
-  auto [sub, args] = addCommand<ExportArgs>(
-      app, "export-maps",
-      "Write a .ccr file's distance, normal and color maps as EXR and PNG atlases", runExportMaps);
+void addExportMapsOptions(CLI::App& sub, ExportArgs& args) {
   addModelFile(sub, args.model);
   addOutputFolder(sub, args.out);
 }
+
+}  // namespace
+
+constinit const Command kExportMaps{
+    "export-maps", "Write a .ccr file's distance, normal and color maps as EXR and PNG atlases",
+    defineCommand<ExportArgs, runExportMaps, addExportMapsOptions>};
 
 }  // namespace cr::cmd

@@ -117,15 +117,7 @@ void runExtract(const ExtractArgs& a) {
   std::printf("  time %.3f s (reconstruction %.3f s)\n", secondsSince(t0), rec.seconds);
 }
 
-}  // namespace
-
-void registerExtract(CLI::App& app) {
-  auto [sub, args] = addCommand<ExtractArgs>(
-      app, "extract",
-      "Reconstruct the triangle mesh of a .ccr representation's maps (one vertex per stored "
-      "crossing, two triangles per 2x2 texels), at a level of detail; optionally measure it "
-      "against the original",
-      runExtract);
+void addExtractOptions(CLI::App& sub, ExtractArgs& args) {
   addModelFile(sub, args.model);
   sub.add_option("-o,--output", args.out,
                  "Mesh to write (.ply, .obj or .off; vertex normals and colors)");
@@ -153,5 +145,14 @@ void registerExtract(CLI::App& app) {
       "going on to the face's border to meet the next patch (as render --mode mesh draws); for the "
       "--lod mesh, not for --all-levels' table");
 }
+
+}  // namespace
+
+constinit const Command kExtract{
+    "extract",
+    "Reconstruct the triangle mesh of a .ccr representation's maps (one vertex per stored "
+    "crossing, two triangles per 2x2 texels), at a level of detail; optionally measure it "
+    "against the original",
+    defineCommand<ExtractArgs, runExtract, addExtractOptions>};
 
 }  // namespace cr::cmd

@@ -81,14 +81,7 @@ void runGate(const GateArgs& a) {
   std::printf("gate passed: %zu checks\n", checks.size());
 }
 
-}  // namespace
-
-void registerGate(CLI::App& app) {
-  auto [sub, args] = addCommand<GateArgs>(
-      app, "gate",
-      "The accuracy regression gate: run the comparisons of a gate file (results/"
-      "gate.json) and fail naming every metric past its threshold",
-      runGate);
+void addGateOptions(CLI::App& sub, GateArgs& args) {
   sub.add_option("gate", args.gate, "Gate file (JSON)")->required();
   sub.add_option("-o,--output", args.out, "Also write each model's report and images here");
   sub.add_option("--tex", args.texture_size,
@@ -97,5 +90,13 @@ void registerGate(CLI::App& app) {
   sub.add_option("--grid", args.grid, "Override every model's grid (auto or N)");
   addReliefCliOptions(sub, args.relief);
 }
+
+}  // namespace
+
+constinit const Command kGate{
+    "gate",
+    "The accuracy regression gate: run the comparisons of a gate file (results/"
+    "gate.json) and fail naming every metric past its threshold",
+    defineCommand<GateArgs, runGate, addGateOptions>};
 
 }  // namespace cr::cmd

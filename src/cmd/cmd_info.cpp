@@ -323,17 +323,18 @@ void runInfo(const InfoArgs& a) {
     printText(rep, s, a.model, a.cells);
 }
 
-}  // namespace
-
-void registerInfo(CLI::App& app) {
-  auto [sub, args] = addCommand<InfoArgs>(
-      app, "info",
-      "Summarize a .ccr representation (the paper's Table 1, overlap, cases, source, options)",
-      runInfo);
+void addInfoOptions(CLI::App& sub, InfoArgs& args) {
   addModelFile(sub, args.model);
   sub.add_flag("--json", args.json, "Print one JSON object instead of text");
   sub.add_flag("--cells", args.cells,
                "Add the G-cell table: ijk, case, external faces, projection, per-cell overlap");
 }
+
+}  // namespace
+
+constinit const Command kInfo{
+    "info",
+    "Summarize a .ccr representation (the paper's Table 1, overlap, cases, source, options)",
+    defineCommand<InfoArgs, runInfo, addInfoOptions>};
 
 }  // namespace cr::cmd

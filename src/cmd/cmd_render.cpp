@@ -317,13 +317,7 @@ void runRender(const RenderArgs& a) {
   printWroteRenderOutputs(a.out);
 }
 
-}  // namespace
-
-void registerRender(CLI::App& app) {
-  auto [sub, args] = addCommand<RenderArgs>(
-      app, "render",
-      "Render a .ccr model with the relief backend: primary, reflected and refracted rays",
-      runRender);
+void addRenderOptions(CLI::App& sub, RenderArgs& args) {
   sub.add_option("model", args.model, "Representation file (.ccr, from `cuberelief build`)")
       ->required();
   addOutputFolder(sub, args.out);
@@ -336,5 +330,11 @@ void registerRender(CLI::App& app) {
                  "Where the GPU keeps the maps: buffers (faster on llvmpipe) or textures")
       ->default_val("buffers");
 }
+
+}  // namespace
+
+constinit const Command kRender{
+    "render", "Render a .ccr model with the relief backend: primary, reflected and refracted rays",
+    defineCommand<RenderArgs, runRender, addRenderOptions>};
 
 }  // namespace cr::cmd

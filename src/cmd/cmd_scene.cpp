@@ -268,14 +268,7 @@ void addSceneOptions(CLI::App& sub, SceneArgs& a) {
   addEmbreeConfigOption(sub, a.embree_config);
 }
 
-}  // namespace
-
-void registerTraceScene(CLI::App& app) {
-  auto [sub, args] = addCommand<SceneArgs>(
-      app, "trace-scene",
-      "Render a scene of meshes and relief models (instances with transforms and materials, a "
-      "ground plane) through one Embree scene: the outputs of trace-ref",
-      runTraceScene);
+void addTraceSceneOptions(CLI::App& sub, SceneArgs& args) {
   addSceneOptions(sub, args);
   sub.add_option("--as", args.as,
                  "Trace the objects as: auto (the model where an object has one, else its mesh), "
@@ -284,14 +277,23 @@ void registerTraceScene(CLI::App& app) {
       ->check(CLI::IsMember({"auto", "mesh", "relief"}));
 }
 
-void registerCompareScene(CLI::App& app) {
-  auto [sub, args] = addCommand<SceneArgs>(
-      app, "compare-scene",
-      "Trace a scene with every object's mesh (reference) and with every object's relief model, "
-      "and compare them ray by ray: report.json, heatmaps and index.html as compare writes",
-      runCompareScene);
+void addCompareSceneOptions(CLI::App& sub, SceneArgs& args) {
   addSceneOptions(sub, args);
   addNoHtmlFlag(sub, args.no_html);
 }
+
+}  // namespace
+
+constinit const Command kTraceScene{
+    "trace-scene",
+    "Render a scene of meshes and relief models (instances with transforms and materials, a "
+    "ground plane) through one Embree scene: the outputs of trace-ref",
+    defineCommand<SceneArgs, runTraceScene, addTraceSceneOptions>};
+
+constinit const Command kCompareScene{
+    "compare-scene",
+    "Trace a scene with every object's mesh (reference) and with every object's relief model, "
+    "and compare them ray by ray: report.json, heatmaps and index.html as compare writes",
+    defineCommand<SceneArgs, runCompareScene, addCompareSceneOptions>};
 
 }  // namespace cr::cmd

@@ -66,16 +66,7 @@ void runSubdivide(const SubdivideArgs& a) {
               secondsSince(start));
 }
 
-}  // namespace
-
-void registerSubdivide(CLI::App& app) {
-  auto [sub, args] = addCommand<SubdivideArgs>(
-      app, "subdivide",
-      "Loop-subdivide a mesh (OpenMesh LoopT): each level splits every triangle in four.\n"
-      "Vertices are welded by position first, so the result is smooth; colors are subdivided\n"
-      "like positions, normals recomputed (angle-weighted).\n"
-      "Example: cuberelief subdivide bunny00.off -o bunny2.ply --levels 2",
-      runSubdivide);
+void addSubdivideOptions(CLI::App& sub, SubdivideArgs& args) {
   sub.add_option("mesh", args.mesh, "Input mesh (PLY, OFF, OBJ or STL, by extension)")->required();
   sub.add_option("-o,--output", args.out,
                  "Output mesh; the extension picks the format: .ply (binary, normals, colors), "
@@ -85,5 +76,15 @@ void registerSubdivide(CLI::App& app) {
       ->default_val(1)
       ->check(CLI::Range(0, kMaxLevels));
 }
+
+}  // namespace
+
+constinit const Command kSubdivide{
+    "subdivide",
+    "Loop-subdivide a mesh (OpenMesh LoopT): each level splits every triangle in four.\n"
+    "Vertices are welded by position first, so the result is smooth; colors are subdivided\n"
+    "like positions, normals recomputed (angle-weighted).\n"
+    "Example: cuberelief subdivide bunny00.off -o bunny2.ply --levels 2",
+    defineCommand<SubdivideArgs, runSubdivide, addSubdivideOptions>};
 
 }  // namespace cr::cmd

@@ -118,14 +118,7 @@ void runSweep(const SweepArgs& a) {
   finishReport(a.out, "sweep.json", a.no_html);
 }
 
-}  // namespace
-
-void registerSweep(CLI::App& app) {
-  auto [sub, args] = addCommand<SweepArgs>(
-      app, "sweep",
-      "Accuracy against texture size and grid size, with storage: one build and comparison per "
-      "pair; writes sweep.json and index.html",
-      runSweep);
+void addSweepOptions(CLI::App& sub, SweepArgs& args) {
   addSourceMesh(sub, args.mesh);
   addOutputFolder(sub, args.out);
   sub.add_option("--tex", args.tex, "Texture sizes T, comma-separated")
@@ -142,5 +135,13 @@ void registerSweep(CLI::App& app) {
   addReliefCliOptions(sub, args.relief);
   sub.add_flag("--no-html", args.no_html, "Write sweep.json only");
 }
+
+}  // namespace
+
+constinit const Command kSweep{
+    "sweep",
+    "Accuracy against texture size and grid size, with storage: one build and comparison per "
+    "pair; writes sweep.json and index.html",
+    defineCommand<SweepArgs, runSweep, addSweepOptions>};
 
 }  // namespace cr::cmd

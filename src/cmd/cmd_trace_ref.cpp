@@ -72,13 +72,7 @@ void runTraceRef(const TraceRefArgs& a) {
   printWroteRenderOutputs(a.out);
 }
 
-}  // namespace
-
-void registerTraceRef(CLI::App& app) {
-  auto [sub, args] = addCommand<TraceRefArgs>(
-      app, "trace-ref",
-      "Render a mesh with the Embree reference: primary, reflected and refracted rays",
-      runTraceRef);
+void addTraceRefOptions(CLI::App& sub, TraceRefArgs& args) {
   sub.add_option("mesh", args.mesh, "Mesh file (PLY, OFF, OBJ, STL)")->required();
   addOutputFolder(sub, args.out);
   addRenderOptions(sub, args.render);
@@ -88,5 +82,11 @@ void registerTraceRef(CLI::App& app) {
                  "single, packet16, stream")
       ->default_val("auto");
 }
+
+}  // namespace
+
+constinit const Command kTraceRef{
+    "trace-ref", "Render a mesh with the Embree reference: primary, reflected and refracted rays",
+    defineCommand<TraceRefArgs, runTraceRef, addTraceRefOptions>};
 
 }  // namespace cr::cmd

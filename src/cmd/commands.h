@@ -1,21 +1,33 @@
 // SPDX-License-Identifier: MIT
-// Each subcommand of `cuberelief` lives in its own cmd_*.cpp and registers itself here.
+// The subcommands of `cuberelief`: each lives in its own cmd_*.cpp, which defines its Command;
+// main.cpp lists them in the order --help shows them.
 #pragma once
+#include <memory>
+
 #include <CLI/CLI.hpp>
 
 namespace cr::cmd {
 
-void registerTraceRef(CLI::App& app);
-void registerSubdivide(CLI::App& app);
-void registerInfo(CLI::App& app);
-void registerExportMaps(CLI::App& app);
-void registerBuild(CLI::App& app);
-void registerRender(CLI::App& app);
-void registerCompare(CLI::App& app);
-void registerSweep(CLI::App& app);
-void registerGate(CLI::App& app);
-void registerExtract(CLI::App& app);
-void registerTraceScene(CLI::App& app);
-void registerCompareScene(CLI::App& app);
+// One subcommand: its name and description as --help lists them, and what adds its options and
+// its run to the subcommand once main has created it. Only literals and function addresses, so
+// every Command is constant-initialised (constinit where it is defined) and main can read them
+// whatever order the files' statics are initialised in.
+struct Command {
+  const char* name;
+  const char* description;
+  void (*define)(CLI::App& sub);
+};
+
+// Command::define for a command whose options (added by AddOptions(sub, args)) fill one Args,
+// default-constructed, that Run(args) is called with once the command line is parsed.
+template <class Args, auto Run, auto AddOptions>
+void defineCommand(CLI::App& sub) {
+  auto args = std::make_shared<Args>();
+  AddOptions(sub, *args);
+  sub.callback([args] { Run(*args); });
+}
+
+extern const Command kTraceRef, kSubdivide, kInfo, kExportMaps, kBuild, kRender, kCompare, kSweep,
+    kGate, kExtract, kTraceScene, kCompareScene;
 
 }  // namespace cr::cmd

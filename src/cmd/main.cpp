@@ -1,6 +1,4 @@
 // SPDX-License-Identifier: MIT
-#include <cstdio>
-#include <exception>
 #include <string>
 
 #include <cuberelief/util/error.h>
@@ -21,6 +19,12 @@ std::string versionText() {
   return std::string("cuberelief ") + CUBERELIEF_VERSION + "\nimage module: " + images;
 }
 
+// Every subcommand, in the order --help lists them.
+constexpr const cr::cmd::Command* kCommands[] = {
+    &cr::cmd::kTraceRef, &cr::cmd::kSubdivide, &cr::cmd::kInfo,       &cr::cmd::kExportMaps,
+    &cr::cmd::kBuild,    &cr::cmd::kRender,    &cr::cmd::kCompare,    &cr::cmd::kSweep,
+    &cr::cmd::kGate,     &cr::cmd::kExtract,   &cr::cmd::kTraceScene, &cr::cmd::kCompareScene};
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -30,35 +34,16 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", versionText,
                        "Print the version and the image module's path, and exit");
-  cr::cmd::registerTraceRef(app);
-  cr::cmd::registerSubdivide(app);
-  cr::cmd::registerInfo(app);
-  cr::cmd::registerExportMaps(app);
-  cr::cmd::registerBuild(app);
-  cr::cmd::registerRender(app);
-  cr::cmd::registerCompare(app);
-  cr::cmd::registerSweep(app);
-  cr::cmd::registerGate(app);
-  cr::cmd::registerExtract(app);
-  cr::cmd::registerTraceScene(app);
-  cr::cmd::registerCompareScene(app);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::CallForAllHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::CallForVersion& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    app.exit(e);
-    return static_cast<int>(cr::ExitCode::Usage);
-  } catch (const cr::Error& e) {
-    std::fprintf(stderr, "cuberelief: error: %s\n", e.what());
-    return static_cast<int>(e.code());
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "cuberelief: internal error: %s\n", e.what());
-    return static_cast<int>(cr::ExitCode::Failure);
-  }
-  return 0;
+  for (const cr::cmd::Command* c : kCommands)
+    c->define(*app.add_subcommand(c->name, c->description));
+  return cr::runReportingErrors("cuberelief", [&] {
+    try {
+      app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+      // --help, --help-all and --version end here too, with exit code 0.
+      const int rc = app.exit(e);
+      return rc == 0 ? 0 : static_cast<int>(cr::ExitCode::Usage);
+    }
+    return 0;
+  });
 }
