@@ -293,8 +293,7 @@ void addBuildOptions(CLI::App& sub, BuildArgs& args) {
 
 }  // namespace
 
-constinit const Command kBuild{"build",
-                               "Build the cubic-cell relief representation of a mesh (.ccr)",
-                               defineCommand<BuildArgs, runBuild, addBuildOptions>};
+constinit const Command kBuild{"build", defineCommand<BuildArgs, runBuild, addBuildOptions>,
+                               "Build the cubic-cell relief representation of a mesh (.ccr)"};
 
 }  // namespace cr::cmd

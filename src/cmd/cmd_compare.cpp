@@ -136,9 +136,8 @@ void addCompareOptions(CLI::App& sub, CompareArgs& args) {
 }  // namespace
 
 constinit const Command kCompare{
-    "compare",
+    "compare", defineCommand<CompareArgs, runCompare, addCompareOptions>,
     "Compare the relief representation with Embree on the mesh, ray by ray: primary, "
-    "reflected and refracted rays; writes report.json, heatmaps and index.html",
-    defineCommand<CompareArgs, runCompare, addCompareOptions>};
+    "reflected and refracted rays; writes report.json, heatmaps and index.html"};
 
 }  // namespace cr::cmd

@@ -275,7 +275,7 @@ void addExportMapsOptions(CLI::App& sub, ExportArgs& args) {
 }  // namespace
 
 constinit const Command kExportMaps{
-    "export-maps", "Write a .ccr file's distance, normal and color maps as EXR and PNG atlases",
-    defineCommand<ExportArgs, runExportMaps, addExportMapsOptions>};
+    "export-maps", defineCommand<ExportArgs, runExportMaps, addExportMapsOptions>,
+    "Write a .ccr file's distance, normal and color maps as EXR and PNG atlases"};
 
 }  // namespace cr::cmd

@@ -149,10 +149,9 @@ void addExtractOptions(CLI::App& sub, ExtractArgs& args) {
 }  // namespace
 
 constinit const Command kExtract{
-    "extract",
+    "extract", defineCommand<ExtractArgs, runExtract, addExtractOptions>,
     "Reconstruct the triangle mesh of a .ccr representation's maps (one vertex per stored "
     "crossing, two triangles per 2x2 texels), at a level of detail; optionally measure it "
-    "against the original",
-    defineCommand<ExtractArgs, runExtract, addExtractOptions>};
+    "against the original"};
 
 }  // namespace cr::cmd

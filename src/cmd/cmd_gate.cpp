@@ -94,9 +94,8 @@ void addGateOptions(CLI::App& sub, GateArgs& args) {
 }  // namespace
 
 constinit const Command kGate{
-    "gate",
+    "gate", defineCommand<GateArgs, runGate, addGateOptions>,
     "The accuracy regression gate: run the comparisons of a gate file (results/"
-    "gate.json) and fail naming every metric past its threshold",
-    defineCommand<GateArgs, runGate, addGateOptions>};
+    "gate.json) and fail naming every metric past its threshold"};
 
 }  // namespace cr::cmd

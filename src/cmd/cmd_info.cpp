@@ -333,8 +333,7 @@ void addInfoOptions(CLI::App& sub, InfoArgs& args) {
 }  // namespace
 
 constinit const Command kInfo{
-    "info",
-    "Summarize a .ccr representation (the paper's Table 1, overlap, cases, source, options)",
-    defineCommand<InfoArgs, runInfo, addInfoOptions>};
+    "info", defineCommand<InfoArgs, runInfo, addInfoOptions>,
+    "Summarize a .ccr representation (the paper's Table 1, overlap, cases, source, options)"};
 
 }  // namespace cr::cmd

@@ -317,7 +317,7 @@ void runRender(const RenderArgs& a) {
   printWroteRenderOutputs(a.out);
 }
 
-void addRenderOptions(CLI::App& sub, RenderArgs& args) {
+void addRenderCommandOptions(CLI::App& sub, RenderArgs& args) {
   sub.add_option("model", args.model, "Representation file (.ccr, from `cuberelief build`)")
       ->required();
   addOutputFolder(sub, args.out);
@@ -334,7 +334,7 @@ void addRenderOptions(CLI::App& sub, RenderArgs& args) {
 }  // namespace
 
 constinit const Command kRender{
-    "render", "Render a .ccr model with the relief backend: primary, reflected and refracted rays",
-    defineCommand<RenderArgs, runRender, addRenderOptions>};
+    "render", defineCommand<RenderArgs, runRender, addRenderCommandOptions>,
+    "Render a .ccr model with the relief backend: primary, reflected and refracted rays"};
 
 }  // namespace cr::cmd

@@ -285,15 +285,13 @@ void addCompareSceneOptions(CLI::App& sub, SceneArgs& args) {
 }  // namespace
 
 constinit const Command kTraceScene{
-    "trace-scene",
+    "trace-scene", defineCommand<SceneArgs, runTraceScene, addTraceSceneOptions>,
     "Render a scene of meshes and relief models (instances with transforms and materials, a "
-    "ground plane) through one Embree scene: the outputs of trace-ref",
-    defineCommand<SceneArgs, runTraceScene, addTraceSceneOptions>};
+    "ground plane) through one Embree scene: the outputs of trace-ref"};
 
 constinit const Command kCompareScene{
-    "compare-scene",
+    "compare-scene", defineCommand<SceneArgs, runCompareScene, addCompareSceneOptions>,
     "Trace a scene with every object's mesh (reference) and with every object's relief model, "
-    "and compare them ray by ray: report.json, heatmaps and index.html as compare writes",
-    defineCommand<SceneArgs, runCompareScene, addCompareSceneOptions>};
+    "and compare them ray by ray: report.json, heatmaps and index.html as compare writes"};
 
 }  // namespace cr::cmd

@@ -80,11 +80,10 @@ void addSubdivideOptions(CLI::App& sub, SubdivideArgs& args) {
 }  // namespace
 
 constinit const Command kSubdivide{
-    "subdivide",
+    "subdivide", defineCommand<SubdivideArgs, runSubdivide, addSubdivideOptions>,
     "Loop-subdivide a mesh (OpenMesh LoopT): each level splits every triangle in four.\n"
     "Vertices are welded by position first, so the result is smooth; colors are subdivided\n"
     "like positions, normals recomputed (angle-weighted).\n"
-    "Example: cuberelief subdivide bunny00.off -o bunny2.ply --levels 2",
-    defineCommand<SubdivideArgs, runSubdivide, addSubdivideOptions>};
+    "Example: cuberelief subdivide bunny00.off -o bunny2.ply --levels 2"};
 
 }  // namespace cr::cmd

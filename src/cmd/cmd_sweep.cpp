@@ -139,9 +139,8 @@ void addSweepOptions(CLI::App& sub, SweepArgs& args) {
 }  // namespace
 
 constinit const Command kSweep{
-    "sweep",
+    "sweep", defineCommand<SweepArgs, runSweep, addSweepOptions>,
     "Accuracy against texture size and grid size, with storage: one build and comparison per "
-    "pair; writes sweep.json and index.html",
-    defineCommand<SweepArgs, runSweep, addSweepOptions>};
+    "pair; writes sweep.json and index.html"};
 
 }  // namespace cr::cmd

@@ -86,7 +86,7 @@ void addTraceRefOptions(CLI::App& sub, TraceRefArgs& args) {
 }  // namespace
 
 constinit const Command kTraceRef{
-    "trace-ref", "Render a mesh with the Embree reference: primary, reflected and refracted rays",
-    defineCommand<TraceRefArgs, runTraceRef, addTraceRefOptions>};
+    "trace-ref", defineCommand<TraceRefArgs, runTraceRef, addTraceRefOptions>,
+    "Render a mesh with the Embree reference: primary, reflected and refracted rays"};
 
 }  // namespace cr::cmd

@@ -8,14 +8,14 @@
 
 namespace cr::cmd {
 
-// One subcommand: its name and description as --help lists them, and what adds its options and
-// its run to the subcommand once main has created it. Only literals and function addresses, so
+// One subcommand: its name, what adds its options and its run to the subcommand once main has
+// created it, and its description as --help lists it. Only literals and function addresses, so
 // every Command is constant-initialised (constinit where it is defined) and main can read them
 // whatever order the files' statics are initialised in.
 struct Command {
   const char* name;
-  const char* description;
   void (*define)(CLI::App& sub);
+  const char* description;
 };
 
 // Command::define for a command whose options (added by AddOptions(sub, args)) fill one Args,
