@@ -40,6 +40,22 @@ void addNoHtmlFlag(CLI::App& sub, bool& no_html) {
   sub.add_flag("--no-html", no_html, "Write report.json and images, not index.html");
 }
 
+void addGlCliOptions(CLI::App& sub, GlCliOptions& o, const std::string& when) {
+  sub.add_option(
+         "--gl-device", o.device,
+         "EGL device" + when + ": auto, surfaceless, or an index (cuberelief_gl_probe --list)")
+      ->default_val("auto");
+  sub.add_flag("--gl-debug", o.debug,
+               "Debug GL context" + when + "; prints GL errors and high-severity messages");
+}
+
+GlOptions resolveGlCliOptions(const GlCliOptions& o) {
+  GlOptions gl;
+  gl.device = parseGlDeviceOption(o.device);
+  gl.debug = o.debug;
+  return gl;
+}
+
 void writeJsonFile(const fs::path& path, const nlohmann::json& j) {
   writeFileAtomic(path.string(), j.dump(2) + "\n");
 }

@@ -27,6 +27,17 @@ void addEmbreeConfigOption(CLI::App& sub, std::string& config);
 // --no-html: a comparison's report.json and images without index.html.
 void addNoHtmlFlag(CLI::App& sub, bool& no_html);
 
+// --gl-device and --gl-debug as given, for the commands that open GL (build's GPU sampler, the
+// relief backend).
+struct GlCliOptions {
+  std::string device = "auto";
+  bool debug = false;
+};
+// Adds --gl-device and --gl-debug; `when` (" for --sampler gpu", or empty) says when they apply.
+void addGlCliOptions(CLI::App& sub, GlCliOptions& o, const std::string& when);
+// The context they ask for; throws cr::Error(Usage) on a bad --gl-device.
+GlOptions resolveGlCliOptions(const GlCliOptions& o);
+
 // `j` as indented JSON with a final newline, written atomically.
 void writeJsonFile(const std::filesystem::path& path, const nlohmann::json& j);
 

@@ -46,8 +46,7 @@ struct BuildArgs {
   BuildOptions options;  // resolved from build
   std::string embree_config;
   std::string sampler = kDefaultSampler;
-  std::string gl_device = "auto";
-  bool gl_debug = false;
+  GlCliOptions gl;
 };
 
 // A one-line progress bar on stderr, only when stderr is a terminal (logs get the per-grid lines
@@ -228,9 +227,7 @@ void printBuildEnd(const Representation& rep, const GridTrial& t, const BuildRep
 void runBuild(BuildArgs& a) {
   a.options = resolveBuildOptions(a.build);
   const bool onGpu = resolveSampler(a);
-  GlOptions gl;
-  gl.device = parseGlDeviceOption(a.gl_device);
-  gl.debug = a.gl_debug;
+  const GlOptions gl = resolveGlCliOptions(a.gl);
   EmbreeDevice device(a.embree_config);
   ProgressBar bar;
   BuildHooks hooks;
@@ -283,12 +280,7 @@ void addBuildOptions(CLI::App& sub, BuildArgs& args) {
                  "(the rasterizer draws each cell's triangles through its projection, the "
                  "paper's section 3.3.2)")
       ->default_val(kDefaultSampler);
-  sub.add_option("--gl-device", args.gl_device,
-                 "EGL device for --sampler gpu: auto, surfaceless, or an index "
-                 "(cuberelief_gl_probe --list)")
-      ->default_val("auto");
-  sub.add_flag("--gl-debug", args.gl_debug,
-               "Debug GL context for --sampler gpu; prints GL errors and high-severity messages");
+  addGlCliOptions(sub, args.gl, " for --sampler gpu");
 }
 
 }  // namespace

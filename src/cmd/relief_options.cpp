@@ -32,11 +32,7 @@ void addReliefCliOptions(CLI::App& sub, ReliefCliOptions& o) {
                  "--search skip: sub-cells per G cell side of the skip tables (B)")
       ->default_val(ReliefSearchOptions{}.subcells)
       ->check(CLI::Range(1, kMaxSubcells));
-  sub.add_option("--gl-device", o.gl_device,
-                 "EGL device: auto, surfaceless, or an index (cuberelief_gl_probe --list)")
-      ->default_val("auto");
-  sub.add_flag("--gl-debug", o.gl_debug,
-               "Debug GL context; prints GL errors and high-severity messages");
+  addGlCliOptions(sub, o.gl, "");
   sub.add_option("--mode", o.mode,
                  "raycast (the relief search) or mesh (rasterize the maps as geometry images on "
                  "the GPU, paper section 3.5.1: primary rays; reflected and refracted rays from "
@@ -67,8 +63,7 @@ ReliefChoice resolveReliefCliOptions(const ReliefCliOptions& o) {
     c.search.search = ReliefSearch::Linear;
   else
     throw Error(ExitCode::Usage, "--search '" + o.search_kind + "' must be skip or linear.");
-  c.gl.device = parseGlDeviceOption(o.gl_device);
-  c.gl.debug = o.gl_debug;
+  c.gl = resolveGlCliOptions(o.gl);
   if (o.mode != "raycast" && o.mode != "mesh")
     throw Error(ExitCode::Usage, "--mode '" + o.mode + "' must be raycast or mesh.");
   c.mesh = o.mode == "mesh";

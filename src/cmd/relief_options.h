@@ -8,6 +8,7 @@
 #include <cuberelief/gl/gl_context.h>
 #include <cuberelief/gpu/relief_gpu.h>
 #include <cuberelief/search/relief_cpu.h>
+#include "cli_util.h"
 
 namespace CLI {
 class App;
@@ -26,8 +27,7 @@ struct ReliefCliOptions {
   std::string backend = "gpu";
   std::string primary = "auto";
   std::string search_kind = "skip";
-  std::string gl_device = "auto";
-  bool gl_debug = false;
+  GlCliOptions gl;
   ReliefSearchOptions search;
   std::string mode =
       "raycast";  // or "mesh": rasterize the reconstruction (gpu/cuberelief/gpu/mesh_raster.h)
