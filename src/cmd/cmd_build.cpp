@@ -269,7 +269,8 @@ void runBuild(BuildArgs& a) {
   printBuildEnd(rep, t, report, a.out);
 }
 
-void addBuildOptions(CLI::App& sub, BuildArgs& args) {
+void describeBuild(CLI::App& sub, BuildArgs& args) {
+  sub.description("Build the cubic-cell relief representation of a mesh (.ccr)");
   sub.add_option("mesh", args.mesh, "Mesh file (PLY, OFF, OBJ, STL)")->required();
   sub.add_option("-o,--output", args.out, "Output representation (.ccr)")->required();
   addBuildCliOptions(sub, args.build);
@@ -285,7 +286,6 @@ void addBuildOptions(CLI::App& sub, BuildArgs& args) {
 
 }  // namespace
 
-constinit const Command kBuild{"build", defineCommand<BuildArgs, runBuild, addBuildOptions>,
-                               "Build the cubic-cell relief representation of a mesh (.ccr)"};
+constinit const Command kBuild{"build", defineCommand<runBuild, describeBuild>};
 
 }  // namespace cr::cmd

@@ -111,7 +111,10 @@ void runCompare(const CompareArgs& a) {
   finishReport(a.out, "report.json", a.no_html);
 }
 
-void addCompareOptions(CLI::App& sub, CompareArgs& args) {
+void describeCompare(CLI::App& sub, CompareArgs& args) {
+  sub.description(
+      "Compare the relief representation with Embree on the mesh, ray by ray: primary, "
+      "reflected and refracted rays; writes report.json, heatmaps and index.html");
   addSourceMesh(sub, args.mesh);
   addOutputFolder(sub, args.out);
   sub.add_option("--model", args.model,
@@ -135,9 +138,6 @@ void addCompareOptions(CLI::App& sub, CompareArgs& args) {
 
 }  // namespace
 
-constinit const Command kCompare{
-    "compare", defineCommand<CompareArgs, runCompare, addCompareOptions>,
-    "Compare the relief representation with Embree on the mesh, ray by ray: primary, "
-    "reflected and refracted rays; writes report.json, heatmaps and index.html"};
+constinit const Command kCompare{"compare", defineCommand<runCompare, describeCompare>};
 
 }  // namespace cr::cmd

@@ -267,15 +267,15 @@ void runExportMaps(const ExportArgs& a) {
       atlas.rows);
 }
 
-void addExportMapsOptions(CLI::App& sub, ExportArgs& args) {
+void describeExportMaps(CLI::App& sub, ExportArgs& args) {
+  sub.description("Write a .ccr file's distance, normal and color maps as EXR and PNG atlases");
   addModelFile(sub, args.model);
   addOutputFolder(sub, args.out);
 }
 
 }  // namespace
 
-constinit const Command kExportMaps{
-    "export-maps", defineCommand<ExportArgs, runExportMaps, addExportMapsOptions>,
-    "Write a .ccr file's distance, normal and color maps as EXR and PNG atlases"};
+constinit const Command kExportMaps{"export-maps",
+                                    defineCommand<runExportMaps, describeExportMaps>};
 
 }  // namespace cr::cmd

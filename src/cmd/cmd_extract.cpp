@@ -117,7 +117,11 @@ void runExtract(const ExtractArgs& a) {
   std::printf("  time %.3f s (reconstruction %.3f s)\n", secondsSince(t0), rec.seconds);
 }
 
-void addExtractOptions(CLI::App& sub, ExtractArgs& args) {
+void describeExtract(CLI::App& sub, ExtractArgs& args) {
+  sub.description(
+      "Reconstruct the triangle mesh of a .ccr representation's maps (one vertex per stored "
+      "crossing, two triangles per 2x2 texels), at a level of detail; optionally measure it "
+      "against the original");
   addModelFile(sub, args.model);
   sub.add_option("-o,--output", args.out,
                  "Mesh to write (.ply, .obj or .off; vertex normals and colors)");
@@ -148,10 +152,6 @@ void addExtractOptions(CLI::App& sub, ExtractArgs& args) {
 
 }  // namespace
 
-constinit const Command kExtract{
-    "extract", defineCommand<ExtractArgs, runExtract, addExtractOptions>,
-    "Reconstruct the triangle mesh of a .ccr representation's maps (one vertex per stored "
-    "crossing, two triangles per 2x2 texels), at a level of detail; optionally measure it "
-    "against the original"};
+constinit const Command kExtract{"extract", defineCommand<runExtract, describeExtract>};
 
 }  // namespace cr::cmd

@@ -81,7 +81,10 @@ void runGate(const GateArgs& a) {
   std::printf("gate passed: %zu checks\n", checks.size());
 }
 
-void addGateOptions(CLI::App& sub, GateArgs& args) {
+void describeGate(CLI::App& sub, GateArgs& args) {
+  sub.description(
+      "The accuracy regression gate: run the comparisons of a gate file (results/"
+      "gate.json) and fail naming every metric past its threshold");
   sub.add_option("gate", args.gate, "Gate file (JSON)")->required();
   sub.add_option("-o,--output", args.out, "Also write each model's report and images here");
   sub.add_option("--tex", args.texture_size,
@@ -93,9 +96,6 @@ void addGateOptions(CLI::App& sub, GateArgs& args) {
 
 }  // namespace
 
-constinit const Command kGate{
-    "gate", defineCommand<GateArgs, runGate, addGateOptions>,
-    "The accuracy regression gate: run the comparisons of a gate file (results/"
-    "gate.json) and fail naming every metric past its threshold"};
+constinit const Command kGate{"gate", defineCommand<runGate, describeGate>};
 
 }  // namespace cr::cmd

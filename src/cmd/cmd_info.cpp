@@ -323,7 +323,9 @@ void runInfo(const InfoArgs& a) {
     printText(rep, s, a.model, a.cells);
 }
 
-void addInfoOptions(CLI::App& sub, InfoArgs& args) {
+void describeInfo(CLI::App& sub, InfoArgs& args) {
+  sub.description(
+      "Summarize a .ccr representation (the paper's Table 1, overlap, cases, source, options)");
   addModelFile(sub, args.model);
   sub.add_flag("--json", args.json, "Print one JSON object instead of text");
   sub.add_flag("--cells", args.cells,
@@ -332,8 +334,6 @@ void addInfoOptions(CLI::App& sub, InfoArgs& args) {
 
 }  // namespace
 
-constinit const Command kInfo{
-    "info", defineCommand<InfoArgs, runInfo, addInfoOptions>,
-    "Summarize a .ccr representation (the paper's Table 1, overlap, cases, source, options)"};
+constinit const Command kInfo{"info", defineCommand<runInfo, describeInfo>};
 
 }  // namespace cr::cmd

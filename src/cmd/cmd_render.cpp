@@ -317,7 +317,9 @@ void runRender(const RenderArgs& a) {
   printWroteRenderOutputs(a.out);
 }
 
-void addRenderCommandOptions(CLI::App& sub, RenderArgs& args) {
+void describeRender(CLI::App& sub, RenderArgs& args) {
+  sub.description(
+      "Render a .ccr model with the relief backend: primary, reflected and refracted rays");
   sub.add_option("model", args.model, "Representation file (.ccr, from `cuberelief build`)")
       ->required();
   addOutputFolder(sub, args.out);
@@ -333,8 +335,6 @@ void addRenderCommandOptions(CLI::App& sub, RenderArgs& args) {
 
 }  // namespace
 
-constinit const Command kRender{
-    "render", defineCommand<RenderArgs, runRender, addRenderCommandOptions>,
-    "Render a .ccr model with the relief backend: primary, reflected and refracted rays"};
+constinit const Command kRender{"render", defineCommand<runRender, describeRender>};
 
 }  // namespace cr::cmd

@@ -268,7 +268,10 @@ void addSceneOptions(CLI::App& sub, SceneArgs& a) {
   addEmbreeConfigOption(sub, a.embree_config);
 }
 
-void addTraceSceneOptions(CLI::App& sub, SceneArgs& args) {
+void describeTraceScene(CLI::App& sub, SceneArgs& args) {
+  sub.description(
+      "Render a scene of meshes and relief models (instances with transforms and materials, a "
+      "ground plane) through one Embree scene: the outputs of trace-ref");
   addSceneOptions(sub, args);
   sub.add_option("--as", args.as,
                  "Trace the objects as: auto (the model where an object has one, else its mesh), "
@@ -277,21 +280,20 @@ void addTraceSceneOptions(CLI::App& sub, SceneArgs& args) {
       ->check(CLI::IsMember({"auto", "mesh", "relief"}));
 }
 
-void addCompareSceneOptions(CLI::App& sub, SceneArgs& args) {
+void describeCompareScene(CLI::App& sub, SceneArgs& args) {
+  sub.description(
+      "Trace a scene with every object's mesh (reference) and with every object's relief model, "
+      "and compare them ray by ray: report.json, heatmaps and index.html as compare writes");
   addSceneOptions(sub, args);
   addNoHtmlFlag(sub, args.no_html);
 }
 
 }  // namespace
 
-constinit const Command kTraceScene{
-    "trace-scene", defineCommand<SceneArgs, runTraceScene, addTraceSceneOptions>,
-    "Render a scene of meshes and relief models (instances with transforms and materials, a "
-    "ground plane) through one Embree scene: the outputs of trace-ref"};
+constinit const Command kTraceScene{"trace-scene",
+                                    defineCommand<runTraceScene, describeTraceScene>};
 
-constinit const Command kCompareScene{
-    "compare-scene", defineCommand<SceneArgs, runCompareScene, addCompareSceneOptions>,
-    "Trace a scene with every object's mesh (reference) and with every object's relief model, "
-    "and compare them ray by ray: report.json, heatmaps and index.html as compare writes"};
+constinit const Command kCompareScene{"compare-scene",
+                                      defineCommand<runCompareScene, describeCompareScene>};
 
 }  // namespace cr::cmd

@@ -66,7 +66,12 @@ void runSubdivide(const SubdivideArgs& a) {
               secondsSince(start));
 }
 
-void addSubdivideOptions(CLI::App& sub, SubdivideArgs& args) {
+void describeSubdivide(CLI::App& sub, SubdivideArgs& args) {
+  sub.description(
+      "Loop-subdivide a mesh (OpenMesh LoopT): each level splits every triangle in four.\n"
+      "Vertices are welded by position first, so the result is smooth; colors are subdivided\n"
+      "like positions, normals recomputed (angle-weighted).\n"
+      "Example: cuberelief subdivide bunny00.off -o bunny2.ply --levels 2");
   sub.add_option("mesh", args.mesh, "Input mesh (PLY, OFF, OBJ or STL, by extension)")->required();
   sub.add_option("-o,--output", args.out,
                  "Output mesh; the extension picks the format: .ply (binary, normals, colors), "
@@ -79,11 +84,6 @@ void addSubdivideOptions(CLI::App& sub, SubdivideArgs& args) {
 
 }  // namespace
 
-constinit const Command kSubdivide{
-    "subdivide", defineCommand<SubdivideArgs, runSubdivide, addSubdivideOptions>,
-    "Loop-subdivide a mesh (OpenMesh LoopT): each level splits every triangle in four.\n"
-    "Vertices are welded by position first, so the result is smooth; colors are subdivided\n"
-    "like positions, normals recomputed (angle-weighted).\n"
-    "Example: cuberelief subdivide bunny00.off -o bunny2.ply --levels 2"};
+constinit const Command kSubdivide{"subdivide", defineCommand<runSubdivide, describeSubdivide>};
 
 }  // namespace cr::cmd

@@ -118,7 +118,10 @@ void runSweep(const SweepArgs& a) {
   finishReport(a.out, "sweep.json", a.no_html);
 }
 
-void addSweepOptions(CLI::App& sub, SweepArgs& args) {
+void describeSweep(CLI::App& sub, SweepArgs& args) {
+  sub.description(
+      "Accuracy against texture size and grid size, with storage: one build and comparison per "
+      "pair; writes sweep.json and index.html");
   addSourceMesh(sub, args.mesh);
   addOutputFolder(sub, args.out);
   sub.add_option("--tex", args.tex, "Texture sizes T, comma-separated")
@@ -138,9 +141,6 @@ void addSweepOptions(CLI::App& sub, SweepArgs& args) {
 
 }  // namespace
 
-constinit const Command kSweep{
-    "sweep", defineCommand<SweepArgs, runSweep, addSweepOptions>,
-    "Accuracy against texture size and grid size, with storage: one build and comparison per "
-    "pair; writes sweep.json and index.html"};
+constinit const Command kSweep{"sweep", defineCommand<runSweep, describeSweep>};
 
 }  // namespace cr::cmd

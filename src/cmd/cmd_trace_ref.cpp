@@ -72,7 +72,8 @@ void runTraceRef(const TraceRefArgs& a) {
   printWroteRenderOutputs(a.out);
 }
 
-void addTraceRefOptions(CLI::App& sub, TraceRefArgs& args) {
+void describeTraceRef(CLI::App& sub, TraceRefArgs& args) {
+  sub.description("Render a mesh with the Embree reference: primary, reflected and refracted rays");
   sub.add_option("mesh", args.mesh, "Mesh file (PLY, OFF, OBJ, STL)")->required();
   addOutputFolder(sub, args.out);
   addRenderOptions(sub, args.render);
@@ -85,8 +86,6 @@ void addTraceRefOptions(CLI::App& sub, TraceRefArgs& args) {
 
 }  // namespace
 
-constinit const Command kTraceRef{
-    "trace-ref", defineCommand<TraceRefArgs, runTraceRef, addTraceRefOptions>,
-    "Render a mesh with the Embree reference: primary, reflected and refracted rays"};
+constinit const Command kTraceRef{"trace-ref", defineCommand<runTraceRef, describeTraceRef>};
 
 }  // namespace cr::cmd

@@ -34,8 +34,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", versionText,
                        "Print the version and the image module's path, and exit");
-  for (const cr::cmd::Command* c : kCommands)
-    c->define(*app.add_subcommand(c->name, c->description));
+  for (const cr::cmd::Command* c : kCommands) c->define(*app.add_subcommand(c->name));
   return cr::runReportingErrors("cuberelief", [&] {
     try {
       app.parse(argc, argv);
