@@ -322,8 +322,7 @@ void describeRender(CLI::App& sub, RenderArgs& args) {
       "Render a .ccr model with the relief backend: primary, reflected and refracted rays");
   sub.add_option("model", args.model, "Representation file (.ccr, from `cuberelief build`)")
       ->required();
-  addOutputFolder(sub, args.out);
-  addRenderOptions(sub, args.render);
+  addRenderOptions(sub, args.out, args.render);
   sub.add_option("--mesh", args.mesh,
                  "Frame --view on this mesh's bounds instead of the source bounds the model "
                  "stores (for a model built from another file)");

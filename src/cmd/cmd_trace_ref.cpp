@@ -75,8 +75,7 @@ void runTraceRef(const TraceRefArgs& a) {
 void describeTraceRef(CLI::App& sub, TraceRefArgs& args) {
   sub.description("Render a mesh with the Embree reference: primary, reflected and refracted rays");
   sub.add_option("mesh", args.mesh, "Mesh file (PLY, OFF, OBJ, STL)")->required();
-  addOutputFolder(sub, args.out);
-  addRenderOptions(sub, args.render);
+  addRenderOptions(sub, args.out, args.render);
   addEmbreeConfigOption(sub, args.embree_config);
   sub.add_option("--embree-call", args.embree_call,
                  "Embree call: auto (packets for primary rays, the measured fastest otherwise), "

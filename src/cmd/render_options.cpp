@@ -8,7 +8,8 @@
 
 namespace cr {
 
-void addRenderOptions(CLI::App& sub, RenderOptions& o) {
+void addRenderOptions(CLI::App& sub, std::string& out, RenderOptions& o) {
+  cmd::addOutputFolder(sub, out);
   auto* view = sub.add_option("--view", o.view,
                               "Standard view 0..13: 0..5 along +x,-x,+y,-y,+z,-z; 6..13 along the "
                               "cube diagonals (README)")

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// The camera and integrator options every rendering command shares (trace-ref, render, compare).
+// The output, camera and integrator options the rendering commands share (trace-ref, render).
 #pragma once
 #include <string>
 
@@ -19,8 +19,9 @@ struct RenderOptions {
   float ior = 1.5f;
 };
 
-// Adds --view, --camera, --size and --ior to a subcommand.
-void addRenderOptions(CLI::App& sub, RenderOptions& options);
+// Adds -o,--output (the folder a render's files go into), then --view, --camera, --size and --ior,
+// to a subcommand.
+void addRenderOptions(CLI::App& sub, std::string& out, RenderOptions& options);
 // The camera the options name, framing `bounds` for a standard view.
 Camera resolveCamera(const RenderOptions& options, const Bounds3& bounds);
 
