@@ -267,14 +267,15 @@ void runExportMaps(const ExportArgs& a) {
       atlas.rows);
 }
 
-}  // namespace
-
-void registerExportMaps(CLI::App& app) {
-  auto [sub, args] = addCommand<ExportArgs>(
-      app, "export-maps",
-      "Write a .ccr file's distance, normal and color maps as EXR and PNG atlases", runExportMaps);
+void describeExportMaps(CLI::App& sub, ExportArgs& args) {
+  sub.description("Write a .ccr file's distance, normal and color maps as EXR and PNG atlases");
   addModelFile(sub, args.model);
   addOutputFolder(sub, args.out);
 }
+
+}  // namespace
+
+constinit const Command kExportMaps{"export-maps",
+                                    defineCommand<runExportMaps, describeExportMaps>};
 
 }  // namespace cr::cmd

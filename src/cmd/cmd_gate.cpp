@@ -81,14 +81,10 @@ void runGate(const GateArgs& a) {
   std::printf("gate passed: %zu checks\n", checks.size());
 }
 
-}  // namespace
-
-void registerGate(CLI::App& app) {
-  auto [sub, args] = addCommand<GateArgs>(
-      app, "gate",
+void describeGate(CLI::App& sub, GateArgs& args) {
+  sub.description(
       "The accuracy regression gate: run the comparisons of a gate file (results/"
-      "gate.json) and fail naming every metric past its threshold",
-      runGate);
+      "gate.json) and fail naming every metric past its threshold");
   sub.add_option("gate", args.gate, "Gate file (JSON)")->required();
   sub.add_option("-o,--output", args.out, "Also write each model's report and images here");
   sub.add_option("--tex", args.texture_size,
@@ -97,5 +93,9 @@ void registerGate(CLI::App& app) {
   sub.add_option("--grid", args.grid, "Override every model's grid (auto or N)");
   addReliefCliOptions(sub, args.relief);
 }
+
+}  // namespace
+
+constinit const Command kGate{"gate", defineCommand<runGate, describeGate>};
 
 }  // namespace cr::cmd

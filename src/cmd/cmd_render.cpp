@@ -317,17 +317,12 @@ void runRender(const RenderArgs& a) {
   printWroteRenderOutputs(a.out);
 }
 
-}  // namespace
-
-void registerRender(CLI::App& app) {
-  auto [sub, args] = addCommand<RenderArgs>(
-      app, "render",
-      "Render a .ccr model with the relief backend: primary, reflected and refracted rays",
-      runRender);
+void describeRender(CLI::App& sub, RenderArgs& args) {
+  sub.description(
+      "Render a .ccr model with the relief backend: primary, reflected and refracted rays");
   sub.add_option("model", args.model, "Representation file (.ccr, from `cuberelief build`)")
       ->required();
-  addOutputFolder(sub, args.out);
-  addRenderOptions(sub, args.render);
+  addRenderOptions(sub, args.out, args.render);
   sub.add_option("--mesh", args.mesh,
                  "Frame --view on this mesh's bounds instead of the source bounds the model "
                  "stores (for a model built from another file)");
@@ -336,5 +331,9 @@ void registerRender(CLI::App& app) {
                  "Where the GPU keeps the maps: buffers (faster on llvmpipe) or textures")
       ->default_val("buffers");
 }
+
+}  // namespace
+
+constinit const Command kRender{"render", defineCommand<runRender, describeRender>};
 
 }  // namespace cr::cmd

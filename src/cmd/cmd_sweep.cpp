@@ -118,14 +118,10 @@ void runSweep(const SweepArgs& a) {
   finishReport(a.out, "sweep.json", a.no_html);
 }
 
-}  // namespace
-
-void registerSweep(CLI::App& app) {
-  auto [sub, args] = addCommand<SweepArgs>(
-      app, "sweep",
+void describeSweep(CLI::App& sub, SweepArgs& args) {
+  sub.description(
       "Accuracy against texture size and grid size, with storage: one build and comparison per "
-      "pair; writes sweep.json and index.html",
-      runSweep);
+      "pair; writes sweep.json and index.html");
   addSourceMesh(sub, args.mesh);
   addOutputFolder(sub, args.out);
   sub.add_option("--tex", args.tex, "Texture sizes T, comma-separated")
@@ -142,5 +138,9 @@ void registerSweep(CLI::App& app) {
   addReliefCliOptions(sub, args.relief);
   sub.add_flag("--no-html", args.no_html, "Write sweep.json only");
 }
+
+}  // namespace
+
+constinit const Command kSweep{"sweep", defineCommand<runSweep, describeSweep>};
 
 }  // namespace cr::cmd

@@ -72,21 +72,19 @@ void runTraceRef(const TraceRefArgs& a) {
   printWroteRenderOutputs(a.out);
 }
 
-}  // namespace
-
-void registerTraceRef(CLI::App& app) {
-  auto [sub, args] = addCommand<TraceRefArgs>(
-      app, "trace-ref",
-      "Render a mesh with the Embree reference: primary, reflected and refracted rays",
-      runTraceRef);
+void describeTraceRef(CLI::App& sub, TraceRefArgs& args) {
+  sub.description("Render a mesh with the Embree reference: primary, reflected and refracted rays");
   sub.add_option("mesh", args.mesh, "Mesh file (PLY, OFF, OBJ, STL)")->required();
-  addOutputFolder(sub, args.out);
-  addRenderOptions(sub, args.render);
+  addRenderOptions(sub, args.out, args.render);
   addEmbreeConfigOption(sub, args.embree_config);
   sub.add_option("--embree-call", args.embree_call,
                  "Embree call: auto (packets for primary rays, the measured fastest otherwise), "
                  "single, packet16, stream")
       ->default_val("auto");
 }
+
+}  // namespace
+
+constinit const Command kTraceRef{"trace-ref", defineCommand<runTraceRef, describeTraceRef>};
 
 }  // namespace cr::cmd
