@@ -7,7 +7,7 @@
 #   lib/   every shared library they load but glibc's (scripts/gpu_bundle_libs.py), the glvnd
 #          loaders from Debian's libegl1, libglvnd0, libopengl0, libgl1, libglx0 and libgles2 (the
 #          machine's driver brings the vendor library, libEGL_nvidia), and lib/cuberelief/ the
-#          image module, where src/image_io.cpp looks for it beside an installed executable
+#          image module, where src/util/image_io.cpp looks for it beside an installed executable
 #   data/  meshes/bunny00.off and generated/bunny00_sub2.ply, the bench's subdivision, made by
 #          the bench itself (bench/bench_models.cpp) so that the GPU machine does not repeat it
 #   run.sh (scripts/gpu-bundle-run.sh) and BUNDLE.txt (commit, build, the glibc it needs)

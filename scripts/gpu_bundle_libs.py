@@ -13,7 +13,7 @@ the dynamic linker loads and relocates everything (the image module is opened wi
 without the real library and its own dependencies. Calling any function of a stub prints the
 library and the symbol and aborts. The bundle uses them for the format libraries Debian's
 OpenImageIO links (FFmpeg, OpenCV, OpenVDB, ...) that the image module, which reads and writes
-EXR and PNG alone (src/oiio/oiio_module.cpp), never calls.
+EXR and PNG alone (src/util/oiio/oiio_module.cpp), never calls.
 
 --dlopen names a library a kept object loads at run time with dlopen, which ldd cannot see: it is
 found through the dynamic linker's cache (ldconfig -p) and bundled with its dependencies.
