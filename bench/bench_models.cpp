@@ -81,12 +81,6 @@ RayPass compacted(const std::vector<Ray>& rays) {
   return p;
 }
 
-double representationBytes(const Representation& rep) {
-  return double(rep.mapBytes() + rep.cells.size() * sizeof(GreyCellRecord) +
-                rep.black_cells.size() * sizeof(uint32_t) +
-                rep.face_layers.size() * sizeof(uint32_t));
-}
-
 std::string ImageSize::name() const {
   return width == height ? std::to_string(width)
                          : std::to_string(width) + "x" + std::to_string(height);

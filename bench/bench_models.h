@@ -80,10 +80,6 @@ class Model {
   std::string gpu_failure_;
 };
 
-// Bytes of the representation as a backend holds it: the maps, the G-cell records, the B-cell list
-// and the per-face layer words.
-double representationBytes(const Representation& rep);
-
 EmbreeDevice& embreeDevice();
 // The process's GL context, current on the main thread where the benchmarks run (none uses
 // ->Threads()), made on first use; null with `failure` (when given) saying why there is none.

@@ -8,8 +8,9 @@
 // - total/cpu and total/gpu: the whole --grid auto build (every N tried) with either sampler,
 //   what `cuberelief build` takes less loading and saving;
 // - skip_tables: the skip search's tables (skip_grid.h), built when a relief backend loads a model;
-// - memory: bytes of the representation against the mesh's vertices and indices and Embree's
-//   (device memory monitor callback, EmbreeDevice::bytesInUse).
+// - memory: the model's bytes (model_bytes.h: maps, tables, skip tables, their total as a backend
+//   holds it) against the mesh's vertices and indices, beside what the GPU backend allocated and
+//   Embree's bytes (device memory monitor callback, EmbreeDevice::bytesInUse).
 //
 // The grid size of each model is that of the model's auto build (bench_models.h), found outside
 // the timed regions.
@@ -22,6 +23,7 @@
 #include <cuberelief/construction/construction.h>
 #include <cuberelief/construction/embree_scene.h>
 #include <cuberelief/gpu/gpu_sampler.h>
+#include <cuberelief/search/model_bytes.h>
 #include <cuberelief/search/skip_grid.h>
 #include <cuberelief/util/error.h>
 #include "bench_models.h"
@@ -178,13 +180,16 @@ void memoryBench(benchmark::State& state, const std::string& name) {
   state.counters["faces"] = double(mesh.faceCount());
   state.counters["N"] = double(rep.grid_n);
   state.counters["mesh_bytes"] = mesh_bytes;
-  state.counters["map_bytes"] = double(rep.mapBytes());
-  state.counters["representation_bytes"] = representationBytes(rep);
+  const ModelBytes bytes = modelBytes(rep);
+  state.counters["bytes_maps"] = double(bytes.maps);
+  state.counters["bytes_tables"] = double(bytes.tables);
+  state.counters["bytes_skip"] = double(bytes.skip);
+  state.counters["bytes_total"] = double(bytes.total);
+  state.counters["total_over_mesh"] = bytes.totalOverMesh();
   state.counters["relief_gpu_bytes"] = gpu ? double(gpu->representationBytes()) : 0.0;
   state.counters["skip_table_bytes"] = gpu ? double(gpu->skipGridBytes()) : 0.0;
   state.counters["embree_bytes"] = double(scene.bytes());
   state.counters["embree_bvh_bytes"] = double(scene.bytes()) - buffers;
-  state.counters["representation_over_mesh"] = representationBytes(rep) / mesh_bytes;
   state.counters["embree_bvh_over_mesh"] = (double(scene.bytes()) - buffers) / mesh_bytes;
 }
 

@@ -25,6 +25,7 @@
 #include <benchmark/benchmark.h>
 #include <glm/gtc/matrix_transform.hpp>
 
+#include <cuberelief/search/model_bytes.h>
 #include "bench_models.h"
 
 namespace cr::bench {
@@ -173,8 +174,8 @@ void sceneBench(benchmark::State& state, const std::string& model_name, Side sid
   const double triangle_embree = double(m.embree().scene().bytes() + l.triangle_top_bytes);
   const double triangle_bytes = double(m.mesh().geometryBytes()) + triangle_embree;
   const double relief_embree = double(l.relief_object_bytes + l.relief_top_bytes);
-  const double relief_bytes =
-      representationBytes(rep) + double(m.reliefGeometry().bytes()) + relief_embree;
+  const double representation = double(modelBytes(rep, 0).total);
+  const double relief_bytes = representation + double(m.reliefGeometry().bytes()) + relief_embree;
   state.counters["instances"] = kLatticeCount;
   state.counters["scene_faces"] = double(kLatticeCount) * double(m.mesh().faceCount());
   state.counters["N"] = double(rep.grid_n);
@@ -183,7 +184,7 @@ void sceneBench(benchmark::State& state, const std::string& model_name, Side sid
   state.counters["triangle_top_bytes"] = double(l.triangle_top_bytes);
   state.counters["triangle_bytes"] = triangle_bytes;
   state.counters["relief_map_bytes"] = double(rep.mapBytes());
-  state.counters["relief_representation_bytes"] = representationBytes(rep);
+  state.counters["relief_representation_bytes"] = representation;
   state.counters["relief_skip_bytes"] = double(m.reliefGeometry().bytes());
   state.counters["relief_embree_bytes"] = relief_embree;
   state.counters["relief_top_bytes"] = double(l.relief_top_bytes);

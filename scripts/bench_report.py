@@ -399,19 +399,27 @@ def construction_table(rows):
 
 
 def memory_table(rows):
-    out = ["| model | faces | N | mesh (vertices + indices) | representation | representation/mesh |"
-           " relief on the GPU | of which skip tables | Embree (buffers + BVH) | Embree BVH |"
+    out = ["| model | faces | N | mesh (vertices + indices) | maps | tables | skip tables |"
+           " model total | total/mesh | relief on the GPU | Embree (buffers + BVH) | Embree BVH |"
            " BVH/mesh |",
-           "|---|---|---|---|---|---|---|---|---|---|---|"]
+           "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     names = [k.split("/")[1] for k in rows if k.startswith("memory/")]
     names.sort(key=lambda m: (MODEL_ORDER.index(m) if m in MODEL_ORDER else 99, m))
     for m in names:
         b = rows[f"memory/{m}"]
         if not ok(b):
             continue
+        if "bytes_total" in b:  # model_bytes.h's parts
+            parts = (f" {fmt_bytes(b['bytes_maps'])} | {fmt_bytes(b['bytes_tables'])} |"
+                     f" {fmt_bytes(b['bytes_skip'])} | {fmt_bytes(b['bytes_total'])} |"
+                     f" {b['total_over_mesh']:.2f} |")
+        else:  # a run before them: the representation without the skip tables, as one figure
+            parts = (f" {fmt_bytes(b['map_bytes'])} | - | {fmt_bytes(b.get('skip_table_bytes', 0))}"
+                     f" | {fmt_bytes(b['representation_bytes'])} (no skip) |"
+                     f" {b['representation_over_mesh']:.2f} (no skip) |")
         out.append(f"| {m} | {fmt_faces(b['faces'])} | {int(b['N'])} | {fmt_bytes(b['mesh_bytes'])} |"
-                   f" {fmt_bytes(b['representation_bytes'])} | {b['representation_over_mesh']:.2f} |"
-                   f" {fmt_bytes(b['relief_gpu_bytes'])} | {fmt_bytes(b.get('skip_table_bytes', 0))} |"
+                   + parts +
+                   f" {fmt_bytes(b['relief_gpu_bytes'])} |"
                    f" {fmt_bytes(b['embree_bytes'])} |"
                    f" {fmt_bytes(b['embree_bvh_bytes'])} | {b['embree_bvh_over_mesh']:.2f} |")
     return out

@@ -73,6 +73,7 @@ def one(args, name):
         "grid_reason": info["grid_choice"]["reason"],
         "grid_trials": info["grid_choice"]["trials"],
         "map_bytes": report["model"]["bytes"],
+        "bytes": info["bytes"],
         "model_file_bytes": os.path.getsize(model),
         "build_seconds": build_s,
         "compare_seconds": compare_s,
@@ -109,26 +110,28 @@ def readme(rows, out):
              "disagreeing, `--surface auto`, T = 64, K = 3), then `cuberelief compare MESH --model` on views "
              "%s at %s. Primary: all rays; reflected and refracted: the reference's own secondary rays "
              "traced by the relief search (\"same rays\"). p99: position error, fraction of the bounding-box "
-             "diagonal. Bytes: the maps and G-cell table (`model.bytes`) beside the mesh's vertex positions "
-             "and indices (12 bytes each). Build: wall time of the whole `build` command. A mark after a row's "
+             "diagonal. Bytes: the model's total (`info --json` `bytes.total`: maps, tables and skip tables, what "
+             "a backend holds) and its ratio to the mesh's vertex positions and indices (12 bytes each, "
+             "`bytes.mesh`); `results/storage/README.md` has the parts. Build: wall time of the whole `build` command. A mark after a row's "
              "figures: `P`, `R`, `T` where primary, reflected or refracted miss the issue's targets "
              "(closed and default meshes: agreement 99.95%%, p99 0.1%%, normal p90 3 deg; secondary 99.5%%, p99 0.5%%)." % (VIEWS, SIZE),
              ""]
     if rows and "gl_renderer" in rows[0]:
         lines += ["GL: %s. Machine: the project's 2-core VM." % rows[0]["gl_renderer"], ""]
-    lines += ["| mesh | kind | faces | boundary edges | N | surface | maps MiB | mesh MiB | build s | "
+    lines += ["| mesh | kind | faces | boundary edges | N | surface | model MiB | mesh MiB | model/mesh | build s | "
               "primary agreement | p99 | normal p90 | reflected agreement | p99 | refracted agreement | p99 | misses |",
-              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         if "error" in r:
-            lines.append("| %s | | | | | | | | | failed: %s | | | | | | | |" % (r["mesh"], r["error"][:120]))
+            lines.append("| %s | | | | | | | | | | failed: %s | | | | | | | |" % (r["mesh"], r["error"][:120]))
             continue
         m = meets(r)
         miss = "".join(c for c, k in (("P", "primary"), ("R", "reflected"), ("T", "refracted")) if not m[k])
         p, rf, rr = r["primary"], r["reflected_same_rays"], r["refracted_same_rays"]
-        lines.append("| %s | %s | %d | %d | %d | %s | %s | %s | %.1f | %s | %s | %.2f | %s | %s | %s | %s | %s |" % (
+        total = r["bytes"]["total"]
+        lines.append("| %s | %s | %d | %d | %d | %s | %s | %s | %.0f | %.1f | %s | %s | %.2f | %s | %s | %s | %s | %s |" % (
             r["mesh"], r["kind"], r["faces"], r["boundary_edges"], r["grid_n"], r["surface"],
-            mib(r["map_bytes"]), mib(r["mesh_bytes"]), r["build_seconds"], pct(p["hit_agreement"]),
+            mib(total), mib(r["mesh_bytes"]), total / r["mesh_bytes"], r["build_seconds"], pct(p["hit_agreement"]),
             pct(p["position_p99"]), p["normal_p90_deg"] or 0.0, pct(rf["hit_agreement"], 2),
             pct(rf["position_p99"]), pct(rr["hit_agreement"], 2), pct(rr["position_p99"]), miss))
     lines += ["", "Surface rules and grid choices, as `build` gave them:", ""]

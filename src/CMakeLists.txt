@@ -30,7 +30,7 @@ add_library(cuberelief_core
   representation/ccr_format.cpp representation/codecs.cpp representation/rules.cpp
   # search: the relief search's CPU side and its empty-space tables (paper 3.5.2)
   search/search_options.cpp search/skip_grid.cpp search/relief_cpu_env.cpp
-  search/relief_cpu.cpp
+  search/relief_cpu.cpp search/model_bytes.cpp
   # lod: the maps as geometry images, levels of detail, reconstruction (paper 3.5.1)
   lod/distance_lod.cpp lod/reconstruct.cpp
   # render: rays, camera, the integrator, per-ray outputs

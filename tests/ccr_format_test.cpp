@@ -105,6 +105,7 @@ void expectSameRepresentation(const Representation& a, const Representation& b) 
   EXPECT_EQ(a.stats.crossings_beyond_layers, b.stats.crossings_beyond_layers);
   EXPECT_EQ(a.stats.orientation_breaks, b.stats.orientation_breaks);
   EXPECT_EQ(a.stats.source_faces, b.stats.source_faces);
+  EXPECT_EQ(a.stats.source_vertices, b.stats.source_vertices);
   EXPECT_EQ(a.stats.crossings, b.stats.crossings);
   EXPECT_EQ(a.stats.hidden_crossings, b.stats.hidden_crossings);
   EXPECT_EQ(a.source_name, b.source_name);
@@ -322,6 +323,8 @@ TEST(CcrDecode, NewerAndOlderVersions) {
   putU32(b, kCcrOffsetVersion, kCcrVersion - 1);
   EXPECT_CONTAINS(decodeError(b), "older");
   EXPECT_CONTAINS(decodeError(b), "rebuild");
+  putU32(b, kCcrOffsetVersion, 4);
+  EXPECT_CONTAINS(decodeError(b), "does not record the source mesh's vertex count");
   putU32(b, kCcrOffsetVersion, 3);
   EXPECT_CONTAINS(decodeError(b), "does not record the source mesh's bounds");
   putU32(b, kCcrOffsetVersion, 2);

@@ -242,6 +242,7 @@ TEST(Construction, DeterministicAndConsistent) {
   EXPECT_EQ(crossings, a.stats.crossings);
   EXPECT_EQ(hidden, a.stats.hidden_crossings);
   EXPECT_EQ(a.stats.source_faces, mesh.faceCount());
+  EXPECT_EQ(a.stats.source_vertices, mesh.positions.size());
   EXPECT_EQ(encodeRepresentation(a), encodeRepresentation(b));
 }
 

@@ -87,6 +87,7 @@ inline Representation makeSyntheticRepresentation(uint32_t seed, int grid_n, int
   rep.options.cop = "centroid";
   rep.options.max_layers = 3;
   rep.stats.source_faces = 16500;
+  rep.stats.source_vertices = 8252;  // a closed genus-0 mesh's F / 2 + 2
   rep.stats.crossings = 1000 + seed;
   rep.stats.hidden_crossings = 37;
   rep.stats.crossings_beyond_layers = 5;

@@ -72,6 +72,17 @@ void printWroteRenderOutputs(const std::string& out) {
       out.c_str());
 }
 
+nlohmann::json modelBytesJson(const ModelBytes& b) {
+  return {
+      {"maps", b.maps},
+      {"tables", b.tables},
+      {"skip", b.skip},
+      {"total", b.total},
+      {"mesh", b.mesh},
+      {"file", b.file},
+      {"total_over_mesh", b.mesh ? nlohmann::json(b.totalOverMesh()) : nlohmann::json(nullptr)}};
+}
+
 std::string percentOrDash(const nlohmann::json& v) {
   if (v.is_null()) return "-";
   char b[32];

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cuberelief/gl/gl_context.h>
+#include <cuberelief/search/model_bytes.h>
 
 namespace cr::cmd {
 
@@ -47,6 +48,10 @@ void finishReport(const std::string& out, const std::string& file, bool no_html)
 
 // The line a render's outputs end with: the files trace-ref, render and trace-scene write.
 void printWroteRenderOutputs(const std::string& out);
+
+// A model's bytes (model_bytes.h) as `info --json` and the reports write them: an object with
+// "maps", "tables", "skip", "total", "mesh", "file" and "total_over_mesh".
+nlohmann::json modelBytesJson(const ModelBytes& b);
 
 // A fraction of report.json as a percentage with three decimals, "-" where it is null.
 std::string percentOrDash(const nlohmann::json& v);

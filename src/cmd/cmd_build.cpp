@@ -21,6 +21,7 @@
 #include <cuberelief/gpu/gpu_sampler.h>
 #include <cuberelief/mesh/mesh.h>
 #include <cuberelief/representation/ccr_format.h>
+#include <cuberelief/search/model_bytes.h>
 #include <cuberelief/util/checksum.h>
 #include <cuberelief/util/error.h>
 #include <cuberelief/util/format.h>
@@ -168,6 +169,7 @@ void printModelTable(const Representation& rep, const GridTrial& t, const BuildR
               t.cells_seconds, t.sampling_seconds, 100.0 * rep.stats.overlapRatio());
   std::printf("\ngrid: %s (%u of the G cells interior, case 6); projections: --cop %s\n",
               report.stop_reason.c_str(), t.interior_grey_cells, rep.options.cop.c_str());
+  std::printf("model bytes: %s\n", modelBytes(rep).describe().c_str());
 }
 
 // The layers per face (README "The representation"): how many faces needed each count.

@@ -97,6 +97,7 @@ nlohmann::json trialsJson(const Representation& rep) {
 
 struct Summary {
   uint64_t file_bytes = 0;
+  ModelBytes model;               // what a backend holds (default search), the mesh, the file
   uint64_t distance_bytes = 0;    // the paper's "Total size": 2 bytes per distance texel
   uint64_t map_bytes = 0;         // distance, normal and color maps
   uint64_t cell_table_bytes = 0;  // the G-cell table as stored
@@ -114,6 +115,7 @@ Summary summarize(const Representation& rep, const std::string& path) {
   std::error_code ec;
   s.file_bytes = std::filesystem::file_size(path, ec);
   if (ec) throw Error(ExitCode::BadInput, path + ": cannot read its size (" + ec.message() + ")");
+  s.model = modelBytes(rep, kDefaultSubcells, s.file_bytes);
   s.distance_bytes = rep.distanceBytes();
   s.map_bytes = rep.mapBytes();
   s.cell_table_bytes = uint64_t(rep.cells.size()) * kCcrCellRecordBytes;
@@ -143,13 +145,14 @@ nlohmann::json infoJson(const Representation& rep, const Summary& s, const std::
       {"file", path},
       {"format_version", kCcrVersion},
       {"faces", rep.stats.source_faces},
+      {"vertices", rep.stats.source_vertices},
       {"grid_n", rep.grid_n},
       {"texture_size", rep.texture_size},
       {"g_cells", rep.cells.size()},
       {"b_cells", rep.black_cells.size()},
       {"w_cells", s.white_cells},
       {"domain_faces", rep.layer_count},
-      {"bytes", s.file_bytes},
+      {"bytes", modelBytesJson(s.model)},
       {"distance_bytes", s.distance_bytes},
       {"map_bytes", s.map_bytes},
       {"cell_table_bytes", s.cell_table_bytes},
@@ -235,9 +238,10 @@ void printText(const Representation& rep, const Summary& s, const std::string& p
               rep.grid_n, rep.cells.size(), rep.layer_count, texture.c_str(),
               formatBytes(s.distance_bytes).c_str());
   std::printf("  (total size as in the paper's Table 1: the distance maps at 2 bytes per texel)\n");
-  std::printf("source mesh    %s (FNV-1a 64 %s, %llu faces)\n", rep.source_name.c_str(),
-              hex64(rep.source_hash).c_str(),
-              static_cast<unsigned long long>(rep.stats.source_faces));
+  std::printf("source mesh    %s (FNV-1a 64 %s, %llu faces, %llu vertices)\n",
+              rep.source_name.c_str(), hex64(rep.source_hash).c_str(),
+              static_cast<unsigned long long>(rep.stats.source_faces),
+              static_cast<unsigned long long>(rep.stats.source_vertices));
   std::printf("grid           N = %d, cube (%g, %g, %g) to (%g, %g, %g), cell size %g\n",
               rep.grid_n, s.bbox_min.x, s.bbox_min.y, s.bbox_min.z, s.bbox_max.x, s.bbox_max.y,
               s.bbox_max.z, rep.cell_size);
@@ -258,6 +262,9 @@ void printText(const Representation& rep, const Summary& s, const std::string& p
               formatBytes(s.distance_bytes * 2).c_str(),
               formatBytes(uint64_t(rep.layer_count) * rep.texelsPerLayer() * 4).c_str(),
               formatBytes(s.cell_table_bytes).c_str());
+  std::printf("model bytes    %s\n", s.model.describe().c_str());
+  std::printf("               (what a backend holds with the default skip search, B = %d)\n",
+              kDefaultSubcells);
   std::printf("crossings      up to %d per texel line; faces by layers stored:",
               rep.options.max_layers);
   for (int k = 1; k <= kMaxCrossingLayers; ++k)

@@ -94,7 +94,9 @@ void runTraceScene(const SceneArgs& a) {
 json modelsJson(const SceneBackend& relief, const std::string& scene_path) {
   int grid = 0, texture = 0, layers = 1;
   uint64_t cells = 0, faces = 0, bytes = 0, single = 0;
+  ModelBytes model;
   for (const Representation* rep : relief.models()) {
+    model += modelBytes(*rep);
     const uint64_t table = uint64_t(rep->cells.size()) * kCcrCellRecordBytes;
     grid = std::max(grid, rep->grid_n);
     texture = std::max(texture, rep->texture_size);
@@ -104,11 +106,11 @@ json modelsJson(const SceneBackend& relief, const std::string& scene_path) {
     bytes += uint64_t(rep->mapBytes()) + table;
     single += uint64_t(rep->singleLayerMapBytes()) + table;
   }
-  return {{"path", scene_path},  {"models", relief.modelFiles()},
-          {"grid_n", grid},      {"texture_size", texture},
-          {"g_cells", cells},    {"domain_faces", faces},
-          {"bytes", bytes},      {"single_layer_bytes", single},
-          {"max_layers", layers}};
+  return {{"path", scene_path},   {"models", relief.modelFiles()},
+          {"grid_n", grid},       {"texture_size", texture},
+          {"g_cells", cells},     {"domain_faces", faces},
+          {"bytes", bytes},       {"single_layer_bytes", single},
+          {"max_layers", layers}, {"model_bytes", modelBytesJson(model)}};
 }
 
 float firstGlassIor(const SceneDesc& d) {

@@ -17,6 +17,7 @@
 #include <cuberelief/util/error.h>
 #include <cuberelief/util/fileutil.h>
 #include <cuberelief/util/format.h>
+#include "cli_util.h"
 
 #ifndef CUBERELIEF_SOURCE_DIR
 #define CUBERELIEF_SOURCE_DIR ""
@@ -114,7 +115,10 @@ nlohmann::json modelJson(const Representation& rep, const std::string& model_pat
           {"texture_size", rep.texture_size},
           {"g_cells", rep.cells.size()},
           {"domain_faces", rep.layer_count},
+          // The maps and the G-cell table as the file stores them (the report's K sweep compares
+          // them with single_layer_bytes); model_bytes: what a backend holds, against the mesh.
           {"bytes", uint64_t(rep.mapBytes()) + table},
+          {"model_bytes", modelBytesJson(modelBytes(rep))},
           {"single_layer_bytes", uint64_t(rep.singleLayerMapBytes()) + table},
           {"distance_bytes", rep.distanceBytes()},
           {"max_layers", rep.options.max_layers},

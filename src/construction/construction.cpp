@@ -338,6 +338,7 @@ Representation buildRepresentation(const Mesh& mesh, const BuildOptions& options
   Representation rep = std::move(best->rep);
   rep.options = options;
   rep.stats.source_faces = mesh.faceCount();
+  rep.stats.source_vertices = mesh.positions.size();
   rep.source_bounds = mesh.bounds;
   for (const GridTrial& t : rp.trials) rep.grid_trials.push_back(t);
   rep.grid_reason = rp.stop_reason;

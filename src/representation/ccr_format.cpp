@@ -260,6 +260,7 @@ std::string encodeRepresentation(const Representation& rep) {
   w.f32(rep.options.error_disagreement);
   w.vec3(rep.source_bounds.lo);
   w.vec3(rep.source_bounds.hi);
+  w.u64(rep.stats.source_vertices);
   w.u32(uint32_t(rep.grid_trials.size()));
   w.str(rep.options.cop);
   w.str(rep.source_name);
@@ -319,6 +320,8 @@ size_t checkPrefix(std::string_view bytes, const std::string& name) {
         : version == 2 ? ": version 2 does not record the surface rule (solid or two-sided)"
         : version == 3 ? ": version 3 does not record the source mesh's bounds or the error each "
                          "grid size measured"
+        : version == 4 ? ": version 4 does not record the source mesh's vertex count (the "
+                         "mesh's bytes that `info` compares the model's with)"
                        : "";
     throw corrupt(name, "format version " + std::to_string(version) +
                             " is older than this cuberelief reads (" + std::to_string(kCcrVersion) +
@@ -370,6 +373,7 @@ void readHeader(std::string_view bytes, size_t header_end, const std::string& na
   rep.options.error_disagreement = h.f32();
   rep.source_bounds.lo = h.vec3();
   rep.source_bounds.hi = h.vec3();
+  rep.stats.source_vertices = h.u64();
   const uint32_t trials = h.u32();
   rep.options.cop = h.str("cop option");
   rep.source_name = h.str("source name");

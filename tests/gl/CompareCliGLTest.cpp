@@ -63,6 +63,13 @@ TEST(CompareCliGLTest, WritesTheDocumentedReportAndLayout) {
   for (const char* key : {"grid_n", "texture_size", "g_cells", "domain_faces", "bytes"})
     EXPECT_TRUE(j["model"].contains(key)) << key;
   EXPECT_EQ(j["model"]["grid_n"], 2);
+  // The model's bytes against the mesh it replaces: the mesh part is the mesh block's geometry.
+  const nlohmann::json& bytes = j["model"]["model_bytes"];
+  EXPECT_EQ(bytes["mesh"], j["mesh"]["geometry_bytes"]);
+  EXPECT_EQ(bytes["total"].get<uint64_t>(), bytes["maps"].get<uint64_t>() +
+                                                bytes["tables"].get<uint64_t>() +
+                                                bytes["skip"].get<uint64_t>());
+  EXPECT_GE(bytes["maps"].get<uint64_t>(), j["model"]["distance_bytes"].get<uint64_t>());
   EXPECT_FALSE(j["gl_renderer"].get<std::string>().empty());
   ASSERT_EQ(j["views"].size(), 2u);
   for (const char* kind :

@@ -19,6 +19,7 @@
 #include <cuberelief/gpu/relief_gpu.h>
 #include <cuberelief/gpu/relief_gpu_layout.h>
 #include <cuberelief/mesh/procedural.h>
+#include <cuberelief/search/model_bytes.h>
 #include <cuberelief/search/relief_cpu.h>
 #include "gl_test_support.h"
 #include "sphere_model.h"
@@ -254,6 +255,8 @@ TEST_F(ReliefGLTest, LayoutMatchesTheDriver) {
                           size_t(rep.layer_count) * rep.texelsPerLayer() * 10u + skip.bytes();
   EXPECT_EQ(backend.mapStorage(), MapStorage::Buffers);
   EXPECT_EQ(backend.representationBytes(), expected);
+  // What `info` and the reports call the model's total (model_bytes.h) is what this backend holds.
+  EXPECT_EQ(modelBytes(rep, backend.options().subcells).total, expected);
   ReliefGpuBackend textures(context(), rep, {}, ReliefGpuOptions{MapStorage::Textures});
   EXPECT_EQ(textures.mapStorage(), MapStorage::Textures);
   EXPECT_EQ(textures.representationBytes(), expected);

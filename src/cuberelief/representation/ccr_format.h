@@ -5,7 +5,7 @@
 // stored. That is why BuildStats' timings (cells_seconds, sampling_seconds) are NOT in the file;
 // a loaded Representation has them at 0.
 //
-// LAYOUT, format version 4 (offsets in bytes; u32/u64/i32 little-endian, f32 IEEE-754 binary32
+// LAYOUT, format version 5 (offsets in bytes; u32/u64/i32 little-endian, f32 IEEE-754 binary32
 // little-endian, strings as a u32 byte count then that many UTF-8 bytes, no terminator)
 //
 //   offset       size        field
@@ -38,8 +38,9 @@
 //     +112       4             f32 options.error_disagreement
 //     +116       24            f32[3] source_bounds.lo, f32[3] source_bounds.hi (world; an empty
 //                              box, lo +inf and hi -inf, when unknown)
-//     +140       4             u32 G: grid trials (at most kCcrMaxTrials)
-//     +144       4 + n         string options.cop
+//     +140       8             u64 stats.source_vertices
+//     +148       4             u32 G: grid trials (at most kCcrMaxTrials)
+//     +152       4 + n         string options.cop
 //                4 + m         string source_name
 //                4 + a         string grid_reason
 //                4 + b         string surface_reason
@@ -51,7 +52,7 @@
 //                                    reference_only; f32 p50, p90, p99, max)
 //                                +92 u32 has_other_rule  +96 other_rule_error (48 bytes, zero when
 //                                    there is none)
-//                              (so H = 160 + n + m + a + b + 144 G exactly)
+//                              (so H = 168 + n + m + a + b + 144 G exactly)
 //   16 + H       4           u32 CRC-32 (checksum.h) of bytes [0, 16 + H)
 //   P = 20 + H               payload:
 //     P          48 C          G-cell table, ascending cell index; record of 48 bytes:
@@ -70,8 +71,8 @@
 //   S - 4        4           u32 CRC-32 of the payload, bytes [P, S - 4)
 //   file size S = 24 + H + 48 C + 4 B + 4 L + 6 (L + E) T^2 + 4 L T^2
 //
-// Versions 1 (one crossing per texel, no face point status), 2 (no surface rule) and 3 (no source
-// bounds, no grid trials) are refused with a message to rebuild.
+// Versions 1 (one crossing per texel, no face point status), 2 (no surface rule), 3 (no source
+// bounds, no grid trials) and 4 (no source vertex count) are refused with a message to rebuild.
 //
 // Loading checks, in this order, each failure a cr::Error(BadInput) naming the file and the
 // cause: the magic; the version (newer and older each said so); the header's size and presence;
@@ -89,12 +90,12 @@
 
 namespace cr {
 
-inline constexpr uint32_t kCcrVersion = 4;
+inline constexpr uint32_t kCcrVersion = 5;
 inline constexpr unsigned char kCcrMagic[8] = {0x89, 'C', 'C', 'R', '\r', '\n', 0x1a, '\n'};
 
 // Section sizes and offsets of the layout above, for code (and tests) that look inside a file.
 inline constexpr size_t kCcrPrefixBytes = 16;        // magic, version, H
-inline constexpr size_t kCcrHeaderFixedBytes = 160;  // H without the strings' bytes and trials
+inline constexpr size_t kCcrHeaderFixedBytes = 168;  // H without the strings' bytes and trials
 inline constexpr size_t kCcrTrialRecordBytes = 144;
 // Grid trials a header may hold: auto tries the powers of two up to kMaxGridSize, 11 of them.
 inline constexpr size_t kCcrMaxTrials = 16;
@@ -115,8 +116,8 @@ inline constexpr size_t kCcrOffsetLayerCount = kCcrPrefixBytes + 28;
 inline constexpr size_t kCcrOffsetBlackCount = kCcrPrefixBytes + 32;
 inline constexpr size_t kCcrOffsetExtraLayers = kCcrPrefixBytes + 84;
 inline constexpr size_t kCcrOffsetSurface = kCcrPrefixBytes + 108;
-inline constexpr size_t kCcrOffsetTrialCount = kCcrPrefixBytes + 140;
-inline constexpr size_t kCcrOffsetCopString = kCcrPrefixBytes + 144;  // its u32 length
+inline constexpr size_t kCcrOffsetTrialCount = kCcrPrefixBytes + 148;
+inline constexpr size_t kCcrOffsetCopString = kCcrPrefixBytes + 152;  // its u32 length
 // Offsets of cell record fields from the start of the record.
 inline constexpr size_t kCcrRecordCell = 0;
 inline constexpr size_t kCcrRecordKind = 7;

@@ -162,7 +162,8 @@ struct GridTrialRecord {
 
 // What construction measured; stored so `info` reports it without the mesh.
 struct BuildStats {
-  uint64_t source_faces = 0;
+  uint64_t source_faces = 0;     // the source mesh's triangles
+  uint64_t source_vertices = 0;  // and the vertices they use
   double cells_seconds = 0.0;
   double sampling_seconds = 0.0;
   // Surface crossings along all texels' projection lines, and those hidden behind the closest
