@@ -57,15 +57,6 @@ MeshRasterBackend::MeshRasterBackend(GlContext& /*context: current, as the const
   grid_side_ = rep.cell_size * float(rep.grid_n);
   level_distance_ = level.distance;
   uploadGroups();
-  const GLint maxLayers = glInteger(GL_MAX_ARRAY_TEXTURE_LAYERS);
-  if (distance_layers_ > uint32_t(maxLayers))
-    throw Error(ExitCode::Failure,
-                "The mesh raster keeps one map layer per array-texture slice; this model's " +
-                    std::to_string(distance_layers_) + " layers exceed this GPU's " +
-                    std::to_string(maxLayers) +
-                    " (GL_MAX_ARRAY_TEXTURE_LAYERS); use the ray-cast "
-                    "render.");
-
   // The level's codes, read by relief_storage.glsl's buffer functions at uMapSize = the level's
   // size.
   distance_ = makeDistanceCodeBuffer(level.distance, "mesh raster distance level");
@@ -81,24 +72,33 @@ MeshRasterBackend::MeshRasterBackend(GlContext& /*context: current, as the const
                                "mesh raster layers");
   counter_ = GlBuffer(sizeof(uint32_t), nullptr, GL_DYNAMIC_STORAGE_BIT, "mesh raster triangles");
 
-  // Level 0's normals and colors, filtered by the hardware at the fragment's uv.
+  // Level 0's normals and colors, filtered by the hardware at the fragment's uv, tiled as the
+  // relief maps are where the layers outnumber the array's slices (the fragment clamps uv half a
+  // texel inside its tile, so the filter reads no neighbouring tile).
   const int T = rep.texture_size;
-  const int slices = int(std::max<uint32_t>(distance_layers_, 1));
-  normal_map_ = GlTexture::create2DArray(GL_RGB10_A2, T, T, slices, GL_LINEAR, "mesh normal map");
-  color_map_ =
-      GlTexture::create2DArray(GL_SRGB8_ALPHA8, T, T, int(std::max<uint32_t>(rep.layer_count, 1)),
-                               GL_LINEAR, "mesh color map");
-  if (distance_layers_ > 0) {
-    std::vector<uint32_t> packed(rep.normal.size());
-    for (size_t i = 0; i < packed.size(); ++i)
-      packed[i] = rep.distance[i] == kDistanceEmpty ? packNormal10(glm::vec3(0.0f))
-                                                    : packNormal10(glsl::octUnpack(rep.normal[i]));
-    normal_map_.upload(GL_RGBA, GL_UNSIGNED_INT_2_10_10_10_REV, packed.data(), glm::ivec3(0),
-                       glm::ivec3(T, T, int(distance_layers_)));
+  tiling_ = mapTiling(distance_layers_, T, "mesh raster");
+  normal_map_ = GlTexture::create2DArray(GL_RGB10_A2, tiling_.width, tiling_.height, tiling_.slices,
+                                         GL_LINEAR, "mesh normal map");
+  const int colorSlices =
+      int((std::max<uint32_t>(rep.layer_count, 1) + (1u << tiling_.shift_slice) - 1) >>
+          tiling_.shift_slice);
+  color_map_ = GlTexture::create2DArray(GL_SRGB8_ALPHA8, tiling_.width, tiling_.height, colorSlices,
+                                        GL_LINEAR, "mesh color map");
+  const size_t per = rep.texelsPerLayer();
+  std::vector<uint32_t> packed(per);
+  for (uint32_t l = 0; l < distance_layers_; ++l) {
+    for (size_t i = 0; i < per; ++i) {
+      const size_t k = l * per + i;
+      packed[i] = rep.distance[k] == kDistanceEmpty ? packNormal10(glm::vec3(0.0f))
+                                                    : packNormal10(glsl::octUnpack(rep.normal[k]));
+    }
+    const glm::ivec3 at = tiling_.origin(l, T);
+    normal_map_.upload(GL_RGBA, GL_UNSIGNED_INT_2_10_10_10_REV, packed.data(), at,
+                       glm::ivec3(T, T, 1));
+    if (l < rep.layer_count)  // R in the low byte: the bytes are RGBA in memory
+      color_map_.upload(GL_RGBA, GL_UNSIGNED_BYTE, rep.color.data() + l * per, at,
+                        glm::ivec3(T, T, 1));
   }
-  if (rep.layer_count > 0)  // R in the low byte: the bytes are RGBA in memory
-    color_map_.upload(GL_RGBA, GL_UNSIGNED_BYTE, rep.color.data(), glm::ivec3(0),
-                      glm::ivec3(T, T, int(rep.layer_count)));
 
   std::vector<std::string> vertex = {
       "projection.glsl",     "octahedral.glsl",   "map_codes.glsl",          "relief_layout.glsl",
@@ -113,6 +113,9 @@ MeshRasterBackend::MeshRasterBackend(GlContext& /*context: current, as the const
   program_.setUniform("uCellSize", rep.cell_size);
   program_.setUniform("uGridN", rep.grid_n);
   program_.setUniform("uMapSize", level_size_);
+  program_.setUniform("uMeshMapSize", T);
+  program_.setUniform("uMeshTileShiftX", tiling_.shift_x);
+  program_.setUniform("uMeshTileShiftSlice", tiling_.shift_slice);
   glCreateVertexArrays(1, vertex_array_.out());
   checkGlError("uploading the mesh raster's maps");
 }

@@ -185,26 +185,34 @@ void ReliefGpuBackend::uploadSkipGrid(const Representation& rep) {
   representation_bytes_ += skip_entries_.size() + subcells_.size();
 }
 
+MapTiling mapTiling(size_t layers, int mapSize, const std::string& what) {
+  layers = std::max<size_t>(layers, 1);
+  const size_t maxSlices = size_t(glInteger(GL_MAX_ARRAY_TEXTURE_LAYERS));
+  MapTiling t;
+  t.shift_slice = layers <= maxSlices ? 0 : log2Ceil((layers + maxSlices - 1) / maxSlices);
+  t.shift_x = (t.shift_slice + 1) / 2;
+  t.width = mapSize << t.shift_x;
+  t.height = mapSize << (t.shift_slice - t.shift_x);
+  const size_t tilesPerSlice = size_t(1) << t.shift_slice;
+  t.slices = int((layers + tilesPerSlice - 1) / tilesPerSlice);
+  if (t.width > glInteger(GL_MAX_TEXTURE_SIZE) || t.height > glInteger(GL_MAX_TEXTURE_SIZE))
+    throw Error(ExitCode::Failure,
+                "The " + what + "'s " + std::to_string(layers) + " map layers of " +
+                    std::to_string(mapSize) + "^2 texels do not fit this GPU's array textures (" +
+                    std::to_string(maxSlices) + " slices of at most " +
+                    std::to_string(glInteger(GL_MAX_TEXTURE_SIZE)) + "^2 texels).");
+  return t;
+}
+
 void ReliefGpuBackend::uploadMapTextures(const Representation& rep) {
   // Tiling (relief_storage.glsl): as few tiles per slice as make the layers fit.
   // The distance and normal maps hold the extra crossings' layers too (representation.h); the
   // color map has the same tiling over its first layer_count layers.
-  const size_t layers = std::max<size_t>(rep.distanceLayerCount(), 1);
-  const size_t maxSlices = size_t(glInteger(GL_MAX_ARRAY_TEXTURE_LAYERS));
-  const int tileShift = layers <= maxSlices ? 0 : log2Ceil((layers + maxSlices - 1) / maxSlices);
-  tile_shift_x_ = (tileShift + 1) / 2;
-  tile_shift_slice_ = tileShift;
   const int T = rep.texture_size;
-  const size_t tilesPerSlice = size_t(1) << tile_shift_slice_;
-  const int width = T << tile_shift_x_;
-  const int height = T << (tile_shift_slice_ - tile_shift_x_);
-  const int slices = int((layers + tilesPerSlice - 1) / tilesPerSlice);
-  if (width > glInteger(GL_MAX_TEXTURE_SIZE) || height > glInteger(GL_MAX_TEXTURE_SIZE))
-    throw Error(ExitCode::Failure,
-                "The representation's " + std::to_string(rep.layer_count) + " map layers of " +
-                    std::to_string(T) + "^2 texels do not fit this GPU's array textures (" +
-                    std::to_string(maxSlices) + " slices of at most " +
-                    std::to_string(glInteger(GL_MAX_TEXTURE_SIZE)) + "^2 texels).");
+  const MapTiling tiling = mapTiling(rep.distanceLayerCount(), T, "representation");
+  tile_shift_x_ = tiling.shift_x;
+  tile_shift_slice_ = tiling.shift_slice;
+  const int width = tiling.width, height = tiling.height, slices = tiling.slices;
   distance_ =
       GlTexture::create2DArray(GL_R16, width, height, slices, GL_NEAREST, "relief distance map");
   normal_ =
@@ -226,9 +234,7 @@ void ReliefGpuBackend::uploadMapTextures(const Representation& rep) {
   } else {
     const size_t per = rep.texelsPerLayer();
     for (uint32_t l = 0; l < stored; ++l) {
-      const uint32_t tile = l & uint32_t(tilesPerSlice - 1);
-      const glm::ivec3 at(int(tile & ((1u << tile_shift_x_) - 1)) * T,
-                          int(tile >> tile_shift_x_) * T, int(l >> tile_shift_slice_));
+      const glm::ivec3 at = tiling.origin(l, T);
       const glm::ivec3 extent(T, T, 1);
       distance_.upload(GL_RED, GL_UNSIGNED_SHORT, rep.distance.data() + l * per, at, extent);
       normal_.upload(GL_RED_INTEGER, GL_UNSIGNED_INT, rep.normal.data() + l * per, at, extent);

@@ -11,6 +11,12 @@ layout(std430, binding = kMeshLayerBinding) readonly buffer MeshLayers {
   uvec4 meshLayers[];
 };
 
+// The maps' tiling (MapTiling in relief_gpu.h): layer l is tile l & (2^shift_slice - 1) of slice
+// l >> shift_slice, tiles 2^shift_x across, uMeshMapSize texels a side.
+uniform int uMeshMapSize;
+uniform int uMeshTileShiftX;
+uniform int uMeshTileShiftSlice;
+
 uniform vec3 uEye;
 uniform float uDepthScale;  // gl_FragDepth = t * uDepthScale: linear, like the fragment path's
 
@@ -22,13 +28,24 @@ layout(location = kMeshPositionAttachment) out vec4 outPositionT;
 layout(location = kMeshNormalAttachment) out vec4 outNormal;
 layout(location = kMeshColorAttachment) out vec4 outColorHit;
 
+// Where layer `layer`'s uv lies in the tiled array: uv clamped half a texel inside the tile, which
+// filters as clamp-to-edge on a layer of its own would.
+vec3 meshMapCoord(vec2 uv, int layer) {
+  float half_texel = 0.5 / float(uMeshMapSize);
+  vec2 inside = clamp(uv, vec2(half_texel), vec2(1.0 - half_texel));
+  int tile = layer & ((1 << uMeshTileShiftSlice) - 1);
+  ivec2 tileXY = ivec2(tile & ((1 << uMeshTileShiftX) - 1), tile >> uMeshTileShiftX);
+  vec2 tiles = vec2(ivec2(1 << uMeshTileShiftX, 1 << (uMeshTileShiftSlice - uMeshTileShiftX)));
+  return vec3((vec2(tileXY) + inside) / tiles, float(layer >> uMeshTileShiftSlice));
+}
+
 void main() {
   float t = length(vWorld - uEye);
   gl_FragDepth = clamp(t * uDepthScale, 0.0, 1.0);
   // Empty texels hold the zero vector, so the filter's weighted sum is over the stored normals.
-  vec3 n = texture(uMeshNormal, vec3(vUV, float(vLayer))).xyz * 2.0 - 1.0;
+  vec3 n = texture(uMeshNormal, meshMapCoord(vUV, vLayer)).xyz * 2.0 - 1.0;
   float len = length(n);
   outPositionT = vec4(vWorld, t);
   outNormal = vec4(len > 0.0 ? n / len : vec3(0.0), 0.0);
-  outColorHit = vec4(texture(uMeshColor, vec3(vUV, float(meshLayers[vLayer].x))).rgb, 1.0);
+  outColorHit = vec4(texture(uMeshColor, meshMapCoord(vUV, int(meshLayers[vLayer].x))).rgb, 1.0);
 }

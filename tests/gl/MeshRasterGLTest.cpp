@@ -9,6 +9,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
 
 #include <cuberelief/construction/construction.h>
 #include <cuberelief/construction/embree_scene.h>
@@ -229,6 +231,53 @@ TEST(MeshRasterCliGLTest, RenderAndCompareInMeshMode) {
   // A 16^2 map on a sphere at N = 2: silhouette pixels alone may differ (see the sphere test).
   EXPECT_GT(report["summary"]["primary"]["hit_agreement"].get<double>(), 0.95);
 }
+
+// The paper's geometry-image render (section 3.5.1) of every gate model (results/gate.json) at the
+// default build: the raster must take the model as `build` makes it, however many map layers
+// (past GL_MAX_ARRAY_TEXTURE_LAYERS the normal and color maps are tiled), and cover what Embree
+// sees. Coverage, not the p99: where patches do not meet the raster has gaps
+// (results/mesh_render/README.md), but its primary agreement at level 0 was 99.95% on bunny00;
+// 99.5% allows ten times that disagreement on a model's own view.
+std::vector<std::string> gateModelNames() {
+  const nlohmann::json gate = nlohmann::json::parse(
+      test::readFile(std::string(CUBERELIEF_SOURCE_DIR) + "/results/gate.json"));
+  std::vector<std::string> names;
+  for (const nlohmann::json& m : gate.at("models")) names.push_back(m.at("name"));
+  return names;
+}
+
+class MeshRasterGateModelGLTest : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(MeshRasterGateModelGLTest, TheDefaultBuildRendersInMeshMode) {
+  const std::string name = GetParam();
+  const std::string mesh = std::string(CUBERELIEF_SOURCE_DIR) + "/data/meshes/" + name + ".off";
+  ASSERT_TRUE(std::filesystem::exists(mesh)) << mesh << " (scripts/fetch-data.sh)";
+  test::TempDir dir;
+  const std::string cli = test::shellQuote(CUBERELIEF_CLI);
+  const std::string model = dir.file(name + ".ccr");
+  test::CommandResult r = test::runCommand(
+      cli + " build " + test::shellQuote(mesh) + " -o " + test::shellQuote(model), dir);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  const std::string out = dir.file("compare");
+  r = test::runCommand(cli + " compare " + test::shellQuote(mesh) + " --model " +
+                           test::shellQuote(model) + " -o " + test::shellQuote(out) +
+                           " --mode mesh --views 6 --size 64x64 --no-html",
+                       dir);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  const nlohmann::json report = nlohmann::json::parse(test::readFile(out + "/report.json"));
+  EXPECT_EQ(report["relief_mode"], "mesh");
+  const double agreement = report["summary"]["primary"]["hit_agreement"].get<double>();
+  std::printf(
+      "%s: N = %d, %d map layers, mesh-mode primary agreement %.4f%%\n", name.c_str(),
+      report["model"]["grid_n"].get<int>(),
+      report["model"]["domain_faces"].get<int>() + report["model"]["extra_layers"].get<int>(),
+      100.0 * agreement);
+  EXPECT_GE(agreement, 0.995);
+}
+
+INSTANTIATE_TEST_SUITE_P(GateModels, MeshRasterGateModelGLTest,
+                         ::testing::ValuesIn(gateModelNames()),
+                         [](const ::testing::TestParamInfo<std::string>& i) { return i.param; });
 
 }  // namespace
 }  // namespace cr

@@ -99,6 +99,7 @@ class MeshRasterBackend final : public RayBackend {
 
   GlBuffer distance_, normal_codes_, layers_, counter_, groups_;
   GlTexture distance_texture_, normal_code_texture_;  // the level's codes as buffer textures
+  MapTiling tiling_;                                  // of normal_map_ and color_map_
   GlTexture normal_map_, color_map_;
   GlProgram program_;
   GlVertexArrayHandle vertex_array_;

@@ -100,6 +100,23 @@ struct ReliefGpuTiming {
   void add(const ReliefGpuTiming& t);
 };
 
+// How T x T map layers lie in a 2D array texture (relief_storage.glsl's tiling): layer l is tile
+// l & (2^shift_slice - 1) of slice l >> shift_slice, tiles 2^shift_x across; both shifts are 0 (one
+// layer per slice) whenever the layers fit GL_MAX_ARRAY_TEXTURE_LAYERS.
+struct MapTiling {
+  int shift_x = 0, shift_slice = 0;
+  int width = 0, height = 0, slices = 0;  // the texture's extent for all the layers
+  // The texel where layer l's tile starts (x, y, slice).
+  glm::ivec3 origin(uint32_t layer, int mapSize) const {
+    const uint32_t tile = layer & ((1u << shift_slice) - 1u);
+    return {int(tile & ((1u << shift_x) - 1u)) * mapSize, int(tile >> shift_x) * mapSize,
+            int(layer >> shift_slice)};
+  }
+};
+// The fewest tiles per slice that fit `layers` layers (at least one) of mapSize^2 texels in this
+// context's limits. Throws cr::Error(Failure) naming `what` when even the largest slices do not.
+MapTiling mapTiling(size_t layers, int mapSize, const std::string& what);
+
 class ReliefGpuBackend final : public RayBackend {
  public:
   // Uploads `rep` and builds the compute program (the fragment path's is built on first use).
