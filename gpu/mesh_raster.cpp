@@ -7,6 +7,7 @@
 
 #include <cuberelief/cells/octahedral.h>
 #include <cuberelief/lod/distance_lod.h>
+#include <cuberelief/representation/codecs.h>
 #include <cuberelief/util/error.h>
 #include <cuberelief/util/glsl_compat.h>
 #include <cuberelief/util/stopwatch.h>
@@ -79,11 +80,15 @@ MeshRasterBackend::MeshRasterBackend(GlContext& /*context: current, as the const
   tiling_ = mapTiling(distance_layers_, T, "mesh raster");
   normal_map_ = GlTexture::create2DArray(GL_RGB10_A2, tiling_.width, tiling_.height, tiling_.slices,
                                          GL_LINEAR, "mesh normal map");
+  // Without color maps every crossing has the uniform color: a one-texel map, left unread.
+  const bool colors = rep.hasColorMaps();
   const int colorSlices =
       int((std::max<uint32_t>(rep.layer_count, 1) + (1u << tiling_.shift_slice) - 1) >>
           tiling_.shift_slice);
-  color_map_ = GlTexture::create2DArray(GL_SRGB8_ALPHA8, tiling_.width, tiling_.height, colorSlices,
-                                        GL_LINEAR, "mesh color map");
+  color_map_ =
+      colors ? GlTexture::create2DArray(GL_SRGB8_ALPHA8, tiling_.width, tiling_.height, colorSlices,
+                                        GL_LINEAR, "mesh color map")
+             : GlTexture::create2DArray(GL_SRGB8_ALPHA8, 1, 1, 1, GL_LINEAR, "mesh color map");
   const size_t per = rep.texelsPerLayer();
   std::vector<uint32_t> packed(per);
   for (uint32_t l = 0; l < distance_layers_; ++l) {
@@ -95,7 +100,7 @@ MeshRasterBackend::MeshRasterBackend(GlContext& /*context: current, as the const
     const glm::ivec3 at = tiling_.origin(l, T);
     normal_map_.upload(GL_RGBA, GL_UNSIGNED_INT_2_10_10_10_REV, packed.data(), at,
                        glm::ivec3(T, T, 1));
-    if (l < rep.layer_count)  // R in the low byte: the bytes are RGBA in memory
+    if (colors && l < rep.layer_count)  // R in the low byte: the bytes are RGBA in memory
       color_map_.upload(GL_RGBA, GL_UNSIGNED_BYTE, rep.color.data() + l * per, at,
                         glm::ivec3(T, T, 1));
   }
@@ -116,6 +121,8 @@ MeshRasterBackend::MeshRasterBackend(GlContext& /*context: current, as the const
   program_.setUniform("uMeshMapSize", T);
   program_.setUniform("uMeshTileShiftX", tiling_.shift_x);
   program_.setUniform("uMeshTileShiftSlice", tiling_.shift_slice);
+  program_.setUniform("uMeshColorMaps", colors ? 1 : 0);
+  program_.setUniform("uMeshUniformColor", glm::vec3(decodeColorSrgb8(rep.uniform_color)));
   glCreateVertexArrays(1, vertex_array_.out());
   checkGlError("uploading the mesh raster's maps");
 }

@@ -135,6 +135,13 @@ ReliefGpuBackend::ReliefGpuBackend(GlContext& context, const Representation& rep
   face_layer_texture_ = GlTexture::createBuffer(GL_R32UI, face_layers_, "relief face layers");
   representation_bytes_ += face_layers_.size();
   layer_count_ = int(rep.layer_count);
+  // The face point status, a bit per first-layer texel, a buffer texture whatever the maps'
+  // storage.
+  status_ = makeCodeBuffer(rep.status, "relief face point status");
+  status_texture_ = GlTexture::createBuffer(GL_R32UI, status_, "relief face point status");
+  representation_bytes_ += status_.size();
+  color_maps_ = rep.hasColorMaps();
+  uniform_color_ = rep.uniform_color;
   if (options_.search == ReliefSearch::Skip) uploadSkipGrid(rep);
   two_sided_ = rep.surface == SurfaceRule::TwoSided;
 
@@ -217,10 +224,13 @@ void ReliefGpuBackend::uploadMapTextures(const Representation& rep) {
       GlTexture::create2DArray(GL_R16, width, height, slices, GL_NEAREST, "relief distance map");
   normal_ =
       GlTexture::create2DArray(GL_R32UI, width, height, slices, GL_NEAREST, "relief normal map");
-  color_ =
-      GlTexture::create2DArray(GL_R32UI, width, height, slices, GL_NEAREST, "relief color map");
+  // Without color maps (every crossing uniform_color) a one-texel texture the search never reads.
+  const bool colors = rep.hasColorMaps();
+  color_ = colors ? GlTexture::create2DArray(GL_R32UI, width, height, slices, GL_NEAREST,
+                                             "relief color map")
+                  : GlTexture::create2DArray(GL_R32UI, 1, 1, 1, GL_NEAREST, "relief color map");
   const size_t slotTexels = size_t(width) * size_t(height) * size_t(slices);
-  representation_bytes_ += slotTexels * (2 + 4 + 4);
+  representation_bytes_ += slotTexels * (2 + 4) + (colors ? slotTexels * 4 : 4);
   const uint32_t stored = rep.distanceLayerCount();
   if (tile_shift_slice_ == 0) {
     if (stored > 0) {
@@ -228,7 +238,7 @@ void ReliefGpuBackend::uploadMapTextures(const Representation& rep) {
       distance_.upload(GL_RED, GL_UNSIGNED_SHORT, rep.distance.data(), glm::ivec3(0), extent);
       normal_.upload(GL_RED_INTEGER, GL_UNSIGNED_INT, rep.normal.data(), glm::ivec3(0), extent);
     }
-    if (rep.layer_count > 0)
+    if (colors && rep.layer_count > 0)
       color_.upload(GL_RED_INTEGER, GL_UNSIGNED_INT, rep.color.data(), glm::ivec3(0),
                     glm::ivec3(T, T, int(rep.layer_count)));
   } else {
@@ -238,7 +248,7 @@ void ReliefGpuBackend::uploadMapTextures(const Representation& rep) {
       const glm::ivec3 extent(T, T, 1);
       distance_.upload(GL_RED, GL_UNSIGNED_SHORT, rep.distance.data() + l * per, at, extent);
       normal_.upload(GL_RED_INTEGER, GL_UNSIGNED_INT, rep.normal.data() + l * per, at, extent);
-      if (l < rep.layer_count)
+      if (colors && l < rep.layer_count)
         color_.upload(GL_RED_INTEGER, GL_UNSIGNED_INT, rep.color.data() + l * per, at, extent);
     }
   }
@@ -296,7 +306,7 @@ GlBuffer makeCodeBuffer(std::span<const uint32_t> codes, std::string_view label)
 void ReliefGpuBackend::uploadMapBuffers(const Representation& rep) {
   distance_buffer_ = makeDistanceCodeBuffer(rep.distance, "relief distance map");
   normal_buffer_ = makeCodeBuffer(rep.normal, "relief normal map");
-  color_buffer_ = makeCodeBuffer(rep.color, "relief color map");
+  color_buffer_ = makeCodeBuffer(rep.color, "relief color map");  // one word without color maps
   distance_codes_ = GlTexture::createBuffer(GL_R16UI, distance_buffer_, "relief distance map");
   normal_codes_ = GlTexture::createBuffer(GL_R32UI, normal_buffer_, "relief normal map");
   color_codes_ = GlTexture::createBuffer(GL_R32UI, color_buffer_, "relief color map");
@@ -333,6 +343,8 @@ void ReliefGpuBackend::setSearchUniforms(const GlProgram& p) const {
   p.setUniform("uSubcells", options_.subcells);
   p.setUniform("uMapTileShiftX", tile_shift_x_);
   p.setUniform("uMapTileShiftSlice", tile_shift_slice_);
+  p.setUniform("uColorMaps", color_maps_ ? 1 : 0);
+  p.setUniform("uUniformColor", uniform_color_);
 }
 
 void ReliefGpuBackend::bindRepresentation() const {
@@ -344,6 +356,7 @@ void ReliefGpuBackend::bindRepresentation() const {
     subcell_texture_.bindUnit(GLuint(glsl::kReliefSubcellUnit));
   }
   cell_entries_.bindUnit(GLuint(glsl::kReliefCellEntryUnit));
+  status_texture_.bindUnit(GLuint(glsl::kReliefStatusUnit));
   if (map_storage_ == MapStorage::Buffers) {
     distance_codes_.bindUnit(GLuint(glsl::kReliefDistanceUnit));
     normal_codes_.bindUnit(GLuint(glsl::kReliefNormalUnit));

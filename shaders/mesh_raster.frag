@@ -16,6 +16,9 @@ layout(std430, binding = kMeshLayerBinding) readonly buffer MeshLayers {
 uniform int uMeshMapSize;
 uniform int uMeshTileShiftX;
 uniform int uMeshTileShiftSlice;
+// Representation::color: 1 with color maps; without, every face has uMeshUniformColor (linear).
+uniform int uMeshColorMaps;
+uniform vec3 uMeshUniformColor;
 
 uniform vec3 uEye;
 uniform float uDepthScale;  // gl_FragDepth = t * uDepthScale: linear, like the fragment path's
@@ -47,5 +50,8 @@ void main() {
   float len = length(n);
   outPositionT = vec4(vWorld, t);
   outNormal = vec4(len > 0.0 ? n / len : vec3(0.0), 0.0);
-  outColorHit = vec4(texture(uMeshColor, meshMapCoord(vUV, int(meshLayers[vLayer].x))).rgb, 1.0);
+  vec3 color = uMeshColorMaps != 0
+                   ? texture(uMeshColor, meshMapCoord(vUV, int(meshLayers[vLayer].x))).rgb
+                   : uMeshUniformColor;
+  outColorHit = vec4(color, 1.0);
 }

@@ -19,8 +19,8 @@ const int kReliefCellBinding = 2;  // ReliefGpuCell[], one per G cell, in G-inde
 const int kReliefCellEntryUnit = 0;  // isampler3D, GL_R32I, N^3: G index, -1 (W) or -2 (B)
 const int kReliefDistanceUnit = 1;   // sampler2DArray GL_R16 (unorm16 codes) / usamplerBuffer
 const int kReliefNormalUnit = 2;     // usampler2DArray / usamplerBuffer, GL_R32UI (octahedral)
-const int kReliefColorUnit = 3;      // usampler2DArray / usamplerBuffer, GL_R32UI (RGBA8 sRGB, R
-                                     // in the low byte)
+const int kReliefColorUnit = 3;      // usampler2DArray / usamplerBuffer, GL_R32UI (RGB8 sRGB, R
+                                     // in the low byte); one texel, unread, without color maps
 // Buffer textures whatever the maps' storage:
 const int kReliefCellRecordUnit = 8;  // usamplerBuffer GL_RGBA32UI over kReliefCellBinding's
                                       // buffer: ReliefGpuCell g is texels 3g .. 3g + 2
@@ -29,6 +29,8 @@ const int kReliefFaceLayersUnit = 9;  // usamplerBuffer GL_R32UI, per domain fac
 const int kReliefSkipEntryUnit = 10;  // isamplerBuffer GL_R32I, per grid cell: the skip search's
                                       // entry (src/cuberelief/search/skip_grid.h)
 const int kReliefSubcellUnit = 11;    // usamplerBuffer GL_R8UI, per G cell B^3 sub-cell codes
+const int kReliefStatusUnit = 12;     // usamplerBuffer GL_R32UI: the face point status, a bit per
+                                      // first-layer texel (representation.h statusBit)
 
 // Image units of the fragment path.
 const int kReliefSamplesImageUnit = 0;  // uimage2D, GL_R32UI: samples per pixel, summed over cells

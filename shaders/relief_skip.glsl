@@ -203,7 +203,7 @@ CR_CPU_GPU SkipSample skipSampleCell(ReliefParams P, SkipCell c, vec3 p, vec3 d)
       clamp(ivec2(floor(s.uv * float(P.mapSize))), ivec2(0), ivec2(P.mapSize - 1)) - a;
   bool inside = false;
   if (c.readStatus) {
-    inside = (reliefColorCode(s.layer, a + nearest) >> 24u) < 128u;
+    inside = reliefFacePointInside(s.layer, a + nearest);
   }
   // Toggle past each stored crossing the sample lies beyond; the crossings ascend along the line,
   // so the first one beyond the sample, or an empty one, ends the walk. One loop for all layers:

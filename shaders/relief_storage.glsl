@@ -25,6 +25,7 @@ layout(binding = kReliefCellRecordUnit) uniform usamplerBuffer uCellRecords;
 layout(binding = kReliefFaceLayersUnit) uniform usamplerBuffer uFaceLayers;
 layout(binding = kReliefSkipEntryUnit) uniform isamplerBuffer uSkipEntries;
 layout(binding = kReliefSubcellUnit) uniform usamplerBuffer uSubcellCodes;
+layout(binding = kReliefStatusUnit) uniform usamplerBuffer uStatusBits;
 
 // The relief search's parameters (ReliefParams) as uniforms.
 uniform vec3 uGridLo;
@@ -35,6 +36,9 @@ uniform int uLinearSteps;
 uniform int uBinarySteps;
 uniform int uLayerCount;
 uniform int uSubcells;
+// Representation::color: 1 with color maps; without, every crossing has uUniformColor.
+uniform int uColorMaps;
+uniform uint uUniformColor;
 // SurfaceRule::TwoSided as a compile-time constant, so the solid search carries no two-sided code.
 #ifdef RELIEF_TWO_SIDED
 const bool kReliefTwoSided = true;
@@ -73,6 +77,12 @@ ivec3 reliefMapTexel(int layer, ivec2 texel) {
   return ivec3(tileXY * uMapSize + texel, layer >> uMapTileShiftSlice);
 }
 #endif
+
+// Texel (layer, texel) of the first layer in Representation order: bit t of the status words.
+bool reliefFacePointInside(int layer, ivec2 texel) {
+  uint t = (uint(layer) * uint(uMapSize) + uint(texel.y)) * uint(uMapSize) + uint(texel.x);
+  return ((texelFetch(uStatusBits, int(t >> 5u)).r >> (t & 31u)) & 1u) != 0u;
+}
 
 int reliefGridCellEntry(ivec3 cell) {
   return texelFetch(uCellEntry, cell, 0).r;
@@ -130,6 +140,7 @@ uvec4 reliefDistanceQuad(int layer, ivec2 a) {
 }
 
 uint reliefColorCode(int layer, ivec2 texel) {
+  if (uColorMaps == 0) return uUniformColor;
   return texelFetch(uColorCodes, int(reliefTexelIndex(layer, texel))).r;
 }
 #else
@@ -148,6 +159,7 @@ uvec4 reliefDistanceQuad(int layer, ivec2 a) {
 }
 
 uint reliefColorCode(int layer, ivec2 texel) {
+  if (uColorMaps == 0) return uUniformColor;
   return texelFetch(uColorMap, reliefMapTexel(layer, texel), 0).r;
 }
 #endif

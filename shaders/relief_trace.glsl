@@ -9,7 +9,8 @@
 //   uint reliefFaceLayers(int layer)            the face's packFaceLayers word (representation.h)
 //   uint reliefDistanceCode(int layer, ivec2 texel)  unorm16 code (distance/normal layer)
 //   uint reliefNormalCode(int layer, ivec2 texel)    octahedral code
-//   uint reliefColorCode(int layer, ivec2 texel)     RGBA8, sRGB-encoded
+//   uint reliefColorCode(int layer, ivec2 texel)     RGB8, sRGB-encoded, R in the low byte
+//   bool reliefFacePointInside(int layer, ivec2 texel)  the face point status (representation.h)
 //
 // The search: samples along the ray, h = cellSize / linearSteps apart inside G cells; a W or B cell
 // is crossed in one step (its state is known without a lookup: the flood fill classified it). A
@@ -157,7 +158,7 @@ CR_CPU_GPU ReliefSample reliefSampleAt(ReliefParams P, vec3 p) {
   bool inside = false;
   if (proj.domainMask == 63u || P.twoSided) {
     ivec2 n = clamp(ivec2(floor(pt.uv * float(P.mapSize))), ivec2(0), ivec2(P.mapSize - 1));
-    inside = (reliefColorCode(s.layer, n) >> 24u) < 128u;
+    inside = reliefFacePointInside(s.layer, n);
   }
   float stored = reliefStoredFraction(s.layer, pt.uv, P.mapSize);
   if (stored < 0.0f) {

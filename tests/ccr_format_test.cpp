@@ -61,7 +61,11 @@ void expectSameRepresentation(const Representation& a, const Representation& b) 
   EXPECT_EQ(a.extra_layers, b.extra_layers);
   EXPECT_EQ(a.distance, b.distance);
   EXPECT_EQ(a.normal, b.normal);
+  EXPECT_EQ(a.status, b.status);
   EXPECT_EQ(a.color, b.color);
+  EXPECT_EQ(a.uniform_color, b.uniform_color);
+  for (int r = 0; r < kStatusRuleCount; ++r)
+    EXPECT_EQ(a.stats.status_rules[r], b.stats.status_rules[r]);
   EXPECT_EQ(a.options.grid, b.options.grid);
   EXPECT_EQ(a.options.texture_size, b.options.texture_size);
   EXPECT_EQ(a.options.max_grid, b.options.max_grid);
@@ -290,10 +294,22 @@ TEST_F(CcrFile, LayoutMatchesTheDocumentedSizes) {
   EXPECT_EQ(getU32(b, kCcrOffsetExtraLayers), rep.extra_layers);
   const size_t texels = size_t(rep.layer_count) * rep.texelsPerLayer();
   const size_t stored = size_t(rep.distanceLayerCount()) * rep.texelsPerLayer();
-  EXPECT_EQ(b.size(), 24 + h + kCcrCellRecordBytes * rep.cells.size() +
-                          kCcrBlackCellBytes * rep.black_cells.size() +
-                          kCcrFaceLayersBytes * rep.layer_count + kCcrCrossingTexelBytes * stored +
-                          kCcrColorTexelBytes * texels);
+  ASSERT_TRUE(rep.hasColorMaps()) << "random colors";
+  EXPECT_EQ(getU32(b, kCcrOffsetColorMaps), 1u);
+  const size_t statusWords = (texels + 31) / 32;
+  const size_t common = 24 + h + kCcrCellRecordBytes * rep.cells.size() +
+                        kCcrBlackCellBytes * rep.black_cells.size() +
+                        kCcrFaceLayersBytes * rep.layer_count + kCcrCrossingTexelBytes * stored +
+                        kCcrStatusWordBytes * statusWords;
+  EXPECT_EQ(b.size(), common + kCcrColorTexelBytes * texels);
+  // Without color maps: a uniform color in the header, no color texels.
+  Representation uniform = rep;
+  uniform.color.clear();
+  uniform.uniform_color = 0x00123456u;
+  const std::string u = encodeRepresentation(uniform);
+  EXPECT_EQ(getU32(u, kCcrOffsetColorMaps), 0u);
+  EXPECT_EQ(u.size(), common);
+  expectSameRepresentation(uniform, decodeRepresentation(u, "uniform.ccr"));
   const size_t p = payloadBegin(b);
   EXPECT_EQ(getU32(b, p + kCcrRecordCell), rep.cells[0].cell);
   EXPECT_EQ(getU32(b, p + kCcrCellRecordBytes + kCcrRecordFirstLayer), rep.cells[1].first_layer);

@@ -223,7 +223,9 @@ TEST(Construction, DeterministicAndConsistent) {
   const Representation b = buildRepresentation(mesh, o, device());
   EXPECT_EQ(a.distance, b.distance);
   EXPECT_EQ(a.normal, b.normal);
+  EXPECT_EQ(a.status, b.status);
   EXPECT_EQ(a.color, b.color);
+  EXPECT_EQ(a.uniform_color, b.uniform_color);
   ASSERT_EQ(a.cells.size(), b.cells.size());
   for (size_t g = 0; g < a.cells.size(); ++g) {
     EXPECT_EQ(a.cells[g].cell, b.cells[g].cell);

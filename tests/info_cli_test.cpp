@@ -93,7 +93,8 @@ TEST_F(CliOnCcr, InfoJsonHasTheTable1Keys) {
   // positions and uint32 indices.
   const nlohmann::json& bytes = j.at("bytes");
   const uint64_t n3 = uint64_t(rep_.grid_n) * rep_.grid_n * rep_.grid_n;
-  const uint64_t maps = rep_.distance.size() * 2 + (rep_.normal.size() + rep_.color.size()) * 4;
+  const uint64_t maps =
+      rep_.distance.size() * 2 + (rep_.normal.size() + rep_.status.size() + rep_.color.size()) * 4;
   const uint64_t tables = n3 * 4 + rep_.cells.size() * 48 + uint64_t(rep_.layer_count) * 4;
   const uint64_t skip = n3 * 4 + rep_.cells.size() * 24 * 24 * 24;
   const uint64_t mesh = (rep_.stats.source_vertices + rep_.stats.source_faces) * 12;
@@ -257,7 +258,7 @@ TEST_F(CliOnCcr, ExportMapsWritesAtlasesThatOpen) {
           EXPECT_NEAR(v[kd], decodeDistance(rep_.distance[t], line) * rep_.cell_size, kDistanceTol);
           EXPECT_EQ(v[ka], 1.0f);
           EXPECT_EQ(alpha, 1.0f);
-          const uint32_t red = rep_.color[t] & 0xffu;
+          const uint32_t red = rep_.colorCode(t) & 0xffu;
           EXPECT_NEAR(c.pixels[px * 4], float(red) / 255.0f, 1e-6f);
         }
       ++layer;

@@ -17,6 +17,7 @@
 #include <cuberelief/mesh/procedural.h>
 #include <cuberelief/reference/embree_backend.h>
 #include <cuberelief/render/integrator.h>
+#include <cuberelief/representation/codecs.h>
 #include <cuberelief/search/relief_cpu.h>
 #include "sphere_model.h"
 
@@ -229,7 +230,7 @@ TEST(ReliefCpu, InteriorGreyCellsAreDecidedByTheFacePointStatus) {
   for (const GreyCellRecord& c : rep.cells) interior += c.external_faces == 0;
   ASSERT_GT(interior, 10u) << "the torus must have interior G cells for this test";
   size_t insideTexels = 0;
-  for (uint32_t c : rep.color) insideTexels += facePointInside(c);
+  for (size_t t = 0; t < rep.firstLayerTexels(); ++t) insideTexels += rep.insideAt(t);
   EXPECT_GT(insideTexels, 0u);
   const auto inInteriorCell = [&](const Hit& h) {
     if (!h.hit) return false;
@@ -244,7 +245,7 @@ TEST(ReliefCpu, InteriorGreyCellsAreDecidedByTheFacePointStatus) {
   EXPECT_GE(with.agreement(), 0.995);
   EXPECT_GE(with.closeFraction(), 0.995);
   EXPECT_LE(with.quantile(0.99), 1e-3);
-  for (uint32_t& c : rep.color) c = withFacePointStatus(c, false);
+  std::fill(rep.status.begin(), rep.status.end(), 0u);
   const RayAgreement without = agreeWithEmbree(mesh, rep, RayKind::RefractedInside, inInteriorCell);
   EXPECT_LT(without.closeFraction(), 0.8) << "the status must be what decides these rays";
 }
@@ -531,6 +532,56 @@ TEST(ReliefCpu, GrazingSecondaryRaysMeetTheNextFacetUpAConcaveCrease) {
     // Within 0.1 texels of B: on a plane the distance quantum and the refinement are far below it
     // (40 times), a facet walked through far above it (18 times).
     EXPECT_LE(worst, 0.1f);
+  }
+}
+
+// The colors a model keeps (representation.h): none for a mesh of one color, which every hit then
+// has; color maps for a mesh of several, and each hit the color of the surface it hit. A sphere
+// red above z = 0 and blue below, seen along -z and +z from outside: the poles are three cells'
+// texels from the equator, so every hit within 0.5 radius of the axis reads its half's color
+// exactly (sRGB8 of 1 and 0 decode to exactly 1 and 0).
+TEST(ReliefCpu, ColorMapsOnlyForAMeshOfSeveralColors) {
+  static EmbreeDevice device;
+  BuildOptions o;
+  o.grid = 4;
+  o.texture_size = 16;
+  Mesh mesh = makeIcosphere(4, 1.0f);
+  const Representation white = buildRepresentation(mesh, o, device);
+  EXPECT_FALSE(white.hasColorMaps());
+  EXPECT_EQ(white.uniform_color, kWhiteColorCode);
+  for (glm::vec3& c : mesh.colors) c = glm::vec3(0.25f, 0.5f, 1.0f);
+  const Representation grey = buildRepresentation(mesh, o, device);
+  EXPECT_FALSE(grey.hasColorMaps());
+  EXPECT_EQ(grey.uniform_color, encodeColorSrgb8(glm::vec3(0.25f, 0.5f, 1.0f)) & 0xffffffu);
+  EXPECT_EQ(grey.mapBytes(), white.mapBytes());
+  for (size_t v = 0; v < mesh.positions.size(); ++v)
+    mesh.colors[v] = mesh.positions[v].z > 0.0f ? glm::vec3(1, 0, 0) : glm::vec3(0, 0, 1);
+  const Representation two = buildRepresentation(mesh, o, device);
+  ASSERT_TRUE(two.hasColorMaps());
+  EXPECT_EQ(two.mapBytes(), white.mapBytes() + white.firstLayerTexels() * 4);
+  for (const Representation* rep : {&grey, &two}) {
+    ReliefCpuBackend relief(*rep);
+    std::vector<Ray> rays;
+    for (int i = 0; i < 50; ++i) {
+      const float x = -0.45f + 0.9f * float(i % 10) / 9.0f,
+                  y = -0.45f + 0.9f * float(i / 10) / 4.0f;
+      for (float side : {1.0f, -1.0f}) {
+        Ray r;
+        r.o = glm::vec3(x, y, 3.0f * side);
+        r.d = glm::vec3(0.0f, 0.0f, -side);
+        r.tmax = INFINITY;
+        rays.push_back(r);
+      }
+    }
+    std::vector<Hit> hits(rays.size());
+    relief.trace(rays, hits, BatchHints{});
+    for (size_t i = 0; i < hits.size(); ++i) {
+      ASSERT_TRUE(hits[i].hit) << "ray " << i;
+      const glm::vec3 expected = rep == &grey ? glm::vec3(decodeColorSrgb8(grey.uniform_color))
+                                 : rays[i].o.z > 0.0f ? glm::vec3(1, 0, 0)
+                                                      : glm::vec3(0, 0, 1);
+      EXPECT_EQ(hits[i].color, expected) << "ray " << i;
+    }
   }
 }
 

@@ -9,6 +9,7 @@
 
 #include <cuberelief/cells/cases.h>
 #include <cuberelief/cells/octahedral.h>
+#include <cuberelief/representation/codecs.h>
 #include <cuberelief/representation/representation.h>
 
 namespace cr::testing {
@@ -51,6 +52,7 @@ inline Representation makeSyntheticRepresentation(uint32_t seed, int grid_n, int
   }
   const size_t texels = size_t(rep.layer_count) * rep.texelsPerLayer();
   std::normal_distribution<float> gauss;
+  std::vector<uint32_t> words;  // the sampler's color words: random colors and statuses
   for (size_t t = 0; t < texels; ++t) {
     const bool empty = rng() % kSyntheticEmptyOneIn == 0;
     rep.distance.push_back(empty ? kDistanceEmpty
@@ -58,8 +60,9 @@ inline Representation makeSyntheticRepresentation(uint32_t seed, int grid_n, int
     glm::vec3 n{gauss(rng), gauss(rng), gauss(rng)};
     if (glm::length(n) < 1e-3f) n = {0.0f, 0.0f, 1.0f};
     rep.normal.push_back(glsl::octPackPrecise(n));
-    rep.color.push_back(uint32_t(rng()));
+    words.push_back(uint32_t(rng()));
   }
+  storeFirstLayer(rep, words);
   // Every third face keeps a second and every fifth a third crossing per texel, after the first
   // (codes ascend along a line), so multi-layer storage is exercised too.
   std::vector<std::vector<uint16_t>> extraDistance;

@@ -170,7 +170,7 @@ void fillTile(const Representation& rep, const Atlas& atlas, uint32_t l, const L
         im.normal_exr[p * 3 + size_t(k)] = normal[k];
         im.normal_png[p * 3 + size_t(k)] = unitToByte(0.5f * (normal[k] + 1.0f));
       }
-      const uint32_t rgba = rep.color[t];
+      const uint32_t rgba = rep.colorCode(t);
       for (int k = 0; k < 3; ++k)
         im.color_png[p * 4 + size_t(k)] = uint8_t((rgba >> (8 * k)) & 0xffu);
       im.color_png[p * 4 + 3] = kByteMax;

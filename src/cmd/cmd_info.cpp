@@ -95,6 +95,14 @@ nlohmann::json trialsJson(const Representation& rep) {
   return out;
 }
 
+// An sRGB8 color code (R in the low byte) as "#rrggbb".
+std::string colorHex(uint32_t code) {
+  char buf[8];
+  std::snprintf(buf, sizeof buf, "#%02x%02x%02x", code & 0xffu, (code >> 8) & 0xffu,
+                (code >> 16) & 0xffu);
+  return buf;
+}
+
 struct Summary {
   uint64_t file_bytes = 0;
   ModelBytes model;               // what a backend holds (default search), the mesh, the file
@@ -126,10 +134,8 @@ Summary summarize(const Representation& rep, const std::string& path) {
   for (const GreyCellRecord& c : rep.cells) ++s.cases[c.base_case];
   for (uint32_t l = 0; l < rep.layer_count; ++l) ++s.layer_histogram[rep.crossingLayers(l)];
   s.single_layer_bytes = rep.singleLayerMapBytes();
-  for (uint32_t c : rep.color) {
-    ++s.status_rules[size_t(statusRule(c))];
-    s.inside_texels += facePointInside(c) ? 1 : 0;
-  }
+  for (int r = 0; r < kStatusRuleCount; ++r) s.status_rules[size_t(r)] = rep.stats.status_rules[r];
+  for (uint32_t w : rep.status) s.inside_texels += uint64_t(std::popcount(w));
   return s;
 }
 
@@ -158,6 +164,9 @@ nlohmann::json infoJson(const Representation& rep, const Summary& s, const std::
       {"cell_table_bytes", s.cell_table_bytes},
       {"single_layer_map_bytes", s.single_layer_bytes},
       {"extra_layers", rep.extra_layers},
+      {"color_maps", rep.hasColorMaps()},
+      {"uniform_color",
+       rep.hasColorMaps() ? nlohmann::json(nullptr) : nlohmann::json(colorHex(rep.uniform_color))},
       {"layer_histogram", histogram},
       {"crossings_beyond_layers", rep.stats.crossings_beyond_layers},
       {"orientation_breaks", rep.stats.orientation_breaks},
@@ -257,11 +266,16 @@ void printText(const Representation& rep, const Summary& s, const std::string& p
     std::printf(" %s:%llu", baseCaseName(BaseCase(c)),
                 static_cast<unsigned long long>(s.cases[size_t(c)]));
   std::printf("\n");
-  std::printf("stored bytes   maps %s (distance %s, normal %s, color %s), G-cell table %s\n",
-              formatBytes(s.map_bytes).c_str(), formatBytes(s.distance_bytes).c_str(),
-              formatBytes(s.distance_bytes * 2).c_str(),
-              formatBytes(uint64_t(rep.layer_count) * rep.texelsPerLayer() * 4).c_str(),
-              formatBytes(s.cell_table_bytes).c_str());
+  const std::string colors =
+      rep.hasColorMaps()
+          ? "color " + formatBytes(double(rep.color.size()) * 4)
+          : "no color maps: every crossing " + colorHex(rep.uniform_color) + " (sRGB)";
+  std::printf(
+      "stored bytes   maps %s (distance %s, normal %s, face point status %s, %s), G-cell table "
+      "%s\n",
+      formatBytes(s.map_bytes).c_str(), formatBytes(s.distance_bytes).c_str(),
+      formatBytes(s.distance_bytes * 2).c_str(), formatBytes(double(rep.status.size()) * 4).c_str(),
+      colors.c_str(), formatBytes(s.cell_table_bytes).c_str());
   std::printf("model bytes    %s\n", s.model.describe().c_str());
   std::printf("               (what a backend holds with the default skip search, B = %d)\n",
               kDefaultSubcells);

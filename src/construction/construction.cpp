@@ -8,6 +8,7 @@
 #include <optional>
 
 #include <cuberelief/construction/embree_scene.h>
+#include <cuberelief/representation/codecs.h>
 #include <cuberelief/util/checksum.h>
 #include <cuberelief/util/error.h>
 #include <cuberelief/util/format.h>
@@ -235,7 +236,7 @@ Representation assembleRepresentation(const ClassifiedGrid& grid, SampledMaps&& 
   rep.stats.orientation_breaks = maps.orientation_breaks;
   rep.distance = std::move(maps.distance);
   rep.normal = std::move(maps.normal);
-  rep.color = std::move(maps.color);
+  storeFirstLayer(rep, maps.color);
   rep.stats.crossings = maps.crossings;
   rep.stats.hidden_crossings = maps.hidden_crossings;
   return rep;

@@ -189,7 +189,7 @@ float storedFraction(const Representation& rep, const DistanceLevel& level, uint
   glsl::ReliefCpuEnv env = reliefCpuEnv(rep, nullptr, nullptr);
   env.distance = level.distance.data();
   env.normal = level.normal.data();
-  env.color = level.color.data();
+  env.color = level.color.data();  // (the status is level 0's: only distances are read here)
   env.map_size = level.size;
   return env.reliefStoredFraction(int(layer), uv, level.size);
 }
@@ -207,7 +207,7 @@ std::vector<DistanceLevel> buildDistanceLevels(const Representation& rep, int le
   base.size = rep.texture_size;
   base.distance = rep.distance;
   base.normal = rep.normal;
-  base.color = rep.color;
+  base.color = firstLayerWords(rep);
   out.push_back(std::move(base));
   if (levels > 1) {
     const std::vector<DistanceLayerInfo> info = distanceLayerInfo(rep);

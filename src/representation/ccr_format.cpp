@@ -117,6 +117,7 @@ std::string hex32(uint32_t v) {
 // checked first: at most 2^32 layers of 4096^2 texels of 10 bytes is under 2^60.
 struct Counts {
   uint32_t grid_n, texture_size, cells, layers, black, extra;
+  bool color_maps;
   uint64_t texels() const { return uint64_t(layers) * texture_size * texture_size; }
   uint64_t storedTexels() const {
     return uint64_t(layers + uint64_t(extra)) * texture_size * texture_size;
@@ -124,13 +125,15 @@ struct Counts {
   uint64_t payloadBytes() const {
     return uint64_t(cells) * kCcrCellRecordBytes + uint64_t(black) * kCcrBlackCellBytes +
            uint64_t(layers) * kCcrFaceLayersBytes + storedTexels() * kCcrCrossingTexelBytes +
-           texels() * kCcrColorTexelBytes;
+           statusWordCount(texels()) * kCcrStatusWordBytes +
+           (color_maps ? texels() * kCcrColorTexelBytes : 0);
   }
   std::string describe() const {
     const std::string t = std::to_string(texture_size);
     return std::to_string(cells) + " G cells, " + std::to_string(black) + " B cells, " +
            std::to_string(layers) + " layers and " + std::to_string(extra) +
-           " extra crossing layers of " + t + "x" + t + " texels";
+           " extra crossing layers of " + t + "x" + t + " texels" +
+           (color_maps ? " with color maps" : "");
   }
 };
 
@@ -232,7 +235,7 @@ std::string encodeRepresentation(const Representation& rep) {
               rep.cells.size() * kCcrCellRecordBytes + rep.black_cells.size() * kCcrBlackCellBytes +
               rep.face_layers.size() * kCcrFaceLayersBytes +
               rep.distance.size() * kCcrCrossingTexelBytes +
-              rep.color.size() * kCcrColorTexelBytes);
+              rep.status.size() * kCcrStatusWordBytes + rep.color.size() * kCcrColorTexelBytes);
   ByteWriter w(out);
   for (unsigned char b : kCcrMagic) w.u8(b);
   w.u32(kCcrVersion);
@@ -261,6 +264,9 @@ std::string encodeRepresentation(const Representation& rep) {
   w.vec3(rep.source_bounds.lo);
   w.vec3(rep.source_bounds.hi);
   w.u64(rep.stats.source_vertices);
+  w.u32(rep.hasColorMaps() ? 1u : 0u);
+  w.u32(rep.uniform_color);
+  for (uint64_t count : rep.stats.status_rules) w.u64(count);
   w.u32(uint32_t(rep.grid_trials.size()));
   w.str(rep.options.cop);
   w.str(rep.source_name);
@@ -287,6 +293,7 @@ std::string encodeRepresentation(const Representation& rep) {
   for (uint32_t f : rep.face_layers) w.u32(f);
   for (uint16_t d : rep.distance) w.u16(d);
   for (uint32_t v : rep.normal) w.u32(v);
+  for (uint32_t v : rep.status) w.u32(v);
   for (uint32_t v : rep.color) w.u32(v);
   w.u32(crc32(std::string_view(out).substr(payload)));
   return out;
@@ -320,8 +327,8 @@ size_t checkPrefix(std::string_view bytes, const std::string& name) {
         : version == 2 ? ": version 2 does not record the surface rule (solid or two-sided)"
         : version == 3 ? ": version 3 does not record the source mesh's bounds or the error each "
                          "grid size measured"
-        : version == 4 ? ": version 4 does not record the source mesh's vertex count (the "
-                         "mesh's bytes that `info` compares the model's with)"
+        : version == 4 ? ": version 4 stores a color word for every texel and does not record "
+                         "the source mesh's vertex count"
                        : "";
     throw corrupt(name, "format version " + std::to_string(version) +
                             " is older than this cuberelief reads (" + std::to_string(kCcrVersion) +
@@ -374,6 +381,13 @@ void readHeader(std::string_view bytes, size_t header_end, const std::string& na
   rep.source_bounds.lo = h.vec3();
   rep.source_bounds.hi = h.vec3();
   rep.stats.source_vertices = h.u64();
+  const uint32_t color_maps = h.u32();
+  if (color_maps > 1)
+    throw corrupt(name, "implausible header: color map flag " + std::to_string(color_maps) +
+                            " (0 or 1): the file is corrupt");
+  counts.color_maps = color_maps == 1;
+  rep.uniform_color = h.u32();
+  for (uint64_t& count : rep.stats.status_rules) count = h.u64();
   const uint32_t trials = h.u32();
   rep.options.cop = h.str("cop option");
   rep.source_name = h.str("source name");
@@ -442,7 +456,9 @@ void readPayload(ByteReader& p, const Counts& counts, Representation& rep) {
   for (uint16_t& d : rep.distance) d = p.u16();
   rep.normal.resize(size_t(counts.storedTexels()));
   for (uint32_t& v : rep.normal) v = p.u32();
-  rep.color.resize(size_t(counts.texels()));
+  rep.status.resize(size_t(statusWordCount(counts.texels())));
+  for (uint32_t& v : rep.status) v = p.u32();
+  rep.color.resize(counts.color_maps ? size_t(counts.texels()) : 0);
   for (uint32_t& v : rep.color) v = p.u32();
 }
 

@@ -62,4 +62,34 @@ glm::vec4 decodeColorSrgb8(uint32_t rgba) {
   return c;
 }
 
+void storeFirstLayer(Representation& rep, std::span<const uint32_t> words) {
+  const size_t texels = rep.firstLayerTexels();
+  rep.status.assign(statusWordCount(texels), 0u);
+  for (uint64_t& count : rep.stats.status_rules) count = 0;
+  bool uniform = true, anyCrossing = false;
+  uint32_t first = kWhiteColorCode;
+  for (size_t t = 0; t < texels; ++t) {
+    const uint32_t w = words[t];
+    setStatusBit(rep.status.data(), t, facePointInside(w));
+    ++rep.stats.status_rules[size_t(statusRule(w))];
+    if (rep.distance[t] == kDistanceEmpty) continue;  // a color no search reads
+    const uint32_t rgb = w & ~kColorAlphaMask;
+    if (!anyCrossing) first = rgb, anyCrossing = true;
+    uniform = uniform && rgb == first;
+  }
+  rep.uniform_color = first;
+  rep.color.clear();
+  if (!uniform) {
+    rep.color.resize(texels);
+    for (size_t t = 0; t < texels; ++t) rep.color[t] = words[t] & ~kColorAlphaMask;
+  }
+}
+
+std::vector<uint32_t> firstLayerWords(const Representation& rep) {
+  std::vector<uint32_t> words(rep.firstLayerTexels());
+  for (size_t t = 0; t < words.size(); ++t)
+    words[t] = withFacePointStatus(rep.colorCode(t), rep.insideAt(t));
+  return words;
+}
+
 }  // namespace cr

@@ -86,11 +86,21 @@ std::string trialsProblem(const Representation& rep) {
 std::string mapsProblem(const Representation& rep) {
   const uint64_t texels = uint64_t(rep.layer_count) * rep.texelsPerLayer();
   const uint64_t stored = uint64_t(rep.distanceLayerCount()) * rep.texelsPerLayer();
-  if (rep.distance.size() != stored || rep.normal.size() != stored || rep.color.size() != texels)
+  if (rep.distance.size() != stored || rep.normal.size() != stored)
     return "map sizes (" + std::to_string(rep.distance.size()) + ", " +
-           std::to_string(rep.normal.size()) + ", " + std::to_string(rep.color.size()) +
-           ") differ from (layer_count + extra_layers) * T^2 = " + std::to_string(stored) +
-           " and layer_count * T^2 = " + std::to_string(texels);
+           std::to_string(rep.normal.size()) +
+           ") differ from (layer_count + extra_layers) * T^2 = " + std::to_string(stored);
+  if (rep.status.size() != statusWordCount(texels))
+    return std::to_string(rep.status.size()) +
+           " face point status words for layer_count * T^2 = " + std::to_string(texels) +
+           " texels (" + std::to_string(statusWordCount(texels)) + " words)";
+  if (texels % 32 != 0 && rep.status.back() >> (texels % 32) != 0)
+    return "face point status bits set past the last texel";
+  if (!rep.color.empty() && rep.color.size() != texels)
+    return std::to_string(rep.color.size()) +
+           " colors for layer_count * T^2 = " + std::to_string(texels) +
+           " texels (or none, with a uniform color)";
+  if (rep.uniform_color >> 24 != 0) return "the uniform color's high byte is set";
   if (rep.face_layers.size() != rep.layer_count)
     return std::to_string(rep.face_layers.size()) + " face layer words for " +
            std::to_string(rep.layer_count) + " layers";

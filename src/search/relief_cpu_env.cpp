@@ -13,7 +13,9 @@ glsl::ReliefCpuEnv reliefCpuEnv(const Representation& rep, const int32_t* entrie
   env.cells = rep.cells.data();
   env.distance = rep.distance.data();
   env.normal = rep.normal.data();
-  env.color = rep.color.data();
+  env.status = rep.status.data();
+  env.color = rep.hasColorMaps() ? rep.color.data() : nullptr;
+  env.uniform_color = rep.uniform_color;
   env.face_layers = rep.face_layers.data();
   env.n = rep.grid_n;
   env.map_size = rep.texture_size;

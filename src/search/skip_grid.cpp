@@ -213,7 +213,7 @@ class CellBuilder {
       int inside = 0;
       for (int dj = 0; dj < 2; ++dj)
         for (int di = 0; di < 2; ++di)
-          inside += facePointInside(rep_.color[row + size_t(j + dj) * size_t(t_) + size_t(i + di)]);
+          inside += rep_.insideAt(row + size_t(j + dj) * size_t(t_) + size_t(i + di));
       q.status = inside == 4;
       q.mixedStatus = inside != 0 && inside != 4;
     }

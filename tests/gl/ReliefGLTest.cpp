@@ -242,21 +242,25 @@ TEST_F(ReliefGLTest, LayoutMatchesTheDriver) {
   EXPECT_EQ(query(cells, "reliefCells[0].meta", GL_OFFSET), GLint(offsetof(ReliefGpuCell, meta)));
   EXPECT_EQ(query(cells, "reliefCells[0].origin", GL_TOP_LEVEL_ARRAY_STRIDE),
             GLint(sizeof(ReliefGpuCell)));
-  // The representation's bytes: entries, records, one face-layer word per face, the three maps,
-  // which take 10 bytes a texel either way (one slice per layer here, an even texel count; a
-  // sphere seen from its center crosses each line once, so there are no extra layers), and the
-  // skip search's tables.
+  // The representation's bytes: entries, records, one face-layer word per face, the maps, which
+  // take the same bytes either way (one slice per layer here, an even texel count; a sphere seen
+  // from its center crosses each line once, so there are no extra layers), and the skip search's
+  // tables.
   const Representation& rep = sphereModel(1, 64).rep;
   ASSERT_EQ(rep.extra_layers, 0u);
   const SkipGrid skip = buildSkipGrid(rep, backend.options().subcells);
   EXPECT_EQ(backend.skipGridBytes(), skip.bytes());
+  // A sphere has no colors: the maps are distance, normal and status, plus the one-word color
+  // buffer (or one-texel texture) a model without color maps binds.
+  ASSERT_FALSE(rep.hasColorMaps());
   const size_t expected = 4u * size_t(rep.grid_n * rep.grid_n * rep.grid_n) +
                           48 * rep.cells.size() + 4u * rep.layer_count +
-                          size_t(rep.layer_count) * rep.texelsPerLayer() * 10u + skip.bytes();
+                          size_t(rep.layer_count) * rep.texelsPerLayer() * 6u +
+                          4u * statusWordCount(rep.firstLayerTexels()) + 4u + skip.bytes();
   EXPECT_EQ(backend.mapStorage(), MapStorage::Buffers);
   EXPECT_EQ(backend.representationBytes(), expected);
   // What `info` and the reports call the model's total (model_bytes.h) is what this backend holds.
-  EXPECT_EQ(modelBytes(rep, backend.options().subcells).total, expected);
+  EXPECT_EQ(modelBytes(rep, backend.options().subcells).total + 4u, expected);  // the one word
   ReliefGpuBackend textures(context(), rep, {}, ReliefGpuOptions{MapStorage::Textures});
   EXPECT_EQ(textures.mapStorage(), MapStorage::Textures);
   EXPECT_EQ(textures.representationBytes(), expected);

@@ -14,6 +14,8 @@
 //   GL_R16UI, normal and color GL_R32UI), or three GL_TEXTURE_2D_ARRAYs, distance GL_R16
 //   (unorm16 codes), normal and color GL_R32UI (the codes as stored), one T x T map layer per
 //   slice, or 2^k layers tiled per slice when the layers outnumber GL_MAX_ARRAY_TEXTURE_LAYERS;
+//   without color maps (Representation::uniform_color, a uniform) the color one is one texel;
+// - face point status: a buffer texture GL_R32UI over Representation::status, either storage;
 // - per batch: rays and hits as SSBOs (compute), or RGBA32F attachments, a 32F depth buffer and an
 //   R32UI samples image (fragment), grown as needed and kept between batches.
 #pragma once
@@ -231,6 +233,10 @@ class ReliefGpuBackend final : public RayBackend {
   // Buffer textures over the buffers above (relief_layout.glsl's units).
   GlTexture cell_records_, face_layer_texture_, skip_entry_texture_, subcell_texture_;
   GlTexture distance_codes_, normal_codes_, color_codes_;  // MapStorage::Buffers
+  GlBuffer status_;                                        // Representation::status, either storage
+  GlTexture status_texture_;
+  bool color_maps_ = false;
+  uint32_t uniform_color_ = 0;
   double skip_seconds_ = 0.0, skip_occupied_ = 0.0;
   size_t skip_bytes_ = 0;
   GlProgram compute_, fragment_;

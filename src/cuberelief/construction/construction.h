@@ -36,7 +36,9 @@ inline constexpr int kMaxTextureSize = 1024;
 inline constexpr uint64_t kMaxMapBytes = uint64_t(4) << 30;
 inline constexpr uint64_t kMaxCellTableBytes = uint64_t(2) << 30;
 inline constexpr uint64_t kCellTableBytesPerCell = 10;
-// Bytes per texel of the three maps (representation.h: 2 distance, 4 normal, 4 color).
+// Bytes per texel the sampler fills (SampledMaps: 2 distance, 4 normal, 4 color and status): what
+// the construction holds per texel of a single-layer face, and a bound of what the model stores
+// (representation.h: the status is a bit, and colors only where the mesh has them).
 inline constexpr uint64_t kMapBytesPerTexel = 10;
 
 // --grid auto (src/DESIGN.md 3.7): the smallest power of two N whose stored surface meets the error

@@ -54,6 +54,7 @@ struct DistanceLevel {
   std::vector<uint16_t> distance;  // distanceLayerCount() * size^2 codes, kDistanceEmpty empty
   std::vector<uint32_t> normal;    // as distance: octahedral codes (octahedral.h), 0 where empty
   std::vector<uint32_t> color;     // layer_count * size^2: sRGB RGB8, alpha the face point status
+                                   // (codecs.h firstLayerWords at level 0)
   size_t texelsPerLayer() const { return size_t(size) * size_t(size); }
   size_t index(uint32_t layer, int i, int j) const {
     return (size_t(layer) * size_t(size) + size_t(j)) * size_t(size) + size_t(i);

@@ -39,8 +39,11 @@
 //     +116       24            f32[3] source_bounds.lo, f32[3] source_bounds.hi (world; an empty
 //                              box, lo +inf and hi -inf, when unknown)
 //     +140       8             u64 stats.source_vertices
-//     +148       4             u32 G: grid trials (at most kCcrMaxTrials)
-//     +152       4 + n         string options.cop
+//     +148       4             u32 M: 1 with color maps, 0 without (representation.h color)
+//     +152       4             u32 uniform_color (sRGB8, R low; the high byte 0)
+//     +156       32            u64[4] stats.status_rules (StatusRule order)
+//     +188       4             u32 G: grid trials (at most kCcrMaxTrials)
+//     +192       4 + n         string options.cop
 //                4 + m         string source_name
 //                4 + a         string grid_reason
 //                4 + b         string surface_reason
@@ -52,7 +55,7 @@
 //                                    reference_only; f32 p50, p90, p99, max)
 //                                +92 u32 has_other_rule  +96 other_rule_error (48 bytes, zero when
 //                                    there is none)
-//                              (so H = 168 + n + m + a + b + 144 G exactly)
+//                              (so H = 208 + n + m + a + b + 144 G exactly)
 //   16 + H       4           u32 CRC-32 (checksum.h) of bytes [0, 16 + H)
 //   P = 20 + H               payload:
 //     P          48 C          G-cell table, ascending cell index; record of 48 bytes:
@@ -67,12 +70,15 @@
 //     D = P + 48 C + 4 B + 4 L, X = (L + E) T^2
 //                2 X           distance codes, u16, in Representation::distance order
 //     D + 2 X         4 X      normals, u32
-//     D + 6 X         4 L T^2  colors, u32 (alpha: face point status)
+//     D + 6 X         4 W      face point status, u32 words of 32 texels (W = ceil(L T^2 / 32),
+//                              representation.h statusBit)
+//     D + 6 X + 4 W   4 M L T^2  colors, u32, only with color maps (M = 1)
 //   S - 4        4           u32 CRC-32 of the payload, bytes [P, S - 4)
-//   file size S = 24 + H + 48 C + 4 B + 4 L + 6 (L + E) T^2 + 4 L T^2
+//   file size S = 24 + H + 48 C + 4 B + 4 L + 6 (L + E) T^2 + 4 W + 4 M L T^2
 //
 // Versions 1 (one crossing per texel, no face point status), 2 (no surface rule), 3 (no source
-// bounds, no grid trials) and 4 (no source vertex count) are refused with a message to rebuild.
+// bounds, no grid trials) and 4 (a color word with the status in alpha for every texel, no source
+// vertex count) are refused with a message to rebuild.
 //
 // Loading checks, in this order, each failure a cr::Error(BadInput) naming the file and the
 // cause: the magic; the version (newer and older each said so); the header's size and presence;
@@ -95,17 +101,18 @@ inline constexpr unsigned char kCcrMagic[8] = {0x89, 'C', 'C', 'R', '\r', '\n', 
 
 // Section sizes and offsets of the layout above, for code (and tests) that look inside a file.
 inline constexpr size_t kCcrPrefixBytes = 16;        // magic, version, H
-inline constexpr size_t kCcrHeaderFixedBytes = 168;  // H without the strings' bytes and trials
+inline constexpr size_t kCcrHeaderFixedBytes = 208;  // H without the strings' bytes and trials
 inline constexpr size_t kCcrTrialRecordBytes = 144;
 // Grid trials a header may hold: auto tries the powers of two up to kMaxGridSize, 11 of them.
 inline constexpr size_t kCcrMaxTrials = 16;
 inline constexpr size_t kCcrChecksumBytes = 4;
 inline constexpr size_t kCcrCellRecordBytes = 48;
 inline constexpr size_t kCcrBlackCellBytes = 4;
-inline constexpr size_t kCcrTexelBytes = 2 + 4 + 4;  // distance, normal, color (one layer)
 inline constexpr size_t kCcrFaceLayersBytes = 4;
 inline constexpr size_t kCcrCrossingTexelBytes = 2 + 4;  // distance, normal per stored crossing
 inline constexpr size_t kCcrColorTexelBytes = 4;
+inline constexpr size_t kCcrStatusWordBytes = 4;
+inline constexpr size_t kCcrOffsetColorMaps = kCcrPrefixBytes + 148;
 inline constexpr size_t kCcrOffsetVersion = 8;
 inline constexpr size_t kCcrOffsetHeaderSize = 12;
 // Offsets of header fields from the start of the file (16 + the body offsets above).
@@ -116,8 +123,8 @@ inline constexpr size_t kCcrOffsetLayerCount = kCcrPrefixBytes + 28;
 inline constexpr size_t kCcrOffsetBlackCount = kCcrPrefixBytes + 32;
 inline constexpr size_t kCcrOffsetExtraLayers = kCcrPrefixBytes + 84;
 inline constexpr size_t kCcrOffsetSurface = kCcrPrefixBytes + 108;
-inline constexpr size_t kCcrOffsetTrialCount = kCcrPrefixBytes + 148;
-inline constexpr size_t kCcrOffsetCopString = kCcrPrefixBytes + 152;  // its u32 length
+inline constexpr size_t kCcrOffsetTrialCount = kCcrPrefixBytes + 188;
+inline constexpr size_t kCcrOffsetCopString = kCcrPrefixBytes + 192;  // its u32 length
 // Offsets of cell record fields from the start of the record.
 inline constexpr size_t kCcrRecordCell = 0;
 inline constexpr size_t kCcrRecordKind = 7;

@@ -6,8 +6,12 @@
 // cells/octahedral.h.
 #pragma once
 #include <cstdint>
+#include <span>
+#include <vector>
 
 #include <glm/glm.hpp>
+
+#include <cuberelief/representation/representation.h>
 
 namespace cr {
 
@@ -24,5 +28,16 @@ float srgbDecode(float encoded);
 uint32_t encodeColorSrgb8(glm::vec3 linear);
 // RGBA8 back to linear RGB and alpha in [0,1].
 glm::vec4 decodeColorSrgb8(uint32_t rgba);
+
+// The sampler's first-layer color words (SampledMaps: sRGB8 color, the face point status and its
+// rule in alpha) as `rep` keeps them (representation.h): the status bits, the rules' counts in
+// rep.stats, and the colors, none when every texel with a crossing has the same one (then
+// rep.uniform_color; white with no crossing at all). rep's layer_count, texture_size and distance
+// must be set; `words` has one word per first-layer texel.
+void storeFirstLayer(Representation& rep, std::span<const uint32_t> words);
+// The other way, for the readers that keep one word per texel (levels of detail): each first-layer
+// texel's color with its status in alpha (the rule of every texel read as ExternalFace: the
+// representation keeps only the rules' counts).
+std::vector<uint32_t> firstLayerWords(const Representation& rep);
 
 }  // namespace cr

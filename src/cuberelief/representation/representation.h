@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 // The paper's representation (section 3.4): a lookup table of G cells with their projections,
-// and one T x T distance, normal and color map per domain face, as layers of three arrays.
+// and one T x T distance and normal map per domain face (and per extra crossing layer), with a
+// face point status bit per texel and, for a mesh of several colors, a color map.
 // This is what construction produces, what the .ccr file stores and what the GPU uploads.
 //
 // Map layout: layer l, texel (i, j) is element (l * T + j) * T + i (row-major per layer, texel
@@ -29,12 +30,14 @@ inline constexpr uint16_t kDistanceEmpty = uint16_t(glsl::kDistanceEmpty);
 inline constexpr uint16_t kDistanceMaxCode = uint16_t(glsl::kDistanceMaxCode);
 
 // The face point status (src/DESIGN.md 3.2, 3.3): whether a texel's face point P' is inside
-// the solid, and which rule decided it, in the alpha byte of its color: 255 - rule outside, the
-// rule itself inside. The orientation of the line's first crossing decides (a back face first: the
-// point is inside), on every face; on a line without one, an external face's point is outside
-// (it touches a W cell), an IG cell's (case 6, whose faces lie next to B or G cells) takes the
-// orientation of the first surface beyond the cell along the same line, or, with none, outside. The
-// search's inside test is the status, toggled by every stored crossing closer than the sample
+// the solid, and which rule decided it. The sampler writes both in the alpha byte of a texel's
+// color word (SampledMaps, sampling.h: 255 - rule outside, the rule itself inside); the
+// representation keeps one bit per texel (Representation::status) and the rules' counts
+// (BuildStats::status_rules). The orientation of the line's first crossing decides (a back face
+// first: the point is inside), on every face; on a line without one, an external face's point is
+// outside (it touches a W cell), an IG cell's (case 6, whose faces lie next to B or G cells) takes
+// the orientation of the first surface beyond the cell along the same line, or, with none, outside.
+// The search's inside test is the status, toggled by every stored crossing closer than the sample
 // (relief_trace.glsl).
 enum class StatusRule : uint8_t {
   ExternalFace = 0,
@@ -52,6 +55,19 @@ inline constexpr uint32_t withFacePointStatus(uint32_t color, bool inside,
                                               StatusRule rule = StatusRule::ExternalFace) {
   return (color & ~kColorAlphaMask) | (inside ? uint32_t(rule) : 255u - uint32_t(rule)) << 24;
 }
+inline constexpr int kStatusRuleCount = 4;
+// Bit t of a status array: first-layer texel t (layer * T^2 + j * T + i), 32 to a word, the
+// lowest bit first; bits past the last texel are 0.
+inline constexpr size_t statusWordCount(size_t texels) { return (texels + 31) / 32; }
+inline bool statusBit(const uint32_t* words, size_t texel) {
+  return ((words[texel >> 5] >> (texel & 31u)) & 1u) != 0;
+}
+inline void setStatusBit(uint32_t* words, size_t texel, bool inside) {
+  const uint32_t bit = 1u << (texel & 31u);
+  words[texel >> 5] = inside ? words[texel >> 5] | bit : words[texel >> 5] & ~bit;
+}
+// The color every crossing of a mesh without colors has: white, sRGB8 (codecs.h), R low.
+inline constexpr uint32_t kWhiteColorCode = 0x00ffffffu;
 
 // Crossings per texel line (src/DESIGN.md 3.1): a face stores up to BuildOptions::max_layers
 // of its lines' crossings, as many as its own texels need. Per face layer l, face_layers[l] packs
@@ -67,7 +83,8 @@ inline constexpr int kDefaultMaxLayers = 3;
 inline constexpr float kDefaultErrorP99 = 5e-4f;
 inline constexpr float kDefaultErrorDisagreement = 5e-4f;
 inline constexpr int kDefaultMaxGrid = 32;
-// The largest maps --grid auto builds (estimateMapBytes: 10 bytes per texel of every domain face):
+// The largest maps --grid auto builds (estimateMapBytes: 10 bytes per texel of every domain face,
+// what the sampler fills):
 // 512 MiB keeps a model within what the GPU backend can bind (2^27 texels per buffer texture on
 // llvmpipe and NVIDIA alike, GL_MAX_TEXTURE_BUFFER_SIZE) and within a laptop's memory; a mesh
 // that needs more for the budget stops at the N before (construction.h).
@@ -173,6 +190,8 @@ struct BuildStats {
   double overlapRatio() const {
     return crossings ? double(hidden_crossings) / double(crossings) : 0.0;
   }
+  // First-layer texels by the rule that decided their face point's status (StatusRule order).
+  uint64_t status_rules[kStatusRuleCount] = {};
   // Crossings past the max_layers stored ones: the overlap that remains.
   uint64_t crossings_beyond_layers = 0;
   // Texel lines whose stored crossings do not alternate front/back from the face point's status
@@ -197,8 +216,14 @@ struct Representation {
   std::vector<uint16_t> distance;     // distanceLayerCount() * T * T, see kDistanceEmpty
   std::vector<uint32_t> normal;       // as distance: octahedral unit normal of each stored
                                       // crossing, x in the low 16 bits (octahedral.h)
-  std::vector<uint32_t> color;        // layer_count * T * T: RGB8 of the first crossing, R in the
-                                      // low byte, sRGB-encoded; alpha: face point status
+  // statusWordCount(layer_count * T * T) words: the face point status of every texel of the
+  // first layer, a bit each (statusBit), 1 inside.
+  std::vector<uint32_t> status;
+  // The first crossing's color, sRGB8 with R in the low byte (codecs.h; the high byte 0): either
+  // layer_count * T * T of them, or none when every crossing has the same color, uniform_color (a
+  // mesh without colors: kWhiteColorCode).
+  std::vector<uint32_t> color;
+  uint32_t uniform_color = kWhiteColorCode;
 
   BuildOptions options;
   BuildStats stats;
@@ -214,16 +239,25 @@ struct Representation {
   uint64_t source_hash = 0;  // FNV-1a 64 of the source mesh file's bytes
 
   size_t texelsPerLayer() const { return size_t(texture_size) * size_t(texture_size); }
+  size_t firstLayerTexels() const { return size_t(layer_count) * texelsPerLayer(); }
+  bool hasColorMaps() const { return !color.empty(); }
+  // First-layer texel t's face point status and color.
+  bool insideAt(size_t t) const { return statusBit(status.data(), t); }
+  uint32_t colorCode(size_t t) const { return color.empty() ? uniform_color : color[t]; }
   uint32_t crossingLayers(uint32_t layer) const { return face_layers[layer] & 15u; }
   uint32_t extraFirst(uint32_t layer) const { return face_layers[layer] >> 4; }
   uint32_t distanceLayerCount() const { return layer_count + extra_layers; }
-  // Bytes of the maps as the paper counts them: 2 per distance and 4 per normal for every stored
-  // crossing, 4 per color; and what the same faces cost with one crossing per texel.
+  // Bytes of the maps: 2 per distance and 4 per normal for every stored crossing, the status words,
+  // 4 per color where there are color maps; and what the same faces cost with one crossing per
+  // texel.
   size_t mapBytes() const {
-    return (size_t(distanceLayerCount()) * (2 + 4) + size_t(layer_count) * 4) * texelsPerLayer();
+    return size_t(distanceLayerCount()) * texelsPerLayer() * (2 + 4) + firstLayerMapBytes();
   }
   size_t singleLayerMapBytes() const {
-    return size_t(layer_count) * texelsPerLayer() * (2 + 4 + 4);
+    return size_t(layer_count) * texelsPerLayer() * (2 + 4) + firstLayerMapBytes();
+  }
+  size_t firstLayerMapBytes() const {
+    return statusWordCount(firstLayerTexels()) * 4 + color.size() * 4;
   }
   size_t distanceBytes() const { return size_t(distanceLayerCount()) * texelsPerLayer() * 2; }
 };

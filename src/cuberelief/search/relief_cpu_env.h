@@ -24,7 +24,9 @@ struct ReliefCpuEnv {
   const GreyCellRecord* cells = nullptr;
   const uint16_t* distance = nullptr;
   const uint32_t* normal = nullptr;
-  const uint32_t* color = nullptr;
+  const uint32_t* status = nullptr;  // Representation::status: a bit per first-layer texel
+  const uint32_t* color = nullptr;   // first-layer colors, or null: uniform_color everywhere
+  uint32_t uniform_color = 0;
   const uint32_t* face_layers = nullptr;
   int n = 1;
   int map_size = 1;
@@ -41,7 +43,12 @@ struct ReliefCpuEnv {
   uint reliefFaceLayers(int layer) const { return face_layers[layer]; }
   uint reliefDistanceCode(int layer, ivec2 t) const { return distance[texel(layer, t)]; }
   uint reliefNormalCode(int layer, ivec2 t) const { return normal[texel(layer, t)]; }
-  uint reliefColorCode(int layer, ivec2 t) const { return color[texel(layer, t)]; }
+  uint reliefColorCode(int layer, ivec2 t) const {
+    return color ? color[texel(layer, t)] : uniform_color;
+  }
+  bool reliefFacePointInside(int layer, ivec2 t) const {
+    return statusBit(status, texel(layer, t));
+  }
   int reliefSkipEntry(ivec3 c) const { return skip_entries[c.x + n * (c.y + n * c.z)]; }
   uint reliefSubcellCode(int g, int sub) const {
     return subcell_codes[size_t(g) * size_t(subcells * subcells * subcells) + size_t(sub)];
