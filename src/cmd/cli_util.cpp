@@ -4,6 +4,8 @@
 
 #include <cstdio>
 
+#include <unistd.h>
+
 #include <cuberelief/util/error.h>
 #include <cuberelief/util/fileutil.h>
 #include "comparison.h"
@@ -95,6 +97,39 @@ void printSevereGlMessages(const GlContext& context) {
   if (context.debug() && context.hasSevereDebugMessages())
     std::fprintf(stderr, "cuberelief: GL reported:\n%s\n",
                  context.describeSevereDebugMessages().c_str());
+}
+
+ProgressBar::ProgressBar() : enabled_(::isatty(STDERR_FILENO) == 1) {}
+
+void ProgressBar::start(const std::string& label) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  label_ = label;
+  t0_ = Clock::now();
+  last_ = t0_;
+  drawn_ = false;
+}
+
+void ProgressBar::update(size_t done, size_t total) {
+  if (!enabled_ || total == 0) return;
+  std::unique_lock<std::mutex> lock(mutex_, std::try_to_lock);
+  if (!lock.owns_lock()) return;  // another worker is drawing; skipping a frame is fine
+  const auto now = Clock::now();
+  if (now - t0_ < std::chrono::seconds(1) || (now - last_ < kFrame && done < total)) return;
+  last_ = now;
+  const int width = 30;
+  const int filled = int(double(done) / double(total) * width);
+  std::fprintf(stderr, "\r%s [%s%s] %3d%% (%zu/%zu faces)", label_.c_str(),
+               std::string(size_t(filled), '#').c_str(),
+               std::string(size_t(width - filled), '.').c_str(), int(100.0 * done / total), done,
+               total);
+  std::fflush(stderr);
+  drawn_ = true;
+}
+
+void ProgressBar::finish() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (enabled_ && drawn_) std::fprintf(stderr, "\r\033[K");
+  drawn_ = false;
 }
 
 }  // namespace cr::cmd

@@ -3,7 +3,9 @@
 // output folder, the input files, the GL device), writing JSON and index.html, the messages every
 // render writes, and opening GL with a hint at the option that works without it.
 #pragma once
+#include <chrono>
 #include <filesystem>
+#include <mutex>
 #include <optional>
 #include <string>
 
@@ -58,5 +60,25 @@ void openGlContext(std::optional<GlContext>& context, const GlOptions& gl,
 
 // A debug context's high-severity messages on stderr, if it has any.
 void printSevereGlMessages(const GlContext& context);
+
+// A one-line progress bar on stderr, only when stderr is a terminal (logs get the per-stage lines
+// on stdout and nothing else), and only once a stage has run for a second. update() may be called
+// from worker threads.
+class ProgressBar {
+ public:
+  ProgressBar();
+  void start(const std::string& label);
+  void update(size_t done, size_t total);
+  void finish();
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  static constexpr std::chrono::milliseconds kFrame{100};
+  bool enabled_;
+  std::mutex mutex_;
+  std::string label_;
+  Clock::time_point t0_, last_;
+  bool drawn_ = false;
+};
 
 }  // namespace cr::cmd

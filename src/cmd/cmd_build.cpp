@@ -8,12 +8,9 @@
 #include <filesystem>
 #include <future>
 #include <memory>
-#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <unistd.h>
 
 #include <cuberelief/construction/construction.h>
 #include <cuberelief/construction/embree_scene.h>
@@ -47,50 +44,6 @@ struct BuildArgs {
   std::string embree_config;
   std::string sampler = kDefaultSampler;
   GlCliOptions gl;
-};
-
-// A one-line progress bar on stderr, only when stderr is a terminal (logs get the per-grid lines
-// on stdout and nothing else), and only once a stage has run for a second.
-class ProgressBar {
- public:
-  ProgressBar() : enabled_(::isatty(STDERR_FILENO) == 1) {}
-  void start(const std::string& label) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    label_ = label;
-    t0_ = Clock::now();
-    last_ = t0_;
-    drawn_ = false;
-  }
-  void update(size_t done, size_t total) {
-    if (!enabled_ || total == 0) return;
-    std::unique_lock<std::mutex> lock(mutex_, std::try_to_lock);
-    if (!lock.owns_lock()) return;  // another worker is drawing; skipping a frame is fine
-    const auto now = Clock::now();
-    if (now - t0_ < std::chrono::seconds(1) || (now - last_ < kFrame && done < total)) return;
-    last_ = now;
-    const int width = 30;
-    const int filled = int(double(done) / double(total) * width);
-    std::fprintf(stderr, "\r%s [%s%s] %3d%% (%zu/%zu faces)", label_.c_str(),
-                 std::string(size_t(filled), '#').c_str(),
-                 std::string(size_t(width - filled), '.').c_str(), int(100.0 * done / total), done,
-                 total);
-    std::fflush(stderr);
-    drawn_ = true;
-  }
-  void finish() {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (enabled_ && drawn_) std::fprintf(stderr, "\r\033[K");
-    drawn_ = false;
-  }
-
- private:
-  using Clock = std::chrono::steady_clock;
-  static constexpr std::chrono::milliseconds kFrame{100};
-  bool enabled_;
-  std::mutex mutex_;
-  std::string label_;
-  Clock::time_point t0_, last_;
-  bool drawn_ = false;
 };
 
 std::string faceCount(uint64_t n) {
