@@ -35,8 +35,8 @@ add_library(cuberelief_core
   lod/distance_lod.cpp lod/reconstruct.cpp
   # render: rays, camera, the integrator, per-ray outputs
   render/camera.cpp render/integrator.cpp render/aov.cpp
-  # eval: ray-by-ray comparison and the regression gate
-  eval/compare.cpp eval/gate.cpp)
+  # eval: ray-by-ray comparison, the regression gate, where the stored surface's error comes from
+  eval/compare.cpp eval/gate.cpp eval/stored_error.cpp)
 add_library(cuberelief::core ALIAS cuberelief_core)
 set_target_properties(cuberelief_core PROPERTIES EXPORT_NAME core)  # cuberelief::core when installed
 target_include_directories(cuberelief_core PUBLIC
@@ -63,7 +63,7 @@ target_compile_definitions(cuberelief_core PRIVATE
 target_link_libraries(cuberelief_core PUBLIC embree)
 
 add_executable(cuberelief
-  cmd/main.cpp cmd/cmd_build.cpp cmd/cmd_compare.cpp cmd/cmd_export_maps.cpp cmd/cmd_extract.cpp
+  cmd/main.cpp cmd/cmd_build.cpp cmd/cmd_compare.cpp cmd/cmd_errors.cpp cmd/cmd_export_maps.cpp cmd/cmd_extract.cpp
   cmd/cmd_gate.cpp cmd/cmd_info.cpp cmd/cmd_render.cpp cmd/cmd_scene.cpp cmd/cmd_subdivide.cpp
   cmd/cmd_sweep.cpp cmd/cmd_trace_ref.cpp cmd/build_options.cpp cmd/comparison.cpp
   cmd/relief_options.cpp cmd/render_options.cpp cmd/cli_util.cpp)

@@ -8,7 +8,7 @@ add_executable(cuberelief_tests cases_test.cpp ccr_format_test.cpp cells_test.cp
   compare_test.cpp construction_test.cpp info_cli_test.cpp integrator_test.cpp mesh_test.cpp
   probe_error_test.cpp procedural_test.cpp projection_test.cpp reconstruct_test.cpp
   reference_test.cpp relief_cpu_test.cpp relief_geometry_test.cpp relief_skip_test.cpp
-  sampling_test.cpp scene_test.cpp)
+  sampling_test.cpp scene_test.cpp stored_error_test.cpp)
 target_link_libraries(cuberelief_tests PRIVATE cuberelief_warnings cuberelief::core
   cuberelief::reference GTest::gtest GTest::gtest_main TBB::tbb)
 target_compile_definitions(cuberelief_tests PRIVATE

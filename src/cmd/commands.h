@@ -36,6 +36,6 @@ void defineCommand(CLI::App& sub) {
 }
 
 extern const Command kTraceRef, kSubdivide, kInfo, kExportMaps, kBuild, kRender, kCompare, kSweep,
-    kGate, kExtract, kTraceScene, kCompareScene;
+    kGate, kExtract, kErrors, kTraceScene, kCompareScene;
 
 }  // namespace cr::cmd

@@ -21,9 +21,10 @@ std::string versionText() {
 
 // Every subcommand, in the order --help lists them.
 constexpr const cr::cmd::Command* kCommands[] = {
-    &cr::cmd::kTraceRef, &cr::cmd::kSubdivide, &cr::cmd::kInfo,       &cr::cmd::kExportMaps,
-    &cr::cmd::kBuild,    &cr::cmd::kRender,    &cr::cmd::kCompare,    &cr::cmd::kSweep,
-    &cr::cmd::kGate,     &cr::cmd::kExtract,   &cr::cmd::kTraceScene, &cr::cmd::kCompareScene};
+    &cr::cmd::kTraceRef,    &cr::cmd::kSubdivide, &cr::cmd::kInfo,    &cr::cmd::kExportMaps,
+    &cr::cmd::kBuild,       &cr::cmd::kRender,    &cr::cmd::kCompare, &cr::cmd::kSweep,
+    &cr::cmd::kGate,        &cr::cmd::kExtract,   &cr::cmd::kErrors,  &cr::cmd::kTraceScene,
+    &cr::cmd::kCompareScene};
 
 }  // namespace
 
