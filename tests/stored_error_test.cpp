@@ -48,7 +48,7 @@ TEST(StoredError, TexelCentersAreExactToTheDistanceQuantum) {
 TEST(StoredError, EveryPropertyPartitionsTheSamples) {
   const test::MeshModel m = test::buildSphereModel(kGrid, 16, kSubdivisions);
   const StoredErrorReport r = measureStoredError(m.rep, m.mesh, samplesPerSide(3));
-  EXPECT_EQ(r.by.size(), 7u);
+  EXPECT_EQ(r.by.size(), 9u);
   EXPECT_EQ(r.lines, r.faces * 16u * 16u * 9u);
   for (const auto& [property, classes] : r.by) {
     SCOPED_TRACE(property);
@@ -66,6 +66,9 @@ TEST(StoredError, EveryPropertyPartitionsTheSamples) {
     EXPECT_EQ(bad, r.all.bad);
     EXPECT_EQ(histogram, r.all.samples);
   }
+  // One smooth sheet per cell: no texel patch spans two sheets or a crease.
+  EXPECT_EQ(r.by.at("jump").count("jump"), 0u);
+  EXPECT_EQ(r.by.at("crease").count("crease"), 0u);
   const nlohmann::json j = storedErrorJson(r);
   EXPECT_EQ(j["all"]["samples"].get<uint64_t>(), r.all.samples);
   double shares = 0.0;

@@ -66,9 +66,20 @@ void StoredErrorClass::merge(const StoredErrorClass& other) {
 
 namespace {
 
-enum Property { kCase, kProjection, kCos, kBorder, kLookup, kCrease, kRank, kPropertyCount };
+enum Property {
+  kCase,
+  kProjection,
+  kCos,
+  kBorder,
+  kLookup,
+  kCrease,
+  kSlope,
+  kJump,
+  kRank,
+  kPropertyCount
+};
 constexpr const char* kPropertyNames[kPropertyCount] = {
-    "case", "projection", "cos", "border_texels", "lookup", "crease", "rank"};
+    "case", "projection", "cos", "border_texels", "lookup", "crease", "slope", "jump", "rank"};
 constexpr int kMaxClasses = kMaxCrossingLayers;
 constexpr int kCosNone = 4;  // a missing crossing the mesh does not have: no normal to measure
 constexpr int kMaxSamplesPerTexelSide = 64;
@@ -77,6 +88,7 @@ std::string className(int property, int c) {
   static const char* const kProjections[] = {"perspective", "axial", "planar", "parallel"};
   static const char* const kCosines[] = {"0.0-0.1", "0.1-0.3", "0.3-0.6", "0.6-1.0", "none"};
   static const char* const kBorders[] = {"0", "1", "2", "3+"};
+  static const char* const kSlopes[] = {"00-01", "01-03", "03-10", "10-30", "30+"};
   switch (property) {
     case kCase: return baseCaseName(BaseCase(c));
     case kProjection: return kProjections[c];
@@ -84,6 +96,8 @@ std::string className(int property, int c) {
     case kBorder: return kBorders[c];
     case kLookup: return c == 0 ? "bilinear" : "nearest";
     case kCrease: return c == 0 ? "smooth" : "crease";
+    case kSlope: return kSlopes[c];
+    case kJump: return c == 0 ? "no" : "jump";
     default: return std::to_string(c);
   }
 }
@@ -144,24 +158,52 @@ std::vector<FaceTask> faceTasks(const Representation& rep, const Grid& grid) {
   return tasks;
 }
 
-// Whether two of the (non-empty) texels the lookup at uv reads have stored normals further apart
-// than acos(cosLimit): the four of reliefStoredFraction's bilinear patch
-// (shaders/relief_trace.glsl).
-bool creaseAt(glsl::ReliefCpuEnv& env, int layer, glm::vec2 uv, int mapSize, float cosLimit) {
+// What the four texels the lookup at uv reads (reliefStoredFraction's bilinear patch,
+// shaders/relief_trace.glsl) say about the surface there, over the non-empty ones: whether two of
+// their stored normals are further apart than acos(cosLimit), and the range of their codes.
+struct Patch {
+  bool crease = false;
+  uint32_t code_range = 0;
+};
+Patch patchAt(glsl::ReliefCpuEnv& env, int layer, glm::vec2 uv, int mapSize, float cosLimit) {
   const glm::vec2 st = uv * float(mapSize) - glm::vec2(0.5f);
   const glm::ivec2 a =
       glm::clamp(glm::ivec2(glm::floor(st)), glm::ivec2(0), glm::ivec2(mapSize - 2));
   glm::vec3 n[4];
+  uint32_t lo = kDistanceEmpty, hi = 0;
   int count = 0;
   for (int k = 0; k < 4; ++k) {
     const glm::ivec2 t = a + glm::ivec2(k % 2, k / 2);
-    if (env.reliefDistanceCode(layer, t) == kDistanceEmpty) continue;
+    const uint32_t code = env.reliefDistanceCode(layer, t);
+    if (code == kDistanceEmpty) continue;
+    lo = std::min(lo, code);
+    hi = std::max(hi, code);
     n[count++] = glsl::octUnpack(env.reliefNormalCode(layer, t));
   }
+  Patch p;
+  p.code_range = count ? hi - lo : 0u;
   for (int x = 0; x < count; ++x)
     for (int y = x + 1; y < count; ++y)
-      if (glm::dot(n[x], n[y]) < cosLimit) return true;
-  return false;
+      if (glm::dot(n[x], n[y]) < cosLimit) p.crease = true;
+  return p;
+}
+
+// The patch's slope: the range of its stored distances over a texel's width, both cell-local.
+// Classes at 1, 3, 10, 30: the tangent of 45, 72, 84 and 88 degrees between line and surface.
+int slopeClass(float slope) {
+  return slope < 1.0f ? 0 : slope < 3.0f ? 1 : slope < 10.0f ? 2 : slope < 30.0f ? 3 : 4;
+}
+
+// A jump: the patch is much steeper than the mesh's surface at the sample, so its four texels hold
+// crossings of different sheets (or of both sides of a fold), not one sheet's slope. A sheet at
+// angle theta to the line rises tan(theta) per texel under a parallel projection; a perspective or
+// axial line's turning adds about one more; the factor 4 and the 2 leave room for both and for
+// the surface's own curvature over the patch. Without a mesh crossing (missing), slope 10 is the
+// limit (|cos| 0.1).
+bool isJump(float slope, bool hasMesh, float cosine) {
+  if (!hasMesh) return slope >= 10.0f;
+  const float c = std::max(cosine, 1e-3f);
+  return slope > 4.0f * std::sqrt(std::max(0.0f, 1.0f - c * c)) / c + 2.0f;
 }
 
 // What one sample needs beyond its line: the maps, the tracer, the mesh and the units. The host's
@@ -203,13 +245,17 @@ void measureSample(SampleContext& s, const FaceTask& f, glm::ivec2 texel, glm::v
     const bool hasStored = stored >= 0.0f, hasMesh = m < found;
     if (!hasStored && !hasMesh) continue;
     classes[kLookup] = s.env.reliefBilinearAt(layer, uv, T) ? 0 : 1;
-    classes[kCrease] = creaseAt(s.env, layer, uv, T, s.crease_cos) ? 1 : 0;
+    const Patch patch = patchAt(s.env, layer, uv, T, s.crease_cos);
+    classes[kCrease] = patch.crease ? 1 : 0;
     classes[kRank] = m;
     float cosine = 0.0f;
     if (hasMesh) {
       cosine = std::abs(glm::dot(geometricNormal(s.mesh, crossings[m].prim), line.dir));
     }
     classes[kCos] = hasMesh ? cosClass(cosine) : kCosNone;
+    const float slope = float(patch.code_range) / float(kDistanceMaxCode) * line.length * float(T);
+    classes[kSlope] = slopeClass(slope);
+    classes[kJump] = isJump(slope, hasMesh, cosine) ? 1 : 0;
     if (!hasStored || !hasMesh) {
       tally.add(classes, true, 0.0f, false);
       continue;

@@ -6,7 +6,9 @@
 // there is compared with the mesh's. Each sample is put in a class per property that may explain
 // its error: the cell's base case and projection kind (paper 3.2), the line's angle to the surface,
 // its distance to the face's border, whether the lookup is bilinear or the nearest-texel fallback
-// (a sheet's edge), a crease between the texels' normals, and the crossing's rank. The surface
+// (a sheet's edge), a crease between the texels' normals, the slope of the four texels' stored
+// distances and whether it is a jump between sheets (far steeper than the mesh there), and the
+// crossing's rank. The surface
 // error is the distance along the line times the cosine between line and surface normal (the
 // distance to the surface, to first order), a fraction of the mesh's bounding-box diagonal.
 #pragma once
