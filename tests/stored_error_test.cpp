@@ -66,9 +66,14 @@ TEST(StoredError, EveryPropertyPartitionsTheSamples) {
     EXPECT_EQ(bad, r.all.bad);
     EXPECT_EQ(histogram, r.all.samples);
   }
+  // 16 x 16 texels per face in tiles of 8: four per face.
+  EXPECT_EQ(r.tile_texels, 8);
+  EXPECT_EQ(r.tiles, r.faces * 4u);
+  EXPECT_LE(r.tiles_bad_continuous, r.tiles_bad);
   // One smooth sheet per cell: no texel patch spans two sheets or a crease.
   EXPECT_EQ(r.by.at("jump").count("jump"), 0u);
   EXPECT_EQ(r.by.at("crease").count("crease"), 0u);
+  EXPECT_EQ(r.tiles_discontinuous, 0u);
   const nlohmann::json j = storedErrorJson(r);
   EXPECT_EQ(j["all"]["samples"].get<uint64_t>(), r.all.samples);
   double shares = 0.0;

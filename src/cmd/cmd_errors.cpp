@@ -27,6 +27,7 @@ struct ErrorsArgs {
   int samples = StoredErrorOptions{}.samples_per_texel_side;
   float budget = kDefaultErrorP99;
   float crease = StoredErrorOptions{}.crease_degrees;
+  int tile = StoredErrorOptions{}.tile_texels;
   bool any_mesh = false;
 };
 
@@ -47,6 +48,12 @@ void printTables(const StoredErrorReport& r) {
       r.diagonal, all.err.quantile(0.5), all.err.quantile(0.9), all.err.quantile(0.99), all.err.max,
       100.0 * r.bad_fraction, static_cast<unsigned long long>(all.bad),
       100.0 * share(all.bad, all.samples));
+  std::printf(
+      "  tiles of %d x %d texels: %llu; holding a bad sample %.2f%%, a jump or crease %.2f%%, "
+      "a bad sample but no jump or crease %.2f%%\n",
+      r.tile_texels, r.tile_texels, static_cast<unsigned long long>(r.tiles),
+      100.0 * share(r.tiles_bad, r.tiles), 100.0 * share(r.tiles_discontinuous, r.tiles),
+      100.0 * share(r.tiles_bad_continuous, r.tiles));
   for (const auto& [property, classes] : r.by) {
     std::printf("\n  %-14s %9s %9s %9s %10s %10s %10s\n", property.c_str(), "samples", "bad",
                 "missing", "p50", "p99", "max");
@@ -72,6 +79,7 @@ void runErrors(const ErrorsArgs& a) {
   options.samples_per_texel_side = a.samples;
   options.bad_fraction = a.budget;
   options.crease_degrees = a.crease;
+  options.tile_texels = a.tile;
   ProgressBar bar;
   bar.start("measuring");
   options.progress = [&](size_t done, size_t total) { bar.update(done, total); };
@@ -115,6 +123,10 @@ void describeErrors(CLI::App& sub, ErrorsArgs& args) {
                  "Degrees between two of the four texels' stored normals that make a crease")
       ->capture_default_str()
       ->check(CLI::Range(0.0f, 180.0f));
+  sub.add_option("--tile", args.tile,
+                 "Texels per side of the tiles counted as holding bad samples or discontinuities")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 4096));
   sub.add_option("--json", args.json, "Write every figure as JSON to this file");
   sub.add_flag("--any-mesh", args.any_mesh,
                "Measure against a mesh other than the model's source (its errors then say how "

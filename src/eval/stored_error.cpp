@@ -109,6 +109,7 @@ struct Tally {
   std::array<std::array<StoredErrorClass, kMaxClasses>, kPropertyCount> by{};
   StoredErrorClass all;
   uint64_t beyond_layers = 0;
+  uint64_t tiles = 0, tiles_bad = 0, tiles_discontinuous = 0, tiles_bad_continuous = 0;
 
   void add(const std::array<int, kPropertyCount>& classes, bool missing, float error, bool bad) {
     auto count = [&](StoredErrorClass& c) {
@@ -229,8 +230,12 @@ glm::vec3 geometricNormal(const Mesh& mesh, uint32_t prim) {
 
 // Traces the line of face point uv (in texel (i, j)) and compares each stored crossing rank with
 // the mesh's crossing of that rank.
-void measureSample(SampleContext& s, const FaceTask& f, glm::ivec2 texel, glm::vec2 uv,
-                   Tally& tally) {
+// What a sample saw, for its tile (StoredErrorReport's tile counts).
+constexpr uint32_t kSawBad = 1u, kSawDiscontinuity = 2u;
+
+// Returns what it saw (kSaw* bits).
+uint32_t measureSample(SampleContext& s, const FaceTask& f, glm::ivec2 texel, glm::vec2 uv,
+                       Tally& tally) {
   const glsl::ProjectionLine line = glsl::projectionLine(f.projection, f.face, uv);
   Crossing crossings[kMaxCrossingsPerLine];
   const int found = s.tracer.traceLine(f.cell, line, crossings);
@@ -239,6 +244,7 @@ void measureSample(SampleContext& s, const FaceTask& f, glm::ivec2 texel, glm::v
   classes[kCase] = f.base_case;
   classes[kProjection] = f.projection.kind;
   classes[kBorder] = std::min({texel.x, T - 1 - texel.x, texel.y, T - 1 - texel.y, 3});
+  uint32_t saw = 0;
   for (int m = 0; m < f.ranks; ++m) {
     const int layer = m == 0 ? f.layer : f.extra_base + m;
     const float stored = s.env.reliefStoredFraction(layer, uv, T);
@@ -256,6 +262,7 @@ void measureSample(SampleContext& s, const FaceTask& f, glm::ivec2 texel, glm::v
     const float slope = float(patch.code_range) / float(kDistanceMaxCode) * line.length * float(T);
     classes[kSlope] = slopeClass(slope);
     classes[kJump] = isJump(slope, hasMesh, cosine) ? 1 : 0;
+    if (classes[kJump] == 1 || classes[kCrease] == 1) saw |= kSawDiscontinuity;
     if (!hasStored || !hasMesh) {
       tally.add(classes, true, 0.0f, false);
       continue;
@@ -263,20 +270,30 @@ void measureSample(SampleContext& s, const FaceTask& f, glm::ivec2 texel, glm::v
     const float along = std::abs(stored * line.length - crossings[m].dist) * s.cell_size;
     const float error = along * cosine / s.diagonal;
     tally.add(classes, false, error, error > s.bad_fraction);
+    if (error > s.bad_fraction) saw |= kSawBad;
   }
   tally.beyond_layers += uint64_t(std::max(0, found - f.ranks));
+  return saw;
 }
 
-void measureFace(SampleContext& s, const FaceTask& f, int K, Tally& tally) {
+void measureFace(SampleContext& s, const FaceTask& f, int K, int tile, Tally& tally) {
   const int T = s.map_size;
-  for (int j = 0; j < T; ++j)
-    for (int i = 0; i < T; ++i)
-      for (int b = 0; b < K; ++b)
-        for (int a = 0; a < K; ++a) {
-          const glm::vec2 uv((float(i) + (float(a) + 0.5f) / float(K)) / float(T),
-                             (float(j) + (float(b) + 0.5f) / float(K)) / float(T));
-          measureSample(s, f, {i, j}, uv, tally);
-        }
+  for (int tj = 0; tj < T; tj += tile)
+    for (int ti = 0; ti < T; ti += tile) {
+      uint32_t saw = 0;
+      for (int j = tj; j < std::min(T, tj + tile); ++j)
+        for (int i = ti; i < std::min(T, ti + tile); ++i)
+          for (int b = 0; b < K; ++b)
+            for (int a = 0; a < K; ++a) {
+              const glm::vec2 uv((float(i) + (float(a) + 0.5f) / float(K)) / float(T),
+                                 (float(j) + (float(b) + 0.5f) / float(K)) / float(T));
+              saw |= measureSample(s, f, {i, j}, uv, tally);
+            }
+      ++tally.tiles;
+      tally.tiles_bad += (saw & kSawBad) ? 1u : 0u;
+      tally.tiles_discontinuous += (saw & kSawDiscontinuity) ? 1u : 0u;
+      tally.tiles_bad_continuous += saw == kSawBad ? 1u : 0u;
+    }
 }
 
 StoredErrorReport collect(tbb::enumerable_thread_specific<Tally>& tallies) {
@@ -285,11 +302,19 @@ StoredErrorReport collect(tbb::enumerable_thread_specific<Tally>& tallies) {
   for (const Tally& t : tallies) {
     sum.all.merge(t.all);
     sum.beyond_layers += t.beyond_layers;
+    sum.tiles += t.tiles;
+    sum.tiles_bad += t.tiles_bad;
+    sum.tiles_discontinuous += t.tiles_discontinuous;
+    sum.tiles_bad_continuous += t.tiles_bad_continuous;
     for (size_t p = 0; p < size_t(kPropertyCount); ++p)
       for (size_t c = 0; c < size_t(kMaxClasses); ++c) sum.by[p][c].merge(t.by[p][c]);
   }
   r.all = sum.all;
   r.beyond_layers = sum.beyond_layers;
+  r.tiles = sum.tiles;
+  r.tiles_bad = sum.tiles_bad;
+  r.tiles_discontinuous = sum.tiles_discontinuous;
+  r.tiles_bad_continuous = sum.tiles_bad_continuous;
   for (int p = 0; p < kPropertyCount; ++p) {
     std::map<std::string, StoredErrorClass>& classes = r.by[kPropertyNames[p]];
     for (int c = 0; c < kMaxClasses; ++c) {
@@ -322,6 +347,7 @@ StoredErrorReport measureStoredError(const Representation& rep, const Mesh& mesh
   // Single rays: the packet path gives the same crossings, and each sample's line is its own.
   const LineTracer tracer(scene, grid, TraceCall::Single);
   const std::vector<FaceTask> tasks = faceTasks(rep, grid);
+  const int tile = std::clamp(options.tile_texels, 1, rep.texture_size);
   const float creaseCos = std::cos(glm::radians(options.crease_degrees));
   const SampleContext context{reliefCpuEnv(rep, nullptr, nullptr),
                               tracer,
@@ -338,7 +364,7 @@ StoredErrorReport measureStoredError(const Representation& rep, const Mesh& mesh
                       Tally& tally = tallies.local();
                       SampleContext local = context;
                       for (size_t f = range.begin(); f < range.end(); ++f) {
-                        measureFace(local, tasks[f], K, tally);
+                        measureFace(local, tasks[f], K, tile, tally);
                         const size_t d = ++done;
                         if (options.progress) options.progress(d, tasks.size());
                       }
@@ -347,6 +373,7 @@ StoredErrorReport measureStoredError(const Representation& rep, const Mesh& mesh
   r.grid_n = rep.grid_n;
   r.map_size = rep.texture_size;
   r.samples_per_texel_side = K;
+  r.tile_texels = tile;
   r.diagonal = diagonal;
   r.bad_fraction = options.bad_fraction;
   r.faces = tasks.size();
@@ -391,6 +418,11 @@ nlohmann::json storedErrorJson(const StoredErrorReport& r) {
                       {"faces", r.faces},
                       {"lines", r.lines},
                       {"beyond_layers", r.beyond_layers},
+                      {"tile_texels", r.tile_texels},
+                      {"tiles", r.tiles},
+                      {"tiles_bad", r.tiles_bad},
+                      {"tiles_discontinuous", r.tiles_discontinuous},
+                      {"tiles_bad_continuous", r.tiles_bad_continuous},
                       {"seconds", r.seconds},
                       {"all", classJson(r.all, r.all)},
                       {"by", by}};

@@ -29,7 +29,10 @@ struct StoredErrorOptions {
   // K: K x K sample points per texel, at uv = (i + (a + 0.5) / K) / T; K = 1 reads the centers.
   int samples_per_texel_side = 2;
   float bad_fraction = kDefaultErrorP99;  // a sample is "bad" past this surface error (diagonal)
-  float crease_degrees = 30.0f;  // "crease": two of the four texels' stored normals differ more
+  float crease_degrees = 30.0f;
+  // The side of the square tiles of texels a face is cut into for the tile counts (the unit a
+  // variable-resolution map would give its own T), clamped to 1..T.
+  int tile_texels = 8;  // "crease": two of the four texels' stored normals differ more
   // Called from worker threads after each face with the faces done so far.
   std::function<void(size_t done, size_t total)> progress;
 };
@@ -74,6 +77,10 @@ struct StoredErrorReport {
   // Mesh crossings past the face's stored layers (the overlap kept out by --max-layers, src/
   // DESIGN.md 3.1): not compared, not in `missing`.
   uint64_t beyond_layers = 0;
+  // Tiles of tile_texels^2 texels of every face: those holding a bad sample, those holding a
+  // sample of a jump or a crease (a discontinuity), and the bad ones without one.
+  int tile_texels = 0;
+  uint64_t tiles = 0, tiles_bad = 0, tiles_discontinuous = 0, tiles_bad_continuous = 0;
   double seconds = 0.0;
   // property -> class -> samples, e.g. "case" -> "5", "border_texels" -> "0"; every property's
   // classes partition the samples (a class without samples or missing crossings is left out).
