@@ -8,8 +8,10 @@ states, and rewrites the gate file (results/gate.json) keeping everything else:
 
 Rule: positions and normals 25% above the measured value, rounded up to two significant digits;
 hit agreement with 50% more disagreeing rays than measured, rounded down to five decimals
-(0.9999 where all agreed); samples per ray 15% above, rounded up to two significant digits. --samples-only re-derives the
-samples thresholds alone."""
+(0.9999 where all agreed); samples per ray 15% above, rounded up to two significant digits; the
+model's bytes (report.json model.model_bytes.total, what a backend holds) 10% above, rounded up to
+two significant digits. --samples-only re-derives the samples thresholds alone, --bytes-only the
+bytes threshold alone."""
 import argparse
 import json
 import math
@@ -42,6 +44,10 @@ def thresholds(summary, kind):
     return t
 
 
+def bytes_threshold(model):
+    return {"max_bytes_total": int(up2(1.1 * model["model_bytes"]["total"]))}
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("gate")
@@ -50,6 +56,9 @@ def main():
     ap.add_argument("--samples-only", action="store_true",
                     help="re-derive max_samples_per_ray alone, keeping the accuracy thresholds "
                          "(a change of the search's speed, not of what it finds)")
+    ap.add_argument("--bytes-only", action="store_true",
+                    help="re-derive the model's max_bytes_total alone, keeping the ray thresholds "
+                         "(a change of the representation's size, not of what it finds)")
     a = ap.parse_args()
     with open(a.gate) as f:
         gate = json.load(f)
@@ -58,11 +67,15 @@ def main():
         if not os.path.exists(path):
             sys.exit("gate_thresholds: %s: no measured report (run cuberelief gate -o %s first)" % (path, a.measured))
         with open(path) as f:
-            summary = json.load(f)["summary"]
+            report = json.load(f)
+        summary = report["summary"]
         new = {k: thresholds(summary, k) for k in KINDS}
+        new["model"] = bytes_threshold(report["model"])
         if a.samples_only:
             for k in KINDS:
                 m["thresholds"][k]["max_samples_per_ray"] = new[k]["max_samples_per_ray"]
+        elif a.bytes_only:
+            m["thresholds"]["model"] = new["model"]
         else:
             m["thresholds"] = new
     if a.note:

@@ -265,7 +265,21 @@ def read_model(node):
     model = {"path": node["path"].text(),
              **{k: node[k].num() for k in
                 ("grid_n", "texture_size", "g_cells", "domain_faces", "bytes")}}
+    # What a backend holds against the mesh (model_bytes.h); reports before it lack the block.
+    held = node.get("model_bytes")
+    model["held"] = ({k: held[k].num() for k in ("total", "mesh", "maps", "skip")}
+                     if held.value is not None else None)
+    if model["held"] and None in (model["held"]["total"], model["held"]["maps"], model["held"]["skip"]):
+        model["held"] = None
     return read_layers(node, model)
+
+
+def held_html(held):
+    """A model's bytes as a backend holds them (report.json model.model_bytes) against its mesh."""
+    ratio = (f", {held['total'] / held['mesh']:.3g} times the mesh's {fmt_bytes(held['mesh'])}"
+             if held["mesh"] else "")
+    return (f"{fmt_bytes(held['total'])} held by a backend (maps {fmt_bytes(held['maps'])}, skip "
+            f"tables {fmt_bytes(held['skip'])}){ratio}")
 
 
 def read_reconstruction(node):
@@ -1114,6 +1128,7 @@ def compare_section(page, rep, name, anchor):
                      if model["distance_bytes"] is not None else "")
                   + (f", <code>{esc(model['path'])}</code>" if model["path"] else
                      " (built in memory)")),
+        *([("bytes", held_html(model["held"]))] if model.get("held") else []),
         ("layers", layers_html(model)),
         ("GL", f"{esc(rep['gl_renderer'])}; {esc(rep['gl_version'])}"),
         ("image", f"{size_text(rep['size'])} pixels per view, {len(rep['views'])} views, "

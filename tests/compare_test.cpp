@@ -217,6 +217,27 @@ TEST(Gate, PassesAndFailsEachMetricAgainstItsThreshold) {
   }
 }
 
+// The model's bytes (report.json model.model_bytes.total) against max_bytes_total, under the
+// kind "model"; a ray kind's metric there, or the bytes metric under a ray kind, is unknown.
+TEST(Gate, TheModelsBytesPassOrFailTheirThreshold) {
+  const nlohmann::json thresholds = {{"model", {{"max_bytes_total", 1000}}}};
+  const auto model = [](const nlohmann::json& total) {
+    return nlohmann::json{{"model", {{"model_bytes", {{"total", total}}}}}};
+  };
+  const std::vector<GateCheck> ok = evaluateGate(thresholds, model(1000), "m", "g");
+  ASSERT_EQ(ok.size(), 1u);
+  EXPECT_TRUE(ok[0].pass);
+  EXPECT_EQ(ok[0].kind, "model");
+  EXPECT_FALSE(evaluateGate(thresholds, model(1001), "m", "g")[0].pass);
+  EXPECT_NE(evaluateGate(thresholds, model(1001), "m", "g")[0].describe().find("FAIL"),
+            std::string::npos);
+  // A report without the figure, or without a model block, is not measured: it fails.
+  EXPECT_FALSE(evaluateGate(thresholds, model(nullptr), "m", "g")[0].pass);
+  EXPECT_FALSE(evaluateGate(thresholds, nlohmann::json::object(), "m", "g")[0].pass);
+  EXPECT_THROW(evaluateGate({{"model", {{"max_position_p99", 0.1}}}}, model(1), "m", "g"), Error);
+  EXPECT_THROW(evaluateGate({{"primary", {{"max_bytes_total", 1}}}}, model(1), "m", "g"), Error);
+}
+
 TEST(Gate, AMissingMeasurementFailsOnlyWhereThereWereRays) {
   const nlohmann::json thresholds = {{"primary", {{"max_position_p99", 0.005}}}};
   EXPECT_FALSE(

@@ -61,7 +61,9 @@ void runGate(const GateArgs& a) {
     if (!dir.empty()) ensureDirectory(dir);
     const nlohmann::json report = cmp.run(rep, "", s, dir, false);
     if (!dir.empty()) writeJsonFile(fs::path(dir) / "report.json", report);
-    for (GateCheck& c : evaluateGate(model.thresholds, report["summary"], name, model.where)) {
+    nlohmann::json blocks = report["summary"];
+    blocks[kGateModelKind] = report["model"];
+    for (GateCheck& c : evaluateGate(model.thresholds, blocks, name, model.where)) {
       std::printf("  %s\n", c.describe().c_str());
       checks.push_back(std::move(c));
     }

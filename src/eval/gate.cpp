@@ -23,16 +23,19 @@ struct MetricRule {
   const char* block;  // key in the summary block
   const char* field;  // sub-key, or nullptr
   bool at_least;      // true: value >= threshold passes; false: value <= threshold passes
+  bool of_model;      // a metric of kGateModelKind's block, not of a ray kind's
 };
 
 constexpr MetricRule kRules[] = {
-    {"min_hit_agreement", "hit_agreement", nullptr, true},
-    {"max_position_p99", "position_error", "p99", false},
-    {"max_normal_p90_deg", "normal_error_deg", "p90", false},
-    {"max_samples_per_ray", "samples_per_ray", "mean", false},
+    {"min_hit_agreement", "hit_agreement", nullptr, true, false},
+    {"max_position_p99", "position_error", "p99", false, false},
+    {"max_normal_p90_deg", "normal_error_deg", "p90", false, false},
+    {"max_samples_per_ray", "samples_per_ray", "mean", false, false},
+    {"max_bytes_total", "model_bytes", "total", false, true},
 };
 
 bool knownKind(const std::string& k) {
+  if (k == kGateModelKind) return true;
   for (int i = 0; i < kCompareKindCount; ++i)
     if (k == compareKindName(CompareKind(i))) return true;
   return false;
@@ -67,13 +70,17 @@ std::vector<GateCheck> evaluateGate(const nlohmann::json& thresholds, const nloh
       throw Error(ExitCode::BadInput, where + ": thresholds of '" + kind + "' must be an object");
     const nlohmann::json* block = summary.contains(kind) ? &summary.at(kind) : nullptr;
     for (const auto& [metric, limit] : metrics.items()) {
+      const bool ofModel = kind == kGateModelKind;
       const MetricRule* rule = nullptr;
       for (const MetricRule& r : kRules)
-        if (metric == r.name) rule = &r;
+        if (metric == r.name && r.of_model == ofModel) rule = &r;
       if (!rule)
-        throw Error(ExitCode::BadInput, where + ": unknown metric '" + metric + "' for '" + kind +
-                                            "' (min_hit_agreement, max_position_p99, "
-                                            "max_normal_p90_deg, max_samples_per_ray)");
+        throw Error(ExitCode::BadInput,
+                    where + ": unknown metric '" + metric + "' for '" + kind + "' (" +
+                        (ofModel ? "max_bytes_total"
+                                 : "min_hit_agreement, max_position_p99, max_normal_p90_deg, "
+                                   "max_samples_per_ray") +
+                        ")");
       if (!limit.is_number())
         throw Error(ExitCode::BadInput, where + ": " + kind + "." + metric + " must be a number");
       GateCheck c;
@@ -88,9 +95,10 @@ std::vector<GateCheck> evaluateGate(const nlohmann::json& thresholds, const nloh
         if (v && v->is_number()) c.value = v->get<double>();
       }
       if (std::isnan(c.value)) {
-        // A kind the report lacks was not measured at all: a failure, not a pass.
+        // A kind the report lacks was not measured at all: a failure, not a pass; so is a model
+        // block without the figure.
         const bool hadRays = block && block->value("rays", 0) > 0;
-        c.pass = block && !hadRays && !rule->at_least;
+        c.pass = block && !hadRays && !rule->at_least && !ofModel;
       } else {
         c.pass = rule->at_least ? c.value >= c.threshold : c.value <= c.threshold;
       }

@@ -212,15 +212,15 @@ TEST(CompareCliGLTest, TheProjectGateFailsOnADegradedBuild) {
 }
 
 // A mild degradation fails too: maps of 56^2 texels instead of 64^2. Measured (llvmpipe,
-// 2026-12-24): 9 of 60 checks fail, among them bunny00's reflected p99 (0.00050 against 0.00039,
-// 29% over), hand's reflected p99 (0.0063 against 0.0051, 24% over) and bones' primary normal p90
-// (0.31 degrees against 0.25, 25% over); the others by 2% to 12%, or by one ray (bunny00's
-// primary agreement). The test asserts the three that fail by a wide margin, not the count, which
-// one ray changes.
+// 2026-12-24): 9 of 66 checks fail (the six models' bytes pass: smaller maps), among them bunny00's
+// reflected p99 (0.00050 against 0.00039, 29% over), hand's reflected p99 (0.0063 against 0.0051,
+// 24% over) and bones' primary normal p90 (0.31 degrees against 0.25, 25% over); the others by 2%
+// to 12%, or by one ray (bunny00's primary agreement). The test asserts the three that fail by a
+// wide margin, not the count, which one ray changes.
 TEST(CompareCliGLTest, TheProjectGateFailsOnAMildDegradation) {
   const test::CommandResult r = runProjectGate("--tex 56");
   EXPECT_EQ(r.exit_code, int(ExitCode::GateFailed)) << r.out << r.err;
-  EXPECT_TRUE(contains(r.err, "of 60 gate checks failed")) << r.err;
+  EXPECT_TRUE(contains(r.err, "of 66 gate checks failed")) << r.err;
   for (const char* check :
        {"bunny00 reflected_same_rays max_position_p99", "hand reflected_same_rays max_position_p99",
         "bones primary max_normal_p90_deg"})
@@ -230,11 +230,11 @@ TEST(CompareCliGLTest, TheProjectGateFailsOnAMildDegradation) {
 // The gate guards the search's speed too: the linear search (the one the skip search replaced)
 // finds the same surface, so it passes the accuracy checks (all but bunny00's reflected p99, 27%
 // over: its refinement ends elsewhere on a few rays), and fails every samples-per-ray one, of
-// every model and ray kind.
+// every model and ray kind (the models' bytes are the same: they count the skip search's tables).
 TEST(CompareCliGLTest, TheProjectGateFailsOnTheLinearSearchsSamplesAlone) {
   const test::CommandResult r = runProjectGate("--search linear");
   EXPECT_EQ(r.exit_code, int(ExitCode::GateFailed)) << r.out << r.err;
-  EXPECT_TRUE(contains(r.err, "19 of 60 gate checks failed")) << r.err;
+  EXPECT_TRUE(contains(r.err, "19 of 66 gate checks failed")) << r.err;
   for (const char* model : {"bunny00", "armadillo", "refined_elephant", "hand", "bones", "holes"})
     for (const char* kind : {"primary", "reflected_same_rays", "refracted_same_rays"})
       EXPECT_TRUE(contains(r.err, std::string(model) + " " + kind + " max_samples_per_ray"))

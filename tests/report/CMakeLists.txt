@@ -71,6 +71,7 @@ add_test(NAME report_text_single COMMAND ${TEXT} ${FIXTURE}/bunny/index.html
   --has "layers K = 4 crossings per texel line \\([0-9,]+ extra layers; [0-9.]+× the [0-9.]+ MiB"
   --has " MiB of single-layer maps\\); [0-9,]+ crossings beyond K \\(not stored\\)"
   --has "0 orientation breaks"
+  --has "bytes [0-9.]+ MiB held by a backend \\(maps [0-9.]+ MiB, skip tables [0-9.]+ MiB\\), [0-9.]+ times the mesh's 1\\.29 MiB"
   --has "Where the errors are cell class primary reflected, same rays hits bad bad % hits bad bad %"
   --has "G, base case [0-9][ab]? [0-9,]+ [0-9,]+ [0-9.]+%"
   --has "all classes [0-9,]+ [0-9,]+ [0-9.]+%"
@@ -94,7 +95,7 @@ add_test(NAME report_text_old COMMAND ${TEXT} ${FIXTURE}/old_page/index.html
   --has "1 8 64 194 582 – [0-9.]+ MiB 1\\.00×"
   --lacks "Where the errors are" --lacks "Single-layer against multi-layer"
   --lacks "Reconstruction per level"
-  --lacks "orientation breaks")
+  --lacks "orientation breaks" --lacks "held by a backend")
 set_tests_properties(report_text_old PROPERTIES FIXTURES_REQUIRED report_old_page)
 
 # Bad input: exit status 3, a message naming the file and the key, and no index.html.

@@ -175,11 +175,18 @@ def model_keys(grid_n, texture_size, g_cells, *, max_layers):
             "distance_bytes": (domain_faces + extra) * 2 * texels,
             "max_layers": max_layers, "extra_layers": extra,
             "crossings_beyond_layers": (3 if max_layers > 1 else 900) * texture_size * 8 // grid_n,
-            "orientation_breaks": 0, "overlap_ratio": 0.072}
+            "orientation_breaks": 0, "overlap_ratio": 0.072,
+            # What a backend holds (model_bytes.h), for the report's "bytes" line.
+            "model_bytes": {"maps": ((domain_faces + extra) * 6 + domain_faces // 8) * texels,
+                            "tables": grid_n**3 * 4 + g_cells * 48 + domain_faces * 4,
+                            "skip": grid_n**3 * 4 + g_cells * 24**3,
+                            "total": ((domain_faces + extra) * 6 + domain_faces // 8) * texels
+                            + grid_n**3 * 8 + g_cells * (48 + 24**3) + domain_faces * 4,
+                            "mesh": 1357368, "file": None, "total_over_mesh": None}}
 
 
 # The keys files written before multi-layer maps lack (an older report.json or sweep.json).
-NEW_MODEL_KEYS = ("single_layer_bytes", "distance_bytes", "max_layers", "extra_layers",
+NEW_MODEL_KEYS = ("model_bytes", "single_layer_bytes", "distance_bytes", "max_layers", "extra_layers",
                   "crossings_beyond_layers", "orientation_breaks", "overlap_ratio")
 
 

@@ -8,6 +8,8 @@
 //   max_position_p99        summary[kind].position_error.p99   <=  (fraction of the diagonal)
 //   max_normal_p90_deg      summary[kind].normal_error_deg.p90 <=
 //   max_samples_per_ray     summary[kind].samples_per_ray.mean <=
+// and for the model itself, under the kind "model" (kGateModelKind):
+//   max_bytes_total         model.model_bytes.total             <=  (model_bytes.h)
 // A metric that is null (no rays hit in both backends, say) fails a max_ threshold only if the
 // kind had rays: nothing to measure is not a regression, nothing measured where rays exist is.
 // A kind missing from the summary fails every threshold it has.
@@ -30,7 +32,10 @@ struct GateCheck {
   std::string describe() const;  // "bunny00 primary max_position_p99: 0.0061 > 0.005 FAIL"
 };
 
-// Checks every threshold of `thresholds` ({kind: {metric: value}}) against `summary`. Throws
+inline constexpr const char* kGateModelKind = "model";
+
+// Checks every threshold of `thresholds` ({kind: {metric: value}}) against `summary`, the
+// report's summary blocks with its model block added under kGateModelKind. Throws
 // cr::Error(BadInput) naming `where` for an unknown kind or metric, or a non-numeric threshold.
 std::vector<GateCheck> evaluateGate(const nlohmann::json& thresholds, const nlohmann::json& summary,
                                     const std::string& model, const std::string& where);
