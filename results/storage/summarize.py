@@ -66,12 +66,21 @@ def read_ccr(path):
     header = struct.unpack_from("<I", b, 12)[0]
     n, t, cells, layers, black = struct.unpack_from("<5I", b, 16 + 16)
     extra = struct.unpack_from("<I", b, 16 + 84)[0]
+    color_maps, uniform = struct.unpack_from("<2I", b, 16 + 148)
     off = 16 + header + 4 + 48 * cells + 4 * black + 4 * layers
     stored = (layers + extra) * t * t
     distance = np.frombuffer(b, np.uint16, stored, off)
-    off += 2 * stored + 4 * stored
-    color = np.frombuffer(b, np.uint32, layers * t * t, off)
-    return dict(n=n, t=t, layers=layers, extra=extra, distance=distance, color=color)
+    off += 2 * stored
+    normal = np.frombuffer(b, np.uint32, stored, off)
+    off += 4 * stored
+    texels = layers * t * t
+    words = (texels + 31) // 32
+    bits = np.unpackbits(np.frombuffer(b, np.uint32, words, off).view(np.uint8), bitorder="little")
+    off += 4 * words
+    color = (np.frombuffer(b, np.uint32, texels, off) if color_maps
+             else np.full(texels, uniform, np.uint32))
+    return dict(n=n, t=t, layers=layers, extra=extra, distance=distance, normal=normal,
+                inside=bits[:texels].astype(bool), color=color)
 
 
 def model_name(path):
@@ -91,7 +100,7 @@ def tiles(paths):
         d = m["distance"][:layers * t * t].reshape(shape)
         full = d != 0xFFFF
         any_, all_ = full.any(axis=(2, 4)), full.all(axis=(2, 4))
-        inside = ((m["color"] >> 24) < 128).reshape(shape)
+        inside = m["inside"].reshape(shape)
         uniform = inside.all(axis=(2, 4)) | (~inside).all(axis=(2, 4))
         codes = d.astype(np.int64)
         span = (np.where(full, codes, -1).max(axis=(2, 4)) -
