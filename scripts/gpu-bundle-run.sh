@@ -149,6 +149,7 @@ EXCLUDED=(
   "RenderCliGLTest.*|runs the build tree's cuberelief"
   "GpuSamplerCliGLTest.*|runs the build tree's cuberelief"
   "MeshRasterCliGLTest.*|runs the build tree's cuberelief"
+  "GateModels/MeshRasterGateModelGLTest.*|runs the build tree's cuberelief on results/gate.json's meshes in data/meshes/ of the source tree"
   "ProbeGLTest.*|runs the build tree's cuberelief_gl_probe (run.sh runs the bundle's)"
   "ShaderEmbeddingGLTest.EmbeddedTextIsTheFilesText|reads shaders/ of the source tree"
   "GpuSamplerGLTest.AgreesWithTheCpuSamplerOnFandisk|reads data/meshes/fandisk.off of the source tree"
