@@ -60,11 +60,11 @@ MeshRasterBackend::MeshRasterBackend(GlContext& /*context: current, as the const
   uploadGroups();
   // The level's codes, read by relief_storage.glsl's buffer functions at uMapSize = the level's
   // size.
-  distance_ = makeDistanceCodeBuffer(level.distance, "mesh raster distance level");
-  normal_codes_ = makeCodeBuffer(level.normal, "mesh raster normal level");
+  distance_ = makeCode16Buffer(level.distance, "mesh raster distance level");
+  normal_codes_ = makeCode16Buffer(level.normal, "mesh raster normal level");
   distance_texture_ = GlTexture::createBuffer(GL_R16UI, distance_, "mesh raster distance level");
   normal_code_texture_ =
-      GlTexture::createBuffer(GL_R32UI, normal_codes_, "mesh raster normal level");
+      GlTexture::createBuffer(GL_R16UI, normal_codes_, "mesh raster normal level");
   std::vector<glm::uvec4> layers;
   for (const DistanceLayerInfo& li : distanceLayerInfo(rep))
     layers.emplace_back(li.face_layer, li.grey, uint32_t(li.face), uint32_t(li.crossing));
@@ -94,8 +94,9 @@ MeshRasterBackend::MeshRasterBackend(GlContext& /*context: current, as the const
   for (uint32_t l = 0; l < distance_layers_; ++l) {
     for (size_t i = 0; i < per; ++i) {
       const size_t k = l * per + i;
-      packed[i] = rep.distance[k] == kDistanceEmpty ? packNormal10(glm::vec3(0.0f))
-                                                    : packNormal10(glsl::octUnpack(rep.normal[k]));
+      packed[i] = rep.distance[k] == kDistanceEmpty
+                      ? packNormal10(glm::vec3(0.0f))
+                      : packNormal10(glsl::oct16Unpack(rep.normal[k]));
     }
     const glm::ivec3 at = tiling_.origin(l, T);
     normal_map_.upload(GL_RGBA, GL_UNSIGNED_INT_2_10_10_10_REV, packed.data(), at,

@@ -146,10 +146,10 @@ ReliefGpuBackend::ReliefGpuBackend(GlContext& context, const Representation& rep
   two_sided_ = rep.surface == SurfaceRule::TwoSided;
 
   map_storage_ = gpu_options.map_storage;
-  // The normal map is the largest in texels (every stored crossing), at 4 bytes a texel.
+  // The distance and normal maps are the largest in texels (every stored crossing), 2 bytes each.
   if (map_storage_ == MapStorage::Buffers &&
       !GlTexture::fitsBufferTexture(
-          GL_R32UI, size_t(rep.distanceLayerCount()) * rep.texelsPerLayer() * sizeof(uint32_t)))
+          GL_R16UI, size_t(rep.distanceLayerCount()) * rep.texelsPerLayer() * sizeof(uint16_t)))
     map_storage_ = MapStorage::Textures;
   if (map_storage_ == MapStorage::Buffers)
     uploadMapBuffers(rep);
@@ -223,20 +223,20 @@ void ReliefGpuBackend::uploadMapTextures(const Representation& rep) {
   distance_ =
       GlTexture::create2DArray(GL_R16, width, height, slices, GL_NEAREST, "relief distance map");
   normal_ =
-      GlTexture::create2DArray(GL_R32UI, width, height, slices, GL_NEAREST, "relief normal map");
+      GlTexture::create2DArray(GL_R16UI, width, height, slices, GL_NEAREST, "relief normal map");
   // Without color maps (every crossing uniform_color) a one-texel texture the search never reads.
   const bool colors = rep.hasColorMaps();
   color_ = colors ? GlTexture::create2DArray(GL_R32UI, width, height, slices, GL_NEAREST,
                                              "relief color map")
                   : GlTexture::create2DArray(GL_R32UI, 1, 1, 1, GL_NEAREST, "relief color map");
   const size_t slotTexels = size_t(width) * size_t(height) * size_t(slices);
-  representation_bytes_ += slotTexels * (2 + 4) + (colors ? slotTexels * 4 : 4);
+  representation_bytes_ += slotTexels * (2 + 2) + (colors ? slotTexels * 4 : 4);
   const uint32_t stored = rep.distanceLayerCount();
   if (tile_shift_slice_ == 0) {
     if (stored > 0) {
       const glm::ivec3 extent(T, T, int(stored));
       distance_.upload(GL_RED, GL_UNSIGNED_SHORT, rep.distance.data(), glm::ivec3(0), extent);
-      normal_.upload(GL_RED_INTEGER, GL_UNSIGNED_INT, rep.normal.data(), glm::ivec3(0), extent);
+      normal_.upload(GL_RED_INTEGER, GL_UNSIGNED_SHORT, rep.normal.data(), glm::ivec3(0), extent);
     }
     if (colors && rep.layer_count > 0)
       color_.upload(GL_RED_INTEGER, GL_UNSIGNED_INT, rep.color.data(), glm::ivec3(0),
@@ -247,7 +247,7 @@ void ReliefGpuBackend::uploadMapTextures(const Representation& rep) {
       const glm::ivec3 at = tiling.origin(l, T);
       const glm::ivec3 extent(T, T, 1);
       distance_.upload(GL_RED, GL_UNSIGNED_SHORT, rep.distance.data() + l * per, at, extent);
-      normal_.upload(GL_RED_INTEGER, GL_UNSIGNED_INT, rep.normal.data() + l * per, at, extent);
+      normal_.upload(GL_RED_INTEGER, GL_UNSIGNED_SHORT, rep.normal.data() + l * per, at, extent);
       if (colors && l < rep.layer_count)
         color_.upload(GL_RED_INTEGER, GL_UNSIGNED_INT, rep.color.data() + l * per, at, extent);
     }
@@ -289,7 +289,7 @@ void beginHitPass(GLuint framebuffer, glm::ivec2 size,
   glDisable(GL_BLEND);
 }
 
-GlBuffer makeDistanceCodeBuffer(std::span<const uint16_t> codes, std::string_view label) {
+GlBuffer makeCode16Buffer(std::span<const uint16_t> codes, std::string_view label) {
   // Read as GL_R16UI texels; an odd count (or none) gets a zero code of padding, so the buffer is
   // whole 32-bit words and never of zero size (which cannot be bound).
   std::vector<uint16_t> distance(codes.begin(), codes.end());
@@ -304,11 +304,11 @@ GlBuffer makeCodeBuffer(std::span<const uint32_t> codes, std::string_view label)
 }
 
 void ReliefGpuBackend::uploadMapBuffers(const Representation& rep) {
-  distance_buffer_ = makeDistanceCodeBuffer(rep.distance, "relief distance map");
-  normal_buffer_ = makeCodeBuffer(rep.normal, "relief normal map");
+  distance_buffer_ = makeCode16Buffer(rep.distance, "relief distance map");
+  normal_buffer_ = makeCode16Buffer(rep.normal, "relief normal map");
   color_buffer_ = makeCodeBuffer(rep.color, "relief color map");  // one word without color maps
   distance_codes_ = GlTexture::createBuffer(GL_R16UI, distance_buffer_, "relief distance map");
-  normal_codes_ = GlTexture::createBuffer(GL_R32UI, normal_buffer_, "relief normal map");
+  normal_codes_ = GlTexture::createBuffer(GL_R16UI, normal_buffer_, "relief normal map");
   color_codes_ = GlTexture::createBuffer(GL_R32UI, color_buffer_, "relief color map");
   representation_bytes_ += distance_buffer_.size() + normal_buffer_.size() + color_buffer_.size();
 }

@@ -74,6 +74,8 @@ def one(args, name):
         "grid_trials": info["grid_choice"]["trials"],
         "map_bytes": report["model"]["bytes"],
         "bytes": info["bytes"],
+        "extra_layers": info["extra_layers"],
+        "color_maps": info["color_maps"],
         "model_file_bytes": os.path.getsize(model),
         "build_seconds": build_s,
         "compare_seconds": compare_s,

@@ -10,8 +10,8 @@ Rule: positions and normals 25% above the measured value, rounded up to two sign
 hit agreement with 50% more disagreeing rays than measured, rounded down to five decimals
 (0.9999 where all agreed); samples per ray 15% above, rounded up to two significant digits; the
 model's bytes (report.json model.model_bytes.total, what a backend holds) 10% above, rounded up to
-two significant digits. --samples-only re-derives the samples thresholds alone, --bytes-only the
-bytes threshold alone."""
+two significant digits. --only METRIC re-derives that metric alone (--samples-only and
+--bytes-only: max_samples_per_ray and max_bytes_total)."""
 import argparse
 import json
 import math
@@ -59,7 +59,11 @@ def main():
     ap.add_argument("--bytes-only", action="store_true",
                     help="re-derive the model's max_bytes_total alone, keeping the ray thresholds "
                          "(a change of the representation's size, not of what it finds)")
+    ap.add_argument("--only", action="append", default=[], metavar="METRIC",
+                    help="re-derive this metric alone (repeatable), e.g. max_normal_p90_deg")
     a = ap.parse_args()
+    only = set(a.only) | ({"max_samples_per_ray"} if a.samples_only else set()) | \
+        ({"max_bytes_total"} if a.bytes_only else set())
     with open(a.gate) as f:
         gate = json.load(f)
     for m in gate["models"]:
@@ -68,16 +72,15 @@ def main():
             sys.exit("gate_thresholds: %s: no measured report (run cuberelief gate -o %s first)" % (path, a.measured))
         with open(path) as f:
             report = json.load(f)
-        summary = report["summary"]
-        new = {k: thresholds(summary, k) for k in KINDS}
+        new = {k: thresholds(report["summary"], k) for k in KINDS}
         new["model"] = bytes_threshold(report["model"])
-        if a.samples_only:
-            for k in KINDS:
-                m["thresholds"][k]["max_samples_per_ray"] = new[k]["max_samples_per_ray"]
-        elif a.bytes_only:
-            m["thresholds"]["model"] = new["model"]
-        else:
+        if not only:
             m["thresholds"] = new
+            continue
+        for kind, metrics in new.items():
+            for metric, value in metrics.items():
+                if metric in only:
+                    m["thresholds"].setdefault(kind, {})[metric] = value
     if a.note:
         gate["description"] = gate["description"].rstrip() + " " + a.note
     # One model per line block, as the file is written by hand.

@@ -69,7 +69,7 @@ void main() {
   CellProjection proj = reliefCellProjection(grey);
   ProjectionLine line = projectionLine(proj, face, texelCenterUV(texel, size));
   cPoint = line.start + (float(code) / float(kDistanceMaxCode)) * line.length * line.dir;
-  cNormal = octUnpack(reliefNormalCode(layer, texel));
+  cNormal = oct16Unpack(reliefNormalCode(layer, texel));
   cUV = clamp((vec2(k) + vec2(0.5f)) / float(size), vec2(0.0f), vec2(1.0f));
   vec3 at = cPoint;
   if (k != texel) {

@@ -103,3 +103,50 @@ CR_CPU_GPU uint octPackPrecise(vec3 n) {
   }
   return best;
 }
+
+// The stored normals' codes (representation.h): the same square at two signed 8-bit components in
+// 16 bits, u in the low byte, code = round(u * 127), -128 never written. The precise encoder
+// above at this step errs by at most 0.64 degrees, 0.47 at the p90 of bunny00's normals; the
+// search blends four of them (reliefStoredNormal), which halves that on a smooth surface.
+const float kOct16Scale = 127.0f;
+
+CR_CPU_GPU uint oct16PackCodes(int cu, int cv) {
+  return (uint(cu) & 0xffu) | ((uint(cv) & 0xffu) << 8u);
+}
+
+CR_CPU_GPU float oct16UnpackComponent(uint bits) {
+  int c = int(bits & 0xffu);
+  if (c >= 128) {
+    c -= 256;
+  }
+  return max(float(c) / kOct16Scale, -1.0f);
+}
+
+CR_CPU_GPU vec2 oct16UnpackSquare(uint code) {
+  return vec2(oct16UnpackComponent(code), oct16UnpackComponent(code >> 8u));
+}
+
+CR_CPU_GPU vec3 oct16Unpack(uint code) {
+  return octDecode(oct16UnpackSquare(code));
+}
+
+// Of the four codes around the exact (u,v), the closest by angle, as octPackPrecise.
+CR_CPU_GPU uint oct16PackPrecise(vec3 n) {
+  vec3 unit = normalize(n);
+  vec2 e = clamp(octEncode(unit), vec2(-1.0f), vec2(1.0f)) * kOct16Scale;
+  int u0 = int(floor(e.x));
+  int v0 = int(floor(e.y));
+  uint best = oct16PackCodes(u0, v0);
+  float bestError = 2.0f;
+  for (int k = 0; k < 4; ++k) {
+    uint code = oct16PackCodes(min(u0 + (k & 1), 127), min(v0 + (k >> 1), 127));
+    vec3 d = octDecodeOnOctahedron(oct16UnpackSquare(code));
+    vec3 c = cross(d, unit);
+    float err = dot(c, c) / dot(d, d);
+    if (err < bestError) {
+      bestError = err;
+      best = code;
+    }
+  }
+  return best;
+}

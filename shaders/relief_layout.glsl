@@ -13,12 +13,12 @@ const int kReliefCellBinding = 2;  // ReliefGpuCell[], one per G cell, in G-inde
 
 // Texture units (texelFetch only; every texture is single-level, NEAREST). The maps are 2D array
 // textures, or with RELIEF_MAPS_IN_BUFFERS buffer textures over buffers in Representation order
-// (layer-major, row-major texels): distance GL_R16UI, normal and color GL_R32UI. A texelFetch from
+// (layer-major, row-major texels): distance and normal GL_R16UI, color GL_R32UI. A texelFetch from
 // a buffer texture is cheaper than a storage-buffer load on llvmpipe (one gathered fetch against a
 // loop over the lanes: results/bench/README.md), and costs the same on a GPU.
 const int kReliefCellEntryUnit = 0;  // isampler3D, GL_R32I, N^3: G index, -1 (W) or -2 (B)
 const int kReliefDistanceUnit = 1;   // sampler2DArray GL_R16 (unorm16 codes) / usamplerBuffer
-const int kReliefNormalUnit = 2;     // usampler2DArray / usamplerBuffer, GL_R32UI (octahedral)
+const int kReliefNormalUnit = 2;     // usampler2DArray / usamplerBuffer, GL_R16UI (octahedral)
 const int kReliefColorUnit = 3;      // usampler2DArray / usamplerBuffer, GL_R32UI (RGB8 sRGB, R
                                      // in the low byte); one texel, unread, without color maps
 // Buffer textures whatever the maps' storage:

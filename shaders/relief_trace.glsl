@@ -8,7 +8,7 @@
 //   int reliefFirstLayer(int g)                 its first map layer
 //   uint reliefFaceLayers(int layer)            the face's packFaceLayers word (representation.h)
 //   uint reliefDistanceCode(int layer, ivec2 texel)  unorm16 code (distance/normal layer)
-//   uint reliefNormalCode(int layer, ivec2 texel)    octahedral code
+//   uint reliefNormalCode(int layer, ivec2 texel)    16-bit octahedral code (oct16Unpack)
 //   uint reliefColorCode(int layer, ivec2 texel)     RGB8, sRGB-encoded, R in the low byte
 //   bool reliefFacePointInside(int layer, ivec2 texel)  the face point status (representation.h)
 //
@@ -109,12 +109,12 @@ CR_CPU_GPU vec3 reliefStoredNormal(int layer, vec2 uv, int mapSize) {
     ivec2 tx = clamp(i0 + o, ivec2(0), ivec2(mapSize - 1));
     float w = (o.x == 1 ? f.x : 1.0f - f.x) * (o.y == 1 ? f.y : 1.0f - f.y);
     if (reliefDistanceCode(layer, tx) != kDistanceEmpty) {
-      sum = sum + w * octUnpack(reliefNormalCode(layer, tx));
+      sum = sum + w * oct16Unpack(reliefNormalCode(layer, tx));
     }
   }
   if (dot(sum, sum) == 0.0f) {
     ivec2 n = clamp(ivec2(floor(uv * float(mapSize))), ivec2(0), ivec2(mapSize - 1));
-    return octUnpack(reliefNormalCode(layer, n));
+    return oct16Unpack(reliefNormalCode(layer, n));
   }
   return normalize(sum);
 }

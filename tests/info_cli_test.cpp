@@ -87,14 +87,15 @@ TEST_F(CliOnCcr, InfoJsonHasTheTable1Keys) {
   EXPECT_EQ(j.at("w_cells").get<size_t>() + rep_.cells.size() + rep_.black_cells.size(),
             size_t(rep_.grid_n * rep_.grid_n * rep_.grid_n));
   EXPECT_EQ(j.at("domain_faces"), rep_.layer_count);
-  // The model's bytes, counted here from the representation's arrays: every map code, the lookup
+  // The model's bytes, counted here from the representation's arrays: every map code (16-bit
+  // distances and normals, 32-bit status words and colors), the lookup
   // tables (a word per grid cell, 48 bytes per G-cell record, a word per domain face), the skip
   // tables at the default B = 24 (a word per grid cell, a byte per sub-cell), the mesh's float32
   // positions and uint32 indices.
   const nlohmann::json& bytes = j.at("bytes");
   const uint64_t n3 = uint64_t(rep_.grid_n) * rep_.grid_n * rep_.grid_n;
-  const uint64_t maps =
-      rep_.distance.size() * 2 + (rep_.normal.size() + rep_.status.size() + rep_.color.size()) * 4;
+  const uint64_t maps = (rep_.distance.size() + rep_.normal.size()) * 2 +
+                        (rep_.status.size() + rep_.color.size()) * 4;
   const uint64_t tables = n3 * 4 + rep_.cells.size() * 48 + uint64_t(rep_.layer_count) * 4;
   const uint64_t skip = n3 * 4 + rep_.cells.size() * 24 * 24 * 24;
   const uint64_t mesh = (rep_.stats.source_vertices + rep_.stats.source_faces) * 12;

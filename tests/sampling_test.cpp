@@ -74,10 +74,29 @@ TEST(Octahedral, RoundTripWithinBound) {
   RecordProperty("max_angle_nearest_rad", std::to_string(worstNearest));
 }
 
+// The stored normals' 16-bit codes: within their bound everywhere (1.05 degrees, that of the
+// nearest code); measured at most 0.64 degrees.
+TEST(Octahedral, SixteenBitCodesWithinBound) {
+  double worst = 0.0;
+  for (uint32_t seed = 0; seed < 100000; ++seed) {
+    std::minstd_rand rng(seed + 1);
+    std::normal_distribution<float> g;
+    const glm::dvec3 n = glm::normalize(glm::dvec3(g(rng), g(rng), g(rng)));
+    const uint32_t code = glsl::oct16PackPrecise(glm::vec3(n));
+    ASSERT_LE(code, 0xffffu);
+    const double e = angleBetween(glm::dvec3(glsl::oct16Unpack(code)), n);
+    ASSERT_LE(e, kOctahedral16MaxAngle) << "seed " << seed;
+    worst = std::max(worst, e);
+  }
+  EXPECT_LE(worst, 0.0115) << "0.66 degrees";  // measured 0.64
+  RecordProperty("max_angle_16bit_rad", std::to_string(worst));
+}
+
 TEST(Octahedral, AxesAreExact) {
   for (int f = 0; f < 6; ++f) {
     const glm::vec3 n = glsl::faceOutwardNormal(f);
     EXPECT_EQ(glsl::octUnpack(glsl::octPackPrecise(n)), n) << "face " << f;
+    EXPECT_EQ(glsl::oct16Unpack(glsl::oct16PackPrecise(n)), n) << "face " << f << ", 16 bits";
   }
 }
 

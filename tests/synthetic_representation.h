@@ -59,7 +59,7 @@ inline Representation makeSyntheticRepresentation(uint32_t seed, int grid_n, int
                                  : uint16_t(rng() % (uint32_t(kDistanceMaxCode) + 1)));
     glm::vec3 n{gauss(rng), gauss(rng), gauss(rng)};
     if (glm::length(n) < 1e-3f) n = {0.0f, 0.0f, 1.0f};
-    rep.normal.push_back(glsl::octPackPrecise(n));
+    rep.normal.push_back(uint16_t(glsl::oct16PackPrecise(n)));
     words.push_back(uint32_t(rng()));
   }
   storeFirstLayer(rep, words);
@@ -77,7 +77,7 @@ inline Representation makeSyntheticRepresentation(uint32_t seed, int grid_n, int
         const uint32_t from = below == kDistanceEmpty ? 0u : below;
         rep.distance.push_back(empty ? kDistanceEmpty
                                      : uint16_t(from + rng() % (kDistanceMaxCode - from + 1u)));
-        rep.normal.push_back(glsl::octPackPrecise(glm::vec3(0.0f, 1.0f, 0.0f)));
+        rep.normal.push_back(uint16_t(glsl::oct16PackPrecise(glm::vec3(0.0f, 1.0f, 0.0f))));
       }
     }
     rep.extra_layers += k - 1;

@@ -33,29 +33,31 @@ def corpus(directory):
         trial = [t for t in r["grid_trials"] if t["n"] == r["grid_n"]][-1]
         faces = trial["domain_faces"]
         texels = 64 * 64  # T: the corpus runs at the default (scripts/corpus.sh)
-        # maps = (2 + 4) (L + E) T^2 + 4 L T^2 (ccr_format.h): the stored crossings from it.
-        stored = (b["maps"] // texels - 4 * faces) // 6
+        status = 4 * ((faces * texels + 31) // 32)
+        color = 4 * faces * texels if r.get("color_maps") else 0
+        # maps = (2 + 2) (L + E) T^2 + status + color (ccr_format.h): the stored crossings from it.
+        stored = (b["maps"] - status - color) // (4 * texels)
         rows.append(dict(name=r["mesh"], faces=r["faces"], n=r["grid_n"], domain=faces,
                          extra=stored - faces, distance=2 * stored * texels,
-                         normal=4 * stored * texels, color=4 * faces * texels, **b))
-    head = ("| mesh | faces | N | domain faces | extra layers | distance | normal | color | tables |"
-            " skip | total MiB | mesh MiB | total/mesh |")
+                         normal=2 * stored * texels, status=status, color=color, **b))
+    head = ("| mesh | faces | N | domain faces | extra layers | distance | normal | status | color |"
+            " tables | skip | total MiB | mesh MiB | total/mesh |")
     out = [head, "|" + "---|" * (head.count("|") - 1)]
     for r in rows:
-        out.append("| %s | %d | %d | %d | %d | %s | %s | %s | %s | %s | %s | %s | %.0f |" % (
+        out.append("| %s | %d | %d | %d | %d | %s | %s | %s | %s | %s | %s | %s | %s | %.0f |" % (
             r["name"], r["faces"], r["n"], r["domain"], r["extra"], mib(r["distance"]),
-            mib(r["normal"]), mib(r["color"]), mib(r["tables"]), mib(r["skip"]), mib(r["total"]),
-            mib(r["mesh"]), r["total_over_mesh"]))
+            mib(r["normal"]), mib(r["status"]), mib(r["color"]), mib(r["tables"]),
+            mib(r["skip"]), mib(r["total"]), mib(r["mesh"]), r["total_over_mesh"]))
     ratios = sorted(r["total_over_mesh"] for r in rows)
     big = [r for r in rows if r["faces"] >= 20000]
-    tot = {k: sum(r[k] for r in rows) for k in ("distance", "normal", "color", "tables", "skip", "total")}
+    parts = ("distance", "normal", "status", "color", "tables", "skip")
+    tot = {k: sum(r[k] for r in rows) for k in parts + ("total",)}
     out += ["", "%d meshes; total/mesh: median %.0f, min %.0f, max %.0f; meshes of 20K faces or more: "
             "%d, of which within 4x: %d; models over 16 MiB: %d." % (
                 len(rows), ratios[len(ratios) // 2], ratios[0], ratios[-1], len(big),
                 sum(r["total_over_mesh"] <= 4 for r in big), sum(r["total"] > 16 << 20 for r in rows)),
             "Shares of all the models' bytes: " + ", ".join(
-                "%s %.1f%%" % (k, 100.0 * tot[k] / tot["total"]) for k in
-                ("distance", "normal", "color", "tables", "skip")) + "."]
+                "%s %.1f%%" % (k, 100.0 * tot[k] / tot["total"]) for k in parts) + "."]
     return out
 
 
@@ -71,8 +73,8 @@ def read_ccr(path):
     stored = (layers + extra) * t * t
     distance = np.frombuffer(b, np.uint16, stored, off)
     off += 2 * stored
-    normal = np.frombuffer(b, np.uint32, stored, off)
-    off += 4 * stored
+    normal = np.frombuffer(b, np.uint16, stored, off)
+    off += 2 * stored
     texels = layers * t * t
     words = (texels + 31) // 32
     bits = np.unpackbits(np.frombuffer(b, np.uint32, words, off).view(np.uint8), bitorder="little")

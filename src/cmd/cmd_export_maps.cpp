@@ -165,7 +165,7 @@ void fillTile(const Representation& rep, const Atlas& atlas, uint32_t l, const L
       const uint8_t grey = unitToByte(1.0f - normalized);
       for (int k = 0; k < 3; ++k) im.distance_png[p * 3 + size_t(k)] = grey;
 
-      const glm::vec3 normal = glsl::octUnpack(rep.normal[t]);
+      const glm::vec3 normal = glsl::oct16Unpack(rep.normal[t]);
       for (int k = 0; k < 3; ++k) {
         im.normal_exr[p * 3 + size_t(k)] = normal[k];
         im.normal_png[p * 3 + size_t(k)] = unitToByte(0.5f * (normal[k] + 1.0f));

@@ -179,7 +179,7 @@ Patch patchAt(glsl::ReliefCpuEnv& env, int layer, glm::vec2 uv, int mapSize, flo
     if (code == kDistanceEmpty) continue;
     lo = std::min(lo, code);
     hi = std::max(hi, code);
-    n[count++] = glsl::octUnpack(env.reliefNormalCode(layer, t));
+    n[count++] = glsl::oct16Unpack(env.reliefNormalCode(layer, t));
   }
   Patch p;
   p.code_range = count ? hi - lo : 0u;

@@ -39,7 +39,7 @@ LayerPoints layerPoints(const DistanceLevel& level, uint32_t layer,
       const size_t at = level.index(layer, i, j);
       if (level.distance[at] == kDistanceEmpty) continue;
       lp.point[k] = texelSurfacePoint(proj, face, glm::ivec2(i, j), level.size, level.distance[at]);
-      lp.normal[k] = glsl::octUnpack(level.normal[at]);
+      lp.normal[k] = glsl::oct16Unpack(level.normal[at]);
     }
   return lp;
 }
@@ -132,8 +132,8 @@ DistanceLevel coarsen(const Representation& rep, const std::vector<DistanceLayer
           if (withColor) color += glm::vec3(decodeColorSrgb8(fine.color[at[size_t(c)]]));
         }
         out.distance[dst] = uint16_t(std::lround(sum / count));
-        out.normal[dst] = glsl::octPackPrecise(glm::dot(n, n) > 0.0f ? glm::normalize(n)
-                                                                     : lp.normal[k[size_t(first)]]);
+        out.normal[dst] = uint16_t(glsl::oct16PackPrecise(
+            glm::dot(n, n) > 0.0f ? glm::normalize(n) : lp.normal[k[size_t(first)]]));
         if (withColor)
           out.color[dst] = (encodeColorSrgb8(color / float(count)) & ~kColorAlphaMask) |
                            (fine.color[at[size_t(first)]] & kColorAlphaMask);

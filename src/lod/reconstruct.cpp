@@ -87,7 +87,7 @@ Patch buildPatch(const Representation& rep, const DistanceLevel& level, uint32_t
     if (code == kDistanceEmpty) continue;
     lt.full[k] = true;
     lt.point[k] = texelSurfacePoint(cell.projection, li.face, t, size, code);
-    lt.normal[k] = glsl::octUnpack(level.normal[level.index(layer, t.x, t.y)]);
+    lt.normal[k] = glsl::oct16Unpack(level.normal[level.index(layer, t.x, t.y)]);
     lt.drawn[k] = lt.point[k];
     if (n != t) {  // on the border, as mesh_raster.vert places it
       const glm::vec2 uv =

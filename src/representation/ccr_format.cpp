@@ -292,7 +292,7 @@ std::string encodeRepresentation(const Representation& rep) {
   for (uint32_t b : rep.black_cells) w.u32(b);
   for (uint32_t f : rep.face_layers) w.u32(f);
   for (uint16_t d : rep.distance) w.u16(d);
-  for (uint32_t v : rep.normal) w.u32(v);
+  for (uint16_t v : rep.normal) w.u16(v);
   for (uint32_t v : rep.status) w.u32(v);
   for (uint32_t v : rep.color) w.u32(v);
   w.u32(crc32(std::string_view(out).substr(payload)));
@@ -327,8 +327,8 @@ size_t checkPrefix(std::string_view bytes, const std::string& name) {
         : version == 2 ? ": version 2 does not record the surface rule (solid or two-sided)"
         : version == 3 ? ": version 3 does not record the source mesh's bounds or the error each "
                          "grid size measured"
-        : version == 4 ? ": version 4 stores a color word for every texel and does not record "
-                         "the source mesh's vertex count"
+        : version == 4 ? ": version 4 stores 32-bit normals and a color word for every texel, "
+                         "and does not record the source mesh's vertex count"
                        : "";
     throw corrupt(name, "format version " + std::to_string(version) +
                             " is older than this cuberelief reads (" + std::to_string(kCcrVersion) +
@@ -455,7 +455,7 @@ void readPayload(ByteReader& p, const Counts& counts, Representation& rep) {
   rep.distance.resize(size_t(counts.storedTexels()));
   for (uint16_t& d : rep.distance) d = p.u16();
   rep.normal.resize(size_t(counts.storedTexels()));
-  for (uint32_t& v : rep.normal) v = p.u32();
+  for (uint16_t& v : rep.normal) v = p.u16();
   rep.status.resize(size_t(statusWordCount(counts.texels())));
   for (uint32_t& v : rep.status) v = p.u32();
   rep.color.resize(counts.color_maps ? size_t(counts.texels()) : 0);

@@ -212,18 +212,18 @@ TEST(CompareCliGLTest, TheProjectGateFailsOnADegradedBuild) {
 }
 
 // A mild degradation fails too: maps of 56^2 texels instead of 64^2. Measured (llvmpipe,
-// 2026-12-24): 9 of 66 checks fail (the six models' bytes pass: smaller maps), among them bunny00's
-// reflected p99 (0.00050 against 0.00039, 29% over), hand's reflected p99 (0.0063 against 0.0051,
-// 24% over) and bones' primary normal p90 (0.31 degrees against 0.25, 25% over); the others by 2%
-// to 12%, or by one ray (bunny00's primary agreement). The test asserts the three that fail by a
-// wide margin, not the count, which one ray changes.
+// 2026-12-24, 16-bit normals): 7 of 66 checks fail, among them bunny00's reflected p99 (0.00050
+// against 0.00039, 29% over), hand's reflected p99 (0.0063 against 0.0051, 24% over), and the bytes
+// of armadillo (160 MB against 54 MB: at T = 56 the error budget takes N = 32) and
+// refined_elephant; the others by 1% to 3%, or by one ray (bunny00's primary agreement). The test
+// asserts those that fail by a wide margin, not the count, which one ray changes.
 TEST(CompareCliGLTest, TheProjectGateFailsOnAMildDegradation) {
   const test::CommandResult r = runProjectGate("--tex 56");
   EXPECT_EQ(r.exit_code, int(ExitCode::GateFailed)) << r.out << r.err;
   EXPECT_TRUE(contains(r.err, "of 66 gate checks failed")) << r.err;
   for (const char* check :
        {"bunny00 reflected_same_rays max_position_p99", "hand reflected_same_rays max_position_p99",
-        "bones primary max_normal_p90_deg"})
+        "armadillo model max_bytes_total"})
     EXPECT_TRUE(contains(r.err, std::string(check) + ":")) << check << "\n" << r.err;
 }
 

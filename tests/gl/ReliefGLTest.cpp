@@ -255,7 +255,7 @@ TEST_F(ReliefGLTest, LayoutMatchesTheDriver) {
   ASSERT_FALSE(rep.hasColorMaps());
   const size_t expected = 4u * size_t(rep.grid_n * rep.grid_n * rep.grid_n) +
                           48 * rep.cells.size() + 4u * rep.layer_count +
-                          size_t(rep.layer_count) * rep.texelsPerLayer() * 6u +
+                          size_t(rep.layer_count) * rep.texelsPerLayer() * 4u +
                           4u * statusWordCount(rep.firstLayerTexels()) + 4u + skip.bytes();
   EXPECT_EQ(backend.mapStorage(), MapStorage::Buffers);
   EXPECT_EQ(backend.representationBytes(), expected);

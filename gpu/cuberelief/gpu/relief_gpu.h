@@ -70,10 +70,10 @@ ImageProjection imageProjection(const Camera& camera, glm::vec3 grid_lo, float g
 void beginHitPass(GLuint framebuffer, glm::ivec2 size,
                   std::initializer_list<int> color_attachments);
 
-// Distance codes (Representation::distance's layout, or a level's: distance_lod.h) as the buffer
-// RELIEF_MAPS_IN_BUFFERS reads through a GL_R16UI buffer texture, padded to whole words; and
-// 32-bit codes (normal, color) for GL_R32UI ones. Never of zero size.
-GlBuffer makeDistanceCodeBuffer(std::span<const uint16_t> codes, std::string_view label);
+// 16-bit codes (distance and normal, in Representation::distance's layout, or a level's:
+// distance_lod.h) as the buffer RELIEF_MAPS_IN_BUFFERS reads through a GL_R16UI buffer texture,
+// padded to whole words; and 32-bit codes (color, status) for GL_R32UI ones. Never of zero size.
+GlBuffer makeCode16Buffer(std::span<const uint16_t> codes, std::string_view label);
 GlBuffer makeCodeBuffer(std::span<const uint32_t> codes, std::string_view label);
 
 // Compute dispatches are kept short: llvmpipe runs a dispatch to its end inside glDispatchCompute

@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT
 // Octahedral normals, compiled for the CPU from the same text the shaders use
 // (shaders/octahedral.glsl): cr::glsl::octEncode, octDecode, octPackPrecise, octPackNearest,
-// octUnpack. A Representation's normal map holds octPackPrecise codes (representation.h).
+// octUnpack (32-bit codes: the samplers'), oct16PackPrecise, oct16Unpack (16-bit codes: a
+// Representation's normal map, representation.h).
 #pragma once
 #include <cmath>
 
@@ -26,5 +27,7 @@ inline constexpr const char* kOctahedralGlslPath = "shaders/octahedral.glsl";
 // is where rounding errs most (measured 6.4e-5 against 7.1e-5 here); the precise encoder measured
 // 4.3e-5 (Octahedral tests in sampling_test.cpp).
 inline constexpr double kOctahedralMaxAngle = 1.1 * 3.0 * 1.4142135623730951 * 0.5 / 32767.0;
+// The same bound for the 16-bit codes, step 1/127: 0.0184 rad, 1.05 degrees (measured: 0.64).
+inline constexpr double kOctahedral16MaxAngle = 1.1 * 3.0 * 1.4142135623730951 * 0.5 / 127.0;
 
 }  // namespace cr

@@ -52,7 +52,8 @@ namespace cr {
 struct DistanceLevel {
   int size = 0;                    // texels per map side
   std::vector<uint16_t> distance;  // distanceLayerCount() * size^2 codes, kDistanceEmpty empty
-  std::vector<uint32_t> normal;    // as distance: octahedral codes (octahedral.h), 0 where empty
+  std::vector<uint16_t> normal;    // as distance: 16-bit octahedral codes (octahedral.h), 0 where
+                                   // empty
   std::vector<uint32_t> color;     // layer_count * size^2: sRGB RGB8, alpha the face point status
                                    // (codecs.h firstLayerWords at level 0)
   size_t texelsPerLayer() const { return size_t(size) * size_t(size); }

@@ -69,16 +69,16 @@
 //     P + 48 C + 4 B   4 L     face_layers, u32 each (representation.h packFaceLayers)
 //     D = P + 48 C + 4 B + 4 L, X = (L + E) T^2
 //                2 X           distance codes, u16, in Representation::distance order
-//     D + 2 X         4 X      normals, u32
-//     D + 6 X         4 W      face point status, u32 words of 32 texels (W = ceil(L T^2 / 32),
+//     D + 2 X         2 X      normals, u16 (octahedral.h oct16PackPrecise)
+//     D + 4 X         4 W      face point status, u32 words of 32 texels (W = ceil(L T^2 / 32),
 //                              representation.h statusBit)
-//     D + 6 X + 4 W   4 M L T^2  colors, u32, only with color maps (M = 1)
+//     D + 4 X + 4 W   4 M L T^2  colors, u32, only with color maps (M = 1)
 //   S - 4        4           u32 CRC-32 of the payload, bytes [P, S - 4)
-//   file size S = 24 + H + 48 C + 4 B + 4 L + 6 (L + E) T^2 + 4 W + 4 M L T^2
+//   file size S = 24 + H + 48 C + 4 B + 4 L + 4 (L + E) T^2 + 4 W + 4 M L T^2
 //
 // Versions 1 (one crossing per texel, no face point status), 2 (no surface rule), 3 (no source
-// bounds, no grid trials) and 4 (a color word with the status in alpha for every texel, no source
-// vertex count) are refused with a message to rebuild.
+// bounds, no grid trials) and 4 (32-bit normals, a color word with the status in alpha for every
+// texel, no source vertex count) are refused with a message to rebuild.
 //
 // Loading checks, in this order, each failure a cr::Error(BadInput) naming the file and the
 // cause: the magic; the version (newer and older each said so); the header's size and presence;
@@ -109,7 +109,7 @@ inline constexpr size_t kCcrChecksumBytes = 4;
 inline constexpr size_t kCcrCellRecordBytes = 48;
 inline constexpr size_t kCcrBlackCellBytes = 4;
 inline constexpr size_t kCcrFaceLayersBytes = 4;
-inline constexpr size_t kCcrCrossingTexelBytes = 2 + 4;  // distance, normal per stored crossing
+inline constexpr size_t kCcrCrossingTexelBytes = 2 + 2;  // distance, normal per stored crossing
 inline constexpr size_t kCcrColorTexelBytes = 4;
 inline constexpr size_t kCcrStatusWordBytes = 4;
 inline constexpr size_t kCcrOffsetColorMaps = kCcrPrefixBytes + 148;

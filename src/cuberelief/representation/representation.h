@@ -214,8 +214,8 @@ struct Representation {
   std::vector<uint32_t> face_layers;  // per domain face, packFaceLayers (see above)
   uint32_t extra_layers = 0;          // layers of the crossings beyond each face's first
   std::vector<uint16_t> distance;     // distanceLayerCount() * T * T, see kDistanceEmpty
-  std::vector<uint32_t> normal;       // as distance: octahedral unit normal of each stored
-                                      // crossing, x in the low 16 bits (octahedral.h)
+  std::vector<uint16_t> normal;       // as distance: 16-bit octahedral unit normal of each stored
+                                      // crossing (octahedral.h oct16PackPrecise)
   // statusWordCount(layer_count * T * T) words: the face point status of every texel of the
   // first layer, a bit each (statusBit), 1 inside.
   std::vector<uint32_t> status;
@@ -247,14 +247,14 @@ struct Representation {
   uint32_t crossingLayers(uint32_t layer) const { return face_layers[layer] & 15u; }
   uint32_t extraFirst(uint32_t layer) const { return face_layers[layer] >> 4; }
   uint32_t distanceLayerCount() const { return layer_count + extra_layers; }
-  // Bytes of the maps: 2 per distance and 4 per normal for every stored crossing, the status words,
+  // Bytes of the maps: 2 per distance and 2 per normal for every stored crossing, the status words,
   // 4 per color where there are color maps; and what the same faces cost with one crossing per
   // texel.
   size_t mapBytes() const {
-    return size_t(distanceLayerCount()) * texelsPerLayer() * (2 + 4) + firstLayerMapBytes();
+    return size_t(distanceLayerCount()) * texelsPerLayer() * (2 + 2) + firstLayerMapBytes();
   }
   size_t singleLayerMapBytes() const {
-    return size_t(layer_count) * texelsPerLayer() * (2 + 4) + firstLayerMapBytes();
+    return size_t(layer_count) * texelsPerLayer() * (2 + 2) + firstLayerMapBytes();
   }
   size_t firstLayerMapBytes() const {
     return statusWordCount(firstLayerTexels()) * 4 + color.size() * 4;

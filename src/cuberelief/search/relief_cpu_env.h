@@ -23,7 +23,7 @@ struct ReliefCpuEnv {
   const int32_t* entries = nullptr;
   const GreyCellRecord* cells = nullptr;
   const uint16_t* distance = nullptr;
-  const uint32_t* normal = nullptr;
+  const uint16_t* normal = nullptr;  // 16-bit octahedral codes
   const uint32_t* status = nullptr;  // Representation::status: a bit per first-layer texel
   const uint32_t* color = nullptr;   // first-layer colors, or null: uniform_color everywhere
   uint32_t uniform_color = 0;
