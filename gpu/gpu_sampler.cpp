@@ -450,7 +450,7 @@ FaceCounts decodeTile(const DomainFace& f, size_t x0, size_t y0, size_t width, s
       const glm::uvec4& v = samples[row + i];
       const size_t t = base + j * T + i;
       m.distance[t] = uint16_t(std::min<uint32_t>(v.x, kDistanceMaxCode));
-      m.normal[t] = v.y;
+      m.normal[t] = uint16_t(v.y);
       m.color[t] = v.z;
       if (triangles) (*triangles)[t] = v.w & ~kBackFaceBit;
       // One crossing per line decides the face point's status (sampling.cpp's rule), so no

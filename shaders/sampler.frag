@@ -121,7 +121,7 @@ void main() {
   float depth = clamp(t / line.length, 0.0, 1.0);
   uint code = uint(depth * float(kDistanceMaxCode) + 0.5);
   // The top bit of the triangle: the line meets it from its back (for the orientation check).
-  outSample = uvec4(code, octPackPrecise(normal), color,
+  outSample = uvec4(code, oct16PackPrecise(normal), color,
                     triangle | (across >= 0.0 ? 0x80000000u : 0u));
   gl_FragDepth = depth;
 }

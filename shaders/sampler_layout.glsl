@@ -20,8 +20,8 @@ const int kSamplerSlotLocation = 1;
 const int kSamplerPointLocation = 0;
 const int kSamplerRowsPerPoint = 16;
 
-// The one color attachment (GL_RGBA32UI): distance code (representation.h), octahedral normal
-// code, sRGB color code with the face point's status in its alpha (representation.h), triangle
+// The one color attachment (GL_RGBA32UI): distance code (representation.h), 16-bit octahedral
+// normal code (oct16PackPrecise), sRGB color code with the face point's status in its alpha (representation.h), triangle
 // index with the top bit set where the line meets it from its back. The depth-stencil attachment
 // holds d / L as depth and the count of fragments (surface points) on the texel as stencil.
 const int kSamplerSampleAttachment = 0;

@@ -239,8 +239,8 @@ TEST(SampleSphere, SingleCellPerspectiveMatchesClosedForm) {
         // The analytic normal where the line meets the sphere, against the stored one.
         const glm::dvec3 hit = glm::dvec3(line.start) + expected * glm::dvec3(line.dir);
         const double angle =
-            angleBetween(glm::dvec3(glsl::octUnpack(s.maps.normal[texel])), hit - c);
-        EXPECT_LE(angle, maxEdgeAngle + kOctahedralMaxAngle)
+            angleBetween(glm::dvec3(glsl::oct16Unpack(s.maps.normal[texel])), hit - c);
+        EXPECT_LE(angle, maxEdgeAngle + kOctahedral16MaxAngle)
             << "face " << f.face << " texel " << i << "," << j;
         worstAngle = std::max(worstAngle, angle);
         // White mesh; the face point outside, decided by the first crossing (a front face).
@@ -361,7 +361,7 @@ TEST(SampleBox, PlanesOfCaseFiveCellsMatchClosedForm) {
       // Parallel lines run to the opposite face: L = 1.
       EXPECT_NEAR(decodeDistance(s.maps.distance[texel], 1.0f), expected,
                   halfCode(1.0) + kFloatSlackCells);
-      EXPECT_EQ(glsl::octUnpack(s.maps.normal[texel]), normal);  // axes are exact codes
+      EXPECT_EQ(glsl::oct16Unpack(s.maps.normal[texel]), normal);  // axes are exact codes
     }
     EXPECT_EQ(s.maps.cell_hidden[f.grey], 0u);
     EXPECT_EQ(s.maps.cell_crossings[f.grey], uint32_t(T * T));
@@ -418,7 +418,7 @@ TEST(SampleCylinder, AxialCaseMatchesClosedForm) {
   // The polygon lies between its inscribed circle, r cos(pi / sides), and the circle; the side
   // quads' interpolated normals span 2 pi / sides.
   const double tessellation = r * (1.0 - std::cos(std::numbers::pi / sides));
-  const double normalBound = 2.0 * std::numbers::pi / sides + kOctahedralMaxAngle;
+  const double normalBound = 2.0 * std::numbers::pi / sides + kOctahedral16MaxAngle;
   int checked = 0;
   for (const DomainFace& f : s.grid.faces) {
     if (classifyFaces(s.grid.cells.externalFaces[f.grey]).baseCase != BaseCase::Case2b) continue;
@@ -441,7 +441,7 @@ TEST(SampleCylinder, AxialCaseMatchesClosedForm) {
             << "face " << f.face << " texel " << i << "," << j;
         glm::dvec3 radial = s0 + expected * d - axisPoint;
         radial.z = 0.0;
-        EXPECT_LE(angleBetween(glm::dvec3(glsl::octUnpack(s.maps.normal[texel])), radial),
+        EXPECT_LE(angleBetween(glm::dvec3(glsl::oct16Unpack(s.maps.normal[texel])), radial),
                   normalBound);
       }
     EXPECT_EQ(s.maps.cell_hidden[f.grey], 0u);

@@ -235,7 +235,7 @@ Representation assembleRepresentation(const ClassifiedGrid& grid, SampledMaps&& 
   rep.stats.crossings_beyond_layers = maps.crossings_beyond_layers;
   rep.stats.orientation_breaks = maps.orientation_breaks;
   rep.distance = std::move(maps.distance);
-  rep.normal = storedNormals(maps.normal);
+  rep.normal = std::move(maps.normal);
   storeFirstLayer(rep, maps.color);
   rep.stats.crossings = maps.crossings;
   rep.stats.hidden_crossings = maps.hidden_crossings;

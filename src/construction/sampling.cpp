@@ -349,7 +349,7 @@ SampledMaps sampleMaps(const LineTracer& tracer, std::span<const DomainFace> fac
   // Per face: its crossing layers and the extra ones (crossings 1..K-1), packed after all faces.
   std::vector<uint32_t> layerCount(faces.size(), 1);
   std::vector<std::vector<uint16_t>> extraDistance(faces.size());
-  std::vector<std::vector<uint32_t>> extraNormal(faces.size());
+  std::vector<std::vector<uint16_t>> extraNormal(faces.size());
   std::vector<FaceCounts> counts(faces.size());
   const bool uniform = tracer.hasUniformColor();
   const uint32_t uniformCode = encodeColorSrgb8(tracer.uniformColor());
@@ -411,7 +411,7 @@ SampledMaps sampleMaps(const LineTracer& tracer, std::span<const DomainFace> fac
             for (size_t k = 0; k < std::min<size_t>(cs.size(), layers); ++k) {
               const SurfaceAttributes a = tracer.attributesAt(cs[k]);
               const uint16_t code = encodeDistance(cs[k].dist, length);
-              const uint32_t normal = glsl::octPackPrecise(a.normal);
+              const uint16_t normal = uint16_t(glsl::oct16PackPrecise(a.normal));
               if (k == 0) {
                 m.distance[base + t] = code;
                 m.normal[base + t] = normal;

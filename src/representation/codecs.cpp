@@ -4,10 +4,6 @@
 #include <algorithm>
 #include <cmath>
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-
-#include <cuberelief/cells/octahedral.h>
 #include <cuberelief/representation/representation.h>
 
 namespace cr {
@@ -94,16 +90,6 @@ std::vector<uint32_t> firstLayerWords(const Representation& rep) {
   for (size_t t = 0; t < words.size(); ++t)
     words[t] = withFacePointStatus(rep.colorCode(t), rep.insideAt(t));
   return words;
-}
-
-std::vector<uint16_t> storedNormals(std::span<const uint32_t> codes) {
-  std::vector<uint16_t> out(codes.size());
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, codes.size(), size_t(1) << 14),
-                    [&](const tbb::blocked_range<size_t>& r) {
-                      for (size_t i = r.begin(); i < r.end(); ++i)
-                        out[i] = uint16_t(glsl::oct16PackPrecise(glsl::octUnpack(codes[i])));
-                    });
-  return out;
 }
 
 }  // namespace cr

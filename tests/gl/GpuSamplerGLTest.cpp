@@ -61,10 +61,11 @@ constexpr double kMinAgreement = 0.9999;
 // the same surface): measured 100% too, the same margin.
 constexpr double kMinAgreementAll = 0.9999;
 // Normals where distances agree: the CPU's and GPU's interpolations of the same vertex normals at
-// points a distance code apart, octahedral-encoded (kOctahedralMaxAngle, 1e-4 degrees) by the same
-// code. Measured worst: 0.048 degrees; 0.5 degrees is ten times that and still far below what a
-// wrong triangle gives on these meshes.
-constexpr double kMaxNormalDegrees = 0.5;
+// points a distance code apart (measured 0.048 degrees apart with 32-bit codes), each encoded as a
+// 16-bit octahedral code within 0.64 degrees of its normal (octahedral.h): two such codes lie
+// within 0.048 + 2 x 0.64 = 1.33 degrees; 1.5 degrees, still far below what a wrong triangle gives
+// on these meshes.
+constexpr double kMaxNormalDegrees = 1.5;
 // Fraction of the compared normals allowed over kMaxNormalDegrees: those of texels whose two
 // points, a code apart, lie on either side of a crease at the edge band's border.
 constexpr double kMaxNormalOutliers = 0.002;
@@ -206,8 +207,8 @@ Agreement compareSamplers(const Mesh& mesh, const LineTracer& tracer, const Clas
         ++a.within_code;
         a.same_code += cc == gc ? 1 : 0;
         const double angle = glm::degrees(std::acos(std::clamp(
-            double(glm::dot(glsl::octUnpack(cpu.normal[t]), glsl::octUnpack(gpu.normal[t]))), -1.0,
-            1.0)));
+            double(glm::dot(glsl::oct16Unpack(cpu.normal[t]), glsl::oct16Unpack(gpu.normal[t]))),
+            -1.0, 1.0)));
         ++a.normals;
         a.worst_normal_deg = std::max(a.worst_normal_deg, angle);
         a.normals_off += angle > kMaxNormalDegrees ? 1 : 0;

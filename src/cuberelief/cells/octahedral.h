@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
 // Octahedral normals, compiled for the CPU from the same text the shaders use
 // (shaders/octahedral.glsl): cr::glsl::octEncode, octDecode, octPackPrecise, octPackNearest,
-// octUnpack (32-bit codes: the samplers'), oct16PackPrecise, oct16Unpack (16-bit codes: a
-// Representation's normal map, representation.h).
+// octUnpack (32-bit codes), oct16PackPrecise, oct16Unpack (16-bit codes: what the samplers write
+// and a Representation's normal map holds, representation.h).
 #pragma once
 #include <cmath>
 

@@ -153,7 +153,7 @@ struct SampledMaps {
   // distance and normal: (faces + extra_layers) * T^2, laid out as Representation's (face_layers);
   // color: faces * T^2. kDistanceEmpty where a line has no crossing of that rank; normal 0 there.
   std::vector<uint16_t> distance;
-  std::vector<uint32_t> normal;       // octPackPrecise of the shading normal
+  std::vector<uint16_t> normal;       // oct16PackPrecise of the shading normal (octahedral.h)
   std::vector<uint32_t> color;        // encodeColorSrgb8 of the first crossing, alpha = face point
                                       // status (representation.h)
   std::vector<uint32_t> face_layers;  // per face, packFaceLayers; empty = one layer each

@@ -29,10 +29,6 @@ uint32_t encodeColorSrgb8(glm::vec3 linear);
 // RGBA8 back to linear RGB and alpha in [0,1].
 glm::vec4 decodeColorSrgb8(uint32_t rgba);
 
-// The samplers' 32-bit normal codes (octPackPrecise) as the representation stores them, 16-bit
-// (oct16PackPrecise of the decoded normal; 0, the +z axis and what empty texels hold, stays 0).
-std::vector<uint16_t> storedNormals(std::span<const uint32_t> codes);
-
 // The sampler's first-layer color words (SampledMaps: sRGB8 color, the face point status and its
 // rule in alpha) as `rep` keeps them (representation.h): the status bits, the rules' counts in
 // rep.stats, and the colors, none when every texel with a crossing has the same one (then
