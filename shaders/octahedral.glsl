@@ -47,32 +47,25 @@ CR_CPU_GPU vec3 octDecode(vec2 e) {
   return normalize(octDecodeOnOctahedron(e));
 }
 
-CR_CPU_GPU uint octPackCodes(int cu, int cv) {
-  return (uint(cu) & 0xffffu) | ((uint(cv) & 0xffffu) << 16u);
-}
-
-// A 16-bit two's complement code back to [-1,1]; -32768 (never written) clamps to -1 as GLSL's
+// Codes of `bits` bits per component (16 or 8), u in the low half: two's complement of
+// round(u * (2^(bits-1) - 1)); the most negative code (never written) clamps to -1 as GLSL's
 // unpackSnorm2x16 does.
-CR_CPU_GPU float octUnpackComponent(uint bits) {
-  int c = int(bits & 0xffffu);
-  if (c >= 32768) {
-    c -= 65536;
+CR_CPU_GPU uint octPackCodesOf(int cu, int cv, int bits) {
+  uint mask = (1u << uint(bits)) - 1u;
+  return (uint(cu) & mask) | ((uint(cv) & mask) << uint(bits));
+}
+
+CR_CPU_GPU float octUnpackComponentOf(uint code, int bits) {
+  int halfRange = 1 << (bits - 1);
+  int c = int(code & uint(2 * halfRange - 1));
+  if (c >= halfRange) {
+    c -= 2 * halfRange;
   }
-  return max(float(c) / kOctSnormScale, -1.0f);
+  return max(float(c) / float(halfRange - 1), -1.0f);
 }
 
-CR_CPU_GPU vec2 octUnpackSquare(uint code) {
-  return vec2(octUnpackComponent(code), octUnpackComponent(code >> 16u));
-}
-
-CR_CPU_GPU vec3 octUnpack(uint code) {
-  return octDecode(octUnpackSquare(code));
-}
-
-// Rounds each component to its nearest code: the fast encoder (what a shader would write).
-CR_CPU_GPU uint octPackNearest(vec3 n) {
-  vec2 e = clamp(octEncode(n), vec2(-1.0f), vec2(1.0f)) * kOctSnormScale;
-  return octPackCodes(int(floor(e.x + 0.5f)), int(floor(e.y + 0.5f)));
+CR_CPU_GPU vec2 octUnpackSquareOf(uint code, int bits) {
+  return vec2(octUnpackComponentOf(code, bits), octUnpackComponentOf(code >> uint(bits), bits));
 }
 
 // Of the four codes around the exact (u,v), the one whose decoded vector is closest to n
@@ -80,18 +73,17 @@ CR_CPU_GPU uint octPackNearest(vec3 n) {
 // per encode, which only construction pays. Closest by sin^2 of the angle, |d x n|^2 / |d|^2 with d
 // the unnormalized decode: small numbers that float resolves, where 1 - cos (from a dot product)
 // at these angles (1e-5 rad) is below float's resolution near 1, and no square root.
-CR_CPU_GPU uint octPackPrecise(vec3 n) {
+CR_CPU_GPU uint octPackPreciseOf(vec3 n, int bits) {
+  int top = (1 << (bits - 1)) - 1;
   vec3 unit = normalize(n);
-  vec2 e = clamp(octEncode(unit), vec2(-1.0f), vec2(1.0f)) * kOctSnormScale;
+  vec2 e = clamp(octEncode(unit), vec2(-1.0f), vec2(1.0f)) * float(top);
   int u0 = int(floor(e.x));
   int v0 = int(floor(e.y));
-  uint best = octPackCodes(u0, v0);
+  uint best = octPackCodesOf(u0, v0, bits);
   float bestError = 2.0f;  // above any sin^2
   for (int k = 0; k < 4; ++k) {
-    int cu = min(u0 + (k & 1), 32767);
-    int cv = min(v0 + (k >> 1), 32767);
-    uint code = octPackCodes(cu, cv);
-    vec3 d = octDecodeOnOctahedron(octUnpackSquare(code));
+    uint code = octPackCodesOf(min(u0 + (k & 1), top), min(v0 + (k >> 1), top), bits);
+    vec3 d = octDecodeOnOctahedron(octUnpackSquareOf(code, bits));
     vec3 c = cross(d, unit);
     // The candidates lie within a few code steps of n, so never on the opposite side, where
     // sin^2 would be small too.
@@ -104,49 +96,37 @@ CR_CPU_GPU uint octPackPrecise(vec3 n) {
   return best;
 }
 
+// 32-bit codes: two signed-normalized 16-bit components (packSnorm2x16's layout).
+CR_CPU_GPU uint octPackCodes(int cu, int cv) {
+  return octPackCodesOf(cu, cv, 16);
+}
+
+CR_CPU_GPU vec2 octUnpackSquare(uint code) {
+  return octUnpackSquareOf(code, 16);
+}
+
+CR_CPU_GPU vec3 octUnpack(uint code) {
+  return octDecode(octUnpackSquare(code));
+}
+
+// Rounds each component to its nearest code: the fast encoder (what a shader would write).
+CR_CPU_GPU uint octPackNearest(vec3 n) {
+  vec2 e = clamp(octEncode(n), vec2(-1.0f), vec2(1.0f)) * kOctSnormScale;
+  return octPackCodes(int(floor(e.x + 0.5f)), int(floor(e.y + 0.5f)));
+}
+
+CR_CPU_GPU uint octPackPrecise(vec3 n) {
+  return octPackPreciseOf(n, 16);
+}
+
 // The stored normals' codes (representation.h): the same square at two signed 8-bit components in
-// 16 bits, u in the low byte, code = round(u * 127), -128 never written. The precise encoder
-// above at this step errs by at most 0.64 degrees, 0.47 at the p90 of bunny00's normals; the
-// search blends four of them (reliefStoredNormal), which halves that on a smooth surface.
-const float kOct16Scale = 127.0f;
-
-CR_CPU_GPU uint oct16PackCodes(int cu, int cv) {
-  return (uint(cu) & 0xffu) | ((uint(cv) & 0xffu) << 8u);
-}
-
-CR_CPU_GPU float oct16UnpackComponent(uint bits) {
-  int c = int(bits & 0xffu);
-  if (c >= 128) {
-    c -= 256;
-  }
-  return max(float(c) / kOct16Scale, -1.0f);
-}
-
-CR_CPU_GPU vec2 oct16UnpackSquare(uint code) {
-  return vec2(oct16UnpackComponent(code), oct16UnpackComponent(code >> 8u));
-}
-
+// 16 bits, u in the low byte. The precise encoder at this step errs by at most 0.64 degrees, 0.47
+// at the p90 of bunny00's normals; the search blends four of them (reliefStoredNormal), which
+// halves that on a smooth surface.
 CR_CPU_GPU vec3 oct16Unpack(uint code) {
-  return octDecode(oct16UnpackSquare(code));
+  return octDecode(octUnpackSquareOf(code, 8));
 }
 
-// Of the four codes around the exact (u,v), the closest by angle, as octPackPrecise.
 CR_CPU_GPU uint oct16PackPrecise(vec3 n) {
-  vec3 unit = normalize(n);
-  vec2 e = clamp(octEncode(unit), vec2(-1.0f), vec2(1.0f)) * kOct16Scale;
-  int u0 = int(floor(e.x));
-  int v0 = int(floor(e.y));
-  uint best = oct16PackCodes(u0, v0);
-  float bestError = 2.0f;
-  for (int k = 0; k < 4; ++k) {
-    uint code = oct16PackCodes(min(u0 + (k & 1), 127), min(v0 + (k >> 1), 127));
-    vec3 d = octDecodeOnOctahedron(oct16UnpackSquare(code));
-    vec3 c = cross(d, unit);
-    float err = dot(c, c) / dot(d, d);
-    if (err < bestError) {
-      bestError = err;
-      best = code;
-    }
-  }
-  return best;
+  return octPackPreciseOf(n, 8);
 }
