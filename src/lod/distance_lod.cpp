@@ -134,9 +134,7 @@ DistanceLevel coarsen(const Representation& rep, const std::vector<DistanceLayer
         out.distance[dst] = uint16_t(std::lround(sum / count));
         out.normal[dst] = uint16_t(glsl::oct16PackPrecise(
             glm::dot(n, n) > 0.0f ? glm::normalize(n) : lp.normal[k[size_t(first)]]));
-        if (withColor)
-          out.color[dst] = (encodeColorSrgb8(color / float(count)) & ~kColorAlphaMask) |
-                           (fine.color[at[size_t(first)]] & kColorAlphaMask);
+        if (withColor) out.color[dst] = encodeColorSrgb8(color / float(count)) & ~kColorAlphaMask;
       }
   });
   return out;
@@ -207,7 +205,8 @@ std::vector<DistanceLevel> buildDistanceLevels(const Representation& rep, int le
   base.size = rep.texture_size;
   base.distance = rep.distance;
   base.normal = rep.normal;
-  base.color = firstLayerWords(rep);
+  base.color.resize(rep.firstLayerTexels());
+  for (size_t t = 0; t < base.color.size(); ++t) base.color[t] = rep.colorCode(t);
   out.push_back(std::move(base));
   if (levels > 1) {
     const std::vector<DistanceLayerInfo> info = distanceLayerInfo(rep);

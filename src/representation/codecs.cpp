@@ -85,11 +85,4 @@ void storeFirstLayer(Representation& rep, std::span<const uint32_t> words) {
   }
 }
 
-std::vector<uint32_t> firstLayerWords(const Representation& rep) {
-  std::vector<uint32_t> words(rep.firstLayerTexels());
-  for (size_t t = 0; t < words.size(); ++t)
-    words[t] = withFacePointStatus(rep.colorCode(t), rep.insideAt(t));
-  return words;
-}
-
 }  // namespace cr

@@ -16,7 +16,7 @@
 //   largest sheet (ties: the one nearest the face, whose distance is smallest, as crossing 0 is
 //   the nearest), and never mixes two: its distance code is the mean of that sheet's codes, its
 //   normal their normalized mean, its color (the face's first crossing) the mean of their linear
-//   colors, and the face point status that of the sheet's first child.
+//   colors.
 // - Why a mean of codes: a code is d / L at the texel's own center (representation.h). For a
 //   smooth surface d / L is a smooth function of (u, v), and the four children sit symmetrically
 //   around the coarse center, so their mean is its value there to second order.
@@ -54,8 +54,7 @@ struct DistanceLevel {
   std::vector<uint16_t> distance;  // distanceLayerCount() * size^2 codes, kDistanceEmpty empty
   std::vector<uint16_t> normal;    // as distance: 16-bit octahedral codes (octahedral.h), 0 where
                                    // empty
-  std::vector<uint32_t> color;     // layer_count * size^2: sRGB RGB8, alpha the face point status
-                                   // (codecs.h firstLayerWords at level 0)
+  std::vector<uint32_t> color;     // layer_count * size^2: sRGB RGB8 (Representation::colorCode)
   size_t texelsPerLayer() const { return size_t(size) * size_t(size); }
   size_t index(uint32_t layer, int i, int j) const {
     return (size_t(layer) * size_t(size) + size_t(j)) * size_t(size) + size_t(i);

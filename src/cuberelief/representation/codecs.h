@@ -7,7 +7,6 @@
 #pragma once
 #include <cstdint>
 #include <span>
-#include <vector>
 
 #include <glm/glm.hpp>
 
@@ -35,9 +34,5 @@ glm::vec4 decodeColorSrgb8(uint32_t rgba);
 // rep.uniform_color; white with no crossing at all). rep's layer_count, texture_size and distance
 // must be set; `words` has one word per first-layer texel.
 void storeFirstLayer(Representation& rep, std::span<const uint32_t> words);
-// The other way, for the readers that keep one word per texel (levels of detail): each first-layer
-// texel's color with its status in alpha (the rule of every texel read as ExternalFace: the
-// representation keeps only the rules' counts).
-std::vector<uint32_t> firstLayerWords(const Representation& rep);
 
 }  // namespace cr
